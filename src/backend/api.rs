@@ -1,0 +1,64 @@
+//! What every backend provides to the simulation loop.
+
+use std::fmt;
+use std::str::FromStr;
+
+use nalgebra::Vector2;
+
+use crate::control::Sensing;
+use crate::error::Result;
+use crate::record::contacts::Contact;
+
+/// Which backend runs a scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum BackendKind {
+    /// rapier2d-f64 rigid bodies with real collisions (the default).
+    Rapier,
+    /// The idealised point-mass integrator of the paper.
+    Ideal,
+}
+
+impl BackendKind {
+    /// `"rapier"` or `"ideal"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            BackendKind::Rapier => "rapier",
+            BackendKind::Ideal => "ideal",
+        }
+    }
+}
+
+impl fmt::Display for BackendKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for BackendKind {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "rapier" => Ok(BackendKind::Rapier),
+            "ideal" => Ok(BackendKind::Ideal),
+            other => Err(format!("unknown backend `{other}`; allowed: rapier, ideal")),
+        }
+    }
+}
+
+/// A world that holds the robots, senses, and integrates one step at a time.
+pub trait Backend: Send {
+    /// Which backend this is.
+    fn kind(&self) -> BackendKind;
+    /// Robot centres now, m.
+    fn positions(&self) -> &[Vector2<f64>];
+    /// Robot velocities now, m/s.
+    fn velocities(&self) -> &[Vector2<f64>];
+    /// Fills the neighbour and obstacle sets of the current state; also notes
+    /// which bodies touch at time `t`, for [`Backend::contacts`].
+    fn sense(&mut self, t: f64, out: &mut Sensing);
+    /// Applies `forces` (N, one per robot), held over the step, and advances
+    /// one `dt` in `substeps` substeps. `t` is the time at the start of the step.
+    fn step(&mut self, forces: &[Vector2<f64>], t: f64) -> Result<()>;
+    /// Every contact so far, in the order they began.
+    fn contacts(&self) -> &[Contact];
+}

@@ -1,0 +1,85 @@
+//! The control law of eq. 8: `u_i = f_vap + f_link + f_obstacle + f_target`.
+//!
+//! A pure function of a [`Snapshot`], the membership flags and the parameters;
+//! it knows nothing of the backends.
+
+use nalgebra::Vector2;
+
+use super::snapshot::Snapshot;
+use super::{link, obstacle, target, vap};
+use crate::scenario::Params;
+
+/// Writes the control input `u_i` of every robot into `out` (eq. 8).
+///
+/// `members[i]` says whether robot i is a member (no VAP term) or free.
+pub fn forces(params: &Params, snap: &Snapshot, members: &[bool], out: &mut [Vector2<f64>]) {
+    let (pos, vel) = (snap.positions, snap.velocities);
+    let (p_vap, v_vap) = vap::vap(pos, vel);
+    let sensing = snap.sensing;
+    for (i, u) in out.iter_mut().enumerate() {
+        let f_vap = if members[i] {
+            Vector2::zeros()
+        } else {
+            vap::force(pos[i], vel[i], p_vap, v_vap, &params.vap)
+        };
+        let f_link = link::force(i, sensing.neighbours.of(i), pos, vel, &params.link);
+        let f_obstacle = obstacle::force(vel[i], sensing.obstacles.of(i), &params.obstacle);
+        let f_target = target::force(pos[i], vel[i], &snap.target, &params.target);
+        *u = f_vap + f_link + f_obstacle + f_target;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::snapshot::{Neighbours, ObstacleHit, ObstacleHits, Sensing};
+    use crate::scenario::TargetState;
+
+    #[test]
+    fn eq8_is_the_sum_of_the_four_terms() {
+        let params = Params::default();
+        let pos = [
+            Vector2::new(0.0, 0.0),
+            Vector2::new(25.0, 0.0),
+            Vector2::new(200.0, 0.0),
+        ];
+        let vel = [Vector2::new(0.5, 0.0), Vector2::zeros(), Vector2::zeros()];
+        let mut obstacles = ObstacleHits::default();
+        obstacles.clear();
+        obstacles.hits.push(ObstacleHit {
+            obstacle: 0,
+            distance: 10.0,
+            normal: Vector2::new(0.0, 1.0),
+        });
+        obstacles.end_row();
+        obstacles.end_row();
+        obstacles.end_row();
+        let sensing = Sensing {
+            neighbours: Neighbours::from_rows(&[vec![1], vec![0], vec![]]),
+            obstacles,
+        };
+        let target = TargetState {
+            position: Vector2::new(0.0, 100.0),
+            velocity: Vector2::zeros(),
+        };
+        let snap = Snapshot {
+            positions: &pos,
+            velocities: &vel,
+            target,
+            sensing: &sensing,
+        };
+        let members = [false, false, false];
+        let mut u = [Vector2::zeros(); 3];
+        forces(&params, &snap, &members, &mut u);
+        // robot 0 by hand: VAP at (75, 0), v_vap (1/6, 0); d = 75 > 10, continuous far field
+        let f_vap = Vector2::new(2.0 * 2.4, 0.0) - Vector2::new(0.5 - 0.5 / 3.0, 0.0) * 0.9;
+        let f_link = Vector2::new(18.0, 0.0) - Vector2::new(0.5, 0.0);
+        let f_obs = Vector2::new(0.0, 1_444.027_047_332_832_8);
+        let f_t = Vector2::new(0.0, 1.6) - Vector2::new(0.5, 0.0) * 0.9;
+        assert!((u[0] - (f_vap + f_link + f_obs + f_t)).norm() < 1e-9, "{}", u[0]);
+        // a member gets no VAP term
+        let mut u2 = [Vector2::zeros(); 3];
+        forces(&params, &snap, &[true, false, false], &mut u2);
+        assert!((u[0] - u2[0] - f_vap).norm() < 1e-9);
+    }
+}

@@ -1,0 +1,111 @@
+//! Swarm connection: attraction/repulsion between neighbours, eqs. 13-15.
+//!
+//! Eq. 15 is implemented as printed, with the squared factor `(r0+k2)^2/(d+k2)^2`;
+//! it is not the exact gradient of eq. 14 (README, interpretation note 2).
+
+use nalgebra::Vector2;
+
+use crate::scenario::LinkParams;
+
+/// The magnitude of `F_i^j` along `n_i^j = (p_i - p_j)/d` (eq. 15): positive
+/// repels, negative attracts, zero at `d = r0` and beyond `r_alpha`.
+///
+/// At `d = 0` it is the limit value `k1 ((r0+k2)/k2 - 1)(r0+k2)^2/k2^2`, finite.
+pub fn magnitude(d: f64, p: &LinkParams) -> f64 {
+    let r0 = p.desired_distance;
+    if d < r0 {
+        let q = (r0 + p.k2) / (d.max(0.0) + p.k2);
+        p.k1 * (q - 1.0) * q * q
+    } else if d > r0 && d <= p.range {
+        -2.0 * p.k3 * (d - r0)
+    } else {
+        0.0
+    }
+}
+
+/// The unit vector `n_i^j` from `p_j` to `p_i`. Coincident robots get `+x` for
+/// `i < j` and `-x` otherwise, so the pair force stays antisymmetric.
+pub fn direction(i: usize, j: usize, rel: Vector2<f64>, d: f64) -> Vector2<f64> {
+    if d > 0.0 {
+        rel / d
+    } else if i < j {
+        Vector2::x()
+    } else {
+        -Vector2::x()
+    }
+}
+
+/// `f_i^j` of eq. 13: the sum over robot i's neighbours of `F_i^j` and of the
+/// damping `-k_iv^j (v_i - v_j)`.
+pub fn force(
+    i: usize,
+    neighbours: &[u32],
+    positions: &[Vector2<f64>],
+    velocities: &[Vector2<f64>],
+    p: &LinkParams,
+) -> Vector2<f64> {
+    let (pi, vi) = (positions[i], velocities[i]);
+    let mut f = Vector2::zeros();
+    for &j in neighbours {
+        let j = j as usize;
+        let rel = pi - positions[j];
+        let d = rel.norm();
+        f += direction(i, j, rel, d) * magnitude(d, p) - (vi - velocities[j]) * p.damping;
+    }
+    f
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-9 * b.abs().max(1.0)
+    }
+
+    #[test]
+    fn eq15_by_hand_on_both_sides_of_every_boundary() {
+        let p = LinkParams::default(); // r0 20, r_alpha 30, k1 50, k2 1.2, k3 1.8
+        // d = 10: 50 (21.2/11.2 - 1) (21.2/11.2)^2
+        let q = 21.2 / 11.2;
+        assert!(close(magnitude(10.0, &p), 50.0 * (q - 1.0) * q * q));
+        assert!(close(magnitude(10.0, &p), 159.951_257_288_629_8));
+        // just below r0: tiny repulsion; at r0: zero; just above: tiny attraction
+        assert!(magnitude(20.0 - 1e-9, &p) > 0.0);
+        assert_eq!(magnitude(20.0, &p), 0.0);
+        assert!(magnitude(20.0 + 1e-9, &p) < 0.0);
+        // d = 25: -2 * 1.8 * 5 = -18
+        assert!(close(magnitude(25.0, &p), -18.0));
+        // d = 30 (= r_alpha, included): -2 * 1.8 * 10 = -36
+        assert!(close(magnitude(30.0, &p), -36.0));
+        // d = 30.5: outside the neighbourhood
+        assert_eq!(magnitude(30.5, &p), 0.0);
+        // d = 0: the finite limit 50 (21.2/1.2 - 1) (21.2/1.2)^2
+        let q0 = 21.2 / 1.2;
+        assert!(close(magnitude(0.0, &p), 50.0 * (q0 - 1.0) * q0 * q0));
+    }
+
+    #[test]
+    fn force_sums_neighbours_with_damping() {
+        let p = LinkParams::default();
+        let pos = [Vector2::new(0.0, 0.0), Vector2::new(25.0, 0.0), Vector2::new(0.0, 10.0)];
+        let vel = [Vector2::new(1.0, 0.0), Vector2::new(0.0, 0.0), Vector2::new(0.0, 2.0)];
+        let f = force(0, &[1, 2], &pos, &vel, &p);
+        // from 1: n = (-1, 0), magnitude -18 -> (18, 0); damping -(1, 0)
+        // from 2: n = (0, -1), magnitude 159.95... -> (0, -159.95); damping -((1, 0) - (0, 2)) = (-1, 2)
+        let expect = Vector2::new(18.0 - 1.0 - 1.0, -159.951_257_288_629_8 + 2.0);
+        assert!((f - expect).norm() < 1e-9, "{f}");
+    }
+
+    #[test]
+    fn coincident_robots_get_a_finite_antisymmetric_push() {
+        let p = LinkParams::default();
+        let pos = [Vector2::new(3.0, 3.0), Vector2::new(3.0, 3.0)];
+        let vel = [Vector2::zeros(); 2];
+        let a = force(0, &[1], &pos, &vel, &p);
+        let b = force(1, &[0], &pos, &vel, &p);
+        assert!(a.iter().all(|x| x.is_finite()));
+        assert_eq!(a, -b);
+        assert!(a.x > 0.0);
+    }
+}

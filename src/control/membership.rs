@@ -1,0 +1,164 @@
+//! Free robots and member robots (paper section IV.A).
+//!
+//! For 2 <= N <= 5 the rule is the paper's as printed. For N >= 6 the paper's
+//! Fig. 4 is not legible; swarmfind's reconstruction, `majority`, makes robot i a
+//! member iff `N_i >= 2` and i lies in a connected component of the neighbour
+//! graph holding more than half of all N robots (the paper's "basic swarm").
+
+use serde::{Deserialize, Serialize};
+
+use super::snapshot::Neighbours;
+
+/// Which membership rule a scenario uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MembershipKind {
+    /// Sizes 2-5 as printed, `majority` for N >= 6.
+    #[default]
+    Paper,
+}
+
+/// Classifies every robot as a member (`true`) or free (`false`).
+pub trait MembershipRule: Send {
+    /// Writes one flag per robot into `members` (`members.len()` = number of robots).
+    fn classify(&mut self, neighbours: &Neighbours, members: &mut [bool]);
+}
+
+/// Makes the rule a scenario asks for.
+pub fn rule(kind: MembershipKind) -> Box<dyn MembershipRule> {
+    match kind {
+        MembershipKind::Paper => Box::new(PaperRule::default()),
+    }
+}
+
+/// The paper's rule; keeps its union-find buffers between calls.
+#[derive(Debug, Default, Clone)]
+pub struct PaperRule {
+    parent: Vec<u32>,
+    size: Vec<u32>,
+}
+
+impl PaperRule {
+    fn find(&mut self, mut x: u32) -> u32 {
+        while self.parent[x as usize] != x {
+            let p = self.parent[x as usize];
+            self.parent[x as usize] = self.parent[p as usize]; // path halving
+            x = p;
+        }
+        x
+    }
+
+    fn union(&mut self, a: u32, b: u32) {
+        let (ra, rb) = (self.find(a), self.find(b));
+        if ra == rb {
+            return;
+        }
+        let (big, small) = if self.size[ra as usize] >= self.size[rb as usize] {
+            (ra, rb)
+        } else {
+            (rb, ra)
+        };
+        self.parent[small as usize] = big;
+        self.size[big as usize] += self.size[small as usize];
+    }
+}
+
+impl MembershipRule for PaperRule {
+    fn classify(&mut self, nb: &Neighbours, members: &mut [bool]) {
+        let n = members.len();
+        match n {
+            0..=3 => {
+                for (i, m) in members.iter_mut().enumerate() {
+                    *m = nb.count(i) >= 1;
+                }
+            }
+            4..=5 => {
+                for (i, m) in members.iter_mut().enumerate() {
+                    *m = nb.count(i) >= 2;
+                }
+            }
+            _ => {
+                self.parent.clear();
+                self.parent.extend(0..n as u32);
+                self.size.clear();
+                self.size.resize(n, 1);
+                for i in 0..n {
+                    for &j in nb.of(i) {
+                        if (j as usize) > i {
+                            self.union(i as u32, j);
+                        }
+                    }
+                }
+                for (i, m) in members.iter_mut().enumerate() {
+                    let root = self.find(i as u32);
+                    *m = nb.count(i) >= 2 && 2 * self.size[root as usize] as usize > n;
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Symmetric neighbour sets from an edge list.
+    fn graph(n: usize, edges: &[(u32, u32)]) -> Neighbours {
+        let mut rows = vec![Vec::new(); n];
+        for &(a, b) in edges {
+            rows[a as usize].push(b);
+            rows[b as usize].push(a);
+        }
+        for r in &mut rows {
+            r.sort_unstable();
+        }
+        Neighbours::from_rows(&rows)
+    }
+
+    fn classify(n: usize, edges: &[(u32, u32)]) -> Vec<bool> {
+        let mut m = vec![false; n];
+        PaperRule::default().classify(&graph(n, edges), &mut m);
+        m
+    }
+
+    #[test]
+    fn two_and_three_robots_need_one_neighbour() {
+        assert_eq!(classify(2, &[]), [false, false]);
+        assert_eq!(classify(2, &[(0, 1)]), [true, true]);
+        assert_eq!(classify(3, &[(0, 1)]), [true, true, false]);
+    }
+
+    #[test]
+    fn four_and_five_robots_need_two_neighbours() {
+        // the paper's Figs 8-9: R1-R3 linked in a triangle, R4 far away
+        assert_eq!(classify(4, &[(0, 1), (1, 2), (0, 2)]), [true, true, true, false]);
+        // a chain: the ends have one neighbour only
+        assert_eq!(classify(4, &[(0, 1), (1, 2), (2, 3)]), [false, true, true, false]);
+        assert_eq!(classify(5, &[(0, 1), (1, 2), (2, 3), (3, 4), (4, 0)]), [true; 5]);
+        assert_eq!(
+            classify(5, &[(0, 1), (1, 2), (0, 2), (3, 4)]),
+            [true, true, true, false, false]
+        );
+    }
+
+    #[test]
+    fn seven_robots_majority_component() {
+        // the paper's Fig. 10: R1-R5 a basic swarm, R6 and R7 outside
+        let basic = [(0, 1), (1, 2), (2, 3), (3, 4), (4, 0), (0, 2)];
+        assert_eq!(classify(7, &basic), [true, true, true, true, true, false, false]);
+        // R6 joins with two links: member; R7 with one: still free
+        let mut e = basic.to_vec();
+        e.extend([(5, 0), (5, 1), (6, 5)]);
+        assert_eq!(classify(7, &e), [true, true, true, true, true, true, false]);
+    }
+
+    #[test]
+    fn three_mutual_neighbours_outside_the_majority_stay_free() {
+        // two triangles and a lone robot: no component holds more than 3.5 robots
+        let e = [(0, 1), (1, 2), (0, 2), (3, 4), (4, 5), (3, 5)];
+        assert_eq!(classify(7, &e), [false; 7]);
+        // a 4-robot component (a majority of 7) next to a triangle: the triangle is free
+        let e = [(0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (4, 6)];
+        assert_eq!(classify(7, &e), [true, true, true, true, false, false, false]);
+    }
+}

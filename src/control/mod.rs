@@ -1,0 +1,13 @@
+//! The controller of Dang & Horn (2014), section IV: one module per force term.
+
+pub mod controller;
+pub mod link;
+pub mod membership;
+pub mod obstacle;
+pub mod snapshot;
+pub mod target;
+pub mod vap;
+
+pub use controller::forces;
+pub use membership::{MembershipKind, MembershipRule, PaperRule};
+pub use snapshot::{Neighbours, ObstacleHit, ObstacleHits, Sensing, Snapshot};

@@ -1,0 +1,121 @@
+//! What the controller sees: a snapshot of the robots, the target, and the sensed sets.
+
+use nalgebra::Vector2;
+
+use crate::scenario::TargetState;
+
+/// Neighbour sets `N_i^alpha` (eq. 2) in compressed rows: robot i's neighbours are
+/// `indices[offsets[i]..offsets[i + 1]]`, in ascending order.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Neighbours {
+    /// Row starts, one more than the number of robots.
+    pub offsets: Vec<u32>,
+    /// Neighbour indices.
+    pub indices: Vec<u32>,
+}
+
+impl Neighbours {
+    /// Empties the sets, keeping the memory.
+    pub fn clear(&mut self) {
+        self.offsets.clear();
+        self.offsets.push(0);
+        self.indices.clear();
+    }
+
+    /// Closes robot `offsets.len() - 1`'s row.
+    pub fn end_row(&mut self) {
+        self.offsets.push(self.indices.len() as u32);
+    }
+
+    /// Number of robots described.
+    pub fn len(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+
+    /// True when no robot is described.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Robot i's neighbours.
+    pub fn of(&self, i: usize) -> &[u32] {
+        &self.indices[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    }
+
+    /// `N_i(t)`, the number of robot i's neighbours.
+    pub fn count(&self, i: usize) -> usize {
+        (self.offsets[i + 1] - self.offsets[i]) as usize
+    }
+
+    /// Builds the sets from rows of neighbour indices (tests and tools).
+    pub fn from_rows(rows: &[Vec<u32>]) -> Self {
+        let mut n = Neighbours::default();
+        n.clear();
+        for row in rows {
+            n.indices.extend_from_slice(row);
+            n.end_row();
+        }
+        n
+    }
+}
+
+/// One obstacle within `r_beta` of a robot (eq. 17).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObstacleHit {
+    /// Obstacle index.
+    pub obstacle: u32,
+    /// Centre-to-surface distance, m (negative inside the obstacle).
+    pub distance: f64,
+    /// Unit normal from the surface towards the robot, `n_i^o`.
+    pub normal: Vector2<f64>,
+}
+
+/// Obstacle sets `N_i^beta` in compressed rows, ascending by obstacle index.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ObstacleHits {
+    /// Row starts, one more than the number of robots.
+    pub offsets: Vec<u32>,
+    /// The hits.
+    pub hits: Vec<ObstacleHit>,
+}
+
+impl ObstacleHits {
+    /// Empties the sets, keeping the memory.
+    pub fn clear(&mut self) {
+        self.offsets.clear();
+        self.offsets.push(0);
+        self.hits.clear();
+    }
+
+    /// Closes the current robot's row.
+    pub fn end_row(&mut self) {
+        self.offsets.push(self.hits.len() as u32);
+    }
+
+    /// Robot i's obstacles.
+    pub fn of(&self, i: usize) -> &[ObstacleHit] {
+        &self.hits[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    }
+}
+
+/// Everything a backend senses at one instant.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Sensing {
+    /// `N_i^alpha`.
+    pub neighbours: Neighbours,
+    /// `N_i^beta`.
+    pub obstacles: ObstacleHits,
+}
+
+/// The state the controller computes its forces from.
+#[derive(Debug, Clone, Copy)]
+pub struct Snapshot<'a> {
+    /// Robot centres, m.
+    pub positions: &'a [Vector2<f64>],
+    /// Robot velocities, m/s.
+    pub velocities: &'a [Vector2<f64>],
+    /// The target now.
+    pub target: TargetState,
+    /// Neighbour and obstacle sets.
+    pub sensing: &'a Sensing,
+}

@@ -1,0 +1,119 @@
+//! The library's error type.
+
+use std::fmt;
+use std::path::PathBuf;
+
+/// A problem in a scenario (or sweep) file, located at a line, a column and a field.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputError {
+    /// The file as the user named it.
+    pub file: String,
+    /// 1-based line.
+    pub line: usize,
+    /// 1-based column (in characters).
+    pub column: usize,
+    /// Dotted path of the field, e.g. `params.link.k1` or `robots[2].position`.
+    pub field: String,
+    /// What is wrong and what is allowed.
+    pub message: String,
+}
+
+impl fmt::Display for InputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}:{}:{}: field `{}`: {}",
+            self.file, self.line, self.column, self.field, self.message
+        )
+    }
+}
+
+/// One or more located input errors, in file order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputErrors(pub Vec<InputError>);
+
+impl fmt::Display for InputErrors {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (k, e) in self.0.iter().enumerate() {
+            if k > 0 {
+                writeln!(f)?;
+            }
+            write!(f, "{e}")?;
+        }
+        Ok(())
+    }
+}
+
+/// Everything that can go wrong in swarmfind.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The scenario or sweep file is invalid (exit code 2).
+    #[error("{0}")]
+    Input(InputErrors),
+    /// An input file cannot be read (exit code 2).
+    #[error("{}: cannot read: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// An output file or directory cannot be written (exit code 2).
+    #[error("{}: cannot write: {source}", path.display())]
+    Write {
+        /// The file or directory.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// A CSV file cannot be written or read.
+    #[error("{}: {source}", path.display())]
+    Csv {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: csv::Error,
+    },
+    /// An output of an earlier run is missing or malformed (exit code 2).
+    #[error("{}: {message}", path.display())]
+    BadOutput {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// The simulation itself failed: a non-finite value, or a forbidden contact (exit code 1).
+    #[error("simulation failed at t = {t} s: {reason}")]
+    Simulation {
+        /// Simulated time of the failure, s.
+        t: f64,
+        /// What happened.
+        reason: String,
+    },
+    /// A backend is not available or cannot run this scenario (exit code 2).
+    #[error("backend `{backend}`: {message}")]
+    Backend {
+        /// The backend's name.
+        backend: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+impl Error {
+    /// The process exit code DESIGN.md section 4 assigns: 1 for a failed simulation, 2 for bad input.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Error::Simulation { .. } => 1,
+            _ => 2,
+        }
+    }
+
+    /// A single located input error.
+    pub fn input(e: InputError) -> Self {
+        Error::Input(InputErrors(vec![e]))
+    }
+}
+
+/// The library's result type.
+pub type Result<T> = std::result::Result<T, Error>;

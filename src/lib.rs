@@ -1,0 +1,26 @@
+//! # swarmfind
+//!
+//! A simulator for the swarm-finding formation controller of Dang & Horn,
+//! "Intelligent Swarm-Finding in Formation Control of Multi-Robots to Track a
+//! Moving Target" (2014): robots track a moving target through obstacles,
+//! linked to their neighbours by attractive/repulsive potential fields, while
+//! free robots are pulled into their swarm by a virtual attraction point.
+//!
+//! - [`scenario`]: TOML scenario files, validated with located errors.
+//! - [`control`]: the controller of eq. 8, one module per force term, and membership.
+//! - [`backend`]: rapier2d rigid bodies with real collisions, or the idealised integrator.
+//! - [`sim`]: the loop (sense, classify, control, step, record).
+//! - [`record`]: output files, all written atomically.
+#![warn(missing_docs)]
+
+pub mod backend;
+pub mod control;
+pub mod error;
+pub mod record;
+pub mod scenario;
+pub mod sim;
+
+pub use backend::BackendKind;
+pub use error::{Error, Result};
+pub use scenario::Scenario;
+pub use sim::{Outcome, RunOptions, run};

@@ -1,0 +1,131 @@
+//! The run's metrics: join times, separations, spacing and tracking errors.
+
+use nalgebra::Vector2;
+
+use crate::control::Sensing;
+use crate::scenario::Obstacle;
+
+/// Metrics of one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Instant {
+    /// Time, s.
+    pub t: f64,
+    /// Number of member robots.
+    pub members: usize,
+    /// Mean `|d_ij - r0|` over neighbour pairs, m; `None` without pairs.
+    pub spacing_error: Option<f64>,
+    /// Distance from the robots' centroid to the target, m.
+    pub tracking_error: f64,
+    /// Smallest centre-to-centre distance, m (`INFINITY` when not known: see [`Metrics`]).
+    pub min_robot_distance: f64,
+    /// Smallest centre-to-surface distance, m (`INFINITY` without obstacles in range).
+    pub min_obstacle_distance: f64,
+}
+
+/// Largest swarm for which a robot distance beyond `r_alpha` is found by brute force.
+const BRUTE_FORCE_ROBOTS: usize = 4096;
+/// Largest robots x obstacles product for the exact obstacle distance beyond `r_beta`.
+const BRUTE_FORCE_PAIRS: usize = 1 << 20;
+
+/// Accumulates metrics over a run.
+///
+/// Separations are exact whenever the closest pair is within sensing range (every
+/// step). Beyond the ranges, the distance is computed at recorded instants only,
+/// and for robots only up to 4096 robots.
+#[derive(Debug, Clone)]
+pub struct Metrics {
+    r0: f64,
+    /// First time each robot is a member, s.
+    pub first_member_time: Vec<Option<f64>>,
+    /// First time every robot is a member, s.
+    pub all_members_time: Option<f64>,
+    /// Smallest centre-to-centre distance over the run, m.
+    pub min_robot_distance: f64,
+    /// Smallest centre-to-surface distance over the run, m.
+    pub min_obstacle_distance: f64,
+    /// The latest instant.
+    pub last: Option<Instant>,
+}
+
+impl Metrics {
+    /// Metrics for `n` robots with desired spacing `r0`.
+    pub fn new(n: usize, r0: f64) -> Self {
+        Metrics {
+            r0,
+            first_member_time: vec![None; n],
+            all_members_time: None,
+            min_robot_distance: f64::INFINITY,
+            min_obstacle_distance: f64::INFINITY,
+            last: None,
+        }
+    }
+
+    /// Takes in the state at time `t`; `exact` asks for separations beyond the
+    /// sensing ranges too (at recorded instants).
+    #[allow(clippy::too_many_arguments)]
+    pub fn observe(
+        &mut self,
+        t: f64,
+        positions: &[Vector2<f64>],
+        sensing: &Sensing,
+        members: &[bool],
+        target: Vector2<f64>,
+        obstacles: &[Obstacle],
+        exact: bool,
+    ) -> Instant {
+        let mut count = 0;
+        for (i, &m) in members.iter().enumerate() {
+            if m {
+                count += 1;
+                self.first_member_time[i].get_or_insert(t);
+            }
+        }
+        if count == members.len() {
+            self.all_members_time.get_or_insert(t);
+        }
+        let (mut sum, mut pairs, mut min_r) = (0.0, 0usize, f64::INFINITY);
+        for i in 0..positions.len() {
+            for &j in sensing.neighbours.of(i) {
+                if (j as usize) > i {
+                    let d = (positions[i] - positions[j as usize]).norm();
+                    sum += (d - self.r0).abs();
+                    pairs += 1;
+                    min_r = min_r.min(d);
+                }
+            }
+        }
+        if pairs == 0 && exact && positions.len() <= BRUTE_FORCE_ROBOTS {
+            for (i, a) in positions.iter().enumerate() {
+                for b in &positions[i + 1..] {
+                    min_r = min_r.min((a - b).norm());
+                }
+            }
+        }
+        let mut min_o = sensing
+            .obstacles
+            .hits
+            .iter()
+            .map(|h| h.distance)
+            .fold(f64::INFINITY, f64::min);
+        if min_o.is_infinite() && exact && positions.len() * obstacles.len() <= BRUTE_FORCE_PAIRS {
+            for o in obstacles {
+                for p in positions {
+                    min_o = min_o.min(o.surface(*p).distance);
+                }
+            }
+        }
+        self.min_robot_distance = self.min_robot_distance.min(min_r);
+        self.min_obstacle_distance = self.min_obstacle_distance.min(min_o);
+        let centroid = positions.iter().sum::<Vector2<f64>>() / positions.len().max(1) as f64;
+        let instant = Instant {
+            t,
+            members: count,
+            spacing_error: (pairs > 0).then(|| sum / pairs as f64),
+            tracking_error: (centroid - target).norm(),
+            min_robot_distance: min_r,
+            min_obstacle_distance: min_o,
+        };
+        self.last = Some(instant);
+        instant
+    }
+}

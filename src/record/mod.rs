@@ -1,0 +1,11 @@
+//! Output files: trajectory, metrics, summary, contacts; all written atomically.
+
+pub mod atomic;
+pub mod contacts;
+pub mod metrics;
+pub mod summary;
+pub mod trajectory;
+
+pub use contacts::{Body, Contact};
+pub use metrics::Metrics;
+pub use summary::Summary;

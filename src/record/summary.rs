@@ -1,0 +1,73 @@
+//! `summary.json`: what a run did, in one small file.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// The contents of `summary.json` (DESIGN.md section 4, plus a few extras).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// The scenario's name.
+    pub scenario: String,
+    /// The scenario file, if any.
+    pub scenario_file: Option<String>,
+    /// `"rapier"` or `"ideal"`.
+    pub backend: String,
+    /// Steps simulated.
+    pub steps: u64,
+    /// s.
+    pub dt: f64,
+    /// Integration substeps per step.
+    pub substeps: u32,
+    /// Number of robots.
+    pub robots: usize,
+    /// Number of obstacles.
+    pub obstacles: usize,
+    /// The scenario's seed.
+    pub seed: u64,
+    /// Simulated time reached, s.
+    pub simulated_seconds: f64,
+    /// Wall-clock time of the simulation loop, s.
+    pub wall_seconds: f64,
+    /// First time each robot is a member, s (null where never).
+    pub first_member_time: Vec<Option<f64>>,
+    /// First time every robot is a member, s (null if never).
+    pub all_members_time: Option<f64>,
+    /// Smallest centre-to-centre distance, m.
+    pub min_robot_distance: Option<f64>,
+    /// Smallest centre-to-surface distance, m (negative: a centre inside an obstacle).
+    pub min_obstacle_distance: Option<f64>,
+    /// At the end: mean `|d_ij - r0|` over neighbour pairs, m.
+    pub spacing_error: Option<f64>,
+    /// At the end: distance from the centroid to the target, m.
+    pub tracking_error: Option<f64>,
+    /// Number of contacts.
+    pub contacts: usize,
+    /// `"ok"`, or what went wrong.
+    pub status: String,
+    /// swarmfind's version.
+    pub version: String,
+}
+
+impl Summary {
+    /// Writes the summary as pretty JSON, atomically.
+    pub fn write(&self, path: &Path) -> Result<()> {
+        let mut text = serde_json::to_string_pretty(self).expect("a summary always serializes");
+        text.push('\n');
+        super::atomic::write(path, text.as_bytes())
+    }
+
+    /// Reads a `summary.json`.
+    pub fn read(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        serde_json::from_str(&text).map_err(|e| Error::BadOutput {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })
+    }
+}

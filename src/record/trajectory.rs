@@ -1,0 +1,91 @@
+//! `trajectory.csv` and `metrics.csv`, streamed while the run goes on and
+//! renamed into place when it ends.
+
+use std::io::Write;
+use std::path::Path;
+
+use nalgebra::Vector2;
+
+use super::atomic::AtomicFile;
+use super::metrics::Instant;
+use crate::error::{Error, Result};
+
+/// Streams `trajectory.csv`: `t,robot,x,y,vx,vy,member`.
+pub struct TrajectoryWriter {
+    file: AtomicFile,
+}
+
+fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
+    move |source| Error::Write {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+impl TrajectoryWriter {
+    /// Starts the file and writes its header.
+    pub fn create(path: &Path) -> Result<Self> {
+        let mut file = AtomicFile::create(path)?;
+        writeln!(file.writer(), "t,robot,x,y,vx,vy,member").map_err(io(path))?;
+        Ok(TrajectoryWriter { file })
+    }
+
+    /// One row per robot at time `t`.
+    pub fn record(&mut self, t: f64, pos: &[Vector2<f64>], vel: &[Vector2<f64>], members: &[bool]) -> Result<()> {
+        let path = self.file.path().to_path_buf();
+        let w = self.file.writer();
+        for (i, (p, v)) in pos.iter().zip(vel).enumerate() {
+            writeln!(w, "{t},{i},{},{},{},{},{}", p.x, p.y, v.x, v.y, members[i] as u8).map_err(io(&path))?;
+        }
+        Ok(())
+    }
+
+    /// Makes the file visible.
+    pub fn finish(self) -> Result<()> {
+        self.file.commit()
+    }
+}
+
+/// Streams `metrics.csv`: `t,members,spacing_error,tracking_error,min_robot_distance,min_obstacle_distance`
+/// (empty cells where a value is not defined).
+pub struct MetricsWriter {
+    file: AtomicFile,
+}
+
+fn cell(x: Option<f64>) -> String {
+    x.filter(|v| v.is_finite()).map(|v| v.to_string()).unwrap_or_default()
+}
+
+impl MetricsWriter {
+    /// Starts the file and writes its header.
+    pub fn create(path: &Path) -> Result<Self> {
+        let mut file = AtomicFile::create(path)?;
+        writeln!(
+            file.writer(),
+            "t,members,spacing_error,tracking_error,min_robot_distance,min_obstacle_distance"
+        )
+        .map_err(io(path))?;
+        Ok(MetricsWriter { file })
+    }
+
+    /// One row.
+    pub fn record(&mut self, m: &Instant) -> Result<()> {
+        let path = self.file.path().to_path_buf();
+        writeln!(
+            self.file.writer(),
+            "{},{},{},{},{},{}",
+            m.t,
+            m.members,
+            cell(m.spacing_error),
+            m.tracking_error,
+            cell(Some(m.min_robot_distance)),
+            cell(Some(m.min_obstacle_distance))
+        )
+        .map_err(io(&path))
+    }
+
+    /// Makes the file visible.
+    pub fn finish(self) -> Result<()> {
+        self.file.commit()
+    }
+}

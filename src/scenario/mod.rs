@@ -1,0 +1,15 @@
+//! Scenario files: the TOML schema, validation with located errors, generators.
+
+pub mod generators;
+mod load;
+pub mod obstacle;
+pub mod params;
+pub mod source;
+mod spec;
+pub mod target;
+
+pub use load::MAX_ROBOTS;
+pub use obstacle::{Obstacle, ObstacleShape, SurfaceHit};
+pub use params::{FarField, LinkParams, ObstacleParams, Params, TargetParams, VapParams};
+pub use spec::{RobotInit, Scenario};
+pub use target::{Target, TargetState};

@@ -1,0 +1,263 @@
+//! Where things are in a TOML file: byte spans to lines and columns, dotted field paths to spans.
+
+use std::ops::Range;
+
+use toml::Spanned;
+use toml::de::{DeTable, DeValue};
+
+use crate::error::InputError;
+
+/// A parsed TOML document that remembers where every key and value stands.
+pub struct SourceMap<'a> {
+    file: String,
+    text: &'a str,
+    root: Spanned<DeTable<'a>>,
+}
+
+/// One step of a dotted field path.
+enum Seg<'p> {
+    Key(&'p str),
+    Index(usize),
+}
+
+fn parse_path(path: &str) -> Vec<Seg<'_>> {
+    let mut segs = Vec::new();
+    for part in path.split('.') {
+        let (key, mut rest) = match part.find('[') {
+            Some(i) => (&part[..i], &part[i..]),
+            None => (part, ""),
+        };
+        if !key.is_empty() {
+            segs.push(Seg::Key(key));
+        }
+        while let Some(close) = rest.find(']') {
+            if let Ok(i) = rest[1..close].parse() {
+                segs.push(Seg::Index(i));
+            }
+            rest = &rest[close + 1..];
+        }
+    }
+    segs
+}
+
+impl<'a> SourceMap<'a> {
+    /// Parses `text`; a syntax error comes back located.
+    pub fn parse(file: &str, text: &'a str) -> Result<Self, InputError> {
+        match DeTable::parse(text) {
+            Ok(root) => Ok(SourceMap {
+                file: file.to_string(),
+                text,
+                root,
+            }),
+            Err(e) => {
+                let offset = e.span().map(|s| s.start).unwrap_or(0);
+                let (line, column) = line_col(text, offset);
+                Err(InputError {
+                    file: file.to_string(),
+                    line,
+                    column,
+                    field: "(syntax)".to_string(),
+                    message: format!("TOML syntax error: {}", e.message().trim()),
+                })
+            }
+        }
+    }
+
+    /// The document, for serde.
+    pub fn document(&self) -> Spanned<DeTable<'a>> {
+        self.root.clone()
+    }
+
+    /// The file name used in messages.
+    pub fn file(&self) -> &str {
+        &self.file
+    }
+
+    /// The span of the value at `path`, or of its closest existing ancestor.
+    pub fn span_of(&self, path: &str) -> Range<usize> {
+        let mut span = 0..0;
+        let mut table: Option<&DeTable<'a>> = Some(self.root.get_ref());
+        let mut array: Option<&[Spanned<DeValue<'a>>]> = None;
+        for seg in parse_path(path) {
+            let next = match (seg, table, array) {
+                (Seg::Key(k), Some(t), _) => t.iter().find(|(key, _)| key.get_ref() == k).map(|(_, v)| v),
+                (Seg::Index(i), _, Some(a)) => a.get(i),
+                _ => None,
+            };
+            let Some(v) = next else { break };
+            span = v.span();
+            table = None;
+            array = None;
+            match v.get_ref() {
+                DeValue::Table(t) => table = Some(t),
+                DeValue::Array(a) => array = Some(&a[..]),
+                _ => {}
+            }
+        }
+        span
+    }
+
+    /// The span of the key `name` directly inside the table at `table_path`, if it is there.
+    pub fn key_span(&self, table_path: &str, name: &str) -> Option<Range<usize>> {
+        let table = if table_path.is_empty() {
+            Some(self.root.get_ref())
+        } else {
+            self.value_at(table_path).and_then(|v| match v {
+                DeValue::Table(t) => Some(t),
+                _ => None,
+            })
+        };
+        table?.iter().find(|(k, _)| k.get_ref() == name).map(|(k, _)| k.span())
+    }
+
+    fn value_at(&self, path: &str) -> Option<&DeValue<'a>> {
+        let mut table: &DeTable<'a> = self.root.get_ref();
+        let mut cur: Option<&DeValue<'a>> = None;
+        for seg in parse_path(path) {
+            let next = match (seg, cur) {
+                (Seg::Key(k), None) => table.iter().find(|(key, _)| key.get_ref() == k)?.1.get_ref(),
+                (Seg::Key(k), Some(DeValue::Table(t))) => t.iter().find(|(key, _)| key.get_ref() == k)?.1.get_ref(),
+                (Seg::Index(i), Some(DeValue::Array(a))) => a.get(i)?.get_ref(),
+                _ => return None,
+            };
+            if let DeValue::Table(t) = next {
+                table = t;
+            }
+            cur = Some(next);
+        }
+        cur
+    }
+
+    /// The dotted path of the deepest key or value whose span holds `offset`.
+    ///
+    /// Table spans cover only their headers, so the whole tree is searched.
+    pub fn path_at(&self, offset: usize) -> String {
+        fn walk(v: &DeValue<'_>, offset: usize, path: &mut String, best: &mut Option<String>) {
+            let keep = path.len();
+            match v {
+                DeValue::Table(t) => {
+                    for (k, child) in t.iter() {
+                        push_key(path, k.get_ref());
+                        if (k.span().contains(&offset) || child.span().contains(&offset))
+                            && best.as_ref().is_none_or(|b| b.len() < path.len())
+                        {
+                            *best = Some(path.clone());
+                        }
+                        walk(child.get_ref(), offset, path, best);
+                        path.truncate(keep);
+                    }
+                }
+                DeValue::Array(a) => {
+                    for (i, child) in a.iter().enumerate() {
+                        path.push_str(&format!("[{i}]"));
+                        if child.span().contains(&offset) && best.as_ref().is_none_or(|b| b.len() < path.len()) {
+                            *best = Some(path.clone());
+                        }
+                        walk(child.get_ref(), offset, path, best);
+                        path.truncate(keep);
+                    }
+                }
+                _ => {}
+            }
+        }
+        let mut best = None;
+        let root = DeValue::Table(self.root.get_ref().clone());
+        walk(&root, offset, &mut String::new(), &mut best);
+        best.unwrap_or_default()
+    }
+
+    /// An error at the value of `path` (or its closest existing ancestor).
+    pub fn error_at(&self, path: &str, message: impl Into<String>) -> InputError {
+        let span = self.span_of(path);
+        self.error_span(span, path, message)
+    }
+
+    /// An error at an explicit span.
+    pub fn error_span(&self, span: Range<usize>, path: &str, message: impl Into<String>) -> InputError {
+        let (line, column) = line_col(self.text, span.start);
+        InputError {
+            file: self.file.clone(),
+            line,
+            column,
+            field: if path.is_empty() {
+                "(top level)".into()
+            } else {
+                path.to_string()
+            },
+            message: message.into(),
+        }
+    }
+
+    /// Locates a serde error raised while deserializing this document.
+    pub fn serde_error(&self, e: &toml::de::Error) -> InputError {
+        let message = e.message().trim().to_string();
+        let span = e.span().unwrap_or(0..0);
+        let mut path = self.path_at(span.start);
+        let mut at = span.clone();
+        // "unknown field `x`": point at the key itself, and name it.
+        if let Some(name) = backticked(&message, "unknown field `") {
+            if let Some(ks) = self.key_span(&path, name) {
+                at = ks;
+            }
+            push_key(&mut path, name);
+        } else if let Some(name) = backticked(&message, "missing field `") {
+            push_key(&mut path, name);
+        }
+        self.error_span(at, &path, message)
+    }
+}
+
+fn backticked<'m>(message: &'m str, prefix: &str) -> Option<&'m str> {
+    let rest = message.strip_prefix(prefix)?;
+    rest.find('`').map(|end| &rest[..end])
+}
+
+fn push_key(path: &mut String, key: &str) {
+    if !path.is_empty() {
+        path.push('.');
+    }
+    path.push_str(key);
+}
+
+/// 1-based line and column (in characters) of a byte offset.
+pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(text.len());
+    let before = &text[..floor_char_boundary(text, offset)];
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
+    let column = before[line_start..].chars().count() + 1;
+    (line, column)
+}
+
+fn floor_char_boundary(text: &str, mut i: usize) -> usize {
+    while !text.is_char_boundary(i) {
+        i -= 1;
+    }
+    i
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spans_and_paths() {
+        let text =
+            "dt = 0.01\n[params.link]\nk1 = 5\n[[robots]]\nposition = [1.0, 2.0]\n[[robots]]\nposition = [3.0, 4.0]\n";
+        let m = SourceMap::parse("s.toml", text).unwrap();
+        let e = m.error_at("params.link.k1", "bad");
+        assert_eq!((e.line, e.column), (3, 6));
+        let e = m.error_at("robots[1].position", "bad");
+        assert_eq!((e.line, e.column), (7, 12));
+        let off = text.find("[3.0").unwrap() + 1;
+        assert_eq!(m.path_at(off), "robots[1].position[0]");
+        assert_eq!(line_col(text, 0), (1, 1));
+    }
+
+    #[test]
+    fn syntax_error_is_located() {
+        let e = SourceMap::parse("s.toml", "dt = 0.01\nduration = = 3\n").err().unwrap();
+        assert_eq!(e.line, 2);
+        assert!(e.message.contains("syntax"));
+    }
+}

@@ -1,0 +1,76 @@
+//! A validated scenario, ready to simulate.
+
+use std::path::PathBuf;
+
+use nalgebra::Vector2;
+
+use super::obstacle::Obstacle;
+use super::params::Params;
+use super::target::Target;
+use crate::control::membership::MembershipKind;
+
+/// A robot's initial state and body.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotInit {
+    /// m.
+    pub position: Vector2<f64>,
+    /// m/s.
+    pub velocity: Vector2<f64>,
+    /// kg.
+    pub mass: f64,
+    /// Collision radius, m (only the physics and the contact checks use it).
+    pub radius: f64,
+}
+
+/// A scenario after parsing, generation and validation.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// Human-readable name.
+    pub name: String,
+    /// The file it came from, if any.
+    pub source: Option<PathBuf>,
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Control and physics step, s.
+    pub dt: f64,
+    /// Integration substeps per step (both backends).
+    pub substeps: u32,
+    /// Trajectory sampling interval, s (a whole number of steps).
+    pub record_every: f64,
+    /// Seed of every generator and of the jitter.
+    pub seed: u64,
+    /// Uniform noise added to each initial coordinate, m.
+    pub initial_jitter: f64,
+    /// End the run at the first contact (rapier backend).
+    pub require_no_contact: bool,
+    /// Robots, in index order.
+    pub robots: Vec<RobotInit>,
+    /// Obstacles, in index order.
+    pub obstacles: Vec<Obstacle>,
+    /// The target's trajectory.
+    pub target: Target,
+    /// Controller parameters.
+    pub params: Params,
+    /// Membership rule.
+    pub membership: MembershipKind,
+    /// Things that are allowed but probably not meant (zero gains, ...).
+    pub warnings: Vec<String>,
+}
+
+impl Scenario {
+    /// Number of steps of the whole run.
+    pub fn steps(&self) -> u64 {
+        (self.duration / self.dt).round() as u64
+    }
+
+    /// Steps between two trajectory records.
+    pub fn record_stride(&self) -> u64 {
+        ((self.record_every / self.dt).round() as u64).max(1)
+    }
+
+    /// The same scenario cut (or stretched) to `duration` seconds, rounded to whole steps.
+    pub fn with_duration(mut self, duration: f64) -> Self {
+        self.duration = (duration / self.dt).round().max(1.0) * self.dt;
+        self
+    }
+}

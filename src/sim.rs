@@ -1,0 +1,264 @@
+//! The loop: sense, classify, control (eq. 8), apply and step, record.
+
+use std::path::Path;
+
+use nalgebra::Vector2;
+
+use crate::backend::{self, Backend, BackendKind};
+use crate::control::{self, MembershipRule, Sensing, Snapshot, membership};
+use crate::error::{Error, Result};
+use crate::record::contacts;
+use crate::record::trajectory::{MetricsWriter, TrajectoryWriter};
+use crate::record::{Metrics, Summary, atomic};
+use crate::scenario::Scenario;
+
+/// Simulated time of step `k`, rounded to the nanosecond so that records read `0.3`, not `0.30000000000000004`.
+pub fn time_at(step: u64, dt: f64) -> f64 {
+    (step as f64 * dt * 1e9).round() / 1e9
+}
+
+/// One scenario on one backend, advanced step by step.
+pub struct Simulation<'s> {
+    scenario: &'s Scenario,
+    backend: Box<dyn Backend>,
+    rule: Box<dyn MembershipRule>,
+    sensing: Sensing,
+    members: Vec<bool>,
+    forces: Vec<Vector2<f64>>,
+    step: u64,
+}
+
+impl<'s> Simulation<'s> {
+    /// Sets up `scenario` on `backend`, at t = 0.
+    pub fn new(scenario: &'s Scenario, backend: Box<dyn Backend>) -> Self {
+        let n = scenario.robots.len();
+        Simulation {
+            scenario,
+            backend,
+            rule: membership::rule(scenario.membership),
+            sensing: Sensing::default(),
+            members: vec![false; n],
+            forces: vec![Vector2::zeros(); n],
+            step: 0,
+        }
+    }
+
+    /// Steps taken so far.
+    pub fn steps_done(&self) -> u64 {
+        self.step
+    }
+
+    /// Simulated time now, s.
+    pub fn time(&self) -> f64 {
+        time_at(self.step, self.scenario.dt)
+    }
+
+    /// The backend.
+    pub fn backend(&self) -> &dyn Backend {
+        self.backend.as_ref()
+    }
+
+    /// What was sensed at the last [`Simulation::observe`].
+    pub fn sensing(&self) -> &Sensing {
+        &self.sensing
+    }
+
+    /// Membership flags from the last [`Simulation::observe`].
+    pub fn members(&self) -> &[bool] {
+        &self.members
+    }
+
+    /// Senses the current state and classifies every robot as member or free.
+    pub fn observe(&mut self) {
+        let t = self.time();
+        self.backend.sense(t, &mut self.sensing);
+        self.rule.classify(&self.sensing.neighbours, &mut self.members);
+    }
+
+    /// Checks the observed state: finite positions and velocities, and no
+    /// contact if the scenario forbids them.
+    pub fn check(&self, require_no_contact: bool) -> Result<()> {
+        let t = self.time();
+        for (i, (p, v)) in self
+            .backend
+            .positions()
+            .iter()
+            .zip(self.backend.velocities())
+            .enumerate()
+        {
+            for (what, x) in [("position", p), ("velocity", v)] {
+                if !x.iter().all(|c| c.is_finite()) {
+                    return Err(Error::Simulation {
+                        t,
+                        reason: format!("robot {i}: non-finite {what} ({}, {})", x.x, x.y),
+                    });
+                }
+            }
+        }
+        if require_no_contact && let Some(c) = self.backend.contacts().first() {
+            return Err(Error::Simulation {
+                t: c.t_start,
+                reason: format!(
+                    "contact between {} and {} at t = {} s (depth {:.4} m), and the scenario requires none",
+                    c.a, c.b, c.t_start, c.max_depth
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// Eq. 8 for every robot from the observed state, then one step of the backend.
+    pub fn advance(&mut self) -> Result<()> {
+        let t = self.time();
+        let snapshot = Snapshot {
+            positions: self.backend.positions(),
+            velocities: self.backend.velocities(),
+            target: self.scenario.target.state(t),
+            sensing: &self.sensing,
+        };
+        control::forces(&self.scenario.params, &snapshot, &self.members, &mut self.forces);
+        if let Some((i, f)) = self
+            .forces
+            .iter()
+            .enumerate()
+            .find(|(_, f)| !f.iter().all(|c| c.is_finite()))
+        {
+            return Err(Error::Simulation {
+                t,
+                reason: format!("robot {i}: non-finite force ({}, {})", f.x, f.y),
+            });
+        }
+        self.backend.step(&self.forces, t)?;
+        self.step += 1;
+        Ok(())
+    }
+}
+
+/// How far a run has got, for progress bars.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress {
+    /// Steps done.
+    pub step: u64,
+    /// Steps in all.
+    pub steps: u64,
+    /// Simulated time, s.
+    pub t: f64,
+}
+
+/// Options of [`run`].
+#[derive(Default)]
+pub struct RunOptions<'a> {
+    /// Where to write the output files (none: only the summary comes back).
+    pub out_dir: Option<&'a Path>,
+    /// End the run at the first contact (also set by the scenario's `require_no_contact`).
+    pub require_no_contact: bool,
+    /// Called now and then with the progress.
+    pub progress: Option<&'a mut dyn FnMut(Progress)>,
+}
+
+/// What a run produced: its summary, and the failure that ended it early, if any.
+#[derive(Debug)]
+pub struct Outcome {
+    /// The summary (also written to `summary.json`).
+    pub summary: Summary,
+    /// `Some` if the simulation failed (exit code 1); the outputs up to then are written.
+    pub failure: Option<Error>,
+}
+
+/// Runs `scenario` on `kind` to the end (or to its first failure), writing the
+/// output files into `opts.out_dir`.
+pub fn run(scenario: &Scenario, kind: BackendKind, mut opts: RunOptions) -> Result<Outcome> {
+    let backend = backend::create(kind, scenario)?;
+    let mut files = match opts.out_dir {
+        Some(dir) => {
+            atomic::prepare_dir(dir)?;
+            Some((
+                TrajectoryWriter::create(&dir.join("trajectory.csv"))?,
+                MetricsWriter::create(&dir.join("metrics.csv"))?,
+            ))
+        }
+        None => None,
+    };
+    let require_no_contact = opts.require_no_contact || scenario.require_no_contact;
+    let (steps, stride) = (scenario.steps(), scenario.record_stride());
+    let mut sim = Simulation::new(scenario, backend);
+    let mut metrics = Metrics::new(scenario.robots.len(), scenario.params.link.desired_distance);
+    let clock = std::time::Instant::now();
+    let mut failure = None;
+    loop {
+        let step = sim.steps_done();
+        let t = sim.time();
+        sim.observe();
+        if let Err(e) = sim.check(require_no_contact) {
+            failure = Some(e);
+            break;
+        }
+        let record = step.is_multiple_of(stride) || step == steps;
+        let b = sim.backend();
+        let target = scenario.target.state(t).position;
+        let instant = metrics.observe(
+            t,
+            b.positions(),
+            sim.sensing(),
+            sim.members(),
+            target,
+            &scenario.obstacles,
+            record,
+        );
+        if record && let Some((traj, met)) = files.as_mut() {
+            traj.record(t, b.positions(), b.velocities(), sim.members())?;
+            met.record(&instant)?;
+        }
+        if step == steps {
+            break;
+        }
+        if let Err(e) = sim.advance() {
+            failure = Some(e);
+            break;
+        }
+        if let Some(p) = opts.progress.as_mut()
+            && (step.is_multiple_of(64) || step + 1 == steps)
+        {
+            p(Progress {
+                step: step + 1,
+                steps,
+                t: time_at(step + 1, scenario.dt),
+            });
+        }
+    }
+    let wall_seconds = clock.elapsed().as_secs_f64();
+    let finite = |x: f64| x.is_finite().then_some(x);
+    let last = metrics.last;
+    let summary = Summary {
+        scenario: scenario.name.clone(),
+        scenario_file: scenario.source.as_ref().map(|p| p.display().to_string()),
+        backend: kind.name().to_string(),
+        steps: sim.steps_done(),
+        dt: scenario.dt,
+        substeps: scenario.substeps,
+        robots: scenario.robots.len(),
+        obstacles: scenario.obstacles.len(),
+        seed: scenario.seed,
+        simulated_seconds: sim.time(),
+        wall_seconds,
+        first_member_time: metrics.first_member_time.clone(),
+        all_members_time: metrics.all_members_time,
+        min_robot_distance: finite(metrics.min_robot_distance),
+        min_obstacle_distance: finite(metrics.min_obstacle_distance),
+        spacing_error: last.and_then(|l| l.spacing_error),
+        tracking_error: last.map(|l| l.tracking_error),
+        contacts: sim.backend().contacts().len(),
+        status: failure
+            .as_ref()
+            .map(|e| e.to_string())
+            .unwrap_or_else(|| "ok".to_string()),
+        version: env!("CARGO_PKG_VERSION").to_string(),
+    };
+    if let (Some(dir), Some((traj, met))) = (opts.out_dir, files) {
+        traj.finish()?;
+        met.finish()?;
+        contacts::write_csv(&dir.join("contacts.csv"), sim.backend().contacts())?;
+        summary.write(&dir.join("summary.json"))?;
+    }
+    Ok(Outcome { summary, failure })
+}
