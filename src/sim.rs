@@ -172,6 +172,16 @@ pub fn run(scenario: &Scenario, kind: BackendKind, mut opts: RunOptions) -> Resu
     let mut files = match opts.out_dir {
         Some(dir) => {
             atomic::prepare_dir(dir)?;
+            let record = scenario.record();
+            // Pretty for people; compact for large swarms, where it would run to megabytes.
+            let mut json = if record.robots.len() <= 1000 {
+                serde_json::to_string_pretty(&record)
+            } else {
+                serde_json::to_string(&record)
+            }
+            .expect("a scenario always serializes");
+            json.push('\n');
+            atomic::write(&dir.join("scenario.json"), json.as_bytes())?;
             Some((
                 TrajectoryWriter::create(&dir.join("trajectory.csv"))?,
                 MetricsWriter::create(&dir.join("metrics.csv"))?,

@@ -11,5 +11,5 @@ pub mod target;
 pub use load::MAX_ROBOTS;
 pub use obstacle::{Obstacle, ObstacleShape, SurfaceHit};
 pub use params::{FarField, LinkParams, ObstacleParams, Params, TargetParams, VapParams};
-pub use spec::{RobotInit, Scenario};
+pub use spec::{RobotInit, Scenario, ScenarioRecord};
 pub use target::{Target, TargetState};

@@ -6,9 +6,11 @@
 use nalgebra::Vector2;
 use parry2d_f64::math::{Pose, Vector};
 use parry2d_f64::shape::{Ball, ConvexPolygon, Cuboid, SharedShape};
+use serde::{Deserialize, Serialize};
 
 /// An obstacle's shape, in world coordinates.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "shape", rename_all = "snake_case")]
 pub enum ObstacleShape {
     /// A disc.
     Circle {

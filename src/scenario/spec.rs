@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
 
 use super::obstacle::Obstacle;
 use super::params::Params;
@@ -10,7 +11,7 @@ use super::target::Target;
 use crate::control::membership::MembershipKind;
 
 /// A robot's initial state and body.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RobotInit {
     /// m.
     pub position: Vector2<f64>,
@@ -72,5 +73,69 @@ impl Scenario {
     pub fn with_duration(mut self, duration: f64) -> Self {
         self.duration = (duration / self.dt).round().max(1.0) * self.dt;
         self
+    }
+}
+
+/// The resolved scenario as `scenario.json` in every output directory, so that
+/// plots and replays need nothing but the output files.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScenarioRecord {
+    /// Human-readable name.
+    pub name: String,
+    /// The file it came from, if any.
+    pub source: Option<String>,
+    /// s.
+    pub duration: f64,
+    /// s.
+    pub dt: f64,
+    /// Substeps per step.
+    pub substeps: u32,
+    /// s.
+    pub record_every: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Robots at t = 0 (after generation and jitter).
+    pub robots: Vec<RobotInit>,
+    /// Obstacle shapes.
+    pub obstacles: Vec<super::ObstacleShape>,
+    /// The target's trajectory; evaluate it with [`Target::state`].
+    pub target: Target,
+    /// Controller parameters.
+    pub params: Params,
+    /// Membership rule.
+    pub membership: MembershipKind,
+}
+
+impl ScenarioRecord {
+    /// Reads `scenario.json`.
+    pub fn read(path: &std::path::Path) -> crate::Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| crate::Error::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        serde_json::from_str(&text).map_err(|e| crate::Error::BadOutput {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })
+    }
+}
+
+impl Scenario {
+    /// The record written as `scenario.json`.
+    pub fn record(&self) -> ScenarioRecord {
+        ScenarioRecord {
+            name: self.name.clone(),
+            source: self.source.as_ref().map(|p| p.display().to_string()),
+            duration: self.duration,
+            dt: self.dt,
+            substeps: self.substeps,
+            record_every: self.record_every,
+            seed: self.seed,
+            robots: self.robots.clone(),
+            obstacles: self.obstacles.iter().map(|o| o.shape.clone()).collect(),
+            target: self.target.clone(),
+            params: self.params.clone(),
+            membership: self.membership,
+        }
     }
 }

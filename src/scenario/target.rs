@@ -1,9 +1,11 @@
 //! The moving target: where it is and how fast it moves at time t.
 
 use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
 
 /// A target trajectory.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Target {
     /// `p_t = p0 + velocity * t` (the paper's runs).
     Linear {
@@ -19,6 +21,7 @@ pub enum Target {
         /// m/s.
         speed: f64,
         /// After the last point, go back to the first and round again (else stop there).
+        #[serde(rename = "loop")]
         looped: bool,
     },
     /// Uniform motion on a circle, counter-clockwise for a positive `angular_speed`.
