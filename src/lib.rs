@@ -11,9 +11,11 @@
 //! - [`backend`]: rapier2d rigid bodies with real collisions, or the idealised integrator.
 //! - [`sim`]: the loop (sense, classify, control, step, record).
 //! - [`record`]: output files, all written atomically.
+//! - [`compare`]: both backends in lockstep, and their divergence.
 #![warn(missing_docs)]
 
 pub mod backend;
+pub mod compare;
 pub mod control;
 pub mod error;
 pub mod record;

@@ -43,6 +43,23 @@ enum Command {
         #[arg(long, short)]
         quiet: bool,
     },
+    /// Run a scenario on both backends side by side and report how far they diverge.
+    Compare {
+        /// The scenario file (TOML).
+        scenario: PathBuf,
+        /// Output directory [default: out/<scenario file stem>-compare]; holds rapier/, ideal/ and compare.json.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Simulate this many seconds instead of the scenario's duration.
+        #[arg(long)]
+        duration: Option<f64>,
+        /// End each run with exit code 1 at its first contact.
+        #[arg(long)]
+        require_no_contact: bool,
+        /// No progress bar.
+        #[arg(long, short)]
+        quiet: bool,
+    },
     /// Validate a scenario without running it.
     Check {
         /// The scenario file (TOML).
@@ -75,6 +92,17 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             let s = load(&scenario, duration)?;
             let out = out.unwrap_or_else(|| default_out(&scenario, backend.name()));
             run_one(&s, backend, &out, require_no_contact, quiet)
+        }
+        Command::Compare {
+            scenario,
+            out,
+            duration,
+            require_no_contact,
+            quiet,
+        } => {
+            let s = load(&scenario, duration)?;
+            let out = out.unwrap_or_else(|| default_out(&scenario, "compare"));
+            compare(&s, &out, require_no_contact, quiet)
         }
         Command::Check { scenario } => {
             let s = load(&scenario, None)?;
@@ -179,6 +207,51 @@ fn run_one(
         m.status
     );
     match outcome.failure {
+        Some(e) => {
+            eprintln!("error: {e}");
+            Ok(ExitCode::from(e.exit_code() as u8))
+        }
+        None => Ok(ExitCode::SUCCESS),
+    }
+}
+
+fn compare(s: &Scenario, out: &Path, require_no_contact: bool, quiet: bool) -> anyhow::Result<ExitCode> {
+    let bar = progress_bar(s.steps(), quiet, "compare");
+    let mut tick = |p: Progress| {
+        if let Some(b) = &bar {
+            b.set_position(p.step);
+            b.set_message(format!("t = {:.0}/{:.0} s", p.t, s.duration));
+        }
+    };
+    let (r, rapier, ideal) = swarmfind::compare::compare(s, out, require_no_contact, Some(&mut tick))?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let opt = |t: Option<f64>| t.map(|t| format!("{t} s")).unwrap_or_else(|| "never".into());
+    println!(
+        "{}: {} over {} s ({} steps)",
+        out.display(),
+        r.scenario,
+        r.seconds_compared,
+        r.steps_compared
+    );
+    println!("{:>6} {:>14} {:>14}", "robot", "max dev (m)", "rms dev (m)");
+    for d in &r.robots {
+        println!("{:>6} {:>14.3e} {:>14.3e}", format!("R{}", d.robot + 1), d.max, d.rms);
+    }
+    println!(
+        "max deviation {:.3e} m; first > 1 cm: {}; first > 1 m: {}",
+        r.max_deviation,
+        opt(r.first_exceeds_1cm),
+        opt(r.first_exceeds_1m)
+    );
+    for side in [&r.rapier, &r.ideal] {
+        println!(
+            "{:>7}: {} contacts, {:.2} s wall, status {}",
+            side.backend, side.contacts, side.wall_seconds, side.status
+        );
+    }
+    match rapier.failure.or(ideal.failure) {
         Some(e) => {
             eprintln!("error: {e}");
             Ok(ExitCode::from(e.exit_code() as u8))

@@ -165,110 +165,174 @@ pub struct Outcome {
     pub failure: Option<Error>,
 }
 
-/// Runs `scenario` on `kind` to the end (or to its first failure), writing the
-/// output files into `opts.out_dir`.
-pub fn run(scenario: &Scenario, kind: BackendKind, mut opts: RunOptions) -> Result<Outcome> {
-    let backend = backend::create(kind, scenario)?;
-    let mut files = match opts.out_dir {
-        Some(dir) => {
-            atomic::prepare_dir(dir)?;
-            let record = scenario.record();
-            // Pretty for people; compact for large swarms, where it would run to megabytes.
-            let mut json = if record.robots.len() <= 1000 {
-                serde_json::to_string_pretty(&record)
-            } else {
-                serde_json::to_string(&record)
+/// A run in progress: a [`Simulation`] with its metrics and output files.
+/// [`run`] drives one to the end; `compare` drives two in lockstep.
+pub struct Run<'s> {
+    scenario: &'s Scenario,
+    kind: BackendKind,
+    sim: Simulation<'s>,
+    metrics: Metrics,
+    out_dir: Option<std::path::PathBuf>,
+    files: Option<(TrajectoryWriter, MetricsWriter)>,
+    require_no_contact: bool,
+    failure: Option<Error>,
+    done: bool,
+    wall: std::time::Duration,
+}
+
+impl<'s> Run<'s> {
+    /// Builds the backend and opens the output files (`scenario.json` is written now).
+    pub fn start(
+        scenario: &'s Scenario,
+        kind: BackendKind,
+        out_dir: Option<&Path>,
+        require_no_contact: bool,
+    ) -> Result<Self> {
+        let files = match out_dir {
+            Some(dir) => {
+                atomic::prepare_dir(dir)?;
+                let record = scenario.record();
+                // Pretty for people; compact for large swarms, where it would run to megabytes.
+                let mut json = if record.robots.len() <= 1000 {
+                    serde_json::to_string_pretty(&record)
+                } else {
+                    serde_json::to_string(&record)
+                }
+                .expect("a scenario always serializes");
+                json.push('\n');
+                atomic::write(&dir.join("scenario.json"), json.as_bytes())?;
+                Some((
+                    TrajectoryWriter::create(&dir.join("trajectory.csv"))?,
+                    MetricsWriter::create(&dir.join("metrics.csv"))?,
+                ))
             }
-            .expect("a scenario always serializes");
-            json.push('\n');
-            atomic::write(&dir.join("scenario.json"), json.as_bytes())?;
-            Some((
-                TrajectoryWriter::create(&dir.join("trajectory.csv"))?,
-                MetricsWriter::create(&dir.join("metrics.csv"))?,
-            ))
+            None => None,
+        };
+        let clock = std::time::Instant::now();
+        let backend = backend::create(kind, scenario)?;
+        Ok(Run {
+            scenario,
+            kind,
+            sim: Simulation::new(scenario, backend),
+            metrics: Metrics::new(scenario.robots.len(), scenario.params.link.desired_distance),
+            out_dir: out_dir.map(Path::to_path_buf),
+            files,
+            require_no_contact: require_no_contact || scenario.require_no_contact,
+            failure: None,
+            done: false,
+            wall: clock.elapsed(),
+        })
+    }
+
+    /// The simulation (its backend, sensing and membership).
+    pub fn sim(&self) -> &Simulation<'s> {
+        &self.sim
+    }
+
+    /// Observes, checks and records the current state, then advances one step.
+    /// Returns `false` once the run is over (its end, or a failure).
+    pub fn tick(&mut self) -> Result<bool> {
+        if self.done {
+            return Ok(false);
         }
-        None => None,
-    };
-    let require_no_contact = opts.require_no_contact || scenario.require_no_contact;
-    let (steps, stride) = (scenario.steps(), scenario.record_stride());
-    let mut sim = Simulation::new(scenario, backend);
-    let mut metrics = Metrics::new(scenario.robots.len(), scenario.params.link.desired_distance);
-    let clock = std::time::Instant::now();
-    let mut failure = None;
-    loop {
-        let step = sim.steps_done();
-        let t = sim.time();
-        sim.observe();
-        if let Err(e) = sim.check(require_no_contact) {
-            failure = Some(e);
-            break;
+        let clock = std::time::Instant::now();
+        let (steps, stride) = (self.scenario.steps(), self.scenario.record_stride());
+        let step = self.sim.steps_done();
+        let t = self.sim.time();
+        self.sim.observe();
+        if let Err(e) = self.sim.check(self.require_no_contact) {
+            self.failure = Some(e);
+            self.done = true;
+            return Ok(false);
         }
         let record = step.is_multiple_of(stride) || step == steps;
-        let b = sim.backend();
-        let target = scenario.target.state(t).position;
-        let instant = metrics.observe(
+        let b = self.sim.backend();
+        let target = self.scenario.target.state(t).position;
+        let sensing = self.sim.sensing();
+        let members = self.sim.members();
+        let instant = self.metrics.observe(
             t,
             b.positions(),
-            sim.sensing(),
-            sim.members(),
+            sensing,
+            members,
             target,
-            &scenario.obstacles,
+            &self.scenario.obstacles,
             record,
         );
-        if record && let Some((traj, met)) = files.as_mut() {
-            traj.record(t, b.positions(), b.velocities(), sim.members())?;
+        if record && let Some((traj, met)) = self.files.as_mut() {
+            traj.record(t, b.positions(), b.velocities(), members)?;
             met.record(&instant)?;
         }
         if step == steps {
-            break;
+            self.done = true;
+        } else if let Err(e) = self.sim.advance() {
+            self.failure = Some(e);
+            self.done = true;
         }
-        if let Err(e) = sim.advance() {
-            failure = Some(e);
-            break;
+        self.wall += clock.elapsed();
+        Ok(!self.done)
+    }
+
+    /// Writes the remaining files and the summary.
+    pub fn finish(self) -> Result<Outcome> {
+        let finite = |x: f64| x.is_finite().then_some(x);
+        let (scenario, sim, metrics) = (self.scenario, &self.sim, &self.metrics);
+        let last = metrics.last;
+        let summary = Summary {
+            scenario: scenario.name.clone(),
+            scenario_file: scenario.source.as_ref().map(|p| p.display().to_string()),
+            backend: self.kind.name().to_string(),
+            steps: sim.steps_done(),
+            dt: scenario.dt,
+            substeps: scenario.substeps,
+            robots: scenario.robots.len(),
+            obstacles: scenario.obstacles.len(),
+            seed: scenario.seed,
+            simulated_seconds: sim.time(),
+            wall_seconds: self.wall.as_secs_f64(),
+            first_member_time: metrics.first_member_time.clone(),
+            all_members_time: metrics.all_members_time,
+            min_robot_distance: finite(metrics.min_robot_distance),
+            min_obstacle_distance: finite(metrics.min_obstacle_distance),
+            spacing_error: last.and_then(|l| l.spacing_error),
+            tracking_error: last.map(|l| l.tracking_error),
+            contacts: sim.backend().contacts().len(),
+            status: self
+                .failure
+                .as_ref()
+                .map(|e| e.to_string())
+                .unwrap_or_else(|| "ok".to_string()),
+            version: env!("CARGO_PKG_VERSION").to_string(),
+        };
+        if let (Some(dir), Some((traj, met))) = (self.out_dir, self.files) {
+            traj.finish()?;
+            met.finish()?;
+            contacts::write_csv(&dir.join("contacts.csv"), sim.backend().contacts())?;
+            summary.write(&dir.join("summary.json"))?;
         }
+        Ok(Outcome {
+            summary,
+            failure: self.failure,
+        })
+    }
+}
+
+/// Runs `scenario` on `kind` to the end (or to its first failure), writing the
+/// output files into `opts.out_dir`.
+pub fn run(scenario: &Scenario, kind: BackendKind, mut opts: RunOptions) -> Result<Outcome> {
+    let mut run = Run::start(scenario, kind, opts.out_dir, opts.require_no_contact)?;
+    let steps = scenario.steps();
+    while run.tick()? {
+        let step = run.sim().steps_done();
         if let Some(p) = opts.progress.as_mut()
-            && (step.is_multiple_of(64) || step + 1 == steps)
+            && (step.is_multiple_of(64) || step == steps)
         {
             p(Progress {
-                step: step + 1,
+                step,
                 steps,
-                t: time_at(step + 1, scenario.dt),
+                t: run.sim().time(),
             });
         }
     }
-    let wall_seconds = clock.elapsed().as_secs_f64();
-    let finite = |x: f64| x.is_finite().then_some(x);
-    let last = metrics.last;
-    let summary = Summary {
-        scenario: scenario.name.clone(),
-        scenario_file: scenario.source.as_ref().map(|p| p.display().to_string()),
-        backend: kind.name().to_string(),
-        steps: sim.steps_done(),
-        dt: scenario.dt,
-        substeps: scenario.substeps,
-        robots: scenario.robots.len(),
-        obstacles: scenario.obstacles.len(),
-        seed: scenario.seed,
-        simulated_seconds: sim.time(),
-        wall_seconds,
-        first_member_time: metrics.first_member_time.clone(),
-        all_members_time: metrics.all_members_time,
-        min_robot_distance: finite(metrics.min_robot_distance),
-        min_obstacle_distance: finite(metrics.min_obstacle_distance),
-        spacing_error: last.and_then(|l| l.spacing_error),
-        tracking_error: last.map(|l| l.tracking_error),
-        contacts: sim.backend().contacts().len(),
-        status: failure
-            .as_ref()
-            .map(|e| e.to_string())
-            .unwrap_or_else(|| "ok".to_string()),
-        version: env!("CARGO_PKG_VERSION").to_string(),
-    };
-    if let (Some(dir), Some((traj, met))) = (opts.out_dir, files) {
-        traj.finish()?;
-        met.finish()?;
-        contacts::write_csv(&dir.join("contacts.csv"), sim.backend().contacts())?;
-        summary.write(&dir.join("summary.json"))?;
-    }
-    Ok(Outcome { summary, failure })
+    run.finish()
 }

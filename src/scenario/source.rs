@@ -166,6 +166,38 @@ impl<'a> SourceMap<'a> {
         best.unwrap_or_default()
     }
 
+    /// The path of the table or array element whose span is exactly `span`.
+    fn table_at(&self, span: &Range<usize>) -> Option<String> {
+        fn walk(v: &DeValue<'_>, span: &Range<usize>, path: &mut String) -> bool {
+            let keep = path.len();
+            match v {
+                DeValue::Table(t) => {
+                    for (k, child) in t.iter() {
+                        push_key(path, k.get_ref());
+                        if child.span() == *span || walk(child.get_ref(), span, path) {
+                            return true;
+                        }
+                        path.truncate(keep);
+                    }
+                }
+                DeValue::Array(a) => {
+                    for (i, child) in a.iter().enumerate() {
+                        path.push_str(&format!("[{i}]"));
+                        if child.span() == *span || walk(child.get_ref(), span, path) {
+                            return true;
+                        }
+                        path.truncate(keep);
+                    }
+                }
+                _ => {}
+            }
+            false
+        }
+        let mut path = String::new();
+        let root = DeValue::Table(self.root.get_ref().clone());
+        walk(&root, span, &mut path).then_some(path)
+    }
+
     /// An error at the value of `path` (or its closest existing ancestor).
     pub fn error_at(&self, path: &str, message: impl Into<String>) -> InputError {
         let span = self.span_of(path);
@@ -194,13 +226,21 @@ impl<'a> SourceMap<'a> {
         let span = e.span().unwrap_or(0..0);
         let mut path = self.path_at(span.start);
         let mut at = span.clone();
-        // "unknown field `x`": point at the key itself, and name it.
         if let Some(name) = backticked(&message, "unknown field `") {
-            if let Some(ks) = self.key_span(&path, name) {
-                at = ks;
+            // The span is the key itself: point at it, and name it once.
+            if !(path == name || path.ends_with(&format!(".{name}"))) {
+                if let Some(ks) = self.key_span(&path, name) {
+                    at = ks;
+                }
+                push_key(&mut path, name);
             }
-            push_key(&mut path, name);
         } else if let Some(name) = backticked(&message, "missing field `") {
+            // The span is the table that lacks the key (the whole file for the top level).
+            path = if span == self.root.span() {
+                String::new()
+            } else {
+                self.table_at(&span).unwrap_or(path)
+            };
             push_key(&mut path, name);
         }
         self.error_span(at, &path, message)

@@ -1,0 +1,281 @@
+//! Every class of bad scenario input: a message naming file, line, column and
+//! field, exit code 2, and no output written.
+
+mod common;
+
+use common::{bin, temp_dir};
+
+const GOOD: &str = r#"duration = 10.0
+dt = 0.01
+[[robots]]
+position = [0.0, 0.0]
+[[robots]]
+position = [10.0, 0.0]
+[target]
+kind = "linear"
+p0 = [0.0, 50.0]
+"#;
+
+/// Writes `text` as a scenario, runs `swarmfind run` and `check` on it, and
+/// checks exit code 2, the location `file:line:column`, the field and a phrase.
+fn rejects(name: &str, text: &str, line: usize, column: usize, field: &str, phrase: &str) {
+    let dir = temp_dir(&format!("bad-{name}"));
+    let file = dir.join(format!("{name}.toml"));
+    std::fs::write(&file, text).unwrap();
+    let out_dir = dir.join("out");
+    for cmd in ["run", "check"] {
+        let mut c = bin();
+        c.arg(cmd).arg(&file);
+        if cmd == "run" {
+            c.args(["--backend", "ideal", "--quiet", "--out"]).arg(&out_dir);
+        }
+        let out = c.output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name} ({cmd}): {stderr}");
+        let at = format!("{}:{line}:{column}: field `{field}`:", file.display());
+        assert!(stderr.contains(&at), "{name} ({cmd}): expected `{at}` in\n{stderr}");
+        assert!(
+            stderr.contains(phrase),
+            "{name} ({cmd}): expected `{phrase}` in\n{stderr}"
+        );
+    }
+    assert!(!out_dir.exists(), "{name}: nothing may be written for a bad input");
+}
+
+#[test]
+fn the_good_scenario_is_good() {
+    let dir = temp_dir("good");
+    let file = dir.join("good.toml");
+    std::fs::write(&file, GOOD).unwrap();
+    let out = bin().arg("check").arg(&file).output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
+fn toml_syntax_error() {
+    rejects(
+        "syntax",
+        &GOOD.replace("dt = 0.01", "dt = = 0.01"),
+        2,
+        6,
+        "(syntax)",
+        "TOML syntax error",
+    );
+}
+
+#[test]
+fn unknown_keys() {
+    rejects(
+        "unknown-top",
+        &format!("speed_of_light = 3.0\n{GOOD}"),
+        1,
+        1,
+        "speed_of_light",
+        "unknown field",
+    );
+    rejects(
+        "unknown-target",
+        &format!("{GOOD}colour = 3.0\n"),
+        10,
+        1,
+        "target.colour",
+        "unknown field",
+    );
+    let t = GOOD.replace("[target]", "[params.link]\nk4 = 1.0\n[target]");
+    rejects("unknown-param", &t, 8, 1, "params.link.k4", "unknown field");
+    let t = GOOD.replace("position = [10.0, 0.0]", "position = [10.0, 0.0]\ncolour = \"red\"");
+    rejects("unknown-robot", &t, 7, 1, "robots[1].colour", "unknown field");
+    // a key that exists, but not for this kind
+    rejects(
+        "kind-key",
+        &format!("{GOOD}speed = 2.0\n"),
+        10,
+        1,
+        "target.speed",
+        "not a key of a `linear` target",
+    );
+}
+
+#[test]
+fn wrong_types() {
+    rejects(
+        "type-dt",
+        &GOOD.replace("dt = 0.01", "dt = \"fast\""),
+        2,
+        6,
+        "dt",
+        "invalid type",
+    );
+    let t = GOOD.replace("position = [10.0, 0.0]", "position = [10.0]");
+    rejects("type-position", &t, 6, 12, "robots[1].position", "invalid length");
+    let t = GOOD.replace("[target]", "[params.vap]\nfar_field = \"smooth\"\n[target]");
+    rejects("type-variant", &t, 8, 13, "params.vap.far_field", "unknown variant");
+}
+
+#[test]
+fn missing_required_keys() {
+    rejects(
+        "missing-duration",
+        &GOOD.replace("duration = 10.0\n", ""),
+        1,
+        1,
+        "duration",
+        "missing field",
+    );
+    rejects(
+        "missing-p0",
+        &GOOD.replace("p0 = [0.0, 50.0]\n", ""),
+        7,
+        1,
+        "target",
+        "needs the key `p0`",
+    );
+}
+
+#[test]
+fn non_positive_values() {
+    rejects(
+        "zero-dt",
+        &GOOD.replace("dt = 0.01", "dt = 0.0"),
+        2,
+        6,
+        "dt",
+        "must be positive",
+    );
+    rejects(
+        "negative-duration",
+        &GOOD.replace("duration = 10.0", "duration = -10.0"),
+        1,
+        12,
+        "duration",
+        "must be positive",
+    );
+    rejects(
+        "zero-mass",
+        &format!("{GOOD}[robot]\nmass = 0.0\n"),
+        11,
+        8,
+        "robot.mass",
+        "must be positive",
+    );
+    let t = format!("{GOOD}[params.obstacle]\nrange = -30.0\n");
+    rejects("negative-range", &t, 11, 9, "params.obstacle.range", "must be positive");
+    let t = format!("{GOOD}[params.target]\ngain = -1.6\n");
+    rejects(
+        "negative-gain",
+        &t,
+        11,
+        8,
+        "params.target.gain",
+        "must be zero or positive",
+    );
+}
+
+#[test]
+fn non_finite_numbers() {
+    rejects("nan", &GOOD.replace("dt = 0.01", "dt = nan"), 2, 6, "dt", "finite");
+    let t = GOOD.replace("position = [10.0, 0.0]", "position = [10.0, inf]");
+    rejects("inf", &t, 6, 12, "robots[1].position", "finite");
+    let t = format!("{GOOD}[params.link]\nk1 = -inf\n");
+    rejects("inf-gain", &t, 11, 6, "params.link.k1", "finite");
+}
+
+#[test]
+fn r0_not_below_r_alpha() {
+    let t = format!("{GOOD}[params.link]\ndesired_distance = 30.0\n");
+    rejects(
+        "r0",
+        &t,
+        11,
+        20,
+        "params.link.desired_distance",
+        "must be smaller than the neighbourhood radius",
+    );
+}
+
+#[test]
+fn too_few_robots() {
+    let t = GOOD.replace("[[robots]]\nposition = [10.0, 0.0]\n", "");
+    rejects("one-robot", &t, 3, 1, "robots", "at least 2 robots");
+    let t = "duration = 10.0\n[target]\nkind = \"linear\"\np0 = [0.0, 50.0]\n";
+    rejects("zero-robots", t, 1, 1, "robots", "has 0");
+}
+
+#[test]
+fn overlapping_robots() {
+    let t = GOOD.replace("position = [10.0, 0.0]", "position = [1.5, 0.0]");
+    rejects("overlap", &t, 6, 12, "robots[1].position", "overlaps robot 0");
+}
+
+#[test]
+fn robot_inside_an_obstacle() {
+    let t = format!("{GOOD}[[obstacles]]\nshape = \"circle\"\ncenter = [10.0, 0.5]\nradius = 2.0\n");
+    rejects("inside", &t, 6, 12, "robots[1].position", "starts inside obstacles[0]");
+    let t = format!("{GOOD}[[obstacles]]\nshape = \"box\"\ncenter = [10.0, 2.5]\nhalf_extents = [3.0, 2.0]\n");
+    rejects(
+        "touching",
+        &t,
+        6,
+        12,
+        "robots[1].position",
+        "starts touching obstacles[0]",
+    );
+}
+
+#[test]
+fn concave_polygon() {
+    let t = format!(
+        "{GOOD}[[obstacles]]\nshape = \"polygon\"\npoints = [[50.0, 0.0], [60.0, 0.0], [52.0, 2.0], [50.0, 10.0]]\n"
+    );
+    rejects("concave", &t, 12, 10, "obstacles[0].points", "not convex");
+}
+
+#[test]
+fn robot_group_too_large() {
+    let t = format!(
+        "{GOOD}[[robot_groups]]\nkind = \"grid\"\norigin = [100.0, 100.0]\nspacing = 20.0\nrows = 100000\ncols = 100000\n"
+    );
+    rejects("huge-group", &t, 14, 8, "robot_groups[0].rows", "at most 4000000");
+    let t = format!(
+        "{GOOD}[[robot_groups]]\nkind = \"random_disc\"\ncenter = [100.0, 100.0]\nradius = 10.0\ncount = 500\n"
+    );
+    rejects(
+        "dense-group",
+        &t,
+        14,
+        9,
+        "robot_groups[0].count",
+        "could not place 500 robots",
+    );
+}
+
+#[test]
+fn missing_or_unreadable_file() {
+    let out = bin().args(["check", "no/such/scenario.toml"]).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("no/such/scenario.toml: cannot read"), "{stderr}");
+}
+
+#[test]
+fn output_directory_that_cannot_be_written() {
+    let dir = temp_dir("unwritable");
+    let file = dir.join("good.toml");
+    std::fs::write(&file, GOOD).unwrap();
+    // a regular file where the output directory should be
+    let blocker = dir.join("blocker");
+    std::fs::write(&blocker, "not a directory").unwrap();
+    let out = bin()
+        .arg("run")
+        .arg(&file)
+        .args(["--backend", "ideal", "--quiet", "--out"])
+        .arg(blocker.join("out"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("blocker/out") && stderr.contains("cannot write"),
+        "{stderr}"
+    );
+}

@@ -1,0 +1,105 @@
+//! Shared helpers for the integration tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use swarmfind::{BackendKind, Outcome, RunOptions, Scenario};
+
+/// Runs the same scenario-level test on both backends: `both_backends!(name, |kind| { ... })`
+/// makes `name::rapier` and `name::ideal`.
+#[macro_export]
+macro_rules! both_backends {
+    ($name:ident, $body:expr) => {
+        mod $name {
+            #[allow(unused_imports)]
+            use super::*;
+
+            #[test]
+            fn rapier() {
+                ($body)(swarmfind::BackendKind::Rapier);
+            }
+
+            #[test]
+            fn ideal() {
+                ($body)(swarmfind::BackendKind::Ideal);
+            }
+        }
+    };
+}
+
+/// The repository's root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A shipped scenario, by file stem.
+pub fn scenario(stem: &str) -> Scenario {
+    let path = root().join("scenarios").join(format!("{stem}.toml"));
+    Scenario::from_file(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// A scenario from TOML text.
+pub fn scenario_text(text: &str) -> Scenario {
+    Scenario::from_toml(text, "test.toml").unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A fresh, empty directory for one test's outputs.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("swarmfind-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+/// Runs to the end without output files.
+pub fn run(s: &Scenario, kind: BackendKind) -> Outcome {
+    swarmfind::run(s, kind, RunOptions::default()).expect("the run starts")
+}
+
+/// Runs into `dir`.
+pub fn run_into(s: &Scenario, kind: BackendKind, dir: &Path) -> Outcome {
+    swarmfind::run(
+        s,
+        kind,
+        RunOptions {
+            out_dir: Some(dir),
+            ..RunOptions::default()
+        },
+    )
+    .expect("the run starts")
+}
+
+/// The `swarmfind` binary.
+pub fn bin() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_swarmfind"))
+}
+
+/// One row of trajectory.csv.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Row {
+    pub t: f64,
+    pub robot: usize,
+    pub x: f64,
+    pub y: f64,
+    pub member: bool,
+}
+
+/// Reads trajectory.csv.
+pub fn trajectory(dir: &Path) -> Vec<Row> {
+    let text = std::fs::read_to_string(dir.join("trajectory.csv")).expect("trajectory.csv");
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("t,robot,x,y,vx,vy,member"));
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            assert_eq!(f.len(), 7, "{l}");
+            Row {
+                t: f[0].parse().unwrap(),
+                robot: f[1].parse().unwrap(),
+                x: f[2].parse().unwrap(),
+                y: f[3].parse().unwrap(),
+                member: f[6] == "1",
+            }
+        })
+        .collect()
+}
