@@ -247,7 +247,11 @@ impl<'s> Run<'s> {
         }
         let record = step.is_multiple_of(stride) || step == steps;
         let b = self.sim.backend();
-        let target = self.scenario.target.state(t).position;
+        let target = if record {
+            self.scenario.target.state(t).position
+        } else {
+            Vector2::zeros()
+        };
         let sensing = self.sim.sensing();
         let members = self.sim.members();
         let instant = self.metrics.observe(
@@ -259,7 +263,7 @@ impl<'s> Run<'s> {
             &self.scenario.obstacles,
             record,
         );
-        if record && let Some((traj, met)) = self.files.as_mut() {
+        if let (Some(instant), Some((traj, met))) = (instant, self.files.as_mut()) {
             traj.record(t, b.positions(), b.velocities(), members)?;
             met.record(&instant)?;
         }

@@ -1,17 +1,36 @@
-//! A spatial hash for fixed-radius neighbour queries in O(N): cells of side
-//! `cell`, hashed into about 2N buckets and filled by a counting sort.
+//! Fixed-radius neighbour search in O(N): a uniform grid of cells of side
+//! `cell`, filled by a counting sort, with each cell's points stored
+//! contiguously (and a copy of their positions beside them), so that a query
+//! reads three contiguous runs of memory. Points spread over a region much
+//! larger than the swarm (more than about 4 cells per point) fall back to a
+//! hashed grid.
 
 use nalgebra::Vector2;
 
-/// Buckets of point indices, rebuilt for each query batch.
+/// Largest number of dense cells per indexed point before hashing instead.
+const DENSE_CELLS_PER_POINT: usize = 4;
+
+/// Cells of indexed points, rebuilt whenever the points move.
 #[derive(Debug, Default, Clone)]
-pub struct SpatialHash {
-    cell: f64,
+pub struct CellGrid {
     inv_cell: f64,
+    origin: Vector2<f64>,
+    nx: i64,
+    ny: i64,
+    /// `true`: cells are hashed into `mask + 1` buckets.
+    hashed: bool,
     mask: usize,
     starts: Vec<u32>,
     items: Vec<u32>,
+    sorted: Vec<Vector2<f64>>,
     keys: Vec<u32>,
+}
+
+/// `floor(x)` as an integer, without a libm call.
+#[inline]
+fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) > x { t - 1 } else { t }
 }
 
 #[inline]
@@ -20,19 +39,40 @@ fn hash(cx: i64, cy: i64) -> usize {
     (h ^ (h >> 29)) as usize
 }
 
-impl SpatialHash {
-    /// Indexes `points` in cells of side `cell` (queries may use any radius up to `cell`).
+impl CellGrid {
+    /// Indexes `points` in cells of side `cell`; queries may use any radius up to `cell`.
     pub fn build(&mut self, points: &[Vector2<f64>], cell: f64) {
         let n = points.len();
-        let buckets = (2 * n).next_power_of_two().max(16);
-        self.cell = cell;
         self.inv_cell = 1.0 / cell;
-        self.mask = buckets - 1;
+        let (mut lo, mut hi) = (Vector2::repeat(f64::INFINITY), Vector2::repeat(f64::NEG_INFINITY));
+        for p in points {
+            lo = lo.inf(p);
+            hi = hi.sup(p);
+        }
+        if n == 0 {
+            lo = Vector2::zeros();
+            hi = Vector2::zeros();
+        }
+        self.origin = lo;
+        let span = (hi - lo) * self.inv_cell;
+        let (nx, ny) = (span.x.min(1e9) as i64 + 1, span.y.min(1e9) as i64 + 1);
+        let dense = (nx as u128 * ny as u128) <= (DENSE_CELLS_PER_POINT * n.max(16)) as u128;
+        let buckets = if dense {
+            self.hashed = false;
+            self.nx = nx;
+            self.ny = ny;
+            (nx * ny) as usize
+        } else {
+            self.hashed = true;
+            let b = (2 * n).next_power_of_two().max(16);
+            self.mask = b - 1;
+            b
+        };
         self.starts.clear();
         self.starts.resize(buckets + 1, 0);
         self.keys.clear();
         for p in points {
-            let k = (self.bucket_of(*p) & self.mask) as u32;
+            let k = self.bucket(p) as u32;
             self.keys.push(k);
             self.starts[k as usize + 1] += 1;
         }
@@ -41,48 +81,127 @@ impl SpatialHash {
         }
         self.items.clear();
         self.items.resize(n, 0);
-        // Fill back to front so that each bucket lists its points in ascending order.
+        self.sorted.clear();
+        self.sorted.resize(n, Vector2::zeros());
+        // Fill back to front so that each cell lists its points in ascending order.
         let mut fill = self.starts[1..].to_vec();
         for i in (0..n).rev() {
             let k = self.keys[i] as usize;
             fill[k] -= 1;
             self.items[fill[k] as usize] = i as u32;
+            self.sorted[fill[k] as usize] = points[i];
         }
     }
 
     #[inline]
-    fn cell_of(&self, p: Vector2<f64>) -> (i64, i64) {
+    fn cell_of(&self, p: &Vector2<f64>) -> (i64, i64) {
         (
-            (p.x * self.inv_cell).floor() as i64,
-            (p.y * self.inv_cell).floor() as i64,
+            floor_i64((p.x - self.origin.x) * self.inv_cell),
+            floor_i64((p.y - self.origin.y) * self.inv_cell),
         )
     }
 
     #[inline]
-    fn bucket_of(&self, p: Vector2<f64>) -> usize {
+    fn bucket(&self, p: &Vector2<f64>) -> usize {
         let (cx, cy) = self.cell_of(p);
-        hash(cx, cy)
+        if self.hashed {
+            hash(cx, cy) & self.mask
+        } else {
+            (cy * self.nx + cx) as usize
+        }
     }
 
-    /// Calls `f(j)` once for every indexed point j in the 3x3 cells around `p`
-    /// (a superset of the points within `cell` of `p`).
+    /// Calls `f(j, p_j)` once for every indexed point j in the 3x3 cells around
+    /// `p` (a superset of the points within `cell` of `p`).
     #[inline]
-    pub fn for_candidates(&self, p: Vector2<f64>, mut f: impl FnMut(u32)) {
-        let (cx, cy) = self.cell_of(p);
-        let mut seen = [usize::MAX; 9];
-        let mut k = 0;
-        for dy in -1..=1 {
-            for dx in -1..=1 {
-                let b = hash(cx + dx, cy + dy) & self.mask;
-                if seen[..k].contains(&b) {
-                    continue;
-                }
-                seen[k] = b;
-                k += 1;
-                for &j in &self.items[self.starts[b] as usize..self.starts[b + 1] as usize] {
-                    f(j);
+    pub fn for_candidates(&self, p: Vector2<f64>, mut f: impl FnMut(u32, Vector2<f64>)) {
+        let (cx, cy) = self.cell_of(&p);
+        if self.hashed {
+            let mut seen = [usize::MAX; 9];
+            let mut k = 0;
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    let b = hash(cx + dx, cy + dy) & self.mask;
+                    if seen[..k].contains(&b) {
+                        continue;
+                    }
+                    seen[k] = b;
+                    k += 1;
+                    self.run(self.starts[b] as usize, self.starts[b + 1] as usize, &mut f);
                 }
             }
+            return;
+        }
+        let (x0, x1) = ((cx - 1).max(0), (cx + 1).min(self.nx - 1));
+        if x0 > x1 {
+            return;
+        }
+        for y in (cy - 1).max(0)..=(cy + 1).min(self.ny - 1) {
+            let row = y * self.nx;
+            self.run(
+                self.starts[(row + x0) as usize] as usize,
+                self.starts[(row + x1 + 1) as usize] as usize,
+                &mut f,
+            );
+        }
+    }
+
+    /// Calls `f(i, j, d2)` once for every unordered pair of indexed points at
+    /// most `radius` (<= `cell`) apart, with their squared distance. Each pair
+    /// is examined once (a half stencil of cells), in no particular order.
+    pub fn for_pairs(&self, radius: f64, mut f: impl FnMut(u32, u32, f64)) {
+        let r2 = radius * radius;
+        if self.hashed {
+            for (k, (&i, &p)) in self.items.iter().zip(&self.sorted).enumerate() {
+                let _ = k;
+                self.for_candidates(p, |j, q| {
+                    let d2 = (p - q).norm_squared();
+                    if j > i && d2 <= r2 {
+                        f(i, j, d2);
+                    }
+                });
+            }
+            return;
+        }
+        let (nx, ny) = (self.nx, self.ny);
+        let span = |c0: i64, c1: i64| (self.starts[c0 as usize] as usize, self.starts[c1 as usize + 1] as usize);
+        for cy in 0..ny {
+            for cx in 0..nx {
+                let c = cy * nx + cx;
+                let (a, b) = span(c, c);
+                if a == b {
+                    continue;
+                }
+                // The cell itself, then the rest of its row (one cell), then the three cells above.
+                let right = if cx + 1 < nx { span(c + 1, c + 1) } else { (0, 0) };
+                let above = if cy + 1 < ny {
+                    let row = (cy + 1) * nx;
+                    span(row + (cx - 1).max(0), row + (cx + 1).min(nx - 1))
+                } else {
+                    (0, 0)
+                };
+                for k in a..b {
+                    let (i, p) = (self.items[k], self.sorted[k]);
+                    let mut visit = |lo: usize, hi: usize| {
+                        for (j, q) in self.items[lo..hi].iter().zip(&self.sorted[lo..hi]) {
+                            let d2 = (p - q).norm_squared();
+                            if d2 <= r2 {
+                                f(i, *j, d2);
+                            }
+                        }
+                    };
+                    visit(k + 1, b);
+                    visit(right.0, right.1);
+                    visit(above.0, above.1);
+                }
+            }
+        }
+    }
+
+    #[inline]
+    fn run(&self, a: usize, b: usize, f: &mut impl FnMut(u32, Vector2<f64>)) {
+        for (j, q) in self.items[a..b].iter().zip(&self.sorted[a..b]) {
+            f(*j, *q);
         }
     }
 }
@@ -91,22 +210,27 @@ impl SpatialHash {
 mod tests {
     use super::*;
 
-    #[test]
-    fn finds_every_point_within_the_cell_size_once() {
-        let mut pts = Vec::new();
-        let mut s = 12345u64;
-        for _ in 0..500 {
+    fn points(n: usize, scale: f64, seed: u64) -> Vec<Vector2<f64>> {
+        let mut s = seed;
+        let mut next = || {
             s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            let x = (s >> 11) as f64 / (1u64 << 53) as f64 * 400.0 - 200.0;
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            let y = (s >> 11) as f64 / (1u64 << 53) as f64 * 400.0 - 200.0;
-            pts.push(Vector2::new(x, y));
-        }
-        let mut g = SpatialHash::default();
-        g.build(&pts, 30.0);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        (0..n)
+            .map(|_| Vector2::new(next() * scale - scale / 2.0, next() * scale - scale / 2.0))
+            .collect()
+    }
+
+    fn check(pts: &[Vector2<f64>], expect_hashed: bool) {
+        let mut g = CellGrid::default();
+        g.build(pts, 30.0);
+        assert_eq!(g.hashed, expect_hashed);
         for (i, p) in pts.iter().enumerate() {
             let mut found = Vec::new();
-            g.for_candidates(*p, |j| found.push(j));
+            g.for_candidates(*p, |j, q| {
+                assert_eq!(q, pts[j as usize]);
+                found.push(j)
+            });
             let mut unique = found.clone();
             unique.sort_unstable();
             unique.dedup();
@@ -117,5 +241,53 @@ mod tests {
                 }
             }
         }
+    }
+
+    fn check_pairs(pts: &[Vector2<f64>]) {
+        let mut g = CellGrid::default();
+        g.build(pts, 30.0);
+        let mut found = Vec::new();
+        g.for_pairs(30.0, |i, j, d2| {
+            assert_eq!(d2, (pts[i as usize] - pts[j as usize]).norm_squared());
+            found.push((i.min(j), i.max(j)))
+        });
+        found.sort_unstable();
+        let n = found.len();
+        found.dedup();
+        assert_eq!(found.len(), n, "each pair once");
+        let mut expect = Vec::new();
+        for i in 0..pts.len() {
+            for j in i + 1..pts.len() {
+                if (pts[i] - pts[j]).norm_squared() <= 900.0 {
+                    expect.push((i as u32, j as u32));
+                }
+            }
+        }
+        assert_eq!(found, expect);
+    }
+
+    #[test]
+    fn pairs_are_found_once_each_dense_and_hashed() {
+        check_pairs(&points(600, 300.0, 3));
+        let mut pts = points(300, 300.0, 4);
+        pts.push(Vector2::new(-1e7, 1e7));
+        check_pairs(&pts);
+        // a regular lattice at exactly r_alpha: boundary distances count
+        let lattice: Vec<_> = (0..100)
+            .map(|k| Vector2::new((k % 10) as f64 * 30.0, (k / 10) as f64 * 30.0))
+            .collect();
+        check_pairs(&lattice);
+    }
+
+    #[test]
+    fn dense_grid_finds_every_point_within_the_cell_size_once() {
+        check(&points(500, 400.0, 1), false);
+    }
+
+    #[test]
+    fn sparse_points_fall_back_to_hashing() {
+        let mut pts = points(300, 400.0, 2);
+        pts.push(Vector2::new(1e7, -1e7)); // one far-away robot makes the box huge
+        check(&pts, true);
     }
 }

@@ -8,8 +8,8 @@
 use nalgebra::Vector2;
 
 use super::api::{Backend, BackendKind};
-use super::grid::SpatialHash;
-use super::sensing::{is_neighbour, obstacle_hit, overlaps};
+use super::grid::CellGrid;
+use super::sensing::{ObstacleIndex, obstacle_hit};
 use crate::control::Sensing;
 use crate::error::Result;
 use crate::record::contacts::{Body, Contact, ContactTracker};
@@ -22,14 +22,15 @@ pub struct Ideal {
     inv_mass: Vec<f64>,
     radius: Vec<f64>,
     obstacles: Vec<Obstacle>,
-    /// Obstacle bounds grown by `r_beta`.
-    seen_boxes: Vec<(Vector2<f64>, Vector2<f64>)>,
+    obstacle_index: ObstacleIndex,
     r_alpha: f64,
     r_beta: f64,
     dt: f64,
     substeps: u32,
-    grid: SpatialHash,
-    row: Vec<u32>,
+    grid: CellGrid,
+    max_radius: f64,
+    pairs: Vec<(u32, u32)>,
+    cursor: Vec<u32>,
     touching: Vec<(Body, Body, f64)>,
     contacts: ContactTracker,
 }
@@ -38,27 +39,21 @@ impl Ideal {
     /// Places the scenario's robots at their initial states.
     pub fn new(s: &Scenario) -> Self {
         let r_beta = s.params.obstacle.range;
-        let grow = Vector2::new(r_beta, r_beta);
         Ideal {
             pos: s.robots.iter().map(|r| r.position).collect(),
             vel: s.robots.iter().map(|r| r.velocity).collect(),
             inv_mass: s.robots.iter().map(|r| 1.0 / r.mass).collect(),
             radius: s.robots.iter().map(|r| r.radius).collect(),
-            seen_boxes: s
-                .obstacles
-                .iter()
-                .map(|o| {
-                    let (lo, hi) = o.aabb();
-                    (lo - grow, hi + grow)
-                })
-                .collect(),
+            obstacle_index: ObstacleIndex::new(&s.obstacles, r_beta),
             obstacles: s.obstacles.clone(),
             r_alpha: s.params.link.range,
             r_beta,
             dt: s.dt,
             substeps: s.substeps,
-            grid: SpatialHash::default(),
-            row: Vec::new(),
+            grid: CellGrid::default(),
+            max_radius: s.robots.iter().map(|r| r.radius).fold(0.0, f64::max),
+            pairs: Vec::new(),
+            cursor: Vec::new(),
             touching: Vec::new(),
             contacts: ContactTracker::default(),
         }
@@ -79,32 +74,64 @@ impl Backend for Ideal {
     }
 
     fn sense(&mut self, t: f64, out: &mut Sensing) {
-        let (pos, r_alpha) = (&self.pos, self.r_alpha);
+        let (pos, radius, r_alpha) = (&self.pos, &self.radius, self.r_alpha);
+        let n = pos.len();
         self.grid.build(pos, r_alpha);
-        out.neighbours.clear();
+        self.touching.clear();
+        // Every neighbour pair once (eq. 2), with the closest pair and the overlaps.
+        let (pairs, touching) = (&mut self.pairs, &mut self.touching);
+        pairs.clear();
+        let mut closest = f64::INFINITY;
+        let max_reach = 2.0 * self.max_radius;
+        self.grid.for_pairs(r_alpha, |i, j, d2| {
+            pairs.push((i, j));
+            closest = closest.min(d2);
+            if d2 < max_reach * max_reach {
+                let reach = radius[i as usize] + radius[j as usize];
+                if d2 < reach * reach {
+                    touching.push((Body::Robot(i), Body::Robot(j), reach - d2.sqrt()));
+                }
+            }
+        });
+        out.closest_pair_sq = closest;
+        // The pairs as sorted rows (compressed, both directions).
+        let nb = &mut out.neighbours;
+        nb.offsets.clear();
+        nb.offsets.resize(n + 1, 0);
+        for &(i, j) in pairs.iter() {
+            nb.offsets[i as usize + 1] += 1;
+            nb.offsets[j as usize + 1] += 1;
+        }
+        for k in 0..n {
+            nb.offsets[k + 1] += nb.offsets[k];
+        }
+        self.cursor.clear();
+        self.cursor.extend_from_slice(&nb.offsets[..n]);
+        nb.indices.clear();
+        nb.indices.resize(2 * pairs.len(), 0);
+        for &(i, j) in pairs.iter() {
+            nb.indices[self.cursor[i as usize] as usize] = j;
+            self.cursor[i as usize] += 1;
+            nb.indices[self.cursor[j as usize] as usize] = i;
+            self.cursor[j as usize] += 1;
+        }
+        for k in 0..n {
+            nb.indices[nb.offsets[k] as usize..nb.offsets[k + 1] as usize].sort_unstable();
+        }
+        // Obstacles (eq. 17).
         out.obstacles.clear();
         for (i, &p) in pos.iter().enumerate() {
-            self.row.clear();
-            self.grid.for_candidates(p, |j| {
-                if j as usize != i && is_neighbour(p, pos[j as usize], r_alpha) {
-                    self.row.push(j);
-                }
-            });
-            self.row.sort_unstable();
-            out.neighbours.indices.extend_from_slice(&self.row);
-            out.neighbours.end_row();
-            for (k, (o, (lo, hi))) in self.obstacles.iter().zip(&self.seen_boxes).enumerate() {
-                if p.x < lo.x || p.y < lo.y || p.x > hi.x || p.y > hi.y {
-                    continue;
-                }
-                if let Some(h) = obstacle_hit(o, k, p, self.r_beta) {
+            for &k in self.obstacle_index.candidates(p) {
+                if let Some(h) = obstacle_hit(&self.obstacles[k as usize], k as usize, p, self.r_beta) {
+                    if h.distance < radius[i] {
+                        self.touching
+                            .push((Body::Robot(i as u32), Body::Obstacle(k), radius[i] - h.distance));
+                    }
                     out.obstacles.hits.push(h);
                 }
             }
             out.obstacles.end_row();
         }
-        self.touching.clear();
-        overlaps(pos, &self.radius, &out.neighbours, &out.obstacles, &mut self.touching);
         self.contacts.update(t, &mut self.touching);
     }
 

@@ -11,7 +11,7 @@ use rapier2d_f64::parry::bounding_volume::Aabb;
 use rapier2d_f64::prelude::*;
 
 use super::api::{Backend, BackendKind};
-use super::sensing::{is_neighbour, obstacle_hit};
+use super::sensing::{neighbour_distance_sq, obstacle_hit};
 use crate::control::Sensing;
 use crate::error::Result;
 use crate::record::contacts::{Body, Contact, ContactTracker};
@@ -127,6 +127,11 @@ impl Rapier {
         &self.world
     }
 
+    /// The rapier world, mutably: for benchmarks of bare rapier on the same world.
+    pub fn world_mut(&mut self) -> &mut PhysicsWorld {
+        &mut self.world
+    }
+
     /// Rigid-body handles in robot order.
     pub fn handles(&self) -> &[RigidBodyHandle] {
         &self.handles
@@ -197,6 +202,7 @@ impl Backend for Rapier {
         let half = self.r_alpha.max(self.r_beta) + self.slack;
         out.neighbours.clear();
         out.obstacles.clear();
+        let mut closest = f64::INFINITY;
         for (i, &p) in self.pos.iter().enumerate() {
             let aabb = Aabb::new(to_glam(p) - Vector::splat(half), to_glam(p) + Vector::splat(half));
             self.row.clear();
@@ -204,8 +210,11 @@ impl Backend for Rapier {
             for (_, co) in qp.intersect_aabb_conservative(aabb) {
                 match body_of(co.user_data) {
                     Body::Robot(j) => {
-                        if j as usize != i && is_neighbour(p, self.pos[j as usize], self.r_alpha) {
+                        if j as usize != i
+                            && let Some(d2) = neighbour_distance_sq(p, self.pos[j as usize], self.r_alpha)
+                        {
                             self.row.push(j);
+                            closest = closest.min(d2);
                         }
                     }
                     Body::Obstacle(k) => {
@@ -222,6 +231,7 @@ impl Backend for Rapier {
             out.obstacles.hits.extend_from_slice(&self.hits);
             out.obstacles.end_row();
         }
+        out.closest_pair_sq = closest;
     }
 
     fn step(&mut self, forces: &[Vector2<f64>], t: f64) -> Result<()> {

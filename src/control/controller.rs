@@ -12,17 +12,21 @@ use crate::scenario::Params;
 /// Writes the control input `u_i` of every robot into `out` (eq. 8).
 ///
 /// `members[i]` says whether robot i is a member (no VAP term) or free.
+///
+/// `out` first receives the link term of every robot (eq. 13, each pair once),
+/// then the full sum.
 pub fn forces(params: &Params, snap: &Snapshot, members: &[bool], out: &mut [Vector2<f64>]) {
     let (pos, vel) = (snap.positions, snap.velocities);
     let (p_vap, v_vap) = vap::vap(pos, vel);
     let sensing = snap.sensing;
+    link::accumulate(&sensing.neighbours, pos, vel, &params.link, out);
     for (i, u) in out.iter_mut().enumerate() {
         let f_vap = if members[i] {
             Vector2::zeros()
         } else {
             vap::force(pos[i], vel[i], p_vap, v_vap, &params.vap)
         };
-        let f_link = link::force(i, sensing.neighbours.of(i), pos, vel, &params.link);
+        let f_link = *u;
         let f_obstacle = obstacle::force(vel[i], sensing.obstacles.of(i), &params.obstacle);
         let f_target = target::force(pos[i], vel[i], &snap.target, &params.target);
         *u = f_vap + f_link + f_obstacle + f_target;
@@ -57,6 +61,7 @@ mod tests {
         let sensing = Sensing {
             neighbours: Neighbours::from_rows(&[vec![1], vec![0], vec![]]),
             obstacles,
+            closest_pair_sq: 625.0,
         };
         let target = TargetState {
             position: Vector2::new(0.0, 100.0),

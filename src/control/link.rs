@@ -5,6 +5,7 @@
 
 use nalgebra::Vector2;
 
+use super::snapshot::Neighbours;
 use crate::scenario::LinkParams;
 
 /// The magnitude of `F_i^j` along `n_i^j = (p_i - p_j)/d` (eq. 15): positive
@@ -35,6 +36,18 @@ pub fn direction(i: usize, j: usize, rel: Vector2<f64>, d: f64) -> Vector2<f64> 
     }
 }
 
+/// The term of neighbour j in robot i's sum (eq. 13): `F_i^j` along `rel = p_i - p_j`
+/// (at distance `d`) and the damping on `dv = v_i - v_j`.
+#[inline]
+fn pair_term(i: usize, j: usize, rel: Vector2<f64>, d: f64, dv: Vector2<f64>, p: &LinkParams) -> Vector2<f64> {
+    let spring = if d > 0.0 {
+        rel * (magnitude(d, p) / d)
+    } else {
+        direction(i, j, rel, d) * magnitude(d, p)
+    };
+    spring - dv * p.damping
+}
+
 /// `f_i^j` of eq. 13: the sum over robot i's neighbours of `F_i^j` and of the
 /// damping `-k_iv^j (v_i - v_j)`.
 pub fn force(
@@ -50,9 +63,40 @@ pub fn force(
         let j = j as usize;
         let rel = pi - positions[j];
         let d = rel.norm();
-        f += direction(i, j, rel, d) * magnitude(d, p) - (vi - velocities[j]) * p.damping;
+        f += pair_term(i, j, rel, d, vi - velocities[j], p);
     }
     f
+}
+
+/// `f_i^j` of eq. 13 for every robot at once, into `out` (overwritten).
+///
+/// Each pair is evaluated once: the pair term of j on i is exactly minus that of
+/// i on j (the direction, the relative velocity and the magnitude all flip sign
+/// exactly in floating point), and the contributions reach each robot in
+/// ascending neighbour order, so the result equals [`force`] for every robot to
+/// the last bit. `neighbours` must be symmetric, as eq. 2 is.
+pub fn accumulate(
+    neighbours: &Neighbours,
+    positions: &[Vector2<f64>],
+    velocities: &[Vector2<f64>],
+    p: &LinkParams,
+    out: &mut [Vector2<f64>],
+) {
+    out.iter_mut().for_each(|f| *f = Vector2::zeros());
+    for i in 0..out.len() {
+        let (pi, vi) = (positions[i], velocities[i]);
+        for &j in neighbours.of(i) {
+            let j = j as usize;
+            if j <= i {
+                continue;
+            }
+            let rel = pi - positions[j];
+            let d = rel.norm();
+            let term = pair_term(i, j, rel, d, vi - velocities[j], p);
+            out[i] += term;
+            out[j] -= term;
+        }
+    }
 }
 
 #[cfg(test)]
@@ -95,6 +139,31 @@ mod tests {
         // from 2: n = (0, -1), magnitude 159.95... -> (0, -159.95); damping -((1, 0) - (0, 2)) = (-1, 2)
         let expect = Vector2::new(18.0 - 1.0 - 1.0, -159.951_257_288_629_8 + 2.0);
         assert!((f - expect).norm() < 1e-9, "{f}");
+    }
+
+    #[test]
+    fn accumulate_equals_the_per_robot_sum_bit_for_bit() {
+        let p = LinkParams::default();
+        let mut s = 99u64;
+        let mut next = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let pos: Vec<_> = (0..60).map(|_| Vector2::new(next() * 90.0, next() * 90.0)).collect();
+        let vel: Vec<_> = (0..60).map(|_| Vector2::new(next() - 0.5, next() - 0.5)).collect();
+        let rows: Vec<Vec<u32>> = (0..60)
+            .map(|i| {
+                (0..60u32)
+                    .filter(|&j| j as usize != i && (pos[i] - pos[j as usize]).norm() <= 30.0)
+                    .collect()
+            })
+            .collect();
+        let nb = Neighbours::from_rows(&rows);
+        let mut all = vec![Vector2::zeros(); 60];
+        accumulate(&nb, &pos, &vel, &p, &mut all);
+        for (i, f) in all.iter().enumerate() {
+            assert_eq!(*f, force(i, nb.of(i), &pos, &vel, &p), "robot {i}");
+        }
     }
 
     #[test]

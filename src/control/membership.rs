@@ -3,7 +3,8 @@
 //! For 2 <= N <= 5 the rule is the paper's as printed. For N >= 6 the paper's
 //! Fig. 4 is not legible; swarmfind's reconstruction, `majority`, makes robot i a
 //! member iff `N_i >= 2` and i lies in a connected component of the neighbour
-//! graph holding more than half of all N robots (the paper's "basic swarm").
+//! graph holding more than half of all N robots (the paper's "basic swarm"),
+//! found by a depth-first labelling in O(N + E).
 
 use serde::{Deserialize, Serialize};
 
@@ -31,35 +32,41 @@ pub fn rule(kind: MembershipKind) -> Box<dyn MembershipRule> {
     }
 }
 
-/// The paper's rule; keeps its union-find buffers between calls.
+/// The paper's rule; keeps its component-labelling buffers between calls.
 #[derive(Debug, Default, Clone)]
 pub struct PaperRule {
-    parent: Vec<u32>,
+    label: Vec<u32>,
     size: Vec<u32>,
+    stack: Vec<u32>,
 }
 
 impl PaperRule {
-    fn find(&mut self, mut x: u32) -> u32 {
-        while self.parent[x as usize] != x {
-            let p = self.parent[x as usize];
-            self.parent[x as usize] = self.parent[p as usize]; // path halving
-            x = p;
+    /// Labels the connected components of the neighbour graph (depth-first,
+    /// O(N + E)); `label[i]` indexes `size`.
+    fn components(&mut self, nb: &Neighbours, n: usize) {
+        const UNSEEN: u32 = u32::MAX;
+        self.label.clear();
+        self.label.resize(n, UNSEEN);
+        self.size.clear();
+        for start in 0..n {
+            if self.label[start] != UNSEEN {
+                continue;
+            }
+            let id = self.size.len() as u32;
+            let mut count = 0u32;
+            self.label[start] = id;
+            self.stack.push(start as u32);
+            while let Some(i) = self.stack.pop() {
+                count += 1;
+                for &j in nb.of(i as usize) {
+                    if self.label[j as usize] == UNSEEN {
+                        self.label[j as usize] = id;
+                        self.stack.push(j);
+                    }
+                }
+            }
+            self.size.push(count);
         }
-        x
-    }
-
-    fn union(&mut self, a: u32, b: u32) {
-        let (ra, rb) = (self.find(a), self.find(b));
-        if ra == rb {
-            return;
-        }
-        let (big, small) = if self.size[ra as usize] >= self.size[rb as usize] {
-            (ra, rb)
-        } else {
-            (rb, ra)
-        };
-        self.parent[small as usize] = big;
-        self.size[big as usize] += self.size[small as usize];
     }
 }
 
@@ -78,20 +85,9 @@ impl MembershipRule for PaperRule {
                 }
             }
             _ => {
-                self.parent.clear();
-                self.parent.extend(0..n as u32);
-                self.size.clear();
-                self.size.resize(n, 1);
-                for i in 0..n {
-                    for &j in nb.of(i) {
-                        if (j as usize) > i {
-                            self.union(i as u32, j);
-                        }
-                    }
-                }
+                self.components(nb, n);
                 for (i, m) in members.iter_mut().enumerate() {
-                    let root = self.find(i as u32);
-                    *m = nb.count(i) >= 2 && 2 * self.size[root as usize] as usize > n;
+                    *m = nb.count(i) >= 2 && 2 * self.size[self.label[i] as usize] as usize > n;
                 }
             }
         }

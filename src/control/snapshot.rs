@@ -99,12 +99,24 @@ impl ObstacleHits {
 }
 
 /// Everything a backend senses at one instant.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Sensing {
-    /// `N_i^alpha`.
+    /// `N_i^alpha`; symmetric (j is in i's set iff i is in j's), as eq. 2 is.
     pub neighbours: Neighbours,
     /// `N_i^beta`.
     pub obstacles: ObstacleHits,
+    /// Squared distance of the closest pair of neighbours, m^2 (infinite without pairs).
+    pub closest_pair_sq: f64,
+}
+
+impl Default for Sensing {
+    fn default() -> Self {
+        Sensing {
+            neighbours: Neighbours::default(),
+            obstacles: ObstacleHits::default(),
+            closest_pair_sq: f64::INFINITY,
+        }
+    }
 }
 
 /// The state the controller computes its forces from.

@@ -25,13 +25,14 @@ pub struct Instant {
 /// Largest swarm for which a robot distance beyond `r_alpha` is found by brute force.
 const BRUTE_FORCE_ROBOTS: usize = 4096;
 /// Largest robots x obstacles product for the exact obstacle distance beyond `r_beta`.
-const BRUTE_FORCE_PAIRS: usize = 1 << 20;
+const BRUTE_FORCE_PAIRS: usize = 1 << 16;
 
 /// Accumulates metrics over a run.
 ///
 /// Separations are exact whenever the closest pair is within sensing range (every
 /// step). Beyond the ranges, the distance is computed at recorded instants only,
-/// and for robots only up to 4096 robots.
+/// and for robots only up to 4096 robots. Spacing and tracking errors are those
+/// of the recorded instants (the last one is the final state).
 #[derive(Debug, Clone)]
 pub struct Metrics {
     r0: f64,
@@ -60,8 +61,10 @@ impl Metrics {
         }
     }
 
-    /// Takes in the state at time `t`; `exact` asks for separations beyond the
-    /// sensing ranges too (at recorded instants).
+    /// Takes in the state at time `t`. Join times and separations are updated
+    /// at every call; at recorded instants (`record`) the spacing and tracking
+    /// errors are computed too, separations beyond the sensing ranges are
+    /// searched for, and the instant's metrics come back.
     #[allow(clippy::too_many_arguments)]
     pub fn observe(
         &mut self,
@@ -71,8 +74,8 @@ impl Metrics {
         members: &[bool],
         target: Vector2<f64>,
         obstacles: &[Obstacle],
-        exact: bool,
-    ) -> Instant {
+        record: bool,
+    ) -> Option<Instant> {
         let mut count = 0;
         for (i, &m) in members.iter().enumerate() {
             if m {
@@ -83,39 +86,43 @@ impl Metrics {
         if count == members.len() {
             self.all_members_time.get_or_insert(t);
         }
-        let (mut sum, mut pairs, mut min_r) = (0.0, 0usize, f64::INFINITY);
-        for i in 0..positions.len() {
-            for &j in sensing.neighbours.of(i) {
-                if (j as usize) > i {
-                    let d = (positions[i] - positions[j as usize]).norm();
-                    sum += (d - self.r0).abs();
-                    pairs += 1;
-                    min_r = min_r.min(d);
-                }
-            }
-        }
-        if pairs == 0 && exact && positions.len() <= BRUTE_FORCE_ROBOTS {
-            for (i, a) in positions.iter().enumerate() {
-                for b in &positions[i + 1..] {
-                    min_r = min_r.min((a - b).norm());
-                }
-            }
-        }
+        let mut min_r = sensing.closest_pair_sq.sqrt();
         let mut min_o = sensing
             .obstacles
             .hits
             .iter()
             .map(|h| h.distance)
             .fold(f64::INFINITY, f64::min);
-        if min_o.is_infinite() && exact && positions.len() * obstacles.len() <= BRUTE_FORCE_PAIRS {
-            for o in obstacles {
-                for p in positions {
-                    min_o = min_o.min(o.surface(*p).distance);
+        if record {
+            if min_r.is_infinite() && positions.len() <= BRUTE_FORCE_ROBOTS {
+                for (i, a) in positions.iter().enumerate() {
+                    for b in &positions[i + 1..] {
+                        min_r = min_r.min((a - b).norm());
+                    }
+                }
+            }
+            if min_o.is_infinite() && positions.len() * obstacles.len() <= BRUTE_FORCE_PAIRS {
+                for o in obstacles {
+                    for p in positions {
+                        min_o = min_o.min(o.surface(*p).distance);
+                    }
                 }
             }
         }
         self.min_robot_distance = self.min_robot_distance.min(min_r);
         self.min_obstacle_distance = self.min_obstacle_distance.min(min_o);
+        if !record {
+            return None;
+        }
+        let (mut sum, mut pairs) = (0.0, 0usize);
+        for i in 0..positions.len() {
+            for &j in sensing.neighbours.of(i) {
+                if (j as usize) > i {
+                    sum += ((positions[i] - positions[j as usize]).norm() - self.r0).abs();
+                    pairs += 1;
+                }
+            }
+        }
         let centroid = positions.iter().sum::<Vector2<f64>>() / positions.len().max(1) as f64;
         let instant = Instant {
             t,
@@ -126,6 +133,6 @@ impl Metrics {
             min_obstacle_distance: min_o,
         };
         self.last = Some(instant);
-        instant
+        Some(instant)
     }
 }

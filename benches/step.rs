@@ -1,0 +1,144 @@
+//! Per-step cost from 10 to 100,000 robots: one full step on each backend, bare
+//! rapier on the same world (the floor), sensing alone and the controller alone.
+//!
+//! `cargo bench --bench step` (all), or e.g. `cargo bench --bench step -- 'ideal_step/10000'`.
+//! Throughput is in robots, so criterion's "elem/s" reads as robot-steps per second.
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use nalgebra::Vector2;
+use swarmfind::Scenario;
+use swarmfind::backend::rapier::Rapier;
+use swarmfind::backend::{self, BackendKind};
+use swarmfind::control::{self, Sensing, Snapshot};
+use swarmfind::sim::Simulation;
+
+const SIZES: [usize; 5] = [10, 100, 1_000, 10_000, 100_000];
+
+/// The layout of scenarios/stress_*.toml: a grid at spacing r0 = 20 m, 36 obstacles
+/// of mixed shapes in a ring 35 m outside it, a linear target, dt 0.1 s.
+fn stress(n: usize) -> Scenario {
+    let cols = (n as f64).sqrt().ceil() as usize;
+    let rows = n.div_ceil(cols);
+    let (w, h) = ((cols - 1) as f64 * 20.0, (rows - 1) as f64 * 20.0);
+    let mut text = format!(
+        "duration = 1000.0\ndt = 0.1\nrecord_every = 10.0\n[target]\nkind = \"linear\"\np0 = [{}, {}]\nvelocity = [0.3, -0.2]\n",
+        w / 2.0,
+        h + 500.0
+    );
+    for k in 0..n {
+        let (x, y) = ((k % cols) as f64 * 20.0, (k / cols) as f64 * 20.0);
+        text.push_str(&format!("[[robots]]\nposition = [{x}, {y}]\n"));
+    }
+    for k in 0..36 {
+        let f = (k % 9) as f64 / 9.0 + 0.5 / 9.0;
+        let (x, y) = match k / 9 {
+            0 => (f * w, -35.0),
+            1 => (w + 35.0, f * h),
+            2 => (w - f * w, h + 35.0),
+            _ => (-35.0, h - f * h),
+        };
+        text.push_str(&match k % 3 {
+            0 => format!("[[obstacles]]\nshape = \"circle\"\ncenter = [{x}, {y}]\nradius = 3.0\n"),
+            1 => {
+                format!("[[obstacles]]\nshape = \"box\"\ncenter = [{x}, {y}]\nhalf_extents = [4.0, 2.0]\nangle = 0.5\n")
+            }
+            _ => format!(
+                "[[obstacles]]\nshape = \"polygon\"\npoints = [[{}, {}], [{}, {}], [{x}, {}]]\n",
+                x - 4.0,
+                y - 3.0,
+                x + 4.0,
+                y - 3.0,
+                y + 4.0
+            ),
+        });
+    }
+    Scenario::from_toml(&text, "bench").expect("a valid stress scenario")
+}
+
+fn config<'a>(c: &'a mut Criterion, name: &str) -> criterion::BenchmarkGroup<'a, criterion::measurement::WallTime> {
+    let mut g = c.benchmark_group(name);
+    g.sample_size(10).warm_up_time(std::time::Duration::from_millis(500));
+    g.measurement_time(std::time::Duration::from_secs(3));
+    g
+}
+
+/// One full step (sense, classify, control, integrate) of a backend.
+fn full_step(c: &mut Criterion, kind: BackendKind, name: &str) {
+    let mut g = config(c, name);
+    for n in SIZES {
+        let s = stress(n);
+        let mut sim = Simulation::new(&s, backend::create(kind, &s).unwrap());
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(BenchmarkId::from_parameter(n), |b| {
+            b.iter(|| {
+                sim.observe();
+                sim.advance().unwrap();
+            })
+        });
+    }
+    g.finish();
+}
+
+fn ideal_step(c: &mut Criterion) {
+    full_step(c, BackendKind::Ideal, "ideal_step");
+}
+
+fn rapier_step(c: &mut Criterion) {
+    full_step(c, BackendKind::Rapier, "rapier_step");
+}
+
+/// rapier's own step on the same bodies and colliders, no controller and no sensing.
+fn bare_rapier_step(c: &mut Criterion) {
+    let mut g = config(c, "bare_rapier_step");
+    for n in SIZES {
+        let s = stress(n);
+        let mut r = Rapier::new(&s);
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(BenchmarkId::from_parameter(n), |b| b.iter(|| r.world_mut().step()));
+    }
+    g.finish();
+}
+
+/// Neighbour and obstacle sets alone.
+fn sensing(c: &mut Criterion) {
+    for kind in [BackendKind::Ideal, BackendKind::Rapier] {
+        let mut g = config(c, &format!("sensing_{kind}"));
+        for n in SIZES {
+            let s = stress(n);
+            let mut b = backend::create(kind, &s).unwrap();
+            let mut out = Sensing::default();
+            g.throughput(Throughput::Elements(n as u64));
+            g.bench_function(BenchmarkId::from_parameter(n), |bench| {
+                bench.iter(|| b.sense(0.0, &mut out))
+            });
+        }
+        g.finish();
+    }
+}
+
+/// The controller (eq. 8) alone, on a sensed snapshot.
+fn controller(c: &mut Criterion) {
+    let mut g = config(c, "controller");
+    for n in SIZES {
+        let s = stress(n);
+        let mut b = backend::create(BackendKind::Ideal, &s).unwrap();
+        let mut sensing = Sensing::default();
+        b.sense(0.0, &mut sensing);
+        let members = vec![false; n];
+        let mut out = vec![Vector2::zeros(); n];
+        let snap = Snapshot {
+            positions: b.positions(),
+            velocities: b.velocities(),
+            target: s.target.state(0.0),
+            sensing: &sensing,
+        };
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(BenchmarkId::from_parameter(n), |bench| {
+            bench.iter(|| control::forces(&s.params, &snap, &members, &mut out))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, ideal_step, rapier_step, bare_rapier_step, sensing, controller);
+criterion_main!(benches);
