@@ -7,7 +7,7 @@
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use nalgebra::Vector2;
 use swarmfind::Scenario;
-use swarmfind::backend::rapier::Rapier;
+use swarmfind::backend::rapier::{Rapier, RapierSensing};
 use swarmfind::backend::{self, BackendKind};
 use swarmfind::control::{self, Sensing, Snapshot};
 use swarmfind::sim::Simulation;
@@ -87,6 +87,23 @@ fn rapier_step(c: &mut Criterion) {
     full_step(c, BackendKind::Rapier, "rapier_step");
 }
 
+/// The rapier backend with sensor colliders instead of BVH queries (measured slower; see README).
+fn rapier_step_sensors(c: &mut Criterion) {
+    let mut g = config(c, "rapier_step_sensors");
+    for n in SIZES {
+        let s = stress(n);
+        let mut sim = Simulation::new(&s, Box::new(Rapier::with_sensing(&s, RapierSensing::Sensors)));
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(BenchmarkId::from_parameter(n), |b| {
+            b.iter(|| {
+                sim.observe();
+                sim.advance().unwrap();
+            })
+        });
+    }
+    g.finish();
+}
+
 /// rapier's own step on the same bodies and colliders, no controller and no sensing.
 fn bare_rapier_step(c: &mut Criterion) {
     let mut g = config(c, "bare_rapier_step");
@@ -140,5 +157,13 @@ fn controller(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, ideal_step, rapier_step, bare_rapier_step, sensing, controller);
+criterion_group!(
+    benches,
+    ideal_step,
+    rapier_step,
+    bare_rapier_step,
+    rapier_step_sensors,
+    sensing,
+    controller
+);
 criterion_main!(benches);

@@ -70,3 +70,69 @@ fn paper_scenarios_agree_exactly_on_both_backends() {
         assert_eq!(r.rapier.contacts, 0);
     }
 }
+
+/// The rapier backend's two ways of sensing find exactly the ideal backend's
+/// neighbour and obstacle sets, step after step.
+#[test]
+fn rapier_sensing_modes_match_the_ideal_sets() {
+    use swarmfind::backend::Backend;
+    use swarmfind::backend::rapier::RapierSensing;
+    use swarmfind::control::{self, MembershipRule, PaperRule, Sensing, Snapshot};
+    let mut text = String::from(
+        "duration = 100.0\ndt = 0.05\n[target]\nkind = \"circle\"\ncenter = [100.0, 100.0]\nradius = 80.0\nangular_speed = 0.05\n",
+    );
+    text.push_str(
+        "[[robot_groups]]\nkind = \"random_box\"\nmin = [0.0, 0.0]\nmax = [200.0, 200.0]\ncount = 60\nseed = 3\n",
+    );
+    for (k, (x, y)) in [(60.0, 60.0), (150.0, 90.0), (90.0, 160.0)].iter().enumerate() {
+        text.push_str(&match k {
+            0 => format!("[[obstacles]]\nshape = \"circle\"\ncenter = [{x}, {y}]\nradius = 0.5\n"),
+            1 => {
+                format!("[[obstacles]]\nshape = \"box\"\ncenter = [{x}, {y}]\nhalf_extents = [0.5, 0.3]\nangle = 0.3\n")
+            }
+            _ => format!(
+                "[[obstacles]]\nshape = \"polygon\"\npoints = [[{x}, {y}], [{}, {y}], [{x}, {}]]\n",
+                x + 0.6,
+                y + 0.6
+            ),
+        });
+    }
+    let s = match swarmfind::Scenario::from_toml(&text, "sensing.toml") {
+        Ok(s) => s,
+        Err(e) => panic!("{e}"),
+    };
+    let mut ideal = backend::create(BackendKind::Ideal, &s).unwrap();
+    let mut bvh = Rapier::with_sensing(&s, RapierSensing::Bvh);
+    let mut sensors = Rapier::with_sensing(&s, RapierSensing::Sensors);
+    let (mut a, mut b, mut c) = (Sensing::default(), Sensing::default(), Sensing::default());
+    let mut rule = PaperRule::default();
+    let mut members = vec![false; s.robots.len()];
+    let mut forces = vec![Vector2::zeros(); s.robots.len()];
+    let mut seen_hits = 0;
+    for k in 0..400 {
+        let t = k as f64 * s.dt;
+        ideal.sense(t, &mut a);
+        bvh.sense(t, &mut b);
+        sensors.sense(t, &mut c);
+        assert_eq!(a, b, "step {k}: BVH sensing differs from the ideal backend's");
+        assert_eq!(a, c, "step {k}: sensor sensing differs from the ideal backend's");
+        seen_hits += a.obstacles.hits.len();
+        rule.classify(&a.neighbours, &mut members);
+        let snap = Snapshot {
+            positions: ideal.positions(),
+            velocities: ideal.velocities(),
+            target: s.target.state(t),
+            sensing: &a,
+        };
+        control::forces(&s.params, &snap, &members, &mut forces);
+        ideal.step(&forces, t).unwrap();
+        bvh.step(&forces, t).unwrap();
+        sensors.step(&forces, t).unwrap();
+        assert_eq!(ideal.positions(), bvh.positions(), "step {k}");
+        assert_eq!(ideal.positions(), sensors.positions(), "step {k}");
+    }
+    assert!(
+        seen_hits > 0 && !a.neighbours.indices.is_empty(),
+        "the test exercises both sets"
+    );
+}

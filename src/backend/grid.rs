@@ -198,6 +198,27 @@ impl CellGrid {
         }
     }
 
+    /// In a dense grid, calls `f(lo, hi, items)` for every non-empty cell with
+    /// its bounds and its points (ascending); returns `false` (calling nothing)
+    /// for a hashed grid, whose buckets mix cells.
+    pub fn for_each_cell(&self, mut f: impl FnMut(Vector2<f64>, Vector2<f64>, &[u32])) -> bool {
+        if self.hashed {
+            return false;
+        }
+        let cell = 1.0 / self.inv_cell;
+        for cy in 0..self.ny {
+            for cx in 0..self.nx {
+                let c = (cy * self.nx + cx) as usize;
+                let (a, b) = (self.starts[c] as usize, self.starts[c + 1] as usize);
+                if a < b {
+                    let lo = self.origin + Vector2::new(cx as f64, cy as f64) * cell;
+                    f(lo, lo + Vector2::repeat(cell), &self.items[a..b]);
+                }
+            }
+        }
+        true
+    }
+
     #[inline]
     fn run(&self, a: usize, b: usize, f: &mut impl FnMut(u32, Vector2<f64>)) {
         for (j, q) in self.items[a..b].iter().zip(&self.sorted[a..b]) {

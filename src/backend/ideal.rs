@@ -94,30 +94,7 @@ impl Backend for Ideal {
             }
         });
         out.closest_pair_sq = closest;
-        // The pairs as sorted rows (compressed, both directions).
-        let nb = &mut out.neighbours;
-        nb.offsets.clear();
-        nb.offsets.resize(n + 1, 0);
-        for &(i, j) in pairs.iter() {
-            nb.offsets[i as usize + 1] += 1;
-            nb.offsets[j as usize + 1] += 1;
-        }
-        for k in 0..n {
-            nb.offsets[k + 1] += nb.offsets[k];
-        }
-        self.cursor.clear();
-        self.cursor.extend_from_slice(&nb.offsets[..n]);
-        nb.indices.clear();
-        nb.indices.resize(2 * pairs.len(), 0);
-        for &(i, j) in pairs.iter() {
-            nb.indices[self.cursor[i as usize] as usize] = j;
-            self.cursor[i as usize] += 1;
-            nb.indices[self.cursor[j as usize] as usize] = i;
-            self.cursor[j as usize] += 1;
-        }
-        for k in 0..n {
-            nb.indices[nb.offsets[k] as usize..nb.offsets[k + 1] as usize].sort_unstable();
-        }
+        out.neighbours.fill_from_pairs(n, pairs, &mut self.cursor);
         // Obstacles (eq. 17).
         out.obstacles.clear();
         for (i, &p) in pos.iter().enumerate() {

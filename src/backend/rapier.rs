@@ -11,6 +11,7 @@ use rapier2d_f64::parry::bounding_volume::Aabb;
 use rapier2d_f64::prelude::*;
 
 use super::api::{Backend, BackendKind};
+use super::grid::CellGrid;
 use super::sensing::{neighbour_distance_sq, obstacle_hit};
 use crate::control::Sensing;
 use crate::error::Result;
@@ -18,6 +19,43 @@ use crate::record::contacts::{Body, Contact, ContactTracker};
 use crate::scenario::{Obstacle, Scenario};
 
 const OBSTACLE_TAG: u128 = 1 << 64;
+const SENSOR_TAG: u128 = 1 << 65;
+/// Extra reach of the sensor colliders, m: the intersection graph is one step
+/// old, so it holds every neighbour while no robot moves further than this in a step.
+const SENSOR_MARGIN: f64 = 1.0;
+
+/// How the rapier backend finds neighbours and obstacles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RapierSensing {
+    /// One query per robot on the query pipeline over the broad phase's BVH.
+    #[default]
+    Bvh,
+    /// Sensor colliders (a ball of radius `r_alpha/2 + margin` per robot, each
+    /// obstacle grown by `r_beta + margin`) in their own collision groups; the
+    /// narrow phase's intersection pairs are the candidates. Falls back to
+    /// `Bvh` for a step in which a robot moved more than the margin.
+    Sensors,
+}
+
+/// Side of the cells whose robots share one BVH query, in units of `r_alpha`.
+const QUERY_CELLS: f64 = 2.0;
+
+const SOLID: Group = Group::GROUP_1;
+const OBSTACLE: Group = Group::GROUP_2;
+const NEIGHBOUR_SENSOR: Group = Group::GROUP_3;
+const OBSTACLE_SENSOR: Group = Group::GROUP_4;
+
+fn set_leaf(table: &mut Vec<Option<Body>>, h: ColliderHandle, body: Body) {
+    let k = h.into_raw_parts().0 as usize;
+    if table.len() <= k {
+        table.resize(k + 1, None);
+    }
+    table[k] = Some(body);
+}
+
+fn groups(memberships: Group, filter: Group) -> InteractionGroups {
+    InteractionGroups::new(memberships, filter, InteractionTestMode::And)
+}
 
 fn to_glam(v: Vector2<f64>) -> Vector {
     Vector::new(v.x, v.y)
@@ -44,9 +82,15 @@ pub struct Rapier {
     obstacles: Vec<Obstacle>,
     r_alpha: f64,
     r_beta: f64,
+    mode: RapierSensing,
+    /// The body behind each BVH leaf (a collider's handle index); `None` for sensors.
+    leaf_body: Vec<Option<Body>>,
+    pairs: Vec<(u32, u32)>,
+    cursor: Vec<u32>,
+    hit_pairs: Vec<(u32, u32)>,
     /// How far any robot moved in the last step: the query BVH may lag by that much.
     slack: f64,
-    row: Vec<u32>,
+    grid: CellGrid,
     hits: Vec<crate::control::ObstacleHit>,
     touching: Vec<(Body, Body, f64)>,
     contacts: ContactTracker,
@@ -57,6 +101,12 @@ impl Rapier {
     /// rotation locked, no gravity, no sleeping, no damping, restitution and
     /// friction 0), one fixed collider per obstacle.
     pub fn new(s: &Scenario) -> Self {
+        Self::with_sensing(s, RapierSensing::default())
+    }
+
+    /// Like [`Rapier::new`], with a choice of sensing (see [`RapierSensing`]).
+    pub fn with_sensing(s: &Scenario, mode: RapierSensing) -> Self {
+        let sensors = mode == RapierSensing::Sensors;
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::ZERO;
         world.integration_parameters = IntegrationParameters {
@@ -70,6 +120,7 @@ impl Rapier {
             ..IntegrationParameters::default()
         };
         let mut handles = Vec::with_capacity(s.robots.len());
+        let mut leaf_body = Vec::new();
         for (i, r) in s.robots.iter().enumerate() {
             let body = RigidBodyBuilder::dynamic()
                 .translation(to_glam(r.position))
@@ -86,8 +137,19 @@ impl Rapier {
                 .restitution(0.0)
                 .friction(0.0)
                 .user_data(i as u128)
+                .collision_groups(groups(SOLID, SOLID | OBSTACLE | OBSTACLE_SENSOR))
                 .build();
-            world.colliders.insert_with_parent(collider, h, &mut world.bodies);
+            let ch = world.colliders.insert_with_parent(collider, h, &mut world.bodies);
+            set_leaf(&mut leaf_body, ch, Body::Robot(i as u32));
+            if sensors {
+                let sensor = ColliderBuilder::ball(s.params.link.range / 2.0 + SENSOR_MARGIN)
+                    .sensor(true)
+                    .density(0.0)
+                    .user_data(SENSOR_TAG | i as u128)
+                    .collision_groups(groups(NEIGHBOUR_SENSOR, NEIGHBOUR_SENSOR))
+                    .build();
+                world.colliders.insert_with_parent(sensor, h, &mut world.bodies);
+            }
             handles.push(h);
         }
         for (k, o) in s.obstacles.iter().enumerate() {
@@ -96,8 +158,19 @@ impl Rapier {
                 .restitution(0.0)
                 .friction(0.0)
                 .user_data(OBSTACLE_TAG | k as u128)
+                .collision_groups(groups(OBSTACLE, SOLID))
                 .build();
-            world.colliders.insert(collider);
+            let ch = world.colliders.insert(collider);
+            set_leaf(&mut leaf_body, ch, Body::Obstacle(k as u32));
+            if sensors {
+                let sensor = ColliderBuilder::new(o.dilated(s.params.obstacle.range + SENSOR_MARGIN))
+                    .position(o.pose())
+                    .sensor(true)
+                    .user_data(SENSOR_TAG | OBSTACLE_TAG | k as u128)
+                    .collision_groups(groups(OBSTACLE_SENSOR, SOLID))
+                    .build();
+                world.colliders.insert(sensor);
+            }
         }
         // The query BVH is filled inside a step: take one of length zero.
         let dt = world.integration_parameters.dt;
@@ -112,8 +185,13 @@ impl Rapier {
             obstacles: s.obstacles.clone(),
             r_alpha: s.params.link.range,
             r_beta: s.params.obstacle.range,
+            mode,
+            leaf_body,
+            pairs: Vec::new(),
+            cursor: Vec::new(),
+            hit_pairs: Vec::new(),
             slack: 0.0,
-            row: Vec::new(),
+            grid: CellGrid::default(),
             hits: Vec::new(),
             touching: Vec::new(),
             contacts: ContactTracker::default(),
@@ -192,46 +270,11 @@ impl Backend for Rapier {
             // Contacts of the initial poses, found by the zero-length step in `new`.
             self.collect_contacts(0.0);
         }
-        let w = &self.world;
-        let qp = w.broad_phase.as_query_pipeline(
-            w.narrow_phase.query_dispatcher(),
-            &w.bodies,
-            &w.colliders,
-            QueryFilter::default(),
-        );
-        let half = self.r_alpha.max(self.r_beta) + self.slack;
-        out.neighbours.clear();
-        out.obstacles.clear();
-        let mut closest = f64::INFINITY;
-        for (i, &p) in self.pos.iter().enumerate() {
-            let aabb = Aabb::new(to_glam(p) - Vector::splat(half), to_glam(p) + Vector::splat(half));
-            self.row.clear();
-            self.hits.clear();
-            for (_, co) in qp.intersect_aabb_conservative(aabb) {
-                match body_of(co.user_data) {
-                    Body::Robot(j) => {
-                        if j as usize != i
-                            && let Some(d2) = neighbour_distance_sq(p, self.pos[j as usize], self.r_alpha)
-                        {
-                            self.row.push(j);
-                            closest = closest.min(d2);
-                        }
-                    }
-                    Body::Obstacle(k) => {
-                        if let Some(h) = obstacle_hit(&self.obstacles[k as usize], k as usize, p, self.r_beta) {
-                            self.hits.push(h);
-                        }
-                    }
-                }
-            }
-            self.row.sort_unstable();
-            self.hits.sort_unstable_by_key(|h| h.obstacle);
-            out.neighbours.indices.extend_from_slice(&self.row);
-            out.neighbours.end_row();
-            out.obstacles.hits.extend_from_slice(&self.hits);
-            out.obstacles.end_row();
+        if self.mode == RapierSensing::Sensors && self.slack <= SENSOR_MARGIN {
+            self.sense_by_sensors(out);
+        } else {
+            self.sense_by_bvh(out);
         }
-        out.closest_pair_sq = closest;
     }
 
     fn step(&mut self, forces: &[Vector2<f64>], t: f64) -> Result<()> {
@@ -250,5 +293,124 @@ impl Backend for Rapier {
 
     fn contacts(&self) -> &[Contact] {
         self.contacts.all()
+    }
+}
+
+impl Rapier {
+    /// Queries on the query pipeline over the broad phase's BVH: one per cell of
+    /// a grid of side `r_alpha` over the robots (the cell grown by the sensing
+    /// range), or one per robot when the robots are too spread out for a grid.
+    fn sense_by_bvh(&mut self, out: &mut Sensing) {
+        let w = &self.world;
+        let qp = w.broad_phase.as_query_pipeline(
+            w.narrow_phase.query_dispatcher(),
+            &w.bodies,
+            &w.colliders,
+            QueryFilter::default(),
+        );
+        let reach = self.r_alpha.max(self.r_beta) + self.slack;
+        let (pos, obstacles, leaf_body) = (&self.pos, &self.obstacles, &self.leaf_body);
+        let (r_alpha, r_beta) = (self.r_alpha, self.r_beta);
+        let (pairs, hit_pairs, hits) = (&mut self.pairs, &mut self.hit_pairs, &mut self.hits);
+        pairs.clear();
+        hit_pairs.clear();
+        hits.clear();
+        let mut closest = f64::INFINITY;
+        // The BVH's own AABB query: leaf ids are collider handle indices.
+        let mut visit = |lo: Vector2<f64>, hi: Vector2<f64>, robots: &[u32]| {
+            let aabb = Aabb::new(to_glam(lo) - Vector::splat(reach), to_glam(hi) + Vector::splat(reach));
+            for leaf in qp.bvh.intersect_aabb(&aabb) {
+                match leaf_body.get(leaf as usize).copied().flatten() {
+                    None => {}
+                    Some(Body::Robot(j)) => {
+                        for &i in robots {
+                            if j > i
+                                && let Some(d2) = neighbour_distance_sq(pos[i as usize], pos[j as usize], r_alpha)
+                            {
+                                pairs.push((i, j));
+                                closest = closest.min(d2);
+                            }
+                        }
+                    }
+                    Some(Body::Obstacle(k)) => {
+                        for &i in robots {
+                            if let Some(h) = obstacle_hit(&obstacles[k as usize], k as usize, pos[i as usize], r_beta) {
+                                hit_pairs.push((i, hits.len() as u32));
+                                hits.push(h);
+                            }
+                        }
+                    }
+                }
+            }
+        };
+        self.grid.build(pos, QUERY_CELLS * r_alpha);
+        if !self.grid.for_each_cell(&mut visit) {
+            for (i, &p) in pos.iter().enumerate() {
+                visit(p, p, &[i as u32]);
+            }
+        }
+        out.closest_pair_sq = closest;
+        // Each pair (i < j) is kept once: from i's cell, where j's leaf always shows.
+        out.neighbours.fill_from_pairs(pos.len(), pairs, &mut self.cursor);
+        hit_pairs.sort_unstable_by_key(|&(i, h)| (i, hits[h as usize].obstacle));
+        out.obstacles.clear();
+        let mut next = hit_pairs.iter().peekable();
+        for i in 0..pos.len() {
+            while let Some(&&(r, h)) = next.peek() {
+                if r as usize != i {
+                    break;
+                }
+                next.next();
+                out.obstacles.hits.push(hits[h as usize]);
+            }
+            out.obstacles.end_row();
+        }
+    }
+
+    /// Candidates from the intersection pairs of the sensor colliders.
+    fn sense_by_sensors(&mut self, out: &mut Sensing) {
+        self.pairs.clear();
+        self.hit_pairs.clear();
+        let colliders = &self.world.colliders;
+        let mut closest = f64::INFINITY;
+        for (a, b, intersecting) in self.world.narrow_phase.intersection_pairs() {
+            if !intersecting {
+                continue;
+            }
+            let (Some(a), Some(b)) = (colliders.get(a), colliders.get(b)) else {
+                continue;
+            };
+            let (ua, ub) = (a.user_data, b.user_data);
+            match (body_of(ua), body_of(ub)) {
+                (Body::Robot(i), Body::Robot(j)) => {
+                    if let Some(d2) = neighbour_distance_sq(self.pos[i as usize], self.pos[j as usize], self.r_alpha) {
+                        self.pairs.push((i, j));
+                        closest = closest.min(d2);
+                    }
+                }
+                (Body::Robot(i), Body::Obstacle(k)) | (Body::Obstacle(k), Body::Robot(i)) => {
+                    self.hit_pairs.push((i, k));
+                }
+                _ => {}
+            }
+        }
+        out.closest_pair_sq = closest;
+        out.neighbours
+            .fill_from_pairs(self.pos.len(), &self.pairs, &mut self.cursor);
+        self.hit_pairs.sort_unstable();
+        out.obstacles.clear();
+        let mut next = self.hit_pairs.iter().peekable();
+        for (i, &p) in self.pos.iter().enumerate() {
+            while let Some(&&(r, k)) = next.peek() {
+                if r as usize != i {
+                    break;
+                }
+                next.next();
+                if let Some(h) = obstacle_hit(&self.obstacles[k as usize], k as usize, p, self.r_beta) {
+                    out.obstacles.hits.push(h);
+                }
+            }
+            out.obstacles.end_row();
+        }
     }
 }

@@ -47,6 +47,33 @@ impl Neighbours {
         (self.offsets[i + 1] - self.offsets[i]) as usize
     }
 
+    /// Builds the (symmetric) sets of `n` robots from unordered pairs, each
+    /// given once; rows come out in ascending order. `cursor` is scratch space.
+    pub fn fill_from_pairs(&mut self, n: usize, pairs: &[(u32, u32)], cursor: &mut Vec<u32>) {
+        self.offsets.clear();
+        self.offsets.resize(n + 1, 0);
+        for &(i, j) in pairs {
+            self.offsets[i as usize + 1] += 1;
+            self.offsets[j as usize + 1] += 1;
+        }
+        for k in 0..n {
+            self.offsets[k + 1] += self.offsets[k];
+        }
+        cursor.clear();
+        cursor.extend_from_slice(&self.offsets[..n]);
+        self.indices.clear();
+        self.indices.resize(2 * pairs.len(), 0);
+        for &(i, j) in pairs {
+            self.indices[cursor[i as usize] as usize] = j;
+            cursor[i as usize] += 1;
+            self.indices[cursor[j as usize] as usize] = i;
+            cursor[j as usize] += 1;
+        }
+        for k in 0..n {
+            self.indices[self.offsets[k] as usize..self.offsets[k + 1] as usize].sort_unstable();
+        }
+    }
+
     /// Builds the sets from rows of neighbour indices (tests and tools).
     pub fn from_rows(rows: &[Vec<u32>]) -> Self {
         let mut n = Neighbours::default();

@@ -109,6 +109,22 @@ impl Obstacle {
         &self.parry
     }
 
+    /// The shape grown by `margin` on every side (a disc, a rounded box or a
+    /// rounded polygon), in the same local frame as [`Obstacle::parry_shape`]:
+    /// it holds exactly the points at most `margin` from the obstacle.
+    pub fn dilated(&self, margin: f64) -> SharedShape {
+        match &self.shape {
+            ObstacleShape::Circle { radius, .. } => SharedShape::ball(radius + margin),
+            ObstacleShape::Box { half_extents, .. } => {
+                SharedShape::round_cuboid(half_extents.x, half_extents.y, margin)
+            }
+            ObstacleShape::Polygon { points } => {
+                let local = points.iter().map(|p| dv(p - self.center)).collect();
+                SharedShape::round_convex_polyline(local, margin).unwrap_or_else(|| self.parry.clone())
+            }
+        }
+    }
+
     /// The shape's pose in the world.
     pub fn pose(&self) -> Pose {
         self.pose
