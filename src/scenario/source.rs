@@ -166,6 +166,41 @@ impl<'a> SourceMap<'a> {
         best.unwrap_or_default()
     }
 
+    /// The dotted path of the key whose own span is `span`, if there is one.
+    fn key_path_with_span(&self, span: &Range<usize>) -> Option<String> {
+        fn walk(v: &DeValue<'_>, span: &Range<usize>, path: &mut String) -> bool {
+            let keep = path.len();
+            match v {
+                DeValue::Table(t) => {
+                    for (k, child) in t.iter() {
+                        push_key(path, k.get_ref());
+                        if k.span() == *span || walk(child.get_ref(), span, path) {
+                            return true;
+                        }
+                        path.truncate(keep);
+                    }
+                }
+                DeValue::Array(a) => {
+                    for (i, child) in a.iter().enumerate() {
+                        path.push_str(&format!("[{i}]"));
+                        if walk(child.get_ref(), span, path) {
+                            return true;
+                        }
+                        path.truncate(keep);
+                    }
+                }
+                _ => {}
+            }
+            false
+        }
+        if span.is_empty() {
+            return None;
+        }
+        let mut path = String::new();
+        let root = DeValue::Table(self.root.get_ref().clone());
+        walk(&root, span, &mut path).then_some(path)
+    }
+
     /// An error at the value of `path` (or its closest existing ancestor).
     pub fn error_at(&self, path: &str, message: impl Into<String>) -> InputError {
         let span = self.span_of(path);
@@ -192,14 +227,24 @@ impl<'a> SourceMap<'a> {
     pub fn serde_error(&self, e: &toml::de::Error) -> InputError {
         let message = e.message().trim().to_string();
         let span = e.span().unwrap_or(0..0);
-        let mut path = self.path_at(span.start);
+        // An empty span (a field missing from the top level) is the document itself.
+        let mut path = if span.is_empty() {
+            String::new()
+        } else {
+            self.path_at(span.start)
+        };
         let mut at = span.clone();
-        // "unknown field `x`": point at the key itself, and name it.
+        // "unknown field `x`": the span is the key itself; name it by its own path.
         if let Some(name) = backticked(&message, "unknown field `") {
-            if let Some(ks) = self.key_span(&path, name) {
-                at = ks;
+            match self.key_path_with_span(&span) {
+                Some(p) => path = p,
+                None => {
+                    if let Some(ks) = self.key_span(&path, name) {
+                        at = ks;
+                    }
+                    push_key(&mut path, name);
+                }
             }
-            push_key(&mut path, name);
         } else if let Some(name) = backticked(&message, "missing field `") {
             push_key(&mut path, name);
         }
@@ -259,5 +304,45 @@ mod tests {
         let e = SourceMap::parse("s.toml", "dt = 0.01\nduration = = 3\n").err().unwrap();
         assert_eq!(e.line, 2);
         assert!(e.message.contains("syntax"));
+    }
+
+    #[test]
+    fn serde_errors_name_the_field_once() {
+        use serde::Deserialize;
+        #[derive(Deserialize)]
+        #[serde(deny_unknown_fields)]
+        #[allow(dead_code)]
+        struct Inner {
+            kind: String,
+        }
+        #[derive(Deserialize)]
+        #[serde(deny_unknown_fields)]
+        #[allow(dead_code)]
+        struct Top {
+            a: i64,
+            inner: Option<Inner>,
+            list: Option<Vec<Inner>>,
+        }
+        let cases = [
+            ("a = 1\nb = 2\n", (2, 1), "b"),
+            ("a = 1\n[inner]\nkind = \"x\"\nzz = 3\n", (4, 1), "inner.zz"),
+            (
+                "a = 1\n[[list]]\nkind = \"x\"\n[[list]]\nkind = \"y\"\nqq = 1\n",
+                (6, 1),
+                "list[1].qq",
+            ),
+            ("inner = { kind = \"x\" }\n", (1, 1), "a"),
+            ("a = 1\n[inner.deep]\nkind = \"x\"\n", (2, 8), "inner.deep"),
+            ("a = 1\n[zz.deep]\nkind = \"x\"\n", (2, 2), "zz"),
+            ("a = 1\n[inner]\n", (2, 1), "inner.kind"),
+        ];
+        for (text, at, field) in cases {
+            let m = SourceMap::parse("s.toml", text).unwrap();
+            let e = match Top::deserialize(toml::de::Deserializer::from(m.document())) {
+                Err(e) => m.serde_error(&e),
+                Ok(_) => panic!("{text:?} must not deserialize"),
+            };
+            assert_eq!(((e.line, e.column), e.field.as_str()), (at, field), "{text:?}");
+        }
     }
 }
