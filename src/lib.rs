@@ -11,6 +11,7 @@
 //! - [`backend`]: rapier2d rigid bodies with real collisions, or the idealised integrator.
 //! - [`sim`]: the loop (sense, classify, control, step, record).
 //! - [`record`]: output files, all written atomically.
+//! - [`sweep`]: parameter sweeps over a grid and seeds, sharded, resumable, merged.
 #![warn(missing_docs)]
 
 pub mod backend;
@@ -19,6 +20,7 @@ pub mod error;
 pub mod record;
 pub mod scenario;
 pub mod sim;
+pub mod sweep;
 
 pub use backend::BackendKind;
 pub use error::{Error, Result};

@@ -48,6 +48,37 @@ enum Command {
         /// The scenario file (TOML).
         scenario: PathBuf,
     },
+    /// Run a sweep (grid x seeds) and write DIR/sweep.csv; resumes an interrupted sweep in DIR.
+    Sweep {
+        /// The sweep file (TOML; see docs/SWEEPS.md).
+        sweep: PathBuf,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// Run only shard K of N: the run ids with id % N == K - 1.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<swarmfind::sweep::Shard>,
+        /// Runs at once [default: the number of cores].
+        #[arg(long, value_name = "J")]
+        jobs: Option<std::num::NonZeroUsize>,
+        /// Keep every run's full outputs (trajectory.csv, ...) in DIR/runs/<id>/, not only summary.json.
+        #[arg(long)]
+        keep_runs: bool,
+        /// Backend for every run, overriding the sweep file's `backend` [default: rapier].
+        #[arg(long)]
+        backend: Option<BackendKind>,
+        /// No progress bar.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Join the shard directories of one sweep into OUT/sweep.csv, as an unsharded sweep writes it.
+    Merge {
+        /// Output directory.
+        out: PathBuf,
+        /// The shard directories (each from `swarmfind sweep --shard K/N`).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -91,7 +122,87 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             );
             Ok(ExitCode::SUCCESS)
         }
+        Command::Sweep {
+            sweep,
+            out,
+            shard,
+            jobs,
+            keep_runs,
+            backend,
+            quiet,
+        } => run_sweep(&sweep, &out, shard, jobs.map(|j| j.get()), keep_runs, backend, quiet),
+        Command::Merge { out, dirs } => {
+            let r = swarmfind::sweep::merge(&out, &dirs)?;
+            let failed = r.table.rows.iter().filter(|row| !row.is_ok()).count();
+            println!(
+                "{}: merged {} shards of sweep {}: {} runs ({failed} not ok) in {}",
+                out.display(),
+                r.shards,
+                r.fingerprint,
+                r.table.rows.len(),
+                out.join("sweep.csv").display()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
     }
+}
+
+fn run_sweep(
+    file: &Path,
+    out: &Path,
+    shard: Option<swarmfind::sweep::Shard>,
+    jobs: Option<usize>,
+    keep_runs: bool,
+    backend: Option<BackendKind>,
+    quiet: bool,
+) -> anyhow::Result<ExitCode> {
+    use swarmfind::sweep::{SweepOptions, SweepProgress};
+    let sweep = swarmfind::sweep::Sweep::from_file(file)?;
+    let total = (0..sweep.len()).filter(|&id| shard.is_none_or(|s| s.holds(id))).count();
+    let label = match shard {
+        Some(s) => format!("sweep {s}"),
+        None => "sweep".to_string(),
+    };
+    let bar = progress_bar(total as u64, quiet, &label);
+    let tick = |p: SweepProgress| {
+        if let Some(b) = &bar {
+            b.set_position(p.done as u64);
+            b.set_message(format!(
+                "{}/{} runs (ran {}, done before {}, not ok {})",
+                p.done, p.total, p.executed, p.skipped, p.failed
+            ));
+        }
+    };
+    let report = swarmfind::sweep::run(
+        &sweep,
+        SweepOptions {
+            out_dir: out,
+            shard,
+            jobs,
+            keep_runs,
+            backend,
+            progress: Some(&tick),
+        },
+    )?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    println!(
+        "{}: {} of sweep {} on {}: {} runs: ran {}, done before {}, not ok {}; table {}",
+        out.display(),
+        report
+            .shard
+            .map(|s| format!("shard {s}"))
+            .unwrap_or_else(|| "all".into()),
+        report.fingerprint,
+        report.backend,
+        report.table.rows.len(),
+        report.executed,
+        report.skipped,
+        report.failed,
+        out.join("sweep.csv").display()
+    );
+    Ok(ExitCode::SUCCESS)
 }
 
 fn load(path: &Path, duration: Option<f64>) -> anyhow::Result<Scenario> {

@@ -1,0 +1,19 @@
+//! Sweeps: a base scenario run over the cross product of a grid of scenario
+//! keys and a list of seeds, in parallel, sharded across machines, resumable;
+//! one table (`sweep.csv`) of every run's metrics, and their aggregates per grid value.
+//!
+//! See `docs/SWEEPS.md` for the file format, the outputs and the cluster recipes.
+
+pub mod aggregate;
+pub mod manifest;
+pub mod merge;
+pub mod run;
+pub mod spec;
+pub mod table;
+
+pub use aggregate::{Aggregate, Stats, aggregate};
+pub use manifest::Manifest;
+pub use merge::{MergeReport, merge};
+pub use run::{SweepOptions, SweepProgress, SweepReport, run};
+pub use spec::{GridKey, RunPoint, Shard, Sweep};
+pub use table::{METRICS, Row, Table};

@@ -1,0 +1,287 @@
+//! Running a sweep (or one shard of it) in parallel, resuming where an earlier attempt stopped.
+//!
+//! `DIR/sweep.json` names the sweep (its fingerprint) and the shard; each run
+//! has `DIR/runs/<id>/` with `run.json` (which run of which sweep), the
+//! generated `scenario.toml` and `summary.json` (with `keep_runs`, every output
+//! of `swarmfind run`). A run whose `run.json` matches and whose `summary.json`
+//! is there is done and is not run again. `DIR/sweep.csv` is written at the end.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::aggregate;
+use super::manifest::Manifest;
+use super::spec::{RunPoint, Shard, Sweep};
+use super::table::{Row, Table};
+use crate::backend::BackendKind;
+use crate::error::{Error, Result};
+use crate::record::{Summary, atomic};
+use crate::sim::RunOptions;
+
+/// How far a sweep has got, for progress bars.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SweepProgress {
+    /// Runs finished (executed or skipped).
+    pub done: usize,
+    /// Runs in this sweep or shard.
+    pub total: usize,
+    /// Runs simulated now.
+    pub executed: usize,
+    /// Runs found complete from an earlier attempt.
+    pub skipped: usize,
+    /// Runs whose status is not `ok`.
+    pub failed: usize,
+}
+
+/// Options of [`run`].
+pub struct SweepOptions<'a> {
+    /// The output directory.
+    pub out_dir: &'a Path,
+    /// Run only this shard (`None`: every run).
+    pub shard: Option<Shard>,
+    /// Runs at once (`None`: the number of cores).
+    pub jobs: Option<usize>,
+    /// Keep every run's full outputs (trajectory, metrics, contacts), not only its summary.
+    pub keep_runs: bool,
+    /// The backend, overriding the sweep file's (default: rapier, as for `swarmfind run`).
+    pub backend: Option<BackendKind>,
+    /// Called after every run.
+    pub progress: Option<&'a (dyn Fn(SweepProgress) + Sync)>,
+}
+
+/// What a sweep did.
+#[derive(Debug, Clone)]
+pub struct SweepReport {
+    /// The backend every run used.
+    pub backend: BackendKind,
+    /// The sweep's fingerprint (as in `sweep.json`).
+    pub fingerprint: String,
+    /// The shard run, if any.
+    pub shard: Option<Shard>,
+    /// Runs simulated by this call.
+    pub executed: usize,
+    /// Runs skipped because an earlier attempt had completed them.
+    pub skipped: usize,
+    /// Rows whose status is not `ok`.
+    pub failed: usize,
+    /// The table written to `sweep.csv`.
+    pub table: Table,
+}
+
+/// `runs/<id>/run.json`: which run of which sweep a run directory holds.
+#[derive(Debug, Serialize, Deserialize)]
+struct RunRecord {
+    fingerprint: String,
+    run_id: usize,
+    seed: u64,
+    label: String,
+    grid: Vec<[String; 2]>,
+}
+
+struct Ctx<'s> {
+    sweep: &'s Sweep,
+    backend: BackendKind,
+    fingerprint: String,
+    runs_dir: PathBuf,
+    keep_runs: bool,
+}
+
+/// The summary of run `point` if an earlier attempt completed it.
+fn completed(ctx: &Ctx, dir: &Path, point: &RunPoint) -> Option<Summary> {
+    let text = std::fs::read_to_string(dir.join("run.json")).ok()?;
+    let rec: RunRecord = serde_json::from_str(&text).ok()?;
+    if rec.fingerprint != ctx.fingerprint || rec.run_id != point.id || rec.seed != point.seed {
+        return None;
+    }
+    if ctx.keep_runs && !dir.join("trajectory.csv").is_file() {
+        return None;
+    }
+    let s = Summary::read(&dir.join("summary.json")).ok()?;
+    (s.seed == point.seed).then_some(s)
+}
+
+/// Runs (or skips) run `id`; `Ok(row, executed)`. Only a failure to write the
+/// sweep's own files ends the sweep; a failing run is a row with its status.
+fn run_one(ctx: &Ctx, id: usize) -> Result<(Row, bool)> {
+    let point = ctx.sweep.point(id);
+    let cells = ctx.sweep.cells(&point);
+    let dir = ctx.runs_dir.join(id.to_string());
+    if let Some(s) = completed(ctx, &dir, &point) {
+        return Ok((Row::from_summary(id, point.seed, cells, &s), false));
+    }
+    atomic::prepare_dir(&dir)?;
+    // A summary left by another sweep must not pass for this run's if we stop half-way.
+    let summary_path = dir.join("summary.json");
+    if summary_path.exists() {
+        std::fs::remove_file(&summary_path).map_err(|source| Error::Write {
+            path: summary_path.clone(),
+            source,
+        })?;
+    }
+    let label = ctx.sweep.label(&point);
+    let record = RunRecord {
+        fingerprint: ctx.fingerprint.clone(),
+        run_id: id,
+        seed: point.seed,
+        label,
+        grid: ctx
+            .sweep
+            .keys()
+            .into_iter()
+            .zip(cells.iter().cloned())
+            .map(|(k, v)| [k, v])
+            .collect(),
+    };
+    let mut json = serde_json::to_string_pretty(&record).expect("a run record always serializes");
+    json.push('\n');
+    atomic::write(&dir.join("run.json"), json.as_bytes())?;
+    atomic::write(&dir.join("scenario.toml"), ctx.sweep.scenario_text(&point).as_bytes())?;
+    let scenario = match ctx.sweep.scenario(&point) {
+        Ok(s) => s,
+        Err(e) => return Ok((Row::failed(id, point.seed, cells, &e.to_string()), true)),
+    };
+    let outcome = crate::sim::run(
+        &scenario,
+        ctx.backend,
+        RunOptions {
+            out_dir: ctx.keep_runs.then_some(dir.as_path()),
+            require_no_contact: false,
+            progress: None,
+        },
+    );
+    match outcome {
+        Ok(o) => {
+            if !ctx.keep_runs {
+                o.summary.write(&summary_path)?;
+            }
+            Ok((Row::from_summary(id, point.seed, cells, &o.summary), true))
+        }
+        Err(e @ (Error::Write { .. } | Error::Csv { .. })) => Err(e),
+        Err(e) => Ok((Row::failed(id, point.seed, cells, &e.to_string()), true)),
+    }
+}
+
+/// Checks that `out` holds nothing or this same sweep and shard, then writes its `sweep.json`.
+fn claim_dir(out: &Path, manifest: &Manifest) -> Result<()> {
+    let path = out.join("sweep.json");
+    if path.exists() {
+        let old = Manifest::read(&path)?;
+        if old.fingerprint != manifest.fingerprint {
+            return Err(Error::BadOutput {
+                path,
+                message: format!(
+                    "this directory holds another sweep (fingerprint {}, sweep file {}, base {}, backend {}), \
+                     not this one (fingerprint {}); give another --out, or remove the directory to start over",
+                    old.fingerprint, old.sweep_file, old.base, old.backend, manifest.fingerprint
+                ),
+            });
+        }
+        if old.shard != manifest.shard {
+            return Err(Error::BadOutput {
+                path,
+                message: format!(
+                    "this directory holds {} of this sweep, not {}; give every shard its own --out",
+                    old.describe_shard(),
+                    manifest.describe_shard()
+                ),
+            });
+        }
+    } else {
+        for name in ["sweep.csv", "runs"] {
+            if out.join(name).exists() {
+                return Err(Error::BadOutput {
+                    path: out.join(name),
+                    message: "is there but sweep.json is not: this directory was not written by `swarmfind sweep`; \
+                              give another --out"
+                        .into(),
+                });
+            }
+        }
+    }
+    atomic::prepare_dir(out)?;
+    manifest.write(&path)
+}
+
+/// Runs `sweep` (or the shard `opts.shard` of it) into `opts.out_dir`, skipping
+/// runs an earlier attempt completed, and writes `sweep.csv` (and, for a whole
+/// sweep, `aggregate.csv`).
+pub fn run(sweep: &Sweep, opts: SweepOptions) -> Result<SweepReport> {
+    let backend = opts.backend.or(sweep.backend).unwrap_or(BackendKind::Rapier);
+    let manifest = Manifest::new(sweep, backend, opts.shard);
+    claim_dir(opts.out_dir, &manifest)?;
+    let runs_dir = opts.out_dir.join("runs");
+    atomic::prepare_dir(&runs_dir)?;
+    let ctx = Ctx {
+        sweep,
+        backend,
+        fingerprint: manifest.fingerprint.clone(),
+        runs_dir,
+        keep_runs: opts.keep_runs,
+    };
+    let ids: Vec<usize> = (0..sweep.len())
+        .filter(|&id| opts.shard.is_none_or(|s| s.holds(id)))
+        .collect();
+    let total = ids.len();
+    let (done, executed, skipped, failed) = (
+        AtomicUsize::new(0),
+        AtomicUsize::new(0),
+        AtomicUsize::new(0),
+        AtomicUsize::new(0),
+    );
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.jobs.unwrap_or(0))
+        .build()
+        .map_err(|e| Error::Backend {
+            backend: "sweep".into(),
+            message: format!("cannot start the worker threads: {e}"),
+        })?;
+    let rows: Vec<Row> = pool.install(|| {
+        ids.par_iter()
+            .map(|&id| {
+                let (row, ran) = run_one(&ctx, id)?;
+                if ran {
+                    executed.fetch_add(1, Ordering::Relaxed);
+                } else {
+                    skipped.fetch_add(1, Ordering::Relaxed);
+                }
+                if !row.is_ok() {
+                    failed.fetch_add(1, Ordering::Relaxed);
+                }
+                let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+                if let Some(p) = opts.progress {
+                    p(SweepProgress {
+                        done: d,
+                        total,
+                        executed: executed.load(Ordering::Relaxed),
+                        skipped: skipped.load(Ordering::Relaxed),
+                        failed: failed.load(Ordering::Relaxed),
+                    });
+                }
+                Ok(row)
+            })
+            .collect::<Result<Vec<Row>>>()
+    })?;
+    let table = Table {
+        keys: sweep.keys(),
+        rows,
+    };
+    table.write(&opts.out_dir.join("sweep.csv"))?;
+    if opts.shard.is_none() {
+        aggregate::write(
+            &opts.out_dir.join("aggregate.csv"),
+            &aggregate::compute(&manifest, &table),
+        )?;
+    }
+    Ok(SweepReport {
+        backend,
+        fingerprint: manifest.fingerprint,
+        shard: opts.shard,
+        executed: executed.into_inner(),
+        skipped: skipped.into_inner(),
+        failed: failed.into_inner(),
+        table,
+    })
+}

@@ -1,0 +1,308 @@
+//! `sweep.csv`: one row per run, in run id order.
+//!
+//! Header: `run_id,seed,<grid keys...>,status,all_members_time,min_robot_distance,
+//! min_obstacle_distance,contacts,spacing_error,tracking_error,wall_seconds`.
+//! A metric that is not defined (null in `summary.json`, or a run that never
+//! started) is an empty cell.
+
+use std::path::Path;
+
+use std::io::Write;
+
+use crate::error::{Error, Result};
+use crate::record::Summary;
+use crate::record::atomic::AtomicFile;
+
+/// The metric columns of `sweep.csv`, after `status`, in order.
+pub const METRICS: [&str; 7] = [
+    "all_members_time",
+    "min_robot_distance",
+    "min_obstacle_distance",
+    "contacts",
+    "spacing_error",
+    "tracking_error",
+    "wall_seconds",
+];
+
+/// One run's row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// Run id, from 0.
+    pub run_id: usize,
+    /// The scenario's seed.
+    pub seed: u64,
+    /// One cell per grid key, in the table's key order.
+    pub values: Vec<String>,
+    /// `ok`, or what went wrong (an invalid scenario, a simulation failure).
+    pub status: String,
+    /// First time every robot is a member, s.
+    pub all_members_time: Option<f64>,
+    /// Smallest centre-to-centre distance, m.
+    pub min_robot_distance: Option<f64>,
+    /// Smallest centre-to-surface distance, m.
+    pub min_obstacle_distance: Option<f64>,
+    /// Number of contacts.
+    pub contacts: Option<usize>,
+    /// At the end: mean `|d_ij - r0|` over neighbour pairs, m.
+    pub spacing_error: Option<f64>,
+    /// At the end: distance from the centroid to the target, m.
+    pub tracking_error: Option<f64>,
+    /// Wall-clock time of the simulation loop, s.
+    pub wall_seconds: Option<f64>,
+}
+
+/// Error messages may run over lines; a row keeps to one.
+fn one_line(s: &str) -> String {
+    s.lines().map(str::trim).collect::<Vec<_>>().join("; ")
+}
+
+impl Row {
+    /// The row of a run that produced `summary`.
+    pub fn from_summary(run_id: usize, seed: u64, values: Vec<String>, summary: &Summary) -> Row {
+        Row {
+            run_id,
+            seed,
+            values,
+            status: one_line(&summary.status),
+            all_members_time: summary.all_members_time,
+            min_robot_distance: summary.min_robot_distance,
+            min_obstacle_distance: summary.min_obstacle_distance,
+            contacts: Some(summary.contacts),
+            spacing_error: summary.spacing_error,
+            tracking_error: summary.tracking_error,
+            wall_seconds: Some(summary.wall_seconds),
+        }
+    }
+
+    /// The row of a run that could not start (its scenario is invalid, ...): only its status.
+    pub fn failed(run_id: usize, seed: u64, values: Vec<String>, status: &str) -> Row {
+        Row {
+            run_id,
+            seed,
+            values,
+            status: one_line(status),
+            all_members_time: None,
+            min_robot_distance: None,
+            min_obstacle_distance: None,
+            contacts: None,
+            spacing_error: None,
+            tracking_error: None,
+            wall_seconds: None,
+        }
+    }
+
+    /// Whether the run completed without failure.
+    pub fn is_ok(&self) -> bool {
+        self.status == "ok"
+    }
+
+    /// The metric named `name` (one of [`METRICS`]), as a number.
+    pub fn metric(&self, name: &str) -> Option<f64> {
+        match name {
+            "all_members_time" => self.all_members_time,
+            "min_robot_distance" => self.min_robot_distance,
+            "min_obstacle_distance" => self.min_obstacle_distance,
+            "contacts" => self.contacts.map(|c| c as f64),
+            "spacing_error" => self.spacing_error,
+            "tracking_error" => self.tracking_error,
+            "wall_seconds" => self.wall_seconds,
+            _ => None,
+        }
+    }
+}
+
+/// The whole `sweep.csv`: the grid keys (its value columns) and the rows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    /// The grid keys, in file order.
+    pub keys: Vec<String>,
+    /// The rows, in run id order.
+    pub rows: Vec<Row>,
+}
+
+fn cell(x: Option<f64>) -> String {
+    x.filter(|v| v.is_finite()).map(|v| v.to_string()).unwrap_or_default()
+}
+
+impl Table {
+    /// The header row.
+    pub fn header(&self) -> Vec<String> {
+        let mut h = vec!["run_id".to_string(), "seed".to_string()];
+        h.extend(self.keys.iter().cloned());
+        h.push("status".into());
+        h.extend(METRICS.iter().map(|m| m.to_string()));
+        h
+    }
+
+    /// Writes the table to `path`, atomically.
+    pub fn write(&self, path: &Path) -> Result<()> {
+        let mut records = Vec::with_capacity(self.rows.len() + 1);
+        records.push(self.header());
+        for r in &self.rows {
+            let mut rec = vec![r.run_id.to_string(), r.seed.to_string()];
+            rec.extend(r.values.iter().cloned());
+            rec.push(r.status.clone());
+            rec.extend([
+                cell(r.all_members_time),
+                cell(r.min_robot_distance),
+                cell(r.min_obstacle_distance),
+                r.contacts.map(|c| c.to_string()).unwrap_or_default(),
+                cell(r.spacing_error),
+                cell(r.tracking_error),
+                cell(r.wall_seconds),
+            ]);
+            records.push(rec);
+        }
+        write_csv(path, &records)
+    }
+
+    /// Reads a `sweep.csv`.
+    pub fn read(path: &Path) -> Result<Table> {
+        let bad = |message: String| Error::BadOutput {
+            path: path.to_path_buf(),
+            message,
+        };
+        let bytes = std::fs::read(path).map_err(|source| Error::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut reader = csv::ReaderBuilder::new().has_headers(false).from_reader(&bytes[..]);
+        let mut records = reader.records();
+        let header = match records.next() {
+            Some(h) => h.map_err(|source| Error::Csv {
+                path: path.to_path_buf(),
+                source,
+            })?,
+            None => return Err(bad("empty: no header".into())),
+        };
+        let header: Vec<String> = header.iter().map(str::to_string).collect();
+        let tail: Vec<&str> = std::iter::once("status").chain(METRICS).collect();
+        let n = header.len();
+        if n < 2 + tail.len()
+            || header[0] != "run_id"
+            || header[1] != "seed"
+            || header[n - tail.len()..]
+                .iter()
+                .map(String::as_str)
+                .ne(tail.iter().copied())
+        {
+            return Err(bad(format!(
+                "not a sweep table: the header must be run_id,seed,<grid keys>,{}; got {}",
+                tail.join(","),
+                header.join(",")
+            )));
+        }
+        let keys = header[2..n - tail.len()].to_vec();
+        let mut rows = Vec::new();
+        for (line, rec) in records.enumerate() {
+            let line = line + 2;
+            let rec = rec.map_err(|source| Error::Csv {
+                path: path.to_path_buf(),
+                source,
+            })?;
+            if rec.len() != n {
+                return Err(bad(format!("line {line}: {} cells, expected {n}", rec.len())));
+            }
+            let int = |i: usize| -> Result<u64> {
+                rec[i].parse().map_err(|_| {
+                    bad(format!(
+                        "line {line}: `{}` = `{}` is not a whole number",
+                        header[i], &rec[i]
+                    ))
+                })
+            };
+            let num = |i: usize| -> Result<Option<f64>> {
+                if rec[i].is_empty() {
+                    return Ok(None);
+                }
+                rec[i]
+                    .parse()
+                    .map(Some)
+                    .map_err(|_| bad(format!("line {line}: `{}` = `{}` is not a number", header[i], &rec[i])))
+            };
+            let m = n - METRICS.len();
+            rows.push(Row {
+                run_id: int(0)? as usize,
+                seed: int(1)?,
+                values: (2..2 + keys.len()).map(|i| rec[i].to_string()).collect(),
+                status: rec[m - 1].to_string(),
+                all_members_time: num(m)?,
+                min_robot_distance: num(m + 1)?,
+                min_obstacle_distance: num(m + 2)?,
+                contacts: if rec[m + 3].is_empty() {
+                    None
+                } else {
+                    Some(int(m + 3)? as usize)
+                },
+                spacing_error: num(m + 4)?,
+                tracking_error: num(m + 5)?,
+                wall_seconds: num(m + 6)?,
+            });
+        }
+        Ok(Table { keys, rows })
+    }
+}
+
+/// Writes CSV `records` (the first one the header) to `path`, atomically.
+pub(crate) fn write_csv(path: &Path, records: &[Vec<String>]) -> Result<()> {
+    let csv_err = |source| Error::Csv {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut file = AtomicFile::create(path)?;
+    {
+        let mut w = csv::Writer::from_writer(file.writer());
+        for r in records {
+            w.write_record(r).map_err(csv_err)?;
+        }
+        w.flush().map_err(|source| Error::Write {
+            path: path.to_path_buf(),
+            source,
+        })?;
+    }
+    file.writer().flush().map_err(|source| Error::Write {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    file.commit()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("sweep.csv");
+        let mut ok = Row::failed(0, 7, vec!["1.2".into(), "[1.0, 2.0]".into()], "ok");
+        ok.all_members_time = Some(12.34);
+        ok.contacts = Some(3);
+        ok.wall_seconds = Some(0.1);
+        ok.spacing_error = Some(1e-12);
+        let bad = Row::failed(1, 8, vec!["1.8".into(), "x, \"y\"".into()], "line one\nline two");
+        let t = Table {
+            keys: vec!["params.link.k3".into(), "robots[0].position".into()],
+            rows: vec![ok, bad],
+        };
+        t.write(&path).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.starts_with("run_id,seed,params.link.k3,robots[0].position,status,all_members_time,"));
+        assert!(text.contains("line one; line two"));
+        let back = Table::read(&path).unwrap();
+        assert_eq!(back.keys, t.keys);
+        assert_eq!(back.rows[0], t.rows[0]);
+        assert_eq!(back.rows[1].status, "line one; line two");
+        assert_eq!(back.rows[1].values[1], "x, \"y\"");
+        assert_eq!(back.rows[1].contacts, None);
+    }
+
+    #[test]
+    fn rejects_other_files() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("x.csv");
+        std::fs::write(&path, "t,robot,x,y\n0,0,1,2\n").unwrap();
+        let e = Table::read(&path).unwrap_err();
+        assert!(e.to_string().contains("not a sweep table"), "{e}");
+    }
+}
