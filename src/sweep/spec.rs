@@ -28,6 +28,9 @@ use crate::error::{Error, InputError, InputErrors, Result};
 use crate::scenario::Scenario;
 use crate::scenario::source::SourceMap;
 
+/// The most runs one sweep may have.
+pub const MAX_RUNS: usize = 1_000_000_000;
+
 /// One step of a grid key's path into the scenario.
 #[derive(Debug, Clone, PartialEq, Eq)]
 enum Seg {
@@ -366,6 +369,8 @@ impl Sweep {
         {
             grid_leaves(t, "", &src, &mut leaves, &mut errors);
         }
+        // File order, also when dotted keys interleave (`a.x = [..]`, `b = [..]`, `a.y = [..]`).
+        leaves.sort_by_key(|l| l.key_span.start);
         let values_table: toml::Table = text.parse().unwrap_or_default();
         let mut grid: Vec<GridKey> = Vec::new();
         for leaf in leaves {
@@ -434,6 +439,16 @@ impl Sweep {
             });
         }
 
+        let runs = grid
+            .iter()
+            .try_fold(seeds.len(), |n, g| n.checked_mul(g.values.len()))
+            .filter(|&n| n <= MAX_RUNS);
+        if runs.is_none() {
+            errors.push(src.error_at(
+                "grid",
+                format!("the grid and the seeds make more than {MAX_RUNS} runs; split the sweep"),
+            ));
+        }
         if let Some(base_table) = base_table
             && errors.is_empty()
         {
@@ -669,6 +684,40 @@ mod tests {
         }
         let s = Shard { k: 2, n: 3 };
         assert_eq!((0..9).filter(|&i| s.holds(i)).collect::<Vec<_>>(), vec![1, 4, 7]);
+    }
+
+    #[test]
+    fn grid_keys_in_file_order_and_run_points() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(
+            dir.path().join("b.toml"),
+            "duration = 1.0\n[[robots]]\nposition = [0.0, 0.0]\n[target]\nkind = \"linear\"\n",
+        )
+        .unwrap();
+        let text = "base = \"b.toml\"\nseeds = [7, 8]\n[grid]\nparams.link.k3 = [1.0, 2.0, 3.0]\n\
+                    duration = [5.0, 6.0]\nparams.vap.gain = [2.4]\n";
+        let s = Sweep::from_toml(text, "s.toml", dir.path()).unwrap();
+        assert_eq!(s.keys(), ["params.link.k3", "duration", "params.vap.gain"]);
+        assert_eq!(s.len(), 12);
+        let p = s.point(7);
+        // 7 = ((k3 1 * 2 + duration 1) * 1 + gain 0) * 2 + seed 1
+        assert_eq!((p.seed, p.values.clone()), (8, vec![1, 1, 0]));
+        assert_eq!(s.cells(&p), ["2.0", "6.0", "2.4"]);
+        assert_eq!(
+            s.label(&p),
+            format!(
+                "{} [run 7: params.link.k3 = 2.0, duration = 6.0, params.vap.gain = 2.4, seed = 8]",
+                dir.path().join("b.toml").display()
+            )
+        );
+        let t: toml::Table = s.scenario_text(&p).parse().unwrap();
+        assert_eq!((t["duration"].as_float(), t["seed"].as_integer()), (Some(6.0), Some(8)));
+        assert_eq!(t["params"]["link"]["k3"].as_float(), Some(2.0));
+        assert_eq!(s.point(0).values, vec![0, 0, 0]);
+        assert_eq!(s.point(11).values, vec![2, 1, 0]);
+        // Without seeds, the base scenario's own seed (0 here) is the one seed.
+        let s = Sweep::from_toml("base = \"b.toml\"\n", "s.toml", dir.path()).unwrap();
+        assert_eq!((s.seeds.clone(), s.len()), (vec![0], 1));
     }
 
     #[test]
