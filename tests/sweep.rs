@@ -322,7 +322,11 @@ seeds = [4, 5]
             assert_eq!(r.values[0], "40.0");
             assert!(r.status.contains("params.link.desired_distance"), "{}", r.status);
             assert!(r.status.contains("must be smaller"), "{}", r.status);
-            assert!(r.status.contains(&format!("[run {}:", r.run_id)), "{}", r.status);
+            let label = format!(
+                "base.toml [run {}: params.link.desired_distance = 40.0, seed = {}]",
+                r.run_id, r.seed
+            );
+            assert!(r.status.starts_with(&label), "{}", r.status);
             assert_eq!((r.tracking_error, r.contacts, r.wall_seconds), (None, None, None));
         }
     }
@@ -330,6 +334,17 @@ seeds = [4, 5]
     // The empty cells are empty.
     let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     assert!(text.lines().nth(3).unwrap().ends_with(",,,,,,,"), "{text}");
+    // The statuses do not depend on where the sweep was started from.
+    let o = bin()
+        .current_dir(dir.path())
+        .args(["sweep", "sweep.toml", "--out", "out2", "--backend", "ideal", "--quiet"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        csv_without_wall(&dir.path().join("out2/sweep.csv")),
+        csv_without_wall(&out.join("sweep.csv"))
+    );
     // The aggregate counts the failures and leaves them out of the statistics.
     let ag = sweep::aggregate(&out).unwrap();
     assert_eq!(ag.len(), 2);
@@ -533,4 +548,23 @@ fn merge_refuses_mismatched_overlapping_and_missing_shards() {
     let o = bin().arg("merge").arg(&a1).args([&a1, &a2, &a3]).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("already holds shard 1/3"));
+}
+
+#[test]
+fn the_shipped_example_sweep_is_valid() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/sweep_fig8_9.toml");
+    let s = Sweep::from_file(&file).unwrap();
+    assert_eq!(s.len(), 12);
+    assert_eq!(
+        s.keys(),
+        ["params.link.k3", "params.target.gain", "initial_jitter", "duration"]
+    );
+    let p = s.point(5);
+    let scenario = s.scenario(&p).unwrap();
+    assert_eq!(
+        (scenario.seed, scenario.duration, scenario.initial_jitter),
+        (3, 300.0, 2.0)
+    );
+    assert_eq!(scenario.params.target.gain, 2.4);
+    assert_eq!(scenario.robots.len(), 4);
 }

@@ -222,6 +222,9 @@ pub struct Sweep {
     pub file: PathBuf,
     /// The base scenario file, resolved against the sweep file's directory.
     pub base: PathBuf,
+    /// The base as the sweep file writes it (run labels use it, so that they do not
+    /// depend on the directory the sweep was started from).
+    pub base_name: String,
     base_table: toml::Table,
     /// The seeds, in file order (the base scenario's seed if the file lists none).
     pub seeds: Vec<u64>,
@@ -455,6 +458,7 @@ impl Sweep {
             let sweep = Sweep {
                 file: PathBuf::from(file),
                 base,
+                base_name: raw.base.clone(),
                 base_table,
                 seeds,
                 backend,
@@ -554,7 +558,7 @@ impl Sweep {
             .map(|(g, &v)| format!("{} = {}", g.key, g.values[v]))
             .collect();
         parts.push(format!("seed = {}", point.seed));
-        format!("{} [run {}: {}]", self.base.display(), point.id, parts.join(", "))
+        format!("{} [run {}: {}]", self.base_name, point.id, parts.join(", "))
     }
 
     /// The scenario text of run `point`: the base with the run's grid values and seed set.
@@ -705,10 +709,7 @@ mod tests {
         assert_eq!(s.cells(&p), ["2.0", "6.0", "2.4"]);
         assert_eq!(
             s.label(&p),
-            format!(
-                "{} [run 7: params.link.k3 = 2.0, duration = 6.0, params.vap.gain = 2.4, seed = 8]",
-                dir.path().join("b.toml").display()
-            )
+            "b.toml [run 7: params.link.k3 = 2.0, duration = 6.0, params.vap.gain = 2.4, seed = 8]"
         );
         let t: toml::Table = s.scenario_text(&p).parse().unwrap();
         assert_eq!((t["duration"].as_float(), t["seed"].as_integer()), (Some(6.0), Some(8)));
