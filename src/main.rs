@@ -53,7 +53,7 @@ enum Command {
         /// The sweep file (TOML; see docs/SWEEPS.md).
         sweep: PathBuf,
         /// Output directory.
-        #[arg(long)]
+        #[arg(long, value_name = "DIR")]
         out: PathBuf,
         /// Run only shard K of N: the run ids with id % N == K - 1.
         #[arg(long, value_name = "K/N")]
@@ -76,7 +76,7 @@ enum Command {
         /// Output directory.
         out: PathBuf,
         /// The shard directories (each from `swarmfind sweep --shard K/N`).
-        #[arg(required = true)]
+        #[arg(required = true, value_name = "DIR")]
         dirs: Vec<PathBuf>,
     },
 }

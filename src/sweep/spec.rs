@@ -236,11 +236,12 @@ pub struct Sweep {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-#[allow(dead_code)] // the fields are read from the located document; serde checks names and types
 struct RawSweep {
     base: String,
     seeds: Option<Vec<i64>>,
     backend: Option<String>,
+    /// Only checked here (a table); the grid is read from the located document, in file order.
+    #[allow(dead_code)]
     grid: Option<toml::Table>,
 }
 
