@@ -12,6 +12,7 @@
 //! - [`sim`]: the loop (sense, classify, control, step, record).
 //! - [`record`]: output files, all written atomically.
 //! - [`compare`]: both backends in lockstep, and their divergence.
+//! - [`sweep`]: parameter sweeps over a grid and seeds, sharded, resumable, merged.
 #![warn(missing_docs)]
 
 pub mod backend;
@@ -21,6 +22,7 @@ pub mod error;
 pub mod record;
 pub mod scenario;
 pub mod sim;
+pub mod sweep;
 
 pub use backend::BackendKind;
 pub use error::{Error, Result};
