@@ -82,6 +82,14 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// A figure cannot be drawn (exit code 2).
+    #[error("{}: cannot draw: {message}", path.display())]
+    Plot {
+        /// The figure file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
     /// The simulation itself failed: a non-finite value, or a forbidden contact (exit code 1).
     #[error("simulation failed at t = {t} s: {reason}")]
     Simulation {

@@ -16,6 +16,7 @@
 pub mod backend;
 pub mod control;
 pub mod error;
+pub mod plot;
 pub mod record;
 pub mod scenario;
 pub mod sim;

@@ -42,6 +42,14 @@ enum Command {
         /// No progress bar.
         #[arg(long, short)]
         quiet: bool,
+        /// Then draw the figures into OUT/figures/ (as `swarmfind plot`).
+        #[arg(long)]
+        plot: bool,
+    },
+    /// Draw the figures of a run (or `compare`) output directory into DIR/figures/ (SVG and PNG).
+    Plot {
+        /// The output directory of `swarmfind run` or `swarmfind compare`.
+        dir: PathBuf,
     },
     /// Validate a scenario without running it.
     Check {
@@ -71,10 +79,19 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             duration,
             require_no_contact,
             quiet,
+            plot,
         } => {
             let s = load(&scenario, duration)?;
             let out = out.unwrap_or_else(|| default_out(&scenario, backend.name()));
-            run_one(&s, backend, &out, require_no_contact, quiet)
+            let code = run_one(&s, backend, &out, require_no_contact, quiet)?;
+            if plot {
+                report(swarmfind::plot::plot_dir(&out)?);
+            }
+            Ok(code)
+        }
+        Command::Plot { dir } => {
+            report(swarmfind::plot::plot_dir(&dir)?);
+            Ok(ExitCode::SUCCESS)
         }
         Command::Check { scenario } => {
             let s = load(&scenario, None)?;
@@ -91,6 +108,13 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             );
             Ok(ExitCode::SUCCESS)
         }
+    }
+}
+
+/// Prints the files written, one a line.
+fn report(files: Vec<PathBuf>) {
+    for f in files {
+        println!("wrote {}", f.display());
     }
 }
 

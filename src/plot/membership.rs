@@ -1,0 +1,164 @@
+//! `membership`: how many robots are members over time, and a free/member timeline per robot.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::distances::run_notes;
+use super::geometry::spread;
+use super::read::RunOutput;
+use super::style::{DrawResult, Figure, Swatch, colour, count, draw_legend, font, layout, robot_name, tag_alpha, tick};
+
+/// At most this many robot rows.
+pub const MAX_ROWS: usize = 50;
+/// At most this many instants on the timeline.
+pub const MAX_COLUMNS: usize = 1000;
+
+const FREE: RGBColor = RGBColor(225, 225, 225);
+
+/// The membership figure of one run.
+pub struct Membership<'a> {
+    run: &'a RunOutput,
+    /// The robots with a timeline row, top to bottom.
+    pub robots: Vec<usize>,
+    columns: Vec<usize>,
+}
+
+impl<'a> Membership<'a> {
+    /// Chooses the rows (at most [`MAX_ROWS`] robots spread over the index range).
+    pub fn new(run: &'a RunOutput) -> Self {
+        let tr = &run.trajectory;
+        Membership {
+            run,
+            robots: spread(tr.robots, MAX_ROWS),
+            columns: spread(tr.frames(), MAX_COLUMNS),
+        }
+    }
+
+    /// The runs of equal state of robot `i`: `(t_start, t_end, member)`, over the columns.
+    pub fn spans(&self, i: usize) -> Vec<(f64, f64, bool)> {
+        let tr = &self.run.trajectory;
+        let mut out: Vec<(f64, f64, bool)> = Vec::new();
+        for (c, &k) in self.columns.iter().enumerate() {
+            let end = self.columns.get(c + 1).map(|&k1| tr.times[k1]).unwrap_or(tr.times[k]);
+            let m = tr.member(k, i);
+            match out.last_mut() {
+                Some(last) if last.2 == m => last.1 = end,
+                _ => out.push((tr.times[k], end, m)),
+            }
+        }
+        out
+    }
+}
+
+impl Figure for Membership<'_> {
+    fn name(&self) -> &str {
+        "membership"
+    }
+
+    fn size(&self) -> (u32, u32) {
+        (1000, 720)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        let tr = &self.run.trajectory;
+        let n = tr.robots;
+        let (t0, t1) = (tr.times[0], tr.times[tr.frames() - 1]);
+        let t1 = if t1 > t0 { t1 } else { t0 + 1.0 };
+        let (area, legend) = layout(root, "Membership: free and member robots over time", 240)?;
+        let (_, h) = area.dim_in_pixel();
+        let (top, bottom) = area.split_vertically(h * 30 / 100);
+
+        let mut chart = ChartBuilder::on(&top)
+            .margin(16)
+            .x_label_area_size(30)
+            .y_label_area_size(72)
+            .build_cartesian_2d(t0..t1, 0.0..(n as f64) * 1.05)?;
+        chart
+            .configure_mesh()
+            .y_desc("members")
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .label_style(font(16))
+            .axis_desc_style(font(18))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()?;
+        let members = (0..tr.frames()).map(|k| tr.frame_members(k).iter().filter(|&&m| m).count());
+        let counts: Vec<(f64, f64)> = tr.times.iter().copied().zip(members.map(|m| m as f64)).collect();
+        chart.draw_series(LineSeries::new(
+            spread(counts.len(), 4000).into_iter().map(|k| counts[k]),
+            RGBColor(31, 119, 180).stroke_width(2),
+        ))?;
+        chart.draw_series(DashedLineSeries::new(
+            vec![(t0, n as f64), (t1, n as f64)],
+            8,
+            6,
+            BLACK.stroke_width(1),
+        ))?;
+
+        let rows = self.robots.len() as i32;
+        let robots = self.robots.clone();
+        let mut chart = ChartBuilder::on(&bottom)
+            .margin(16)
+            .x_label_area_size(52)
+            .y_label_area_size(72)
+            .build_cartesian_2d(t0..t1, (0..rows - 1).into_segmented())?; // `a..b` holds b here
+        chart
+            .configure_mesh()
+            .disable_y_mesh()
+            .x_desc("time t (s)")
+            .x_label_formatter(&tick)
+            .y_labels(rows.min(25) as usize)
+            .y_label_formatter(&|v: &SegmentValue<i32>| match v {
+                SegmentValue::CenterOf(r) if (0..rows).contains(r) => robot_name(robots[(rows - 1 - r) as usize]),
+                _ => String::new(),
+            })
+            .label_style(font(if rows > 25 { 12 } else { 16 }))
+            .axis_desc_style(font(18))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()?;
+        for (r, &i) in self.robots.iter().enumerate() {
+            let y = rows - 1 - r as i32;
+            chart.draw_series(self.spans(i).into_iter().map(|(a, b, m)| {
+                let style = if m {
+                    colour(i).mix(tag_alpha("member-span")).filled()
+                } else {
+                    FREE.filled()
+                };
+                Rectangle::new([(a, SegmentValue::Exact(y)), (b, SegmentValue::Exact(y + 1))], style)
+            }))?;
+            if let Some(k) = tr.first_member_frame(i) {
+                let t = tr.times[k];
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![(t, SegmentValue::Exact(y)), (t, SegmentValue::Exact(y + 1))],
+                    BLACK.stroke_width(2),
+                )))?;
+            }
+        }
+        for y in 1..rows {
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(t0, SegmentValue::Exact(y)), (t1, SegmentValue::Exact(y))],
+                WHITE.stroke_width(if rows > 25 { 1 } else { 3 }),
+            )))?;
+        }
+
+        let entries = vec![
+            (
+                format!("members (of {})", count(n)),
+                Swatch::Line(RGBColor(31, 119, 180), 3),
+            ),
+            ("member (robot colour)".to_string(), Swatch::Square(colour(0))),
+            ("free".to_string(), Swatch::Square(FREE)),
+            ("became a member".to_string(), Swatch::Line(BLACK, 2)),
+        ];
+        let mut extra = Vec::new();
+        if self.robots.len() < n {
+            extra.push(format!("{} of {} robots have a row", self.robots.len(), count(n)));
+        }
+        let extra: Vec<&str> = extra.iter().map(String::as_str).collect();
+        draw_legend(&legend, &entries, &run_notes(self.run, &extra))?;
+        Ok(())
+    }
+}

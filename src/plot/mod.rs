@@ -1,0 +1,65 @@
+//! Figures from a run's output files (`swarmfind plot DIR`), as SVG and PNG in `DIR/figures/`.
+//!
+//! - `distances`: distance between pairs of robots over time, lines at `r0` and `r_alpha`
+//!   (the paper's Figs. 6 and 8);
+//! - `trajectories`: robot paths, target path, obstacles with their `r_beta` rings, the
+//!   final links and where each robot became a member (Figs. 7, 9 and 10);
+//! - `membership`: member count and a free/member timeline per robot;
+//! - `compare` (for a `swarmfind compare` directory): per-robot deviation between backends.
+//!
+//! Large swarms are thinned (at most 50 robot paths, 45 pair curves, 2000 points per
+//! curve); each figure says so in its legend notes. In the SVG files the series of
+//! robots carry a class (`robot-path`, `pair-distance`, `member-span`, `final-position`,
+//! `robot-deviation`), so they can be styled or counted.
+
+mod compare;
+mod distances;
+pub mod geometry;
+mod membership;
+mod read;
+mod style;
+mod trajectories;
+
+pub use compare::{Compare, Deviation};
+pub use distances::Distances;
+pub use membership::Membership;
+pub use read::{COMPARE_RUNS, RunOutput, Trajectory, is_compare_dir};
+pub use style::{Figure, TAGS, render};
+pub use trajectories::Trajectories;
+
+use std::path::{Path, PathBuf};
+
+use crate::error::Result;
+use crate::record::atomic;
+
+/// Draws the figures of the run (or `compare`) output in `dir` into `dir/figures/`
+/// and returns the files written (an SVG and a PNG per figure).
+///
+/// For a `compare` directory (with `rapier/` and `ideal/` subdirectories) this draws
+/// `dir/figures/compare.*` and the figures of each of the two runs into their own
+/// `figures/` directories.
+pub fn plot_dir(dir: &Path) -> Result<Vec<PathBuf>> {
+    if is_compare_dir(dir) {
+        let [a, b] = COMPARE_RUNS.map(|name| dir.join(name));
+        let (ra, rb) = (RunOutput::read(&a)?, RunOutput::read(&b)?);
+        let dev = Deviation::between(COMPARE_RUNS, &ra, &rb)?;
+        let out = dir.join("figures");
+        atomic::prepare_dir(&out)?;
+        let mut files = render(&Compare::new(&dev), &out)?;
+        for run in [&ra, &rb] {
+            files.extend(plot_run(run)?);
+        }
+        return Ok(files);
+    }
+    plot_run(&RunOutput::read(dir)?)
+}
+
+/// Draws `distances`, `trajectories` and `membership` of a loaded run into `run.dir/figures/`.
+pub fn plot_run(run: &RunOutput) -> Result<Vec<PathBuf>> {
+    let out = run.dir.join("figures");
+    atomic::prepare_dir(&out)?;
+    let mut files = render(&Distances::new(run), &out)?;
+    files.extend(render(&Trajectories::new(run), &out)?);
+    files.extend(render(&Membership::new(run), &out)?);
+    Ok(files)
+}

@@ -1,0 +1,323 @@
+//! What every figure shares: the bundled font, the robot colours, the legend panel,
+//! and rendering one drawing to both SVG and PNG.
+//!
+//! Text is drawn with DejaVu Sans (Bitstream Vera licence, `assets/fonts/`), compiled
+//! in, so figures need no system fonts.
+
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+use crate::error::{Error, Result};
+use crate::record::atomic;
+
+/// The font every figure uses, registered as `sans-serif`.
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+/// The family name figures ask for.
+pub const FAMILY: &str = "sans-serif";
+
+/// What a figure's drawing returns.
+pub type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
+
+fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        for style in [FontStyle::Normal, FontStyle::Bold] {
+            // The bundled font is a valid TrueType file; if parsing ever failed, text would
+            // be missing and drawing would report it.
+            let _ = plotters::style::register_font(FAMILY, style, FONT);
+        }
+    });
+}
+
+/// Something drawn on any plotters backend (SVG and bitmap alike).
+pub trait Figure {
+    /// The file stem, e.g. `distances`.
+    fn name(&self) -> &str;
+    /// Pixel size.
+    fn size(&self) -> (u32, u32) {
+        (1000, 640)
+    }
+    /// Draws the figure.
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    where
+        DB::ErrorType: 'static;
+}
+
+/// Classes that [`tag_svg`] gives the SVG elements of tagged series, and the opacity
+/// that marks them while plotters draws (no other element is drawn with it).
+pub const TAGS: [(&str, f64); 5] = [
+    ("robot-path", 0.901),
+    ("pair-distance", 0.902),
+    ("robot-deviation", 0.903),
+    ("member-span", 0.904),
+    ("final-position", 0.905),
+];
+
+/// The marking opacity of a tag of [`TAGS`].
+pub fn tag_alpha(class: &str) -> f64 {
+    TAGS.iter().find(|(c, _)| *c == class).map(|(_, a)| *a).unwrap_or(1.0)
+}
+
+/// Adds `class="..."` to every element drawn with a marking opacity of [`TAGS`], so
+/// that a robot's path can be found (styled, counted) in the SVG.
+pub fn tag_svg(svg: &str) -> String {
+    let mut out = String::with_capacity(svg.len() + svg.len() / 16);
+    for line in svg.split_inclusive('\n') {
+        let tag = TAGS
+            .iter()
+            .find(|(_, a)| line.contains(&format!(" opacity=\"{a}\"")))
+            .map(|(c, _)| *c);
+        match (tag, line.find(' ')) {
+            (Some(class), Some(space)) if line.starts_with('<') => {
+                out.push_str(&line[..space]);
+                out.push_str(&format!(" class=\"{class}\""));
+                out.push_str(&line[space..]);
+            }
+            _ => out.push_str(line),
+        }
+    }
+    out
+}
+
+fn draw_err(path: &Path) -> impl Fn(Box<dyn std::error::Error>) -> Error + '_ {
+    move |e| Error::Plot {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// Draws `fig` as `dir/NAME.svg` and `dir/NAME.png` (written atomically) and returns both paths.
+pub fn render<F: Figure>(fig: &F, dir: &Path) -> Result<Vec<PathBuf>> {
+    register_font();
+    let (w, h) = fig.size();
+    let svg_path = dir.join(format!("{}.svg", fig.name()));
+    let png_path = dir.join(format!("{}.png", fig.name()));
+
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+        fig.draw(&root).map_err(draw_err(&svg_path))?;
+        root.present().map_err(|e| draw_err(&svg_path)(Box::new(e)))?;
+    }
+    atomic::write(&svg_path, tag_svg(&svg).as_bytes())?;
+
+    let mut rgb = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        fig.draw(&root).map_err(draw_err(&png_path))?;
+        root.present().map_err(|e| draw_err(&png_path)(Box::new(e)))?;
+    }
+    let mut bytes = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut bytes, w, h);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let png_err = |e: png::EncodingError| Error::Plot {
+            path: png_path.clone(),
+            message: e.to_string(),
+        };
+        let mut writer = enc.write_header().map_err(png_err)?;
+        writer.write_image_data(&rgb).map_err(png_err)?;
+        writer.finish().map_err(png_err)?;
+    }
+    atomic::write(&png_path, &bytes)?;
+    Ok(vec![svg_path, png_path])
+}
+
+/// Ten well-separated colours (Tableau 10), then golden-angle hues.
+const TAB10: [(u8, u8, u8); 10] = [
+    (31, 119, 180),
+    (255, 127, 14),
+    (44, 160, 44),
+    (214, 39, 40),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (127, 127, 127),
+    (188, 189, 34),
+    (23, 190, 207),
+];
+
+/// The colour of series `k` (robot `k`, pair `k`).
+pub fn colour(k: usize) -> RGBColor {
+    if k < TAB10.len() {
+        let (r, g, b) = TAB10[k];
+        return RGBColor(r, g, b);
+    }
+    let hue = ((k as f64) * 0.618_033_988_75).fract();
+    let lightness = if k.is_multiple_of(2) { 0.42 } else { 0.55 };
+    hsl_to_rgb(hue, 0.7, lightness)
+}
+
+fn hsl_to_rgb(h: f64, s: f64, l: f64) -> RGBColor {
+    let c = (1.0 - (2.0 * l - 1.0).abs()) * s;
+    let hp = h * 6.0;
+    let x = c * (1.0 - (hp % 2.0 - 1.0).abs());
+    let (r, g, b) = match hp as u32 {
+        0 => (c, x, 0.0),
+        1 => (x, c, 0.0),
+        2 => (0.0, c, x),
+        3 => (0.0, x, c),
+        4 => (x, 0.0, c),
+        _ => (c, 0.0, x),
+    };
+    let m = l - c / 2.0;
+    let to = |v: f64| ((v + m) * 255.0).round().clamp(0.0, 255.0) as u8;
+    RGBColor(to(r), to(g), to(b))
+}
+
+/// The robot's name as the paper writes it: R1 for robot 0.
+pub fn robot_name(i: usize) -> String {
+    format!("R{}", i + 1)
+}
+
+/// How a legend entry is drawn.
+#[derive(Debug, Clone, Copy)]
+pub enum Swatch {
+    /// A line.
+    Line(RGBColor, u32),
+    /// A dashed line.
+    Dashed(RGBColor),
+    /// A filled square.
+    Square(RGBColor),
+    /// A filled circle with a black outline.
+    Dot(RGBColor),
+    /// A filled triangle with a black outline.
+    Triangle(RGBColor),
+    /// An outlined ring.
+    Ring(RGBColor),
+}
+
+/// Font of the given pixel size.
+pub fn font(px: u32) -> TextStyle<'static> {
+    (FAMILY, px).into_font().color(&BLACK)
+}
+
+/// Draws `entries` top to bottom in `area` (the panel beside a chart), with `note`
+/// lines (e.g. what was thinned) below them.
+pub fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[(String, Swatch)],
+    note: &[String],
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let line_h = 24;
+    let mut y = 30;
+    for (label, swatch) in entries {
+        let (x0, x1, yc) = (8, 38, y + 8);
+        match *swatch {
+            Swatch::Line(c, w) => {
+                area.draw(&PathElement::new(vec![(x0, yc), (x1, yc)], c.stroke_width(w)))?;
+            }
+            Swatch::Dashed(c) => {
+                for k in 0..3 {
+                    let a = x0 + k * 11;
+                    area.draw(&PathElement::new(vec![(a, yc), (a + 7, yc)], c.stroke_width(2)))?;
+                }
+            }
+            Swatch::Square(c) => {
+                area.draw(&Rectangle::new([(x0 + 5, yc - 8), (x1 - 5, yc + 8)], c.filled()))?;
+            }
+            Swatch::Dot(c) => {
+                area.draw(&Circle::new((23, yc), 6, c.filled()))?;
+                area.draw(&Circle::new((23, yc), 6, BLACK.stroke_width(1)))?;
+            }
+            Swatch::Triangle(c) => {
+                let tri = vec![(23, yc - 8), (16, yc + 6), (30, yc + 6)];
+                area.draw(&Polygon::new(tri.clone(), c.filled()))?;
+                let mut closed = tri;
+                closed.push((23, yc - 8));
+                area.draw(&PathElement::new(closed, BLACK.stroke_width(1)))?;
+            }
+            Swatch::Ring(c) => {
+                area.draw(&Circle::new((23, yc), 7, c.stroke_width(2)))?;
+            }
+        }
+        area.draw(&Text::new(label.clone(), (46, y), font(17)))?;
+        y += line_h;
+    }
+    y += 8;
+    for line in note {
+        area.draw(&Text::new(line.clone(), (8, y), font(14).color(&RGBColor(90, 90, 90))))?;
+        y += 18;
+    }
+    Ok(())
+}
+
+/// A chart area and the legend panel beside it.
+pub type Panels<DB> = (DrawingArea<DB, Shift>, DrawingArea<DB, Shift>);
+
+/// Splits off a title line at the top and a legend panel of `legend_w` pixels on the right.
+pub fn layout<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    legend_w: u32,
+) -> std::result::Result<Panels<DB>, Box<dyn std::error::Error>>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let body = root.titled(title, font(22))?;
+    let (w, _) = body.dim_in_pixel();
+    let (chart, legend) = body.split_horizontally(w.saturating_sub(legend_w));
+    Ok((chart, legend))
+}
+
+/// An axis tick label: `450` rather than `450.0`.
+pub fn tick(v: &f64) -> String {
+    if v.fract() == 0.0 && v.abs() < 1e15 {
+        format!("{v:.0}")
+    } else {
+        let s = format!("{v:.6}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
+}
+
+/// Thousands separators, for figure captions.
+pub fn count(n: usize) -> String {
+    let s = n.to_string();
+    let mut out = String::new();
+    for (k, c) in s.chars().enumerate() {
+        if k > 0 && (s.len() - k).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tags_only_marked_elements() {
+        let svg = "<svg>\n<polyline fill=\"none\" opacity=\"0.901\" stroke=\"#000000\"/>\n\
+                   <polyline fill=\"none\" opacity=\"1\" stroke=\"#000000\"/>\n</svg>\n";
+        let out = tag_svg(svg);
+        assert_eq!(out.matches("class=\"robot-path\"").count(), 1);
+        assert!(out.contains("<polyline class=\"robot-path\" fill=\"none\" opacity=\"0.901\""));
+        assert_eq!(tag_alpha("pair-distance"), 0.902);
+    }
+
+    #[test]
+    fn colours_differ() {
+        let cs: Vec<RGBColor> = (0..50).map(colour).collect();
+        for i in 0..cs.len() {
+            for j in i + 1..cs.len() {
+                assert_ne!(cs[i], cs[j], "{i} and {j}");
+            }
+        }
+        assert_eq!(count(4_998_000), "4,998,000");
+        assert_eq!(count(12), "12");
+        assert_eq!(tick(&450.0), "450");
+        assert_eq!(tick(&-12.5), "-12.5");
+        assert_eq!(tick(&0.25), "0.25");
+    }
+}
