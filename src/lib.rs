@@ -18,6 +18,7 @@ pub mod control;
 pub mod error;
 pub mod plot;
 pub mod record;
+pub mod replay;
 pub mod scenario;
 pub mod sim;
 

@@ -45,10 +45,18 @@ enum Command {
         /// Then draw the figures into OUT/figures/ (as `swarmfind plot`).
         #[arg(long)]
         plot: bool,
+        /// Then write OUT/replay.html (as `swarmfind replay`).
+        #[arg(long)]
+        replay: bool,
     },
     /// Draw the figures of a run (or `compare`) output directory into DIR/figures/ (SVG and PNG).
     Plot {
         /// The output directory of `swarmfind run` or `swarmfind compare`.
+        dir: PathBuf,
+    },
+    /// Write DIR/replay.html: one self-contained page that animates the run.
+    Replay {
+        /// The output directory of `swarmfind run`.
         dir: PathBuf,
     },
     /// Validate a scenario without running it.
@@ -80,6 +88,7 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             require_no_contact,
             quiet,
             plot,
+            replay,
         } => {
             let s = load(&scenario, duration)?;
             let out = out.unwrap_or_else(|| default_out(&scenario, backend.name()));
@@ -87,10 +96,17 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             if plot {
                 report(swarmfind::plot::plot_dir(&out)?);
             }
+            if replay {
+                report(vec![swarmfind::replay::write_replay(&out)?]);
+            }
             Ok(code)
         }
         Command::Plot { dir } => {
             report(swarmfind::plot::plot_dir(&dir)?);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Replay { dir } => {
+            report(vec![swarmfind::replay::write_replay(&dir)?]);
             Ok(ExitCode::SUCCESS)
         }
         Command::Check { scenario } => {
