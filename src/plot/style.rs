@@ -116,6 +116,8 @@ pub fn render<F: Figure>(fig: &F, dir: &Path) -> Result<Vec<PathBuf>> {
         let mut enc = png::Encoder::new(&mut bytes, w, h);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
+        enc.set_compression(png::Compression::Best);
+        enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
         let png_err = |e: png::EncodingError| Error::Plot {
             path: png_path.clone(),
             message: e.to_string(),

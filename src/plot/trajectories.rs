@@ -254,6 +254,64 @@ impl Figure for Trajectories<'_> {
         }
         let extra: Vec<&str> = extra.iter().map(String::as_str).collect();
         draw_legend(&legend, &entries, &run_notes(self.run, &extra))?;
+        if n <= INSET_ROBOTS {
+            self.draw_inset(&legend)?;
+        }
+        Ok(())
+    }
+}
+
+/// Largest swarm whose final formation gets a close-up.
+const INSET_ROBOTS: usize = 200;
+
+impl Trajectories<'_> {
+    /// A close-up of the final formation and its links, at the bottom of the legend panel.
+    fn draw_inset<DB: DrawingBackend>(&self, legend: &DrawingArea<DB, Shift>) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        let tr = &self.run.trajectory;
+        let fin = tr.frame(tr.frames() - 1);
+        let (w, h) = legend.dim_in_pixel();
+        let side = w.saturating_sub(16).min(h / 3);
+        let area = legend.clone().shrink((8, h.saturating_sub(side + 8)), (side, side));
+        area.fill(&WHITE)?;
+        let (lo, hi) = bounds(fin).unwrap_or(([0.0, 0.0], [1.0, 1.0]));
+        let half = ((hi[0] - lo[0]).max(hi[1] - lo[1]) / 2.0).max(self.run.r0()) * 1.25;
+        let (cx, cy) = ((lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0);
+        let mut chart = ChartBuilder::on(&area)
+            .margin(6)
+            .caption(
+                format!("final formation, t = {} s", tr.times[tr.frames() - 1]),
+                font(14),
+            )
+            .build_cartesian_2d(cx - half..cx + half, cy - half..cy + half)?;
+        chart.configure_mesh().disable_mesh().disable_axes().draw()?;
+        chart.plotting_area().fill(&RGBColor(250, 250, 250))?;
+        chart.draw_series(self.links.iter().map(|&(i, j)| {
+            let (a, b) = (fin[i as usize], fin[j as usize]);
+            PathElement::new(vec![(a[0], a[1]), (b[0], b[1])], LINK.stroke_width(1))
+        }))?;
+        chart.draw_series((0..tr.robots).map(|i| {
+            let p = fin[i];
+            EmptyElement::at((p[0], p[1])) + Circle::new((0, 0), 4, colour(i).filled()) + Circle::new((0, 0), 4, BLACK)
+        }))?;
+        if tr.robots <= 20 {
+            chart.draw_series((0..tr.robots).map(|i| {
+                let p = fin[i];
+                EmptyElement::at((p[0], p[1])) + Text::new(robot_name(i), (6, -16), font(12))
+            }))?;
+        }
+        // scale: r0
+        let r0 = self.run.r0();
+        let (x0, y0) = (cx - half * 0.9, cy - half * 0.9);
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(x0, y0), (x0 + r0, y0)],
+            BLACK.stroke_width(2),
+        )))?;
+        chart.draw_series(std::iter::once(
+            EmptyElement::at((x0, y0)) + Text::new(format!("r0 = {r0} m"), (0, -18), font(12)),
+        ))?;
         Ok(())
     }
 }
