@@ -6,7 +6,9 @@ use plotters::prelude::*;
 use super::distances::wrap;
 use super::geometry::spread;
 use super::read::RunOutput;
-use super::style::{DrawResult, Figure, Swatch, colour, count, draw_legend, font, layout, robot_name, tag_alpha, tick};
+use super::style::{
+    DrawResult, Figure, Swatch, colour, count, draw_legend, font, layout, polyline, robot_name, tag_alpha, tick,
+};
 use crate::error::{Error, Result};
 
 /// At most this many robot curves.
@@ -14,6 +16,7 @@ pub const MAX_ROBOTS: usize = 50;
 /// At most this many points per curve.
 pub const MAX_POINTS: usize = 2000;
 const LEGEND_ROBOTS: usize = 12;
+const MAX_BAND: RGBColor = RGBColor(190, 190, 190);
 
 /// Per-robot position deviation between two runs of the same scenario.
 #[derive(Debug, Clone, PartialEq)]
@@ -115,7 +118,7 @@ impl Figure for Compare<'_> {
         "compare"
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, raster: bool) -> DrawResult
     where
         DB::ErrorType: 'static,
     {
@@ -149,18 +152,20 @@ impl Figure for Compare<'_> {
             .axis_desc_style(font(18))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()?;
+        polyline(
+            &mut chart,
+            self.frames.iter().map(|&k| (d.times[k], d.max_at(k))),
+            MAX_BAND.stroke_width(6),
+            raster,
+        )?;
         for &i in &self.robots {
-            chart.draw_series(LineSeries::new(
+            polyline(
+                &mut chart,
                 self.frames.iter().map(|&k| (d.times[k], d.at(k, i))),
                 colour(i).mix(tag_alpha("robot-deviation")).stroke_width(2),
-            ))?;
+                raster,
+            )?;
         }
-        chart.draw_series(DashedLineSeries::new(
-            self.frames.iter().map(|&k| (d.times[k], d.max_at(k))),
-            8,
-            5,
-            BLACK.stroke_width(2),
-        ))?;
         let mut entries: Vec<(String, Swatch)> = self
             .robots
             .iter()
@@ -173,9 +178,16 @@ impl Figure for Compare<'_> {
                 Swatch::Line(RGBColor(200, 200, 200), 3),
             ));
         }
-        entries.push((format!("max over {} robots", count(d.robots)), Swatch::Dashed(BLACK)));
+        entries.push((
+            format!("max over {} robots", count(d.robots)),
+            Swatch::Line(MAX_BAND, 6),
+        ));
         let mut notes = wrap(&d.scenario, 26);
-        notes.push(format!("largest: {y_max:.3e} m"));
+        notes.push(if y_max >= 0.01 || y_max == 0.0 {
+            format!("largest: {y_max:.3} m")
+        } else {
+            format!("largest: {y_max:.3e} m")
+        });
         if self.robots.len() < d.robots {
             notes.extend(wrap(
                 &format!("{} of {} robots drawn", self.robots.len(), count(d.robots)),

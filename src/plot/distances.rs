@@ -6,7 +6,9 @@ use plotters::prelude::*;
 
 use super::geometry::{pairs_within, spread};
 use super::read::RunOutput;
-use super::style::{DrawResult, Figure, Swatch, colour, count, draw_legend, font, layout, robot_name, tag_alpha, tick};
+use super::style::{
+    DrawResult, Figure, Swatch, colour, count, draw_legend, font, layout, polyline, robot_name, tag_alpha, tick,
+};
 
 /// At most this many pair curves are drawn (all pairs up to 10 robots).
 pub const MAX_PAIRS: usize = 45;
@@ -115,7 +117,7 @@ impl Figure for Distances<'_> {
         "distances"
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, raster: bool) -> DrawResult
     where
         DB::ErrorType: 'static,
     {
@@ -147,10 +149,12 @@ impl Figure for Distances<'_> {
             .draw()?;
         for (k, &p) in self.pairs.iter().enumerate() {
             let style = colour(k).mix(tag_alpha("pair-distance")).stroke_width(2);
-            chart.draw_series(LineSeries::new(
+            polyline(
+                &mut chart,
                 self.frames.iter().map(|&f| (tr.times[f], self.distance(f, p))),
                 style,
-            ))?;
+                raster,
+            )?;
         }
         use plotters::style::text_anchor::{HPos, Pos, VPos};
         let lines = [

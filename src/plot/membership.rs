@@ -6,7 +6,9 @@ use plotters::prelude::*;
 use super::distances::run_notes;
 use super::geometry::spread;
 use super::read::RunOutput;
-use super::style::{DrawResult, Figure, Swatch, colour, count, draw_legend, font, layout, robot_name, tag_alpha, tick};
+use super::style::{
+    DrawResult, Figure, Swatch, colour, count, draw_legend, font, layout, polyline, robot_name, tag_alpha, tick,
+};
 
 /// At most this many robot rows.
 pub const MAX_ROWS: usize = 50;
@@ -59,7 +61,7 @@ impl Figure for Membership<'_> {
         (1000, 720)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, raster: bool) -> DrawResult
     where
         DB::ErrorType: 'static,
     {
@@ -87,10 +89,12 @@ impl Figure for Membership<'_> {
             .draw()?;
         let members = (0..tr.frames()).map(|k| tr.frame_members(k).iter().filter(|&&m| m).count());
         let counts: Vec<(f64, f64)> = tr.times.iter().copied().zip(members.map(|m| m as f64)).collect();
-        chart.draw_series(LineSeries::new(
+        polyline(
+            &mut chart,
             spread(counts.len(), 4000).into_iter().map(|k| counts[k]),
             RGBColor(31, 119, 180).stroke_width(2),
-        ))?;
+            raster,
+        )?;
         chart.draw_series(DashedLineSeries::new(
             vec![(t0, n as f64), (t1, n as f64)],
             8,

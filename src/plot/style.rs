@@ -41,8 +41,8 @@ pub trait Figure {
     fn size(&self) -> (u32, u32) {
         (1000, 640)
     }
-    /// Draws the figure.
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    /// Draws the figure; `raster` is true for the PNG (see [`polyline`]).
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, raster: bool) -> DrawResult
     where
         DB::ErrorType: 'static;
 }
@@ -100,7 +100,7 @@ pub fn render<F: Figure>(fig: &F, dir: &Path) -> Result<Vec<PathBuf>> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-        fig.draw(&root).map_err(draw_err(&svg_path))?;
+        fig.draw(&root, false).map_err(draw_err(&svg_path))?;
         root.present().map_err(|e| draw_err(&svg_path)(Box::new(e)))?;
     }
     atomic::write(&svg_path, tag_svg(&svg).as_bytes())?;
@@ -108,7 +108,7 @@ pub fn render<F: Figure>(fig: &F, dir: &Path) -> Result<Vec<PathBuf>> {
     let mut rgb = vec![0u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-        fig.draw(&root).map_err(draw_err(&png_path))?;
+        fig.draw(&root, true).map_err(draw_err(&png_path))?;
         root.present().map_err(|e| draw_err(&png_path)(Box::new(e)))?;
     }
     let mut bytes = Vec::new();
@@ -128,6 +128,60 @@ pub fn render<F: Figure>(fig: &F, dir: &Path) -> Result<Vec<PathBuf>> {
     }
     atomic::write(&png_path, &bytes)?;
     Ok(vec![svg_path, png_path])
+}
+
+/// A chart with `f64` axes.
+pub type Chart<'a, DB> =
+    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+
+/// Draws a line through `points`.
+///
+/// In a vector file it is one polyline. In a bitmap it is cut at sharp turns (more than
+/// about 110 degrees, in pixels) and at repeated pixels: plotters' bitmap backend joins
+/// thick segments with unbounded miters on the inner side, and a near-reversal of a
+/// curve (common in time series with more points than pixels) would draw a long spike.
+pub fn polyline<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    points: impl IntoIterator<Item = (f64, f64)>,
+    style: ShapeStyle,
+    raster: bool,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    if !raster {
+        chart.draw_series(LineSeries::new(points, style))?;
+        return Ok(());
+    }
+    let mut piece: Vec<(f64, f64)> = Vec::new();
+    let mut px: Vec<(i32, i32)> = Vec::new();
+    let mut pieces = Vec::new();
+    for p in points {
+        let q = chart.backend_coord(&p);
+        if px.last() == Some(&q) {
+            continue;
+        }
+        if px.len() >= 2 {
+            let (a, b) = (px[px.len() - 2], px[px.len() - 1]);
+            let (u, v) = ((b.0 - a.0, b.1 - a.1), (q.0 - b.0, q.1 - b.1));
+            let dot = (u.0 * v.0 + u.1 * v.1) as f64;
+            let norm = ((u.0 * u.0 + u.1 * u.1) as f64).sqrt() * ((v.0 * v.0 + v.1 * v.1) as f64).sqrt();
+            if dot < -0.35 * norm {
+                let last = *piece.last().unwrap_or(&p);
+                pieces.push(std::mem::replace(&mut piece, vec![last]));
+                px = vec![b];
+            }
+        }
+        piece.push(p);
+        px.push(q);
+    }
+    pieces.push(piece);
+    for piece in pieces {
+        if piece.len() >= 2 {
+            chart.draw_series(LineSeries::new(piece, style))?;
+        }
+    }
+    Ok(())
 }
 
 /// Ten well-separated colours (Tableau 10), then golden-angle hues.
@@ -306,6 +360,41 @@ mod tests {
         assert_eq!(out.matches("class=\"robot-path\"").count(), 1);
         assert!(out.contains("<polyline class=\"robot-path\" fill=\"none\" opacity=\"0.901\""));
         assert_eq!(tag_alpha("pair-distance"), 0.902);
+    }
+
+    #[test]
+    fn sharp_reversals_draw_no_spikes_in_bitmaps() {
+        let (w, h) = (300u32, 300u32);
+        let red = RGBColor(255, 0, 0);
+        // a curve that shoots up to 9 and straight back within a hair of x
+        let pts = vec![(0.0, 1.0), (5.0, 9.0), (5.001, 1.0), (5.002, 9.0), (10.0, 1.0)];
+        let mut top_row = [0i32; 2];
+        for (k, raster) in [false, true].into_iter().enumerate() {
+            let mut rgb = vec![255u8; (w * h * 3) as usize];
+            let peak;
+            {
+                let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+                let mut chart = ChartBuilder::on(&root)
+                    .margin(20)
+                    .build_cartesian_2d(0.0..10.0, 0.0..10.0)
+                    .unwrap();
+                peak = chart.backend_coord(&(5.0, 9.0)).1;
+                polyline(&mut chart, pts.clone(), red.stroke_width(3), raster).unwrap();
+                root.present().unwrap();
+            }
+            let first = rgb.chunks_exact(3).position(|p| p == [255, 0, 0]).unwrap() as u32;
+            top_row[k] = (first / w) as i32 - peak;
+        }
+        assert!(
+            top_row[1] >= -3,
+            "cut at reversals: ink at most a stroke above the peak, got {}",
+            top_row[1]
+        );
+        assert!(
+            top_row[0] < -3,
+            "plotters' own join spikes (if this fails, plotters fixed it): {}",
+            top_row[0]
+        );
     }
 
     #[test]

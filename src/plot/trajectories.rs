@@ -8,7 +8,9 @@ use plotters::prelude::*;
 use super::distances::run_notes;
 use super::geometry::{bounds, outline, pairs_within, range_ring, spread};
 use super::read::RunOutput;
-use super::style::{DrawResult, Figure, Swatch, colour, count, draw_legend, font, layout, robot_name, tag_alpha, tick};
+use super::style::{
+    DrawResult, Figure, Swatch, colour, count, draw_legend, font, layout, polyline, robot_name, tag_alpha, tick,
+};
 
 /// At most this many robot paths are drawn.
 pub const MAX_PATHS: usize = 50;
@@ -105,7 +107,7 @@ impl Figure for Trajectories<'_> {
         (1000, 820)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, raster: bool) -> DrawResult
     where
         DB::ErrorType: 'static,
     {
@@ -176,13 +178,15 @@ impl Figure for Trajectories<'_> {
         // paths, start, end and join markers of the chosen robots
         for &i in &self.robots {
             let c = colour(i);
-            chart.draw_series(LineSeries::new(
+            polyline(
+                &mut chart,
                 self.frames.iter().map(|&k| {
                     let p = tr.position(k, i);
                     (p[0], p[1])
                 }),
                 c.mix(tag_alpha("robot-path")).stroke_width(2),
-            ))?;
+                raster,
+            )?;
             let s = tr.position(0, i);
             chart.draw_series(std::iter::once(Circle::new((s[0], s[1]), 4, c.stroke_width(2))))?;
             if self.robots.len() <= 20 {
