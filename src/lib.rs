@@ -11,6 +11,8 @@
 //! - [`backend`]: rapier2d rigid bodies with real collisions, or the idealised integrator.
 //! - [`sim`]: the loop (sense, classify, control, step, record).
 //! - [`record`]: output files, all written atomically.
+//! - [`plot`]: figures (SVG and PNG) from a run's output files.
+//! - [`replay`]: one self-contained HTML page that animates a run.
 #![warn(missing_docs)]
 
 pub mod backend;

@@ -81,6 +81,7 @@ impl Figure for Membership<'_> {
         chart
             .configure_mesh()
             .y_desc("members")
+            .y_labels((n + 1).min(6))
             .x_label_formatter(&tick)
             .y_label_formatter(&tick)
             .label_style(font(16))
@@ -89,9 +90,15 @@ impl Figure for Membership<'_> {
             .draw()?;
         let members = (0..tr.frames()).map(|k| tr.frame_members(k).iter().filter(|&&m| m).count());
         let counts: Vec<(f64, f64)> = tr.times.iter().copied().zip(members.map(|m| m as f64)).collect();
+        let shown = spread(counts.len(), 4000);
+        // a step: the count holds from one record to the next
+        let steps = shown
+            .windows(2)
+            .flat_map(|w| [counts[w[0]], (counts[w[1]].0, counts[w[0]].1)]);
+        let last = counts[counts.len() - 1];
         polyline(
             &mut chart,
-            spread(counts.len(), 4000).into_iter().map(|k| counts[k]),
+            steps.chain(std::iter::once(last)),
             RGBColor(31, 119, 180).stroke_width(2),
             raster,
         )?;

@@ -28,13 +28,27 @@ function lastFrame(csvPath) {
   const lines = fs.readFileSync(csvPath, 'utf8').trimEnd().split('\n');
   assert.equal(lines[0].split(',').slice(0, 7).join(','), 't,robot,x,y,vx,vy,member');
   const lastT = lines[lines.length - 1].split(',')[0];
-  const rows = [];
+  const rows = [], members = [], firstMembers = [];
   for (let k = lines.length - 1; k > 0; k--) {
     const f = lines[k].split(',');
     if (f[0] !== lastT) break;
     rows[Number(f[1])] = [Number(f[2]), Number(f[3])];
+    members[Number(f[1])] = f[6] === '1';
   }
-  return { t: Number(lastT), positions: rows };
+  for (let k = 1; k <= rows.length; k++) firstMembers.push(lines[k].split(',')[6] === '1');
+  return { t: Number(lastT), positions: rows, members, firstMembers };
+}
+
+// Pixels of the page's canvas in exactly the member and the free colour.
+function colourCounts() {
+  const c = document.getElementById('canvas');
+  const px = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+  let member = 0, free = 0;
+  for (let i = 0; i < px.length; i += 4) {
+    if (px[i] === 0x1f && px[i + 1] === 0x77 && px[i + 2] === 0xb4) member++;
+    if (px[i] === 0xff && px[i + 1] === 0x7f && px[i + 2] === 0x0e) free++;
+  }
+  return { member, free };
 }
 
 async function launch() {
@@ -96,6 +110,21 @@ for (const dir of DIRS) {
           assert.ok(d <= tol, `robot ${i}: page (${p}) vs trajectory.csv (${q})`);
         });
         console.log(`# ${dir}: ${robots} robots, final positions within ${worst.toExponential(2)} m`);
+      });
+
+      await t.test('free and member robots are flagged as recorded and drawn in their colours', async () => {
+        const start = await page.evaluate(() => { swarmfindReplay.seek(swarmfindReplay.start); return swarmfindReplay.members(); });
+        assert.deepEqual(start, expected.firstMembers);
+        const atStart = await page.evaluate(colourCounts);
+        const end = await page.evaluate(() => { swarmfindReplay.seek(swarmfindReplay.end); return swarmfindReplay.members(); });
+        assert.deepEqual(end, expected.members);
+        const atEnd = await page.evaluate(colourCounts);
+        const free0 = start.filter((m) => !m).length, member1 = end.filter((m) => m).length;
+        if (free0 > 0) assert.ok(atStart.free > 0, `free robots at the start are drawn in orange: ${JSON.stringify(atStart)}`);
+        if (free0 === start.length) assert.equal(atStart.member, 0, 'no member colour when all are free');
+        if (member1 > 0) assert.ok(atEnd.member > 0, `members at the end are drawn in blue: ${JSON.stringify(atEnd)}`);
+        if (member1 === end.length) assert.equal(atEnd.free, 0, 'no free colour when all are members');
+        console.log(`# ${dir}: ${free0} free at the start, ${member1} members at the end`);
       });
 
       await t.test('keyboard: space plays and pauses, Home/End and arrows seek', async () => {
