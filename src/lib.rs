@@ -13,13 +13,17 @@
 //! - [`record`]: output files, all written atomically.
 //! - [`compare`]: both backends in lockstep, and their divergence.
 //! - [`sweep`]: parameter sweeps over a grid and seeds, sharded, resumable, merged.
+//! - [`plot`]: figures (SVG and PNG) from a run's output files.
+//! - [`replay`]: one self-contained HTML page that animates a run.
 #![warn(missing_docs)]
 
 pub mod backend;
 pub mod compare;
 pub mod control;
 pub mod error;
+pub mod plot;
 pub mod record;
+pub mod replay;
 pub mod scenario;
 pub mod sim;
 pub mod sweep;

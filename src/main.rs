@@ -42,6 +42,22 @@ enum Command {
         /// No progress bar.
         #[arg(long, short)]
         quiet: bool,
+        /// Then draw the figures into OUT/figures/ (as `swarmfind plot`).
+        #[arg(long)]
+        plot: bool,
+        /// Then write OUT/replay.html (as `swarmfind replay`).
+        #[arg(long)]
+        replay: bool,
+    },
+    /// Draw the figures of a run (or `compare`) output directory into DIR/figures/ (SVG and PNG).
+    Plot {
+        /// The output directory of `swarmfind run` or `swarmfind compare`.
+        dir: PathBuf,
+    },
+    /// Write DIR/replay.html: one self-contained page that animates the run.
+    Replay {
+        /// The output directory of `swarmfind run`.
+        dir: PathBuf,
     },
     /// Run a scenario on both backends side by side and report how far they diverge.
     Compare {
@@ -119,10 +135,27 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             duration,
             require_no_contact,
             quiet,
+            plot,
+            replay,
         } => {
             let s = load(&scenario, duration)?;
             let out = out.unwrap_or_else(|| default_out(&scenario, backend.name()));
-            run_one(&s, backend, &out, require_no_contact, quiet)
+            let code = run_one(&s, backend, &out, require_no_contact, quiet)?;
+            if plot {
+                report(swarmfind::plot::plot_dir(&out)?);
+            }
+            if replay {
+                report(vec![swarmfind::replay::write_replay(&out)?]);
+            }
+            Ok(code)
+        }
+        Command::Plot { dir } => {
+            report(swarmfind::plot::plot_dir(&dir)?);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Replay { dir } => {
+            report(vec![swarmfind::replay::write_replay(&dir)?]);
+            Ok(ExitCode::SUCCESS)
         }
         Command::Compare {
             scenario,
@@ -231,6 +264,13 @@ fn run_sweep(
         out.join("sweep.csv").display()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// Prints the files written, one a line.
+fn report(files: Vec<PathBuf>) {
+    for f in files {
+        println!("wrote {}", f.display());
+    }
 }
 
 fn load(path: &Path, duration: Option<f64>) -> anyhow::Result<Scenario> {
