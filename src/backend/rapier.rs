@@ -108,6 +108,10 @@ impl Rapier {
     pub fn with_sensing(s: &Scenario, mode: RapierSensing) -> Self {
         let sensors = mode == RapierSensing::Sensors;
         let mut world = PhysicsWorld::new();
+        // Exact capacities: the arenas would otherwise double past the swarm's size.
+        let per_robot = if sensors { 2 } else { 1 };
+        world.bodies = RigidBodySet::with_capacity(s.robots.len());
+        world.colliders = ColliderSet::with_capacity(per_robot * s.robots.len() + per_robot * s.obstacles.len());
         world.gravity = Vector::ZERO;
         world.integration_parameters = IntegrationParameters {
             dt: s.dt,
