@@ -4,6 +4,8 @@
 //! `cargo bench --bench step` (all), or e.g. `cargo bench --bench step -- 'ideal_step/10000'`.
 //! Throughput is in robots, so criterion's "elem/s" reads as robot-steps per second.
 
+use std::time::{Duration, Instant};
+
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use nalgebra::Vector2;
 use swarmfind::Scenario;
@@ -62,18 +64,45 @@ fn config<'a>(c: &'a mut Criterion, name: &str) -> criterion::BenchmarkGroup<'a,
     g
 }
 
+/// Steps timed in one stretch from a fresh simulation (5 s simulated at dt 0.1 s):
+/// the swarm changes its shape as it tracks the target (it compresses towards the
+/// front), and the cost with it, so every stretch starts again from the lattice.
+const STRETCH: u64 = 50;
+/// Untimed steps before each stretch: a new rapier world's first steps build its islands,
+/// contact graph and solver buffers.
+const WARM: u64 = 5;
+
+/// Times `iters` steps of simulations made by `make`, restarting every [`STRETCH`] steps
+/// (construction, restarts and [`WARM`] steps untimed).
+fn stretches<'s>(iters: u64, make: &dyn Fn() -> Simulation<'s>) -> Duration {
+    let (mut total, mut done) = (Duration::ZERO, 0);
+    while done < iters {
+        let mut sim = make();
+        for _ in 0..WARM {
+            sim.observe();
+            sim.advance().expect("a finite step");
+        }
+        let k = (iters - done).min(STRETCH);
+        let clock = Instant::now();
+        for _ in 0..k {
+            sim.observe();
+            sim.advance().expect("a finite step");
+        }
+        total += clock.elapsed();
+        done += k;
+    }
+    total
+}
+
 /// One full step (sense, classify, control, integrate) of a backend.
 fn full_step(c: &mut Criterion, kind: BackendKind, name: &str) {
     let mut g = config(c, name);
     for n in SIZES {
         let s = stress(n);
-        let mut sim = Simulation::new(&s, backend::create(kind, &s).unwrap());
+        let make = || Simulation::new(&s, backend::create(kind, &s).unwrap());
         g.throughput(Throughput::Elements(n as u64));
         g.bench_function(BenchmarkId::from_parameter(n), |b| {
-            b.iter(|| {
-                sim.observe();
-                sim.advance().unwrap();
-            })
+            b.iter_custom(|iters| stretches(iters, &make))
         });
     }
     g.finish();
@@ -92,28 +121,65 @@ fn rapier_step_sensors(c: &mut Criterion) {
     let mut g = config(c, "rapier_step_sensors");
     for n in SIZES {
         let s = stress(n);
-        let mut sim = Simulation::new(&s, Box::new(Rapier::with_sensing(&s, RapierSensing::Sensors)));
+        let make = || Simulation::new(&s, Box::new(Rapier::with_sensing(&s, RapierSensing::Sensors)));
         g.throughput(Throughput::Elements(n as u64));
         g.bench_function(BenchmarkId::from_parameter(n), |b| {
-            b.iter(|| {
-                sim.observe();
-                sim.advance().unwrap();
-            })
+            b.iter_custom(|iters| stretches(iters, &make))
         });
     }
     g.finish();
 }
 
 /// rapier's own step on the same bodies and colliders, no controller and no sensing.
+/// So that the bodies move as in a run (rapier does less for bodies at rest), each
+/// gets the target's far-field pull (1.6 N toward the target) as a constant force,
+/// reset and added every step like the backend's forces.
 fn bare_rapier_step(c: &mut Criterion) {
     let mut g = config(c, "bare_rapier_step");
     for n in SIZES {
         let s = stress(n);
-        let mut r = Rapier::new(&s);
+        let pull = {
+            let p = &s.robots[0].position;
+            let d = s.target.state(0.0).position - p;
+            rapier2d_f64::math::Vector::new(d.x, d.y) * (s.params.target.gain / d.norm())
+        };
+        let make = || {
+            let mut r = Rapier::new(&s);
+            let handles = r.handles().to_vec();
+            for _ in 0..WARM {
+                bare_step(&mut r, &handles, pull);
+            }
+            (r, handles)
+        };
         g.throughput(Throughput::Elements(n as u64));
-        g.bench_function(BenchmarkId::from_parameter(n), |b| b.iter(|| r.world_mut().step()));
+        g.bench_function(BenchmarkId::from_parameter(n), |b| {
+            b.iter_custom(|iters| {
+                let (mut total, mut done) = (Duration::ZERO, 0);
+                while done < iters {
+                    let (mut r, handles) = make();
+                    let k = (iters - done).min(STRETCH);
+                    let clock = Instant::now();
+                    for _ in 0..k {
+                        bare_step(&mut r, &handles, pull);
+                    }
+                    total += clock.elapsed();
+                    done += k;
+                }
+                total
+            })
+        });
     }
     g.finish();
+}
+
+fn bare_step(r: &mut Rapier, handles: &[rapier2d_f64::prelude::RigidBodyHandle], pull: rapier2d_f64::math::Vector) {
+    let world = r.world_mut();
+    for h in handles {
+        let body = &mut world.bodies[*h];
+        body.reset_forces(false);
+        body.add_force(pull, false);
+    }
+    world.step();
 }
 
 /// Neighbour and obstacle sets alone.
