@@ -4,7 +4,7 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use swarmfind::sim::Progress;
@@ -21,27 +21,34 @@ struct Cli {
     command: Command,
 }
 
+/// What `run` and `compare` share.
+#[derive(Args)]
+struct SimArgs {
+    /// The scenario file (TOML).
+    scenario: PathBuf,
+    /// Output directory [default: out/<scenario file stem>-<backend or "compare">].
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Simulate this many seconds instead of the scenario's duration.
+    #[arg(long)]
+    duration: Option<f64>,
+    /// End the run with exit code 1 at the first contact.
+    #[arg(long)]
+    require_no_contact: bool,
+    /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run a scenario and write trajectory.csv, metrics.csv, contacts.csv and summary.json.
     Run {
-        /// The scenario file (TOML).
-        scenario: PathBuf,
+        #[command(flatten)]
+        sim: SimArgs,
         /// `rapier` (rigid bodies, real collisions) or `ideal` (the paper's point masses).
         #[arg(long, default_value = "rapier")]
         backend: BackendKind,
-        /// Output directory [default: out/<scenario file stem>-<backend>].
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Simulate this many seconds instead of the scenario's duration.
-        #[arg(long)]
-        duration: Option<f64>,
-        /// End the run with exit code 1 at the first contact.
-        #[arg(long)]
-        require_no_contact: bool,
-        /// No progress bar.
-        #[arg(long, short)]
-        quiet: bool,
         /// Then draw the figures into OUT/figures/ (as `swarmfind plot`).
         #[arg(long)]
         plot: bool,
@@ -59,22 +66,11 @@ enum Command {
         /// The output directory of `swarmfind run`.
         dir: PathBuf,
     },
-    /// Run a scenario on both backends side by side and report how far they diverge.
+    /// Run a scenario on both backends side by side and report how far they diverge
+    /// (OUT holds rapier/, ideal/ and compare.json; default out/<scenario file stem>-compare).
     Compare {
-        /// The scenario file (TOML).
-        scenario: PathBuf,
-        /// Output directory [default: out/<scenario file stem>-compare]; holds rapier/, ideal/ and compare.json.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Simulate this many seconds instead of the scenario's duration.
-        #[arg(long)]
-        duration: Option<f64>,
-        /// End each run with exit code 1 at its first contact.
-        #[arg(long)]
-        require_no_contact: bool,
-        /// No progress bar.
-        #[arg(long, short)]
-        quiet: bool,
+        #[command(flatten)]
+        sim: SimArgs,
     },
     /// Validate a scenario without running it.
     Check {
@@ -129,18 +125,14 @@ fn main() -> ExitCode {
 fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
     match command {
         Command::Run {
-            scenario,
+            sim,
             backend,
-            out,
-            duration,
-            require_no_contact,
-            quiet,
             plot,
             replay,
         } => {
-            let s = load(&scenario, duration)?;
-            let out = out.unwrap_or_else(|| default_out(&scenario, backend.name()));
-            let code = run_one(&s, backend, &out, require_no_contact, quiet)?;
+            let s = load(&sim.scenario, sim.duration)?;
+            let out = sim.out.unwrap_or_else(|| default_out(&sim.scenario, backend.name()));
+            let code = run_one(&s, backend, &out, sim.require_no_contact, sim.quiet)?;
             if plot {
                 report(swarmfind::plot::plot_dir(&out)?);
             }
@@ -157,16 +149,10 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             report(vec![swarmfind::replay::write_replay(&dir)?]);
             Ok(ExitCode::SUCCESS)
         }
-        Command::Compare {
-            scenario,
-            out,
-            duration,
-            require_no_contact,
-            quiet,
-        } => {
-            let s = load(&scenario, duration)?;
-            let out = out.unwrap_or_else(|| default_out(&scenario, "compare"));
-            compare(&s, &out, require_no_contact, quiet)
+        Command::Compare { sim } => {
+            let s = load(&sim.scenario, sim.duration)?;
+            let out = sim.out.unwrap_or_else(|| default_out(&sim.scenario, "compare"));
+            compare(&s, &out, sim.require_no_contact, sim.quiet)
         }
         Command::Check { scenario } => {
             let s = load(&scenario, None)?;

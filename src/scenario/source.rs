@@ -166,71 +166,56 @@ impl<'a> SourceMap<'a> {
         best.unwrap_or_default()
     }
 
-    /// The path of the table or array element whose span is exactly `span`.
-    fn table_at(&self, span: &Range<usize>) -> Option<String> {
-        fn walk(v: &DeValue<'_>, span: &Range<usize>, path: &mut String) -> bool {
+    /// The path of the first entry (depth first) for which `hit(key span, value span)`
+    /// holds; array elements have no key span.
+    fn find_path(&self, hit: &dyn Fn(Option<Range<usize>>, Range<usize>) -> bool) -> Option<String> {
+        fn walk_table(
+            t: &DeTable<'_>,
+            hit: &dyn Fn(Option<Range<usize>>, Range<usize>) -> bool,
+            path: &mut String,
+        ) -> bool {
             let keep = path.len();
-            match v {
-                DeValue::Table(t) => {
-                    for (k, child) in t.iter() {
-                        push_key(path, k.get_ref());
-                        if child.span() == *span || walk(child.get_ref(), span, path) {
-                            return true;
-                        }
-                        path.truncate(keep);
-                    }
+            for (k, child) in t.iter() {
+                push_key(path, k.get_ref());
+                if hit(Some(k.span()), child.span()) || walk(child.get_ref(), hit, path) {
+                    return true;
                 }
-                DeValue::Array(a) => {
-                    for (i, child) in a.iter().enumerate() {
-                        path.push_str(&format!("[{i}]"));
-                        if child.span() == *span || walk(child.get_ref(), span, path) {
-                            return true;
-                        }
-                        path.truncate(keep);
-                    }
-                }
-                _ => {}
+                path.truncate(keep);
             }
             false
         }
+        fn walk(v: &DeValue<'_>, hit: &dyn Fn(Option<Range<usize>>, Range<usize>) -> bool, path: &mut String) -> bool {
+            match v {
+                DeValue::Table(t) => walk_table(t, hit, path),
+                DeValue::Array(a) => {
+                    let keep = path.len();
+                    for (i, child) in a.iter().enumerate() {
+                        path.push_str(&format!("[{i}]"));
+                        if hit(None, child.span()) || walk(child.get_ref(), hit, path) {
+                            return true;
+                        }
+                        path.truncate(keep);
+                    }
+                    false
+                }
+                _ => false,
+            }
+        }
         let mut path = String::new();
-        let root = DeValue::Table(self.root.get_ref().clone());
-        walk(&root, span, &mut path).then_some(path)
+        walk_table(self.root.get_ref(), hit, &mut path).then_some(path)
+    }
+
+    /// The path of the table or array element whose span is exactly `span`.
+    fn table_at(&self, span: &Range<usize>) -> Option<String> {
+        self.find_path(&|_, value| value == *span)
     }
 
     /// The dotted path of the key whose own span is `span`, if there is one.
     fn key_path_with_span(&self, span: &Range<usize>) -> Option<String> {
-        fn walk(v: &DeValue<'_>, span: &Range<usize>, path: &mut String) -> bool {
-            let keep = path.len();
-            match v {
-                DeValue::Table(t) => {
-                    for (k, child) in t.iter() {
-                        push_key(path, k.get_ref());
-                        if k.span() == *span || walk(child.get_ref(), span, path) {
-                            return true;
-                        }
-                        path.truncate(keep);
-                    }
-                }
-                DeValue::Array(a) => {
-                    for (i, child) in a.iter().enumerate() {
-                        path.push_str(&format!("[{i}]"));
-                        if walk(child.get_ref(), span, path) {
-                            return true;
-                        }
-                        path.truncate(keep);
-                    }
-                }
-                _ => {}
-            }
-            false
-        }
         if span.is_empty() {
             return None;
         }
-        let mut path = String::new();
-        let root = DeValue::Table(self.root.get_ref().clone());
-        walk(&root, span, &mut path).then_some(path)
+        self.find_path(&|key, _| key.as_ref() == Some(span))
     }
 
     /// An error at the value of `path` (or its closest existing ancestor).
