@@ -107,6 +107,42 @@ impl<'s> Simulation<'s> {
         Ok(())
     }
 
+    /// Fails if the coming step would carry a robot's velocity or position beyond
+    /// f64 (a quarter of `f64::MAX`), predicted from the scheme both backends
+    /// share (force held over the step, `K` substeps): `v' = v + dt a`,
+    /// `p' = p + dt v + (K+1)/(2K) dt^2 a`.
+    ///
+    /// The check after the step would see such a state on the ideal backend, but
+    /// rapier 0.36 quarantines a body whose state goes non-finite (rolls it back,
+    /// zeroes its velocity and disables it), so without this guard a blown-up
+    /// rapier run would go on with frozen robots.
+    fn overflow_guard(&self, t: f64) -> Result<()> {
+        const LIMIT: f64 = f64::MAX / 4.0;
+        let dt = self.scenario.dt;
+        let k = self.scenario.substeps.max(1) as f64;
+        let c = (k + 1.0) / (2.0 * k) * dt * dt;
+        let fits = |x: &Vector2<f64>| x.iter().all(|c| c.abs() < LIMIT);
+        let (pos, vel) = (self.backend.positions(), self.backend.velocities());
+        for (i, ((p, v), f)) in pos.iter().zip(vel).zip(&self.forces).enumerate() {
+            let a = f / self.scenario.robots[i].mass;
+            let v1 = v + a * dt;
+            let p1 = p + v * dt + a * c;
+            for (what, now, next) in [("velocity", v, v1), ("position", p, p1)] {
+                if !fits(&next) {
+                    return Err(Error::Simulation {
+                        t,
+                        reason: format!(
+                            "robot {i}: non-finite {what} in the next step: from ({}, {}) under the force ({}, {}) \
+                             it would reach ({}, {}), beyond f64",
+                            now.x, now.y, f.x, f.y, next.x, next.y
+                        ),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Eq. 8 for every robot from the observed state, then one step of the backend.
     pub fn advance(&mut self) -> Result<()> {
         let t = self.time();
@@ -128,6 +164,7 @@ impl<'s> Simulation<'s> {
                 reason: format!("robot {i}: non-finite force ({}, {})", f.x, f.y),
             });
         }
+        self.overflow_guard(t)?;
         self.backend.step(&self.forces, t)?;
         self.step += 1;
         Ok(())

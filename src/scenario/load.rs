@@ -404,7 +404,7 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
     overlaps(&robots, &origin_of, c);
     inside_obstacles(&robots, &origin_of, &obstacles, &raw.obstacles, c);
 
-    Some(Scenario {
+    let mut s = Scenario {
         name: raw.name.unwrap_or_default(),
         source: None,
         duration: raw.duration,
@@ -420,7 +420,13 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
         params: raw.params,
         membership: raw.membership.rule,
         warnings,
-    })
+    };
+    if c.errors.is_empty()
+        && let Some(w) = super::stability::analyse(&s).warning()
+    {
+        s.warnings.push(w);
+    }
+    Some(s)
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -6,6 +6,7 @@ pub mod obstacle;
 pub mod params;
 pub mod source;
 mod spec;
+pub mod stability;
 pub mod target;
 
 pub use load::MAX_ROBOTS;
