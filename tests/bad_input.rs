@@ -278,4 +278,139 @@ fn output_directory_that_cannot_be_written() {
         stderr.contains("blocker/out") && stderr.contains("cannot write"),
         "{stderr}"
     );
+    assert_eq!(
+        std::fs::read_to_string(&blocker).unwrap(),
+        "not a directory",
+        "left alone"
+    );
+    // A read-only output directory is not tested: tests run as root, whom
+    // permissions do not stop; a path through a regular file fails for root too.
+}
+
+#[test]
+fn r0_above_r_alpha() {
+    let t = format!("{GOOD}[params.link]\ndesired_distance = 45.0\nrange = 40.0\n");
+    rejects(
+        "r0-above",
+        &t,
+        11,
+        20,
+        "params.link.desired_distance",
+        "r0 = 45 must be smaller than the neighbourhood radius r_alpha = params.link.range = 40",
+    );
+}
+
+/// Runs `swarmfind check` and `run` on `path`; both must exit 2 naming the file,
+/// and `run` must write nothing.
+fn unreadable(name: &str, path: &std::path::Path, phrase: &str) {
+    let out_dir = temp_dir(&format!("unreadable-{name}")).join("out");
+    for cmd in ["check", "run"] {
+        let mut c = bin();
+        c.arg(cmd).arg(path);
+        if cmd == "run" {
+            c.args(["--backend", "ideal", "--quiet", "--out"]).arg(&out_dir);
+        }
+        let out = c.output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name} ({cmd}): {stderr}");
+        let at = format!("{}: cannot read", path.display());
+        assert!(stderr.contains(&at), "{name} ({cmd}): expected `{at}` in {stderr}");
+        assert!(
+            stderr.contains(phrase),
+            "{name} ({cmd}): expected `{phrase}` in {stderr}"
+        );
+    }
+    assert!(!out_dir.exists(), "{name}: nothing may be written");
+}
+
+#[test]
+fn a_directory_instead_of_a_scenario_file() {
+    // Tests run as root, where `chmod 000` does not stop reading; a directory is a
+    // path that exists and cannot be read as a file, for root too.
+    let dir = temp_dir("dir-as-scenario").join("scenario.toml");
+    std::fs::create_dir_all(&dir).unwrap();
+    unreadable("directory", &dir, "Is a directory");
+}
+
+#[test]
+fn a_scenario_file_that_is_not_utf8() {
+    let dir = temp_dir("not-utf8");
+    let file = dir.join("binary.toml");
+    std::fs::write(&file, b"duration = 10.0\n\xff\xfe\x00name = 3\n").unwrap();
+    unreadable("not-utf8", &file, "valid UTF-8");
+}
+
+#[test]
+fn a_missing_scenario_writes_nothing() {
+    let dir = temp_dir("missing");
+    let file = dir.join("nope.toml");
+    unreadable("missing", &file, "No such file or directory");
+}
+
+#[test]
+fn an_output_path_that_is_a_file() {
+    let dir = temp_dir("out-is-file");
+    let file = dir.join("good.toml");
+    std::fs::write(&file, GOOD).unwrap();
+    let blocker = dir.join("results");
+    std::fs::write(&blocker, "precious").unwrap();
+    let out = bin()
+        .arg("run")
+        .arg(&file)
+        .args(["--backend", "ideal", "--quiet", "--out"])
+        .arg(&blocker)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains(&format!("{}: cannot write", blocker.display())),
+        "{stderr}"
+    );
+    assert_eq!(std::fs::read_to_string(&blocker).unwrap(), "precious", "left alone");
+    // nothing else appeared beside it
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["good.toml", "results"]);
+}
+
+#[test]
+fn a_bad_duration_on_the_command_line() {
+    let dir = temp_dir("bad-duration");
+    let file = dir.join("good.toml");
+    std::fs::write(&file, GOOD).unwrap();
+    for bad in ["-5", "0", "nan", "inf"] {
+        let out_dir = dir.join(format!("out{bad}"));
+        let out = bin()
+            .arg("run")
+            .arg(&file)
+            .args(["--backend", "ideal", "--quiet", &format!("--duration={bad}"), "--out"])
+            .arg(&out_dir)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "--duration {bad}: {stderr}");
+        assert!(stderr.contains("--duration must be a positive number"), "{stderr}");
+        assert!(!out_dir.exists(), "--duration {bad}: nothing written");
+    }
+}
+
+#[test]
+fn parameters_whose_forces_overflow() {
+    // finite and positive, but k1 (r0/k2)^3 at d = 0 is about 1e306 * 1e6: inf
+    let t = format!("{GOOD}[params.link]\nk1 = 1e306\nk2 = 0.01\n");
+    rejects(
+        "overflow-link",
+        &t,
+        12,
+        6,
+        "params.link.k2",
+        "the d = 0 limit of eq. 15",
+    );
+    let t = format!("{GOOD}[params.target]\nrange = 1e-300\n");
+    rejects("overflow-target", &t, 11, 9, "params.target.range", "the target slope");
 }

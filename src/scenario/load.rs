@@ -323,6 +323,46 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
         );
     }
 
+    // The strongest value of each field must be a number: the d = 0 limits of eqs. 15
+    // and 19 and the slopes of eqs. 10 and 21 (finite gains can still overflow f64 there).
+    if c.errors.is_empty() {
+        let p = &raw.params;
+        let link0 = crate::control::link::magnitude(0.0, &p.link);
+        let obst0 = crate::control::obstacle::magnitude(0.0, &p.obstacle);
+        let checks = [
+            (
+                "params.link.k2",
+                link0,
+                "the d = 0 limit of eq. 15, k1 ((r0+k2)/k2 - 1) ((r0+k2)/k2)^2",
+            ),
+            (
+                "params.obstacle.offset",
+                obst0,
+                "the d = 0 value of eq. 19, k_o ((r_beta+k_delta)/k_delta - 1) ((r_beta+k_delta)/k_delta)^2",
+            ),
+            (
+                "params.vap.range",
+                2.0 * p.vap.gain / p.vap.range,
+                "the VAP slope 2 k_vap / r_delta",
+            ),
+            (
+                "params.target.range",
+                p.target.gain / p.target.range,
+                "the target slope k_t / r_tau",
+            ),
+        ];
+        for (path, x, what) in checks {
+            if !(x.is_finite() && x < 1e150) {
+                c.err(
+                    path,
+                    format!(
+                        "{what} is {x:e}, beyond what a simulation can hold (at most 1e150); choose gentler parameters"
+                    ),
+                );
+            }
+        }
+    }
+
     // Robots.
     let mass_ok = c.positive("robot.mass", raw.robot.mass);
     let radius_ok = c.positive("robot.radius", raw.robot.radius);
