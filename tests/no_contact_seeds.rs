@@ -1,0 +1,384 @@
+//! The no-contact guarantee, measured: 1000 seeded random scenarios in the regime
+//! the paper's gains are meant for (4-30 robots from `random_disc`/`random_box`
+//! groups at least 3 robot radii apart, 0-6 obstacles of mixed shapes at least
+//! 3 radii from every robot, linear and waypoint targets, Table I gains, dt 0.01)
+//! run on the rapier backend without a single contact.
+//!
+//! The scenarios are TOML text from a seeded generator, loaded by
+//! `Scenario::from_toml`, so the real parser and validator are exercised.
+//! `where_the_guarantee_stops` (ignored; run it by hand, see docs/RELIABILITY.md)
+//! sweeps dt, the initial spacing and the gains.
+
+use std::f64::consts::{PI, TAU};
+use std::fmt::Write as _;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+use swarmfind::{BackendKind, RunOptions, Scenario};
+
+/// What varies between the guarantee test and the sweeps.
+#[derive(Debug, Clone, Copy)]
+struct Config {
+    dt: f64,
+    /// Smallest initial centre-to-centre distance between robots, and from a robot's
+    /// centre to an obstacle's surface, m (robot radius 1).
+    spacing: f64,
+    /// Multiplies `k1` (link repulsion).
+    k1: f64,
+    /// Multiplies the obstacle gain.
+    obstacle: f64,
+    /// Multiplies the target gain.
+    target: f64,
+    duration: f64,
+}
+
+const PAPER: Config = Config {
+    dt: 0.01,
+    spacing: 3.0,
+    k1: 1.0,
+    obstacle: 1.0,
+    target: 1.0,
+    duration: 120.0,
+};
+
+fn polar(rng: &mut Pcg64, lo: f64, hi: f64) -> (f64, f64) {
+    let (r, a) = (rng.random_range(lo..hi), rng.random_range(0.0..TAU));
+    (r * a.cos(), r * a.sin())
+}
+
+/// One random scenario as TOML text.
+fn scenario_toml(seed: u64, c: &Config) -> String {
+    let mut rng = Pcg64::seed_from_u64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED);
+    let n: usize = rng.random_range(4..=30);
+    let mut t = String::new();
+    let steps = (c.duration / c.dt).round();
+    writeln!(t, "name = \"no-contact seed {seed}\"").unwrap();
+    writeln!(
+        t,
+        "duration = {}\ndt = {}\nrecord_every = {}",
+        steps * c.dt,
+        c.dt,
+        steps * c.dt
+    )
+    .unwrap();
+    writeln!(t, "seed = {seed}").unwrap();
+    // Robot groups: one, or two some way apart (swarm-finding).
+    let groups = if n >= 8 && rng.random_bool(0.5) { 2 } else { 1 };
+    let mut regions: Vec<((f64, f64), f64)> = Vec::new(); // (centre, bounding radius)
+    let mut left = n;
+    for g in 0..groups {
+        let count = if g + 1 == groups {
+            left
+        } else {
+            rng.random_range(3..=left - 3)
+        };
+        left -= count;
+        let centre = if g == 0 {
+            (0.0, 0.0)
+        } else {
+            polar(&mut rng, 60.0, 200.0)
+        };
+        // room for the robots at `spacing` with plenty of slack, so dart throwing succeeds
+        let area = count as f64 * c.spacing * c.spacing * rng.random_range(3.0..12.0);
+        writeln!(t, "[[robot_groups]]").unwrap();
+        if rng.random_bool(0.5) {
+            let r = (area / PI).sqrt();
+            writeln!(
+                t,
+                "kind = \"random_disc\"\ncenter = [{}, {}]\nradius = {r}\ncount = {count}",
+                centre.0, centre.1
+            )
+            .unwrap();
+            regions.push((centre, r));
+        } else {
+            let aspect: f64 = rng.random_range(0.5..2.0);
+            let (hx, hy) = ((area * aspect).sqrt() / 2.0, (area / aspect).sqrt() / 2.0);
+            writeln!(
+                t,
+                "kind = \"random_box\"\nmin = [{}, {}]\nmax = [{}, {}]\ncount = {count}",
+                centre.0 - hx,
+                centre.1 - hy,
+                centre.0 + hx,
+                centre.1 + hy
+            )
+            .unwrap();
+            regions.push((centre, hx.hypot(hy)));
+        }
+        writeln!(t, "min_spacing = {}\nseed = {}", c.spacing, rng.random::<u32>()).unwrap();
+    }
+    // The target, 100-400 m away.
+    let p0 = polar(&mut rng, 100.0, 400.0);
+    let linear = rng.random_bool(0.5);
+    // Obstacles on the way to the target, none within `spacing` of any robot's region.
+    let m = rng.random_range(0..=6);
+    let mut placed = 0;
+    for _ in 0..200 {
+        if placed == m {
+            break;
+        }
+        let f: f64 = rng.random_range(0.15..0.85);
+        let (lat, ang) = (rng.random_range(-40.0..40.0), p0.1.atan2(p0.0) + PI / 2.0);
+        let centre = (f * p0.0 + lat * ang.cos(), f * p0.1 + lat * ang.sin());
+        let (shape, bound) = match rng.random_range(0..3) {
+            0 => {
+                let r: f64 = rng.random_range(1.0..6.0);
+                (
+                    format!(
+                        "shape = \"circle\"\ncenter = [{}, {}]\nradius = {r}",
+                        centre.0, centre.1
+                    ),
+                    r,
+                )
+            }
+            1 => {
+                let (hx, hy): (f64, f64) = (rng.random_range(1.0..6.0), rng.random_range(1.0..6.0));
+                let angle = rng.random_range(0.0..PI);
+                (
+                    format!(
+                        "shape = \"box\"\ncenter = [{}, {}]\nhalf_extents = [{hx}, {hy}]\nangle = {angle}",
+                        centre.0, centre.1
+                    ),
+                    hx.hypot(hy),
+                )
+            }
+            _ => {
+                // vertices on a circle at increasing angles: convex
+                let k = rng.random_range(3..=6);
+                let r: f64 = rng.random_range(2.0..6.0);
+                let step = TAU / k as f64;
+                let pts: Vec<String> = (0..k)
+                    .map(|i| {
+                        let a = i as f64 * step + rng.random_range(-0.25..0.25) * step;
+                        format!("[{}, {}]", centre.0 + r * a.cos(), centre.1 + r * a.sin())
+                    })
+                    .collect();
+                (format!("shape = \"polygon\"\npoints = [{}]", pts.join(", ")), r)
+            }
+        };
+        let clear = regions
+            .iter()
+            .all(|&((x, y), rr)| (centre.0 - x).hypot(centre.1 - y) >= rr + bound + c.spacing);
+        if clear {
+            writeln!(t, "[[obstacles]]\n{shape}").unwrap();
+            placed += 1;
+        }
+    }
+    writeln!(t, "[target]").unwrap();
+    if linear {
+        let (vx, vy) = polar(&mut rng, 0.0, 0.5);
+        writeln!(
+            t,
+            "kind = \"linear\"\np0 = [{}, {}]\nvelocity = [{vx}, {vy}]",
+            p0.0, p0.1
+        )
+        .unwrap();
+    } else {
+        let mut pts = vec![p0];
+        for _ in 0..rng.random_range(1..=3) {
+            let last = *pts.last().unwrap();
+            let d = polar(&mut rng, 50.0, 200.0);
+            pts.push((last.0 + d.0, last.1 + d.1));
+        }
+        let pts: Vec<String> = pts.iter().map(|p| format!("[{}, {}]", p.0, p.1)).collect();
+        writeln!(
+            t,
+            "kind = \"waypoints\"\npoints = [{}]\nspeed = {}\nloop = {}",
+            pts.join(", "),
+            rng.random_range(0.2..1.0),
+            rng.random_bool(0.5)
+        )
+        .unwrap();
+    }
+    writeln!(
+        t,
+        "[params.link]\nk1 = {}\n[params.obstacle]\ngain = {}\n[params.target]\ngain = {}",
+        50.0 * c.k1,
+        100.0 * c.obstacle,
+        1.6 * c.target
+    )
+    .unwrap();
+    t
+}
+
+/// What one scenario did.
+#[derive(Debug, Clone)]
+struct Outcome {
+    seed: u64,
+    robots: usize,
+    obstacles: usize,
+    contacts: usize,
+    all_members: Option<f64>,
+    min_robot: f64,
+    min_obstacle: Option<f64>,
+    status: String,
+    warned: bool,
+    /// Mean |d_ij - r0| over neighbour pairs at the end, m.
+    spacing_error: Option<f64>,
+}
+
+fn run_seed(seed: u64, c: &Config) -> Outcome {
+    let text = scenario_toml(seed, c);
+    let s = Scenario::from_toml(&text, &format!("seed-{seed}.toml")).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    let o = swarmfind::run(&s, BackendKind::Rapier, RunOptions::default()).unwrap();
+    Outcome {
+        seed,
+        robots: s.robots.len(),
+        obstacles: s.obstacles.len(),
+        contacts: o.summary.contacts,
+        all_members: o.summary.all_members_time,
+        min_robot: o.summary.min_robot_distance.unwrap_or(f64::NAN),
+        min_obstacle: o.summary.min_obstacle_distance,
+        status: o.summary.status,
+        warned: s.warnings.iter().any(|w| w.contains("stability bound")),
+        spacing_error: o.summary.spacing_error,
+    }
+}
+
+/// Runs `seeds` on two threads.
+fn run_all(seeds: std::ops::Range<u64>, c: &Config) -> Vec<Outcome> {
+    let next = AtomicU64::new(seeds.start);
+    let out = Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..2 {
+            scope.spawn(|| {
+                loop {
+                    let seed = next.fetch_add(1, Ordering::Relaxed);
+                    if seed >= seeds.end {
+                        break;
+                    }
+                    let o = run_seed(seed, c);
+                    out.lock().unwrap().push(o);
+                }
+            });
+        }
+    });
+    let mut v = out.into_inner().unwrap();
+    v.sort_by_key(|o| o.seed);
+    v
+}
+
+#[test]
+fn the_generator_is_seeded_and_varied() {
+    assert_eq!(scenario_toml(5, &PAPER), scenario_toml(5, &PAPER));
+    assert_ne!(scenario_toml(5, &PAPER), scenario_toml(6, &PAPER));
+    let (mut shapes, mut kinds, mut targets) = ([0; 3], [0; 2], [0; 2]);
+    for seed in 0..200 {
+        let t = scenario_toml(seed, &PAPER);
+        let s = Scenario::from_toml(&t, "gen.toml").unwrap_or_else(|e| panic!("{e}\n{t}"));
+        assert!((4..=30).contains(&s.robots.len()) && s.obstacles.len() <= 6);
+        for (k, w) in ["\"circle\"", "\"box\"", "\"polygon\""].iter().enumerate() {
+            shapes[k] += t.matches(w).count();
+        }
+        kinds[0] += t.matches("random_disc").count();
+        kinds[1] += t.matches("random_box").count();
+        targets[usize::from(t.contains("waypoints"))] += 1;
+        // the paper's regime: inside the stability bound, no warning at all
+        assert!(s.warnings.is_empty(), "seed {seed}: {:?}", s.warnings);
+    }
+    assert!(shapes.iter().all(|&k| k > 50), "{shapes:?}");
+    assert!(
+        kinds.iter().all(|&k| k > 50) && targets.iter().all(|&k| k > 50),
+        "{kinds:?} {targets:?}"
+    );
+}
+
+#[test]
+fn a_thousand_random_scenarios_never_touch() {
+    let all = run_all(0..1000, &PAPER);
+    assert_eq!(all.len(), 1000);
+    let touched: Vec<&Outcome> = all.iter().filter(|o| o.contacts > 0 || o.status != "ok").collect();
+    let formed = all.iter().filter(|o| o.all_members.is_some()).count();
+    let min_robot = all.iter().map(|o| o.min_robot).fold(f64::INFINITY, f64::min);
+    let min_obstacle = all.iter().filter_map(|o| o.min_obstacle).fold(f64::INFINITY, f64::min);
+    let mut spacing: Vec<f64> = all.iter().filter_map(|o| o.spacing_error).collect();
+    spacing.sort_by(f64::total_cmp);
+    let robots: usize = all.iter().map(|o| o.robots).sum();
+    let obstacles: usize = all.iter().map(|o| o.obstacles).sum();
+    eprintln!(
+        "1000 scenarios, {robots} robots, {obstacles} obstacles: {} with contacts; all members by {} s in {formed}; \
+         closest robot centres {min_robot:.3} m, closest centre to an obstacle surface {min_obstacle:.3} m; \
+         spacing error at the end: median {:.3} m, 90% {:.3} m",
+        touched.len(),
+        PAPER.duration,
+        spacing[spacing.len() / 2],
+        spacing[spacing.len() * 9 / 10]
+    );
+    assert!(
+        touched.is_empty(),
+        "contacts in {} scenarios: {touched:#?}",
+        touched.len()
+    );
+    assert!(min_robot > 2.0 && min_obstacle > 1.0);
+    // long enough for the swarm to form in most scenarios (measured: see docs/RELIABILITY.md)
+    assert!(
+        formed >= 950,
+        "only {formed} of 1000 formed a swarm in {} s",
+        PAPER.duration
+    );
+}
+
+/// The throwaway harness of docs/RELIABILITY.md: `SWEEP=dt|spacing|k1|obstacle|target`,
+/// `SEEDS=N` (default 200), `VALUES=a,b,...` (default: a built-in list), then one
+/// line per value; `DURATION=S` overrides the 120 s.
+#[test]
+#[ignore]
+fn where_the_guarantee_stops() {
+    let what = std::env::var("SWEEP").unwrap_or_else(|_| "dt".into());
+    let seeds: u64 = std::env::var("SEEDS").ok().and_then(|s| s.parse().ok()).unwrap_or(200);
+    let values: Vec<f64> = match what.as_str() {
+        "dt" => vec![0.01, 0.02, 0.03, 0.04, 0.05, 0.07, 0.1],
+        "spacing" => vec![3.0, 2.5, 2.2, 2.1, 2.02],
+        "k1" => vec![1.0, 0.5, 0.2, 0.1, 0.05, 0.02, 0.01],
+        "obstacle" => vec![1.0, 0.3, 0.1, 0.03, 0.01, 0.003],
+        "target" => vec![1.0, 3.0, 10.0, 30.0, 100.0],
+        other => panic!("SWEEP={other}?"),
+    };
+    let values: Vec<f64> = match std::env::var("VALUES") {
+        Ok(v) => v.split(',').map(|x| x.trim().parse().unwrap()).collect(),
+        Err(_) => values,
+    };
+    let duration: f64 = std::env::var("DURATION")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(PAPER.duration);
+    for v in values {
+        let mut c = PAPER;
+        c.duration = duration;
+        match what.as_str() {
+            "dt" => c.dt = v,
+            "spacing" => c.spacing = v,
+            "k1" => c.k1 = v,
+            "obstacle" => c.obstacle = v,
+            _ => c.target = v,
+        }
+        let all = run_all(0..seeds, &c);
+        let touched: Vec<u64> = all.iter().filter(|o| o.contacts > 0).map(|o| o.seed).collect();
+        let failed = all.iter().filter(|o| o.status != "ok").count();
+        let warned = all.iter().filter(|o| o.warned).count();
+        let min_robot = all.iter().map(|o| o.min_robot).fold(f64::INFINITY, f64::min);
+        let min_obstacle = all.iter().filter_map(|o| o.min_obstacle).fold(f64::INFINITY, f64::min);
+        let formed = all.iter().filter(|o| o.all_members.is_some()).count();
+        let mut times: Vec<f64> = all.iter().filter_map(|o| o.all_members).collect();
+        times.sort_by(f64::total_cmp);
+        let q = |f: f64| {
+            times
+                .get(((times.len() as f64 * f) as usize).min(times.len().saturating_sub(1)))
+                .copied()
+        };
+        println!(
+            "{what} = {v}: all members at (s) median {:?}, 90% {:?}, max {:?}",
+            q(0.5),
+            q(0.9),
+            times.last()
+        );
+        println!(
+            "{what} = {v}: {} of {seeds} with contacts ({} contacts), {failed} failed, {warned} warned, \
+             {formed} formed; closest robots {min_robot:.3} m, obstacle {min_obstacle:.3} m; first seeds {:?}",
+            touched.len(),
+            all.iter().map(|o| o.contacts).sum::<usize>(),
+            &touched[..touched.len().min(8)]
+        );
+    }
+}
