@@ -120,6 +120,14 @@ pub fn write(path: &Path, aggregates: &[Aggregate]) -> Result<()> {
 /// Reads the whole sweep in `dir` (`sweep.json` and `sweep.csv`, from an
 /// unsharded sweep or a merge), computes its aggregates and writes `dir/aggregate.csv`.
 pub fn aggregate(dir: &Path) -> Result<Vec<Aggregate>> {
+    let (_, aggregates) = load(dir)?;
+    write(&dir.join("aggregate.csv"), &aggregates)?;
+    Ok(aggregates)
+}
+
+/// Reads the whole sweep in `dir` as [`aggregate`] does and returns its manifest
+/// and aggregates, writing nothing. A shard alone is refused (merge first).
+pub fn load(dir: &Path) -> Result<(Manifest, Vec<Aggregate>)> {
     let manifest = Manifest::read(&dir.join("sweep.json"))?;
     if let Some(s) = manifest.shard {
         return Err(Error::BadOutput {
@@ -142,8 +150,7 @@ pub fn aggregate(dir: &Path) -> Result<Vec<Aggregate>> {
         });
     }
     let aggregates = compute(&manifest, &table);
-    write(&dir.join("aggregate.csv"), &aggregates)?;
-    Ok(aggregates)
+    Ok((manifest, aggregates))
 }
 
 #[cfg(test)]
