@@ -49,12 +49,16 @@ pub trait Figure {
 
 /// Classes that [`tag_svg`] gives the SVG elements of tagged series, and the opacity
 /// that marks them while plotters draws (no other element is drawn with it).
-pub const TAGS: [(&str, f64); 5] = [
+pub const TAGS: [(&str, f64); 9] = [
     ("robot-path", 0.901),
     ("pair-distance", 0.902),
     ("robot-deviation", 0.903),
     ("member-span", 0.904),
     ("final-position", 0.905),
+    ("sweep-panel", 0.906),
+    ("sweep-mean", 0.907),
+    ("sweep-mean-line", 0.908),
+    ("sweep-spread", 0.909),
 ];
 
 /// The marking opacity of a tag of [`TAGS`].
@@ -130,24 +134,26 @@ pub fn render<F: Figure>(fig: &F, dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(vec![svg_path, png_path])
 }
 
-/// A chart with `f64` axes.
-pub type Chart<'a, DB> =
-    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
-
 /// Draws a line through `points`.
 ///
 /// In a vector file it is one polyline. In a bitmap it is cut at sharp turns (more than
 /// about 110 degrees, in pixels) and at repeated pixels: plotters' bitmap backend joins
 /// thick segments with unbounded miters on the inner side, and a near-reversal of a
 /// curve (common in time series with more points than pixels) would draw a long spike.
-pub fn polyline<DB: DrawingBackend>(
-    chart: &mut Chart<'_, DB>,
+///
+/// Any chart whose axes both take `f64` values will do (plain, or with
+/// chosen key points as the sweep figures' x axes have).
+pub fn polyline<DB, X, Y>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
     points: impl IntoIterator<Item = (f64, f64)>,
     style: ShapeStyle,
     raster: bool,
 ) -> DrawResult
 where
+    DB: DrawingBackend,
     DB::ErrorType: 'static,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
 {
     if !raster {
         chart.draw_series(LineSeries::new(points, style))?;
