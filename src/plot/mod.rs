@@ -5,12 +5,17 @@
 //! - `trajectories`: robot paths, target path, obstacles with their `r_beta` rings, the
 //!   final links and where each robot became a member (Figs. 7, 9 and 10);
 //! - `membership`: member count and a free/member timeline per robot;
-//! - `compare` (for a `swarmfind compare` directory): per-robot deviation between backends.
+//! - `compare` (for a `swarmfind compare` directory): per-robot deviation between backends;
+//! - `sweep-<key>` (for a whole sweep, unsharded or merged): every metric against each grid
+//!   key, the mean over seeds with its min-to-max spread, one panel per metric (`sweep`
+//!   for a sweep without grid keys).
 //!
 //! Large swarms are thinned (at most 50 robot paths, 45 pair curves, 2000 points per
 //! curve); each figure says so in its legend notes. In the SVG files the series of
 //! robots carry a class (`robot-path`, `pair-distance`, `member-span`, `final-position`,
-//! `robot-deviation`), so they can be styled or counted.
+//! `robot-deviation`), and so do the sweep figures' panels, means, mean lines and spreads
+//! (`sweep-panel`, `sweep-mean`, `sweep-mean-line`, `sweep-spread`), so they can be styled
+//! or counted.
 
 mod compare;
 mod distances;
@@ -18,6 +23,7 @@ pub mod geometry;
 mod membership;
 mod read;
 mod style;
+mod sweep;
 mod trajectories;
 
 pub use compare::{Compare, Deviation};
@@ -25,6 +31,7 @@ pub use distances::Distances;
 pub use membership::Membership;
 pub use read::{COMPARE_RUNS, RunOutput, Trajectory, is_compare_dir};
 pub use style::{Figure, TAGS, render};
+pub use sweep::{PANELS, SweepFigure, file_stem, is_sweep_dir};
 pub use trajectories::Trajectories;
 
 use std::path::{Path, PathBuf};
@@ -32,13 +39,19 @@ use std::path::{Path, PathBuf};
 use crate::error::Result;
 use crate::record::atomic;
 
-/// Draws the figures of the run (or `compare`) output in `dir` into `dir/figures/`
+/// Draws the figures of the run, `compare` or sweep output in `dir` into `dir/figures/`
 /// and returns the files written (an SVG and a PNG per figure).
+///
+/// For a sweep directory (with a `sweep.json`) this draws one figure per grid key (see
+/// [`plot_sweep`]).
 ///
 /// For a `compare` directory (with `rapier/` and `ideal/` subdirectories) this draws
 /// `dir/figures/compare.*` and the figures of each of the two runs into their own
 /// `figures/` directories.
 pub fn plot_dir(dir: &Path) -> Result<Vec<PathBuf>> {
+    if is_sweep_dir(dir) {
+        return plot_sweep(dir);
+    }
     if is_compare_dir(dir) {
         let [a, b] = COMPARE_RUNS.map(|name| dir.join(name));
         let (ra, rb) = (RunOutput::read(&a)?, RunOutput::read(&b)?);
@@ -61,5 +74,20 @@ pub fn plot_run(run: &RunOutput) -> Result<Vec<PathBuf>> {
     let mut files = render(&Distances::new(run), &out)?;
     files.extend(render(&Trajectories::new(run), &out)?);
     files.extend(render(&Membership::new(run), &out)?);
+    Ok(files)
+}
+
+/// Draws the figures of the whole sweep in `dir` (`sweep.json` and `sweep.csv`, from an
+/// unsharded sweep or a merge) into `dir/figures/`: `sweep-<key>` per grid key, or
+/// `sweep` without grid keys. A lone shard is refused, as [`crate::sweep::aggregate`]
+/// refuses it: merge the shards first.
+pub fn plot_sweep(dir: &Path) -> Result<Vec<PathBuf>> {
+    let (manifest, aggregates) = crate::sweep::aggregate::load(dir)?;
+    let out = dir.join("figures");
+    atomic::prepare_dir(&out)?;
+    let mut files = Vec::new();
+    for fig in SweepFigure::all(&manifest, &aggregates) {
+        files.extend(render(&fig, &out)?);
+    }
     Ok(files)
 }
