@@ -49,9 +49,12 @@ enum Command {
         #[arg(long)]
         replay: bool,
     },
-    /// Draw the figures of a run (or `compare`) output directory into DIR/figures/ (SVG and PNG).
+    /// Draw the figures of a run, `compare` or sweep output directory into DIR/figures/ (SVG and PNG).
+    ///
+    /// For a whole sweep (from `swarmfind sweep` unsharded, or `swarmfind merge`): one figure
+    /// per grid key, each metric against the key's values (mean and min to max over the runs).
     Plot {
-        /// The output directory of `swarmfind run` or `swarmfind compare`.
+        /// The output directory of `swarmfind run`, `compare`, `sweep` or `merge` (a lone shard is refused: merge first).
         dir: PathBuf,
     },
     /// Write DIR/replay.html: one self-contained page that animates the run.

@@ -99,7 +99,7 @@ pub struct SweepFigure {
 impl SweepFigure {
     /// One figure per grid key of the sweep described by `manifest` (in file order),
     /// or the single figure `sweep` when it has no grid keys. `aggregates` are those
-    /// of [`crate::sweep::aggregate`].
+    /// of [`crate::sweep::aggregate()`].
     pub fn all(manifest: &Manifest, aggregates: &[Aggregate]) -> Vec<SweepFigure> {
         let file = Path::new(&manifest.sweep_file)
             .file_name()

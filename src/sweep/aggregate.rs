@@ -125,7 +125,7 @@ pub fn aggregate(dir: &Path) -> Result<Vec<Aggregate>> {
     Ok(aggregates)
 }
 
-/// Reads the whole sweep in `dir` as [`aggregate`] does and returns its manifest
+/// Reads the whole sweep in `dir` as [`aggregate()`] does and returns its manifest
 /// and aggregates, writing nothing. A shard alone is refused (merge first).
 pub fn load(dir: &Path) -> Result<(Manifest, Vec<Aggregate>)> {
     let manifest = Manifest::read(&dir.join("sweep.json"))?;
