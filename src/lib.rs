@@ -15,6 +15,7 @@
 //! - [`sweep`]: parameter sweeps over a grid and seeds, sharded, resumable, merged.
 //! - [`plot`]: figures (SVG and PNG) from a run's output files.
 //! - [`replay`]: one self-contained HTML page that animates a run.
+//! - [`reproduce`]: the paper's section V claim by claim, as `docs/REPRODUCTION.md`.
 #![warn(missing_docs)]
 
 pub mod backend;
@@ -24,6 +25,7 @@ pub mod error;
 pub mod plot;
 pub mod record;
 pub mod replay;
+pub mod reproduce;
 pub mod scenario;
 pub mod sim;
 pub mod sweep;
