@@ -1,3 +1,15 @@
-//! Reproducing the paper's section V: what is measured at every step of a run.
+//! `swarmfind reproduce`: the paper's section V, claim by claim, measured on both
+//! backends, with the interpretation choices varied, written as `docs/REPRODUCTION.md`.
+//!
+//! The report is a deterministic function of the simulations (no wall times, dates or
+//! paths in it; numbers with fixed precision), so a test can check that the committed
+//! report is what the command writes.
 
+pub mod claims;
+mod markdown;
 pub mod measure;
+pub mod runs;
+mod write;
+
+pub use markdown::render;
+pub use write::{Options, Written, report, write};
