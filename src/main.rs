@@ -104,6 +104,25 @@ enum Command {
         #[arg(long, short)]
         quiet: bool,
     },
+    /// Run the paper's three scenarios on both backends (and variants) and write the
+    /// reproduction report (docs/REPRODUCTION.md) with its figures.
+    Reproduce {
+        /// Directory for the report's figures.
+        #[arg(long, value_name = "DIR", default_value = "docs/reproduction")]
+        out: PathBuf,
+        /// The report [default: REPRODUCTION.md beside DIR].
+        #[arg(long, value_name = "FILE")]
+        report: Option<PathBuf>,
+        /// Where the paper's scenario files are.
+        #[arg(long, value_name = "DIR", default_value = "scenarios")]
+        scenarios: PathBuf,
+        /// Where the base runs write their output files (plotted for the figures).
+        #[arg(long, value_name = "DIR", default_value = "out/reproduce")]
+        runs: PathBuf,
+        /// Do not list the runs on stderr as they finish.
+        #[arg(long, short)]
+        quiet: bool,
+    },
     /// Join the shard directories of one sweep into OUT/sweep.csv, as an unsharded sweep writes it.
     Merge {
         /// Output directory.
@@ -192,6 +211,30 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             backend,
             quiet,
         } => run_sweep(&sweep, &out, shard, jobs.map(|j| j.get()), keep_runs, backend, quiet),
+        Command::Reproduce {
+            out,
+            report: file,
+            scenarios,
+            runs,
+            quiet,
+        } => {
+            let file = file.unwrap_or_else(|| {
+                out.parent()
+                    .map(|p| p.join("REPRODUCTION.md"))
+                    .unwrap_or_else(|| PathBuf::from("REPRODUCTION.md"))
+            });
+            let tell = |line: &str| eprintln!("ran {line}");
+            let written = swarmfind::reproduce::write(&swarmfind::reproduce::Options {
+                scenarios: &scenarios,
+                report: &file,
+                figures: &out,
+                runs: &runs,
+                progress: if quiet { None } else { Some(&tell) },
+            })?;
+            report(written.figures);
+            report(vec![written.report]);
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Merge { out, dirs } => {
             let r = swarmfind::sweep::merge(&out, &dirs)?;
             let failed = r.table.rows.iter().filter(|row| !row.is_ok()).count();

@@ -1,0 +1,139 @@
+//! `swarmfind reproduce`: the committed report is exactly what the command writes now,
+//! and its figures are there.
+
+mod common;
+
+use std::collections::BTreeSet;
+use std::path::Path;
+
+use common::{bin, root, temp_dir};
+
+/// The figure files a report links under `reproduction/`.
+fn linked_figures(report: &str) -> BTreeSet<String> {
+    report
+        .match_indices("](reproduction/")
+        .map(|(at, m)| {
+            let rest = &report[at + m.len()..];
+            rest[..rest.find(')').expect("a closed link")].to_string()
+        })
+        .collect()
+}
+
+fn is_png(path: &Path) -> bool {
+    std::fs::read(path).is_ok_and(|b| b.starts_with(b"\x89PNG\r\n\x1a\n"))
+}
+
+#[test]
+fn committed_report_is_what_the_command_writes() {
+    let dir = temp_dir("reproduce");
+    let figures = dir.join("docs").join("reproduction");
+    let out = bin()
+        .arg("reproduce")
+        .arg("--out")
+        .arg(&figures)
+        .arg("--runs")
+        .arg(dir.join("runs"))
+        .arg("--scenarios")
+        .arg(root().join("scenarios"))
+        .arg("--quiet")
+        .output()
+        .expect("swarmfind runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "exit {:?}: {stderr}", out.status.code());
+
+    // The report lands beside the figures' directory, and is the committed one.
+    let fresh = std::fs::read_to_string(dir.join("docs").join("REPRODUCTION.md")).expect("the report");
+    let committed_path = root().join("docs").join("REPRODUCTION.md");
+    let committed = std::fs::read_to_string(&committed_path).expect("docs/REPRODUCTION.md is committed");
+    if fresh != committed {
+        let (n, (a, b)) = committed
+            .lines()
+            .chain(std::iter::repeat(""))
+            .zip(fresh.lines().chain(std::iter::repeat("")))
+            .enumerate()
+            .find(|(_, (a, b))| a != b)
+            .expect("the texts differ somewhere");
+        panic!(
+            "docs/REPRODUCTION.md is stale: line {} is\n  {a}\nbut the command now writes\n  {b}\n\
+             Run `cargo run --release -- reproduce` and commit docs/REPRODUCTION.md and docs/reproduction/.",
+            n + 1
+        );
+    }
+
+    // Nothing of this machine or this run in it.
+    let tmp = dir.to_string_lossy();
+    assert!(
+        !fresh.contains(tmp.as_ref()),
+        "the report names the temporary directory"
+    );
+    assert!(!fresh.contains("wall"), "the report mentions wall times");
+
+    // Every linked figure was drawn and is committed; no committed figure is unlinked.
+    let linked = linked_figures(&fresh);
+    assert!(linked.len() >= 3, "figures: {linked:?}");
+    for f in &linked {
+        assert!(is_png(&figures.join(f)), "{f} was not drawn");
+        assert!(
+            is_png(&root().join("docs/reproduction").join(f)),
+            "docs/reproduction/{f} is not committed"
+        );
+    }
+    let committed_figures: BTreeSet<String> = std::fs::read_dir(root().join("docs/reproduction"))
+        .expect("docs/reproduction/")
+        .map(|e| e.expect("an entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(
+        committed_figures, linked,
+        "docs/reproduction/ holds exactly the linked figures"
+    );
+
+    // The command says what it wrote; the base runs' outputs are kept for inspection.
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("REPRODUCTION.md"), "{stdout}");
+    for stem in ["paper_fig6_7", "paper_fig8_9", "paper_fig10"] {
+        for backend in ["ideal", "rapier"] {
+            let run = dir.join("runs").join(format!("{stem}-{backend}"));
+            assert!(run.join("summary.json").is_file(), "{}", run.display());
+        }
+    }
+
+    // The claims the brief asks for are rows of the report, on both backends.
+    for row in [
+        "| First two robots link",
+        "| The swarm meets the obstacle",
+        "| A link breaks in the obstacle window",
+        "| R4 becomes a member",
+        "| R4 passes between O1 and O2",
+        "| R6 becomes a member",
+        "| R7 becomes a member",
+        "| R1-R3 centroid, with vs without R4: largest distance",
+        "| R1-R5 centroid, with vs without R6 and R7: RMS over the run",
+        "| At the end: distance from the centroid of all robots to the target",
+    ] {
+        assert!(fresh.contains(row), "no row `{row}`");
+    }
+    assert!(fresh.contains("| claim | paper | ideal | rapier | rapier vs paper |"));
+    assert!(fresh.contains("| claim | paper | base | far field printed | mass 10 kg |"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_missing_scenario_directory_is_bad_input_and_writes_nothing() {
+    let dir = temp_dir("reproduce-missing");
+    let figures = dir.join("docs").join("reproduction");
+    let out = bin()
+        .arg("reproduce")
+        .arg("--out")
+        .arg(&figures)
+        .arg("--runs")
+        .arg(dir.join("runs"))
+        .arg("--scenarios")
+        .arg(dir.join("no-such-dir"))
+        .output()
+        .expect("swarmfind runs");
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("paper_fig6_7.toml"), "{stderr}");
+    assert!(!dir.join("docs").exists(), "nothing is written");
+    std::fs::remove_dir_all(&dir).ok();
+}
