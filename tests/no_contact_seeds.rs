@@ -321,7 +321,8 @@ fn a_thousand_random_scenarios_never_touch() {
 
 /// The throwaway harness of docs/RELIABILITY.md: `SWEEP=dt|spacing|k1|obstacle|target`,
 /// `SEEDS=N` (default 200), `VALUES=a,b,...` (default: a built-in list), then one
-/// line per value; `DURATION=S` overrides the 120 s.
+/// line per value; `DURATION=S` overrides the 120 s; `DUMP=SEED` prints that seed's
+/// scenario for each value instead of running.
 #[test]
 #[ignore]
 fn where_the_guarantee_stops() {
@@ -352,6 +353,10 @@ fn where_the_guarantee_stops() {
             "k1" => c.k1 = v,
             "obstacle" => c.obstacle = v,
             _ => c.target = v,
+        }
+        if let Ok(seed) = std::env::var("DUMP") {
+            println!("{}", scenario_toml(seed.parse().unwrap(), &c));
+            continue;
         }
         let all = run_all(0..seeds, &c);
         let touched: Vec<u64> = all.iter().filter(|o| o.contacts > 0).map(|o| o.seed).collect();
