@@ -25,6 +25,7 @@ pub struct Simulation<'s> {
     sensing: Sensing,
     members: Vec<bool>,
     forces: Vec<Vector2<f64>>,
+    inv_mass: Vec<f64>,
     step: u64,
 }
 
@@ -39,6 +40,7 @@ impl<'s> Simulation<'s> {
             sensing: Sensing::default(),
             members: vec![false; n],
             forces: vec![Vector2::zeros(); n],
+            inv_mass: scenario.robots.iter().map(|r| 1.0 / r.mass).collect(),
             step: 0,
         }
     }
@@ -107,7 +109,7 @@ impl<'s> Simulation<'s> {
         Ok(())
     }
 
-    /// Fails if the coming step would carry a robot's velocity or position beyond
+    /// Fails on a non-finite force, or if the coming step would carry a robot's velocity or position beyond
     /// f64 (a quarter of `f64::MAX`), predicted from the scheme both backends
     /// share (force held over the step, `K` substeps): `v' = v + dt a`,
     /// `p' = p + dt v + (K+1)/(2K) dt^2 a`.
@@ -123,8 +125,14 @@ impl<'s> Simulation<'s> {
         let c = (k + 1.0) / (2.0 * k) * dt * dt;
         let fits = |x: &Vector2<f64>| x.iter().all(|c| c.abs() < LIMIT);
         let (pos, vel) = (self.backend.positions(), self.backend.velocities());
-        for (i, ((p, v), f)) in pos.iter().zip(vel).zip(&self.forces).enumerate() {
-            let a = f / self.scenario.robots[i].mass;
+        for (i, (((p, v), f), inv_m)) in pos.iter().zip(vel).zip(&self.forces).zip(&self.inv_mass).enumerate() {
+            if !f.iter().all(|c| c.is_finite()) {
+                return Err(Error::Simulation {
+                    t,
+                    reason: format!("robot {i}: non-finite force ({}, {})", f.x, f.y),
+                });
+            }
+            let a = f * *inv_m;
             let v1 = v + a * dt;
             let p1 = p + v * dt + a * c;
             for (what, now, next) in [("velocity", v, v1), ("position", p, p1)] {
@@ -153,17 +161,6 @@ impl<'s> Simulation<'s> {
             sensing: &self.sensing,
         };
         control::forces(&self.scenario.params, &snapshot, &self.members, &mut self.forces);
-        if let Some((i, f)) = self
-            .forces
-            .iter()
-            .enumerate()
-            .find(|(_, f)| !f.iter().all(|c| c.is_finite()))
-        {
-            return Err(Error::Simulation {
-                t,
-                reason: format!("robot {i}: non-finite force ({}, {})", f.x, f.y),
-            });
-        }
         self.overflow_guard(t)?;
         self.backend.step(&self.forces, t)?;
         self.step += 1;

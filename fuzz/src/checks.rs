@@ -196,7 +196,11 @@ pub fn controller(data: &[u8]) {
         position: b.vec(1e6),
         velocity: b.vec(1e4),
     };
-    let sensing = Sensing { neighbours, obstacles, closest_pair_sq: f64::INFINITY };
+    let sensing = Sensing {
+        neighbours,
+        obstacles,
+        closest_pair_sq: f64::INFINITY,
+    };
     let snap = Snapshot {
         positions: &pos,
         velocities: &vel,
