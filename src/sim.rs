@@ -132,8 +132,8 @@ impl<'s> Simulation<'s> {
                     return Err(Error::Simulation {
                         t,
                         reason: format!(
-                            "robot {i}: non-finite {what} in the next step: from ({}, {}) under the force ({}, {}) \
-                             it would reach ({}, {}), beyond f64",
+                            "robot {i}: non-finite {what} ahead: from ({}, {}) under the force ({}, {}) \
+                             the next step takes it to ({}, {}), beyond f64::MAX / 4, where the integration overflows",
                             now.x, now.y, f.x, f.y, next.x, next.y
                         ),
                     });
