@@ -357,6 +357,16 @@ mod tests {
     }
 
     #[test]
+    fn table_i_pair_at_three_metres_grows_locally_with_four_substeps() {
+        // docs/RELIABILITY.md: stiffness 2 x 3986.43 N/m, damping 3.8 N s/m, dt 0.01
+        let w2 = 2.0 * link_stiffness(3.0, &LinkParams::default());
+        assert!((spectral_radius(w2, 3.8, 0.01, 1) - 0.980_815_986_819_138).abs() < 1e-12);
+        assert!((spectral_radius(w2, 3.8, 0.01, 4) - 1.122_934_506_410_523).abs() < 1e-12);
+        // at the formation distance both are damped alike
+        assert!((spectral_radius(7.2, 3.8, 0.01, 4) - 0.980_953_617_659_877).abs() < 1e-12);
+    }
+
+    #[test]
     fn simulated_oscillator_agrees_with_the_spectral_radius() {
         // The scheme of the module docs, run for 200 steps, grows like rho^n.
         let (w2, g, k, dt) = (100.0, 0.5, 4u32, 0.3);
