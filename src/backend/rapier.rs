@@ -14,7 +14,7 @@ use super::api::{Backend, BackendKind};
 use super::grid::CellGrid;
 use super::sensing::{neighbour_distance_sq, obstacle_hit};
 use crate::control::Sensing;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::record::contacts::{Body, Contact, ContactTracker};
 use crate::scenario::{Obstacle, Scenario};
 
@@ -288,6 +288,15 @@ impl Backend for Rapier {
             rb.add_force(to_glam(*f), false);
         }
         self.world.step();
+        // rapier rolls back and disables a body whose state went non-finite and carries
+        // on; swarmfind stops the run instead.
+        if let Some(h) = self.world.quarantine().bodies().first() {
+            let robot = self.handles.iter().position(|x| x == h).unwrap_or(usize::MAX);
+            return Err(Error::Simulation {
+                t: t + self.world.integration_parameters.dt,
+                reason: format!("robot {robot}: non-finite position or velocity (rapier quarantined the body)"),
+            });
+        }
         // Collision detection ran at the start of the step: these contacts are those of time t.
         self.collect_contacts(t);
         let moved = self.pull_state();
