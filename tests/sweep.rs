@@ -4,34 +4,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use swarmfind::BackendKind;
-use swarmfind::sweep::{self, Shard, Sweep, SweepOptions, SweepReport, Table};
+use swarmfind::sweep::{self, Shard, Sweep, SweepOptions, Table};
 
-/// A small scenario: four robots (jittered, so that the seed matters; the fourth
-/// starts apart and joins in some runs), one obstacle, 30 s.
-const BASE: &str = r#"
-name = "sweep test"
-duration = 30.0
-dt = 0.05
-record_every = 1.0
-seed = 0
-initial_jitter = 2.0
-[[robots]]
-position = [0.0, 0.0]
-[[robots]]
-position = [18.0, 0.0]
-[[robots]]
-position = [0.0, 18.0]
-[[robots]]
-position = [32.0, 12.0]
-[[obstacles]]
-shape = "circle"
-center = [40.0, 40.0]
-radius = 2.0
-[target]
-kind = "linear"
-p0 = [70.0, 70.0]
-velocity = [0.3, -0.2]
-"#;
+mod common;
+use common::sweeps::{BASE, run, setup};
 
 /// Two grid keys x three seeds = 12 runs.
 const SWEEP: &str = r#"
@@ -42,30 +18,6 @@ backend = "ideal"
 "params.link.k3" = [1.2, 1.8]
 "params.target.gain" = [1.6, 3.0]
 "#;
-
-fn setup(sweep: &str) -> (tempfile::TempDir, PathBuf) {
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("base.toml"), BASE).unwrap();
-    let file = dir.path().join("sweep.toml");
-    std::fs::write(&file, sweep).unwrap();
-    (dir, file)
-}
-
-fn run(file: &Path, out: &Path, shard: Option<Shard>) -> SweepReport {
-    let s = Sweep::from_file(file).unwrap();
-    sweep::run(
-        &s,
-        SweepOptions {
-            out_dir: out,
-            shard,
-            jobs: Some(2),
-            keep_runs: false,
-            backend: Some(BackendKind::Ideal),
-            progress: None,
-        },
-    )
-    .unwrap()
-}
 
 fn without_wall(t: &Table) -> Table {
     let mut t = t.clone();

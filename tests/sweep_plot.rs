@@ -4,65 +4,21 @@
 //! metrics undefined at a value; a sweep without grid keys; a lone shard refused.
 
 use std::collections::HashSet;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
-use swarmfind::BackendKind;
 use swarmfind::plot::PANELS;
-use swarmfind::sweep::{self, Aggregate, Shard, Sweep, SweepOptions};
+use swarmfind::sweep::{self, Aggregate, Shard};
 
-/// Four robots (jittered, so that the seed matters), one obstacle, 30 s.
-const BASE: &str = r#"
-name = "sweep plot test"
-duration = 30.0
-dt = 0.05
-record_every = 1.0
-seed = 0
-initial_jitter = 2.0
-[[robots]]
-position = [0.0, 0.0]
-[[robots]]
-position = [18.0, 0.0]
-[[robots]]
-position = [0.0, 18.0]
-[[robots]]
-position = [32.0, 12.0]
-[[obstacles]]
-shape = "circle"
-center = [40.0, 40.0]
-radius = 2.0
-[target]
-kind = "linear"
-p0 = [70.0, 70.0]
-velocity = [0.3, -0.2]
-"#;
+mod common;
+use common::sweeps::setup;
+
+/// Runs the sweep (or a shard) on the ideal backend; every run must be ok.
+fn run(file: &Path, out: &Path, shard: Option<Shard>) {
+    assert_eq!(common::sweeps::run(file, out, shard).failed, 0, "every run is ok");
+}
 
 const SIZE: (u32, u32) = (1000, 960);
-
-fn setup(sweep: &str) -> (tempfile::TempDir, PathBuf) {
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("base.toml"), BASE).unwrap();
-    let file = dir.path().join("sweep.toml");
-    std::fs::write(&file, sweep).unwrap();
-    (dir, file)
-}
-
-fn run(file: &Path, out: &Path, shard: Option<Shard>) {
-    let s = Sweep::from_file(file).unwrap();
-    let r = sweep::run(
-        &s,
-        SweepOptions {
-            out_dir: out,
-            shard,
-            jobs: Some(2),
-            keep_runs: false,
-            backend: Some(BackendKind::Ideal),
-            progress: None,
-        },
-    )
-    .unwrap();
-    assert_eq!(r.failed, 0, "every run is ok");
-}
 
 fn swarmfind(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_swarmfind"))

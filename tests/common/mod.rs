@@ -5,6 +5,8 @@ use std::path::{Path, PathBuf};
 
 use swarmfind::{BackendKind, Outcome, RunOptions, Scenario};
 
+pub mod sweeps;
+
 /// Runs the same scenario-level test on both backends: `both_backends!(name, |kind| { ... })`
 /// makes `name::rapier` and `name::ideal`.
 #[macro_export]
