@@ -199,6 +199,22 @@ fn sensing(c: &mut Criterion) {
     }
 }
 
+/// The rapier backend's BVH queries for its candidate lists alone (done again
+/// whenever a robot has moved half the candidates' margin; `sensing_rapier` is the
+/// per-step filter of the candidates).
+fn rapier_query(c: &mut Criterion) {
+    let mut g = config(c, "rapier_query");
+    for n in SIZES {
+        let s = stress(n);
+        let mut r = Rapier::new(&s);
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(BenchmarkId::from_parameter(n), |bench| {
+            bench.iter(|| r.query_candidates())
+        });
+    }
+    g.finish();
+}
+
 /// The controller (eq. 8) alone, on a sensed snapshot.
 fn controller(c: &mut Criterion) {
     let mut g = config(c, "controller");
@@ -230,6 +246,7 @@ criterion_group!(
     bare_rapier_step,
     rapier_step_sensors,
     sensing,
+    rapier_query,
     controller
 );
 criterion_main!(benches);

@@ -23,7 +23,8 @@ def fmt(t):
 
 rows = [("ideal", "ideal_step"), ("rapier", "rapier_step"), ("rapier (sensors)", "rapier_step_sensors"),
         ("bare rapier", "bare_rapier_step"), ("sensing, ideal", "sensing_ideal"),
-        ("sensing, rapier", "sensing_rapier"), ("controller", "controller")]
+        ("sensing, rapier", "sensing_rapier"), ("rapier BVH re-query", "rapier_query"),
+        ("controller", "controller")]
 print("| N | what | time per step | robot-steps/s | ratio to bare rapier |")
 print("|---|---|---|---|---|")
 for n in sorted({n for (_, n) in median}):

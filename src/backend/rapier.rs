@@ -37,6 +37,10 @@ pub enum RapierSensing {
     Sensors,
 }
 
+/// Extra reach of the candidate lists, as a fraction of the larger sensing range:
+/// they are queried again once a robot has moved half of it.
+const CANDIDATE_MARGIN: f64 = 0.1;
+
 /// Side of the cells whose robots share one BVH query, in units of `r_alpha`.
 const QUERY_CELLS: f64 = 2.0;
 
@@ -88,10 +92,14 @@ pub struct Rapier {
     pairs: Vec<(u32, u32)>,
     cursor: Vec<u32>,
     hit_pairs: Vec<(u32, u32)>,
+    /// Robot pairs and (robot, obstacle) pairs that may be in range, from the BVH.
+    cand_pairs: Vec<(u32, u32)>,
+    cand_hits: Vec<(u32, u32)>,
+    /// Robot positions when the candidates were queried.
+    anchor: Vec<Vector2<f64>>,
     /// How far any robot moved in the last step: the query BVH may lag by that much.
     slack: f64,
     grid: CellGrid,
-    hits: Vec<crate::control::ObstacleHit>,
     touching: Vec<(Body, Body, f64)>,
     contacts: ContactTracker,
 }
@@ -194,9 +202,11 @@ impl Rapier {
             pairs: Vec::new(),
             cursor: Vec::new(),
             hit_pairs: Vec::new(),
+            cand_pairs: Vec::new(),
+            cand_hits: Vec::new(),
+            anchor: Vec::new(),
             slack: 0.0,
             grid: CellGrid::default(),
-            hits: Vec::new(),
             touching: Vec::new(),
             contacts: ContactTracker::default(),
         };
@@ -310,10 +320,58 @@ impl Backend for Rapier {
 }
 
 impl Rapier {
-    /// Queries on the query pipeline over the broad phase's BVH: one per cell of
-    /// a grid of side `r_alpha` over the robots (the cell grown by the sensing
-    /// range), or one per robot when the robots are too spread out for a grid.
+    /// The neighbour and obstacle sets from candidate lists that queries on the
+    /// query pipeline over the broad phase's BVH found (see
+    /// [`Rapier::query_candidates`]), kept while no robot has moved more than half
+    /// the candidates' margin since (then every true neighbour and seen obstacle
+    /// is still among them), and filtered each step by the exact tests.
     fn sense_by_bvh(&mut self, out: &mut Sensing) {
+        let half = CANDIDATE_MARGIN * self.r_alpha.max(self.r_beta) / 2.0;
+        let moved_too_far = self.anchor.len() != self.pos.len()
+            || self
+                .pos
+                .iter()
+                .zip(&self.anchor)
+                .any(|(p, a)| (p - a).norm_squared() > half * half);
+        if moved_too_far {
+            self.query_candidates();
+        }
+        let (pos, r_alpha, r_beta) = (&self.pos, self.r_alpha, self.r_beta);
+        self.pairs.clear();
+        let mut closest = f64::INFINITY;
+        for &(i, j) in &self.cand_pairs {
+            if let Some(d2) = neighbour_distance_sq(pos[i as usize], pos[j as usize], r_alpha) {
+                self.pairs.push((i, j));
+                closest = closest.min(d2);
+            }
+        }
+        out.closest_pair_sq = closest;
+        out.neighbours.fill_from_pairs(pos.len(), &self.pairs, &mut self.cursor);
+        out.obstacles.clear();
+        let mut next = self.cand_hits.iter().peekable();
+        for (i, &p) in pos.iter().enumerate() {
+            while let Some(&&(r, k)) = next.peek() {
+                if r as usize != i {
+                    break;
+                }
+                next.next();
+                if let Some(h) = obstacle_hit(&self.obstacles[k as usize], k as usize, p, r_beta) {
+                    out.obstacles.hits.push(h);
+                }
+            }
+            out.obstacles.end_row();
+        }
+    }
+
+    /// Fills the candidate lists: robot pairs within `r_alpha + margin` and
+    /// (robot, obstacle) pairs within `r_beta + margin`, from one query on the
+    /// BVH (`Bvh::intersect_aabb`; leaf ids are collider handle indices) per cell
+    /// of a grid of side `2 r_alpha` over the robots (the cell grown by the range,
+    /// the margin and the BVH's lag of one step), or per robot when the robots
+    /// are too spread out for a grid.
+    pub fn query_candidates(&mut self) {
+        let margin = CANDIDATE_MARGIN * self.r_alpha.max(self.r_beta);
+        let (ra, rb) = (self.r_alpha + margin, self.r_beta + margin);
         let w = &self.world;
         let qp = w.broad_phase.as_query_pipeline(
             w.narrow_phase.query_dispatcher(),
@@ -321,15 +379,11 @@ impl Rapier {
             &w.colliders,
             QueryFilter::default(),
         );
-        let reach = self.r_alpha.max(self.r_beta) + self.slack;
+        let reach = ra.max(rb) + self.slack;
         let (pos, obstacles, leaf_body) = (&self.pos, &self.obstacles, &self.leaf_body);
-        let (r_alpha, r_beta) = (self.r_alpha, self.r_beta);
-        let (pairs, hit_pairs, hits) = (&mut self.pairs, &mut self.hit_pairs, &mut self.hits);
-        pairs.clear();
-        hit_pairs.clear();
-        hits.clear();
-        let mut closest = f64::INFINITY;
-        // The BVH's own AABB query: leaf ids are collider handle indices.
+        let (cand_pairs, cand_hits) = (&mut self.cand_pairs, &mut self.cand_hits);
+        cand_pairs.clear();
+        cand_hits.clear();
         let mut visit = |lo: Vector2<f64>, hi: Vector2<f64>, robots: &[u32]| {
             let aabb = Aabb::new(to_glam(lo) - Vector::splat(reach), to_glam(hi) + Vector::splat(reach));
             for leaf in qp.bvh.intersect_aabb(&aabb) {
@@ -337,47 +391,31 @@ impl Rapier {
                     None => {}
                     Some(Body::Robot(j)) => {
                         for &i in robots {
-                            if j > i
-                                && let Some(d2) = neighbour_distance_sq(pos[i as usize], pos[j as usize], r_alpha)
-                            {
-                                pairs.push((i, j));
-                                closest = closest.min(d2);
+                            // Each pair (i < j) once: from i's cell, where j's leaf always shows.
+                            if j > i && neighbour_distance_sq(pos[i as usize], pos[j as usize], ra).is_some() {
+                                cand_pairs.push((i, j));
                             }
                         }
                     }
                     Some(Body::Obstacle(k)) => {
                         for &i in robots {
-                            if let Some(h) = obstacle_hit(&obstacles[k as usize], k as usize, pos[i as usize], r_beta) {
-                                hit_pairs.push((i, hits.len() as u32));
-                                hits.push(h);
+                            if obstacle_hit(&obstacles[k as usize], k as usize, pos[i as usize], rb).is_some() {
+                                cand_hits.push((i, k));
                             }
                         }
                     }
                 }
             }
         };
-        self.grid.build(pos, QUERY_CELLS * r_alpha);
+        self.grid.build(pos, QUERY_CELLS * self.r_alpha);
         if !self.grid.for_each_cell(&mut visit) {
             for (i, &p) in pos.iter().enumerate() {
                 visit(p, p, &[i as u32]);
             }
         }
-        out.closest_pair_sq = closest;
-        // Each pair (i < j) is kept once: from i's cell, where j's leaf always shows.
-        out.neighbours.fill_from_pairs(pos.len(), pairs, &mut self.cursor);
-        hit_pairs.sort_unstable_by_key(|&(i, h)| (i, hits[h as usize].obstacle));
-        out.obstacles.clear();
-        let mut next = hit_pairs.iter().peekable();
-        for i in 0..pos.len() {
-            while let Some(&&(r, h)) = next.peek() {
-                if r as usize != i {
-                    break;
-                }
-                next.next();
-                out.obstacles.hits.push(hits[h as usize]);
-            }
-            out.obstacles.end_row();
-        }
+        cand_hits.sort_unstable();
+        self.anchor.clear();
+        self.anchor.extend_from_slice(pos);
     }
 
     /// Candidates from the intersection pairs of the sensor colliders.
