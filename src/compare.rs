@@ -145,8 +145,6 @@ pub fn compare(
         rapier: side(BackendKind::Rapier, &oa),
         ideal: side(BackendKind::Ideal, &ob),
     };
-    let mut json = serde_json::to_string_pretty(&report).expect("a report always serializes");
-    json.push('\n');
-    atomic::write(&out.join("compare.json"), json.as_bytes())?;
+    crate::record::json::write(&out.join("compare.json"), &report)?;
     Ok((report, oa, ob))
 }

@@ -2,6 +2,7 @@
 
 pub mod atomic;
 pub mod contacts;
+pub mod json;
 pub mod metrics;
 pub mod summary;
 pub mod trajectory;

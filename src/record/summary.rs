@@ -4,7 +4,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 
 /// The contents of `summary.json` (DESIGN.md section 4, plus a few extras).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -54,20 +54,11 @@ pub struct Summary {
 impl Summary {
     /// Writes the summary as pretty JSON, atomically.
     pub fn write(&self, path: &Path) -> Result<()> {
-        let mut text = serde_json::to_string_pretty(self).expect("a summary always serializes");
-        text.push('\n');
-        super::atomic::write(path, text.as_bytes())
+        super::json::write(path, self)
     }
 
     /// Reads a `summary.json`.
     pub fn read(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        serde_json::from_str(&text).map_err(|e| Error::BadOutput {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })
+        super::json::read(path, None)
     }
 }

@@ -109,14 +109,7 @@ pub struct ScenarioRecord {
 impl ScenarioRecord {
     /// Reads `scenario.json`.
     pub fn read(path: &std::path::Path) -> crate::Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| crate::Error::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        serde_json::from_str(&text).map_err(|e| crate::Error::BadOutput {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })
+        crate::record::json::read(path, None)
     }
 }
 

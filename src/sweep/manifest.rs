@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::spec::{Shard, Sweep};
 use crate::backend::BackendKind;
-use crate::error::{Error, Result};
+use crate::error::Result;
 
 /// One grid key and its values, as `sweep.csv` writes them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -85,20 +85,11 @@ impl Manifest {
 
     /// Writes `sweep.json`, atomically.
     pub fn write(&self, path: &Path) -> Result<()> {
-        let mut text = serde_json::to_string_pretty(self).expect("a manifest always serializes");
-        text.push('\n');
-        crate::record::atomic::write(path, text.as_bytes())
+        crate::record::json::write(path, self)
     }
 
     /// Reads `sweep.json`.
     pub fn read(path: &Path) -> Result<Manifest> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        serde_json::from_str(&text).map_err(|e| Error::BadOutput {
-            path: path.to_path_buf(),
-            message: format!("not a sweep manifest: {e}"),
-        })
+        crate::record::json::read(path, Some("not a sweep manifest"))
     }
 }

@@ -135,9 +135,7 @@ fn run_one(ctx: &Ctx, id: usize) -> Result<(Row, bool)> {
             .map(|(k, v)| [k, v])
             .collect(),
     };
-    let mut json = serde_json::to_string_pretty(&record).expect("a run record always serializes");
-    json.push('\n');
-    atomic::write(&dir.join("run.json"), json.as_bytes())?;
+    crate::record::json::write(&dir.join("run.json"), &record)?;
     atomic::write(&dir.join("scenario.toml"), ctx.sweep.scenario_text(&point).as_bytes())?;
     let scenario = match ctx.sweep.scenario(&point) {
         Ok(s) => s,
