@@ -145,22 +145,21 @@ fn bare_rapier_step(c: &mut Criterion) {
         };
         let make = || {
             let mut r = Rapier::new(&s);
-            let handles = r.handles().to_vec();
             for _ in 0..WARM {
-                bare_step(&mut r, &handles, pull);
+                bare_step(&mut r, pull);
             }
-            (r, handles)
+            r
         };
         g.throughput(Throughput::Elements(n as u64));
         g.bench_function(BenchmarkId::from_parameter(n), |b| {
             b.iter_custom(|iters| {
                 let (mut total, mut done) = (Duration::ZERO, 0);
                 while done < iters {
-                    let (mut r, handles) = make();
+                    let mut r = make();
                     let k = (iters - done).min(STRETCH);
                     let clock = Instant::now();
                     for _ in 0..k {
-                        bare_step(&mut r, &handles, pull);
+                        bare_step(&mut r, pull);
                     }
                     total += clock.elapsed();
                     done += k;
@@ -172,10 +171,9 @@ fn bare_rapier_step(c: &mut Criterion) {
     g.finish();
 }
 
-fn bare_step(r: &mut Rapier, handles: &[rapier2d_f64::prelude::RigidBodyHandle], pull: rapier2d_f64::math::Vector) {
+fn bare_step(r: &mut Rapier, pull: rapier2d_f64::math::Vector) {
     let world = r.world_mut();
-    for h in handles {
-        let body = &mut world.bodies[*h];
+    for (_, body) in world.bodies.iter_mut() {
         body.reset_forces(false);
         body.add_force(pull, false);
     }

@@ -136,3 +136,82 @@ fn rapier_sensing_modes_match_the_ideal_sets() {
         "the test exercises both sets"
     );
 }
+
+/// A 30 x 30 lattice whose edges contract under the links while it tracks a far
+/// target, with obstacles beside its top row: the robots' displacements soon
+/// differ by more than the candidates' margin across the swarm, but little
+/// between neighbours. The rapier backend keeps its robot pairs through such
+/// steps (its local test), queries its obstacle pairs again as the robots move,
+/// and its sets stay exactly the ideal backend's.
+#[test]
+fn rapier_candidate_lists_hold_through_a_converging_swarm() {
+    use swarmfind::backend::Backend;
+    use swarmfind::control::{self, MembershipRule, PaperRule, Sensing, Snapshot};
+    let mut text = String::from(
+        "duration = 10.0\ndt = 0.1\n[target]\nkind = \"linear\"\np0 = [290.0, 1100.0]\nvelocity = [0.0, 0.5]\n",
+    );
+    for k in 0..900 {
+        let (x, y) = ((k % 30) as f64 * 20.0, (k / 30) as f64 * 20.0);
+        text.push_str(&format!("[[robots]]\nposition = [{x}, {y}]\n"));
+    }
+    for x in [100.0, 290.0, 480.0] {
+        text.push_str(&format!(
+            "[[obstacles]]\nshape = \"circle\"\ncenter = [{x}, 600.0]\nradius = 3.0\n"
+        ));
+    }
+    let s = scenario_text(&text);
+    let mut ideal = backend::create(BackendKind::Ideal, &s).unwrap();
+    let mut rapier = Rapier::new(&s);
+    let margin = rapier.candidate_margin();
+    let (mut a, mut b) = (Sensing::default(), Sensing::default());
+    let mut rule = PaperRule::default();
+    let mut members = vec![false; s.robots.len()];
+    let mut forces = vec![Vector2::zeros(); s.robots.len()];
+    let (mut anchor, mut pair_queries) = (Vec::new(), 0);
+    let (mut kept_beyond_margin, mut seen_hits, steps) = (0, 0, 100);
+    for k in 0..steps {
+        let t = k as f64 * s.dt;
+        ideal.sense(t, &mut a);
+        rapier.sense(t, &mut b);
+        assert_eq!(
+            a, b,
+            "step {k}: the rapier backend's sets differ from the ideal backend's"
+        );
+        seen_hits += a.obstacles.hits.len();
+        if rapier.queries().pairs > pair_queries {
+            pair_queries = rapier.queries().pairs;
+            anchor = rapier.positions().to_vec();
+        } else {
+            // Pairs kept although two robots' displacements differ by more than the margin.
+            let (mut lo, mut hi) = (Vector2::repeat(f64::INFINITY), Vector2::repeat(f64::NEG_INFINITY));
+            for (p, q) in rapier.positions().iter().zip(&anchor) {
+                lo = lo.inf(&(p - q));
+                hi = hi.sup(&(p - q));
+            }
+            if (hi - lo).norm() > margin {
+                kept_beyond_margin += 1;
+            }
+        }
+        rule.classify(&a.neighbours, &mut members);
+        let snap = Snapshot {
+            positions: ideal.positions(),
+            velocities: ideal.velocities(),
+            target: s.target.state(t),
+            sensing: &a,
+        };
+        control::forces(&s.params, &snap, &members, &mut forces);
+        ideal.step(&forces, t).unwrap();
+        rapier.step(&forces, t).unwrap();
+        assert_eq!(ideal.positions(), rapier.positions(), "step {k}");
+    }
+    let q = rapier.queries();
+    let top = rapier.positions().iter().map(|p| p.y).fold(f64::MIN, f64::max);
+    assert!(seen_hits > 0, "the swarm passes the obstacles (top {top})");
+    assert!(kept_beyond_margin > 0, "the local test kept the pairs at least once");
+    assert!(q.hits > 2, "the obstacle pairs were queried again: {q:?}");
+    assert!(
+        q.pairs < steps / 4,
+        "the robot pairs were queried {} times in {steps} steps",
+        q.pairs
+    );
+}

@@ -93,6 +93,12 @@ impl CellGrid {
         }
     }
 
+    /// In a dense grid, its size in cells `(nx, ny)` and the cell (`cy * nx + cx`)
+    /// of every indexed point, in the order they were given; `None` for a hashed grid.
+    pub fn dense_cells(&self) -> Option<(usize, usize, &[u32])> {
+        (!self.hashed).then_some((self.nx as usize, self.ny as usize, &self.keys[..]))
+    }
+
     #[inline]
     fn cell_of(&self, p: &Vector2<f64>) -> (i64, i64) {
         (

@@ -39,10 +39,86 @@ pub enum RapierSensing {
 
 /// Extra reach of the candidate lists, as a fraction of the larger sensing range:
 /// they are queried again once a robot has moved half of it.
-const CANDIDATE_MARGIN: f64 = 0.1;
+const CANDIDATE_MARGIN: f64 = 0.2;
 
 /// Side of the cells whose robots share one BVH query, in units of `r_alpha`.
 const QUERY_CELLS: f64 = 2.0;
+
+/// How often the rapier backend's BVH sensing queried its candidate lists.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct QueryCounts {
+    /// Queries of the robot pairs.
+    pub pairs: u64,
+    /// Queries of the (robot, obstacle) pairs.
+    pub hits: u64,
+}
+
+/// An upper bound on how much any two robots' displacements since `anchor`
+/// differ, m: the smaller of the diagonal of the displacements' bounding box and
+/// twice the largest displacement. A pair's distance has changed by at most this.
+fn spread(pos: &[Vector2<f64>], anchor: &[Vector2<f64>]) -> f64 {
+    let (mut lo, mut hi) = (Vector2::repeat(f64::INFINITY), Vector2::repeat(f64::NEG_INFINITY));
+    let mut far: f64 = 0.0;
+    for (p, a) in pos.iter().zip(anchor) {
+        let d = p - a;
+        lo = lo.inf(&d);
+        hi = hi.sup(&d);
+        far = far.max(d.norm_squared());
+    }
+    if pos.is_empty() {
+        return 0.0;
+    }
+    (hi - lo).norm().min(2.0 * far.sqrt())
+}
+
+/// Sorts pairs of indices below `n` by their first index, then their second:
+/// a counting sort on the first, then a sort of each (short) run. `counts` and
+/// `scratch` are reused space.
+fn sort_pairs(pairs: &mut Vec<(u32, u32)>, n: usize, counts: &mut Vec<u32>, scratch: &mut Vec<(u32, u32)>) {
+    counts.clear();
+    counts.resize(n + 1, 0);
+    for &(i, _) in pairs.iter() {
+        counts[i as usize + 1] += 1;
+    }
+    for k in 0..n {
+        counts[k + 1] += counts[k];
+    }
+    scratch.clear();
+    scratch.resize(pairs.len(), (0, 0));
+    for &(i, j) in pairs.iter() {
+        let at = &mut counts[i as usize];
+        scratch[*at as usize] = (i, j);
+        *at += 1;
+    }
+    // `counts[k]` is now where run k + 1 starts.
+    let mut start = 0;
+    for &end in &counts[..n] {
+        scratch[start..end as usize].sort_unstable();
+        start = end as usize;
+    }
+    std::mem::swap(pairs, scratch);
+}
+
+/// The BVH of the broad phase, which the query pipeline searches; its leaf ids
+/// are collider handle indices. It holds the colliders where they were when the
+/// last step began.
+fn query_bvh(w: &PhysicsWorld) -> &Bvh {
+    w.broad_phase
+        .as_query_pipeline(
+            w.narrow_phase.query_dispatcher(),
+            &w.bodies,
+            &w.colliders,
+            QueryFilter::default(),
+        )
+        .bvh
+}
+
+/// The largest squared displacement of a robot since `anchor`, m^2.
+fn farthest_sq(pos: &[Vector2<f64>], anchor: &[Vector2<f64>]) -> f64 {
+    pos.iter()
+        .zip(anchor)
+        .fold(0.0, |far: f64, (p, a)| far.max((p - a).norm_squared()))
+}
 
 const SOLID: Group = Group::GROUP_1;
 const OBSTACLE: Group = Group::GROUP_2;
@@ -95,8 +171,13 @@ pub struct Rapier {
     /// Robot pairs and (robot, obstacle) pairs that may be in range, from the BVH.
     cand_pairs: Vec<(u32, u32)>,
     cand_hits: Vec<(u32, u32)>,
-    /// Robot positions when the candidates were queried.
-    anchor: Vec<Vector2<f64>>,
+    /// Robot positions when the robot pairs were queried.
+    pair_anchor: Vec<Vector2<f64>>,
+    /// Robot positions when the (robot, obstacle) pairs were queried.
+    hit_anchor: Vec<Vector2<f64>>,
+    queries: QueryCounts,
+    /// Bounding boxes of the displacements in each cell of the pairs' query grid.
+    cell_boxes: Vec<(Vector2<f64>, Vector2<f64>)>,
     /// How far any robot moved in the last step: the query BVH may lag by that much.
     slack: f64,
     grid: CellGrid,
@@ -184,6 +265,13 @@ impl Rapier {
                 world.colliders.insert(sensor);
             }
         }
+        debug_assert!(
+            handles
+                .iter()
+                .enumerate()
+                .all(|(k, h)| h.into_raw_parts().0 as usize == k),
+            "the arena holds the robots in robot order"
+        );
         // The query BVH is filled inside a step: take one of length zero.
         let dt = world.integration_parameters.dt;
         world.integration_parameters.dt = 0.0;
@@ -204,7 +292,10 @@ impl Rapier {
             hit_pairs: Vec::new(),
             cand_pairs: Vec::new(),
             cand_hits: Vec::new(),
-            anchor: Vec::new(),
+            pair_anchor: Vec::new(),
+            hit_anchor: Vec::new(),
+            queries: QueryCounts::default(),
+            cell_boxes: Vec::new(),
             slack: 0.0,
             grid: CellGrid::default(),
             touching: Vec::new(),
@@ -234,8 +325,7 @@ impl Rapier {
         let mut moved: f64 = 0.0;
         self.pos.resize(self.handles.len(), Vector2::zeros());
         self.vel.resize(self.handles.len(), Vector2::zeros());
-        for (k, h) in self.handles.iter().enumerate() {
-            let rb = &self.world.bodies[*h];
+        for (k, (_, rb)) in self.world.bodies.iter().enumerate() {
             let p = from_glam(rb.translation());
             moved = moved.max((p - self.pos[k]).norm());
             self.pos[k] = p;
@@ -292,8 +382,9 @@ impl Backend for Rapier {
     }
 
     fn step(&mut self, forces: &[Vector2<f64>], t: f64) -> Result<()> {
-        for (h, f) in self.handles.iter().zip(forces) {
-            let rb = &mut self.world.bodies[*h];
+        // The bodies are the robots in robot order (see `with_sensing`): walking the
+        // arena is cheaper than a handle lookup per robot.
+        for ((_, rb), f) in self.world.bodies.iter_mut().zip(forces) {
             rb.reset_forces(false);
             rb.add_force(to_glam(*f), false);
         }
@@ -322,19 +413,20 @@ impl Backend for Rapier {
 impl Rapier {
     /// The neighbour and obstacle sets from candidate lists that queries on the
     /// query pipeline over the broad phase's BVH found (see
-    /// [`Rapier::query_candidates`]), kept while no robot has moved more than half
-    /// the candidates' margin since (then every true neighbour and seen obstacle
-    /// is still among them), and filtered each step by the exact tests.
+    /// [`Rapier::query_candidates`]), filtered each step by the exact tests.
+    ///
+    /// A list is queried again only when it may have lost a true pair (the margin
+    /// is `CANDIDATE_MARGIN` of the larger sensing range): the robot pairs when
+    /// [`Rapier::pairs_hold`] cannot show that they hold, the (robot, obstacle)
+    /// pairs once a robot has moved more than the margin since their query
+    /// ([`farthest_sq`]; obstacles stand still).
     fn sense_by_bvh(&mut self, out: &mut Sensing) {
-        let half = CANDIDATE_MARGIN * self.r_alpha.max(self.r_beta) / 2.0;
-        let moved_too_far = self.anchor.len() != self.pos.len()
-            || self
-                .pos
-                .iter()
-                .zip(&self.anchor)
-                .any(|(p, a)| (p - a).norm_squared() > half * half);
-        if moved_too_far {
-            self.query_candidates();
+        let margin = self.candidate_margin();
+        if !self.pairs_hold() {
+            self.query_pairs();
+        }
+        if self.hit_anchor.len() != self.pos.len() || farthest_sq(&self.pos, &self.hit_anchor) > margin * margin {
+            self.query_hits();
         }
         let (pos, r_alpha, r_beta) = (&self.pos, self.r_alpha, self.r_beta);
         self.pairs.clear();
@@ -363,45 +455,97 @@ impl Rapier {
         }
     }
 
-    /// Fills the candidate lists: robot pairs within `r_alpha + margin` and
-    /// (robot, obstacle) pairs within `r_beta + margin`, from one query on the
-    /// BVH (`Bvh::intersect_aabb`; leaf ids are collider handle indices) per cell
-    /// of a grid of side `2 r_alpha` over the robots (the cell grown by the range,
-    /// the margin and the BVH's lag of one step), or per robot when the robots
-    /// are too spread out for a grid.
-    pub fn query_candidates(&mut self) {
-        let margin = CANDIDATE_MARGIN * self.r_alpha.max(self.r_beta);
-        let (ra, rb) = (self.r_alpha + margin, self.r_beta + margin);
-        let w = &self.world;
-        let qp = w.broad_phase.as_query_pipeline(
-            w.narrow_phase.query_dispatcher(),
-            &w.bodies,
-            &w.colliders,
-            QueryFilter::default(),
-        );
-        let reach = ra.max(rb) + self.slack;
-        let (pos, obstacles, leaf_body) = (&self.pos, &self.obstacles, &self.leaf_body);
-        let (cand_pairs, cand_hits) = (&mut self.cand_pairs, &mut self.cand_hits);
-        cand_pairs.clear();
-        cand_hits.clear();
-        let mut visit = |lo: Vector2<f64>, hi: Vector2<f64>, robots: &[u32]| {
-            let aabb = Aabb::new(to_glam(lo) - Vector::splat(reach), to_glam(hi) + Vector::splat(reach));
-            for leaf in qp.bvh.intersect_aabb(&aabb) {
-                match leaf_body.get(leaf as usize).copied().flatten() {
-                    None => {}
-                    Some(Body::Robot(j)) => {
-                        for &i in robots {
-                            // Each pair (i < j) once: from i's cell, where j's leaf always shows.
-                            if j > i && neighbour_distance_sq(pos[i as usize], pos[j as usize], ra).is_some() {
-                                cand_pairs.push((i, j));
-                            }
-                        }
+    /// Whether the robot pairs still hold every pair within `r_alpha`. A pair that
+    /// was not a candidate was more than `r_alpha + margin` apart at the query, so
+    /// it cannot be in range while its robots' displacements since then differ by
+    /// at most the margin. That holds for all pairs when the displacements'
+    /// [`spread`] is at most the margin (a swarm moving as a whole keeps its pairs
+    /// however far it goes). Otherwise, with the robots in the query's grid of
+    /// cells of side `L = 2 r_alpha`: robots in cells that do not touch were at
+    /// least `L` apart and stay out of range while the spread is below
+    /// `L - r_alpha` (checked with a margin to spare), and robots in touching cells
+    /// lie in one 3x3 block of cells, so it is enough that every block's
+    /// displacements have a bounding box of diagonal at most the margin.
+    fn pairs_hold(&mut self) -> bool {
+        let (pos, anchor) = (&self.pos, &self.pair_anchor);
+        if anchor.len() != pos.len() {
+            return false;
+        }
+        let margin = self.candidate_margin();
+        let global = spread(pos, anchor);
+        if global <= margin {
+            return true;
+        }
+        if global > (QUERY_CELLS - 1.0) * self.r_alpha - margin {
+            return false;
+        }
+        let Some((nx, ny, cells)) = self.grid.dense_cells() else {
+            return false;
+        };
+        let empty = (Vector2::repeat(f64::INFINITY), Vector2::repeat(f64::NEG_INFINITY));
+        let boxes = &mut self.cell_boxes;
+        boxes.clear();
+        boxes.resize(nx * ny, empty);
+        for ((p, a), &c) in pos.iter().zip(anchor).zip(cells) {
+            let d = p - a;
+            let b = &mut boxes[c as usize];
+            *b = (b.0.inf(&d), b.1.sup(&d));
+        }
+        for cy in 0..ny {
+            for cx in 0..nx {
+                if boxes[cy * nx + cx].0.x == f64::INFINITY {
+                    continue;
+                }
+                let (mut lo, mut hi) = empty;
+                for y in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
+                    for b in &boxes[y * nx + cx.saturating_sub(1)..=y * nx + (cx + 1).min(nx - 1)] {
+                        lo = lo.inf(&b.0);
+                        hi = hi.sup(&b.1);
                     }
-                    Some(Body::Obstacle(k)) => {
-                        for &i in robots {
-                            if obstacle_hit(&obstacles[k as usize], k as usize, pos[i as usize], rb).is_some() {
-                                cand_hits.push((i, k));
-                            }
+                }
+                if (hi - lo).norm() > margin {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    /// Extra reach of the candidate lists beyond the sensing ranges, m.
+    pub fn candidate_margin(&self) -> f64 {
+        CANDIDATE_MARGIN * self.r_alpha.max(self.r_beta)
+    }
+
+    /// How often each candidate list has been queried so far.
+    pub fn queries(&self) -> QueryCounts {
+        self.queries
+    }
+
+    /// Fills both candidate lists now (see [`Rapier::query_pairs`] and
+    /// [`Rapier::query_hits`]).
+    pub fn query_candidates(&mut self) {
+        self.query_pairs();
+        self.query_hits();
+    }
+
+    /// Fills the robot pairs within `r_alpha + margin` with one BVH query
+    /// (`Bvh::intersect_aabb`) per cell of a grid of side `2 r_alpha` over the
+    /// robots (the cell grown by that reach and the BVH's lag), or per robot when
+    /// the robots are too spread out for a grid.
+    pub fn query_pairs(&mut self) {
+        let ra = self.r_alpha + self.candidate_margin();
+        let reach = Vector::splat(ra + self.slack);
+        let bvh = query_bvh(&self.world);
+        let (pos, leaf_body, cand_pairs) = (&self.pos, &self.leaf_body, &mut self.cand_pairs);
+        cand_pairs.clear();
+        let mut visit = |lo: Vector2<f64>, hi: Vector2<f64>, robots: &[u32]| {
+            for leaf in bvh.intersect_aabb(&Aabb::new(to_glam(lo) - reach, to_glam(hi) + reach)) {
+                if let Some(Some(Body::Robot(j))) = leaf_body.get(leaf as usize) {
+                    let j = *j;
+                    for &i in robots {
+                        // Each pair (i < j) once: from i's cell, where j's leaf always shows.
+                        if j > i && neighbour_distance_sq(pos[i as usize], pos[j as usize], ra).is_some() {
+                            cand_pairs.push((i, j));
                         }
                     }
                 }
@@ -413,9 +557,34 @@ impl Rapier {
                 visit(p, p, &[i as u32]);
             }
         }
+        sort_pairs(&mut self.cand_pairs, pos.len(), &mut self.cursor, &mut self.pairs);
+        self.pair_anchor.clear();
+        self.pair_anchor.extend_from_slice(pos);
+        self.queries.pairs += 1;
+    }
+
+    /// Fills the (robot, obstacle) pairs within `r_beta + margin` with one BVH
+    /// query per obstacle, its bounds grown by that reach and the BVH's lag.
+    pub fn query_hits(&mut self) {
+        let rb = self.r_beta + self.candidate_margin();
+        let reach = Vector::splat(rb + self.slack);
+        let bvh = query_bvh(&self.world);
+        let (pos, leaf_body, cand_hits) = (&self.pos, &self.leaf_body, &mut self.cand_hits);
+        cand_hits.clear();
+        for (k, o) in self.obstacles.iter().enumerate() {
+            let (lo, hi) = o.aabb();
+            for leaf in bvh.intersect_aabb(&Aabb::new(to_glam(lo) - reach, to_glam(hi) + reach)) {
+                if let Some(Some(Body::Robot(i))) = leaf_body.get(leaf as usize)
+                    && obstacle_hit(o, k, pos[*i as usize], rb).is_some()
+                {
+                    cand_hits.push((*i, k as u32));
+                }
+            }
+        }
         cand_hits.sort_unstable();
-        self.anchor.clear();
-        self.anchor.extend_from_slice(pos);
+        self.hit_anchor.clear();
+        self.hit_anchor.extend_from_slice(pos);
+        self.queries.hits += 1;
     }
 
     /// Candidates from the intersection pairs of the sensor colliders.
@@ -463,5 +632,50 @@ impl Rapier {
             }
             out.obstacles.end_row();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v(x: f64, y: f64) -> Vector2<f64> {
+        Vector2::new(x, y)
+    }
+
+    #[test]
+    fn spread_is_zero_for_a_translation_and_bounds_every_pair() {
+        let anchor = [v(0.0, 0.0), v(10.0, 0.0), v(0.0, 10.0)];
+        let moved: Vec<_> = anchor.iter().map(|a| a + v(7.0, -3.0)).collect();
+        assert_eq!(spread(&moved, &anchor), 0.0);
+        // Displacements (1, 0), (-2, 0), (0, 4): bounding box 3 x 4, diagonal 5;
+        // twice the largest displacement is 8.
+        let moved = [v(1.0, 0.0), v(8.0, 0.0), v(0.0, 14.0)];
+        assert_eq!(spread(&moved, &anchor), 5.0);
+        // One robot moved by (3, 4) and the others not: diagonal 5, twice the largest 10.
+        let moved = [v(3.0, 4.0), v(10.0, 0.0), v(0.0, 10.0)];
+        assert_eq!(spread(&moved, &anchor), 5.0);
+        // Displacements (1, 0), (0, 1), (-1, 0): twice the largest (2) is below the diagonal (2.236).
+        let moved = [v(1.0, 0.0), v(10.0, 1.0), v(-1.0, 10.0)];
+        assert_eq!(spread(&moved, &anchor), 2.0);
+        assert_eq!(spread(&[], &[]), 0.0);
+    }
+
+    #[test]
+    fn farthest_sq_is_the_largest_squared_displacement() {
+        let anchor = [v(0.0, 0.0), v(10.0, 0.0)];
+        assert_eq!(farthest_sq(&[v(3.0, 4.0), v(11.0, 0.0)], &anchor), 25.0);
+        assert_eq!(farthest_sq(&anchor, &anchor), 0.0);
+    }
+
+    #[test]
+    fn sort_pairs_orders_by_first_then_second() {
+        let mut pairs = vec![(3, 9), (0, 4), (3, 5), (1, 2), (0, 1), (3, 4)];
+        let (mut counts, mut scratch) = (Vec::new(), Vec::new());
+        sort_pairs(&mut pairs, 10, &mut counts, &mut scratch);
+        assert_eq!(pairs, vec![(0, 1), (0, 4), (1, 2), (3, 4), (3, 5), (3, 9)]);
+        let mut none: Vec<(u32, u32)> = Vec::new();
+        sort_pairs(&mut none, 0, &mut counts, &mut scratch);
+        assert!(none.is_empty());
     }
 }

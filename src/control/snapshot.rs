@@ -47,8 +47,9 @@ impl Neighbours {
         (self.offsets[i + 1] - self.offsets[i]) as usize
     }
 
-    /// Builds the (symmetric) sets of `n` robots from unordered pairs, each
-    /// given once; rows come out in ascending order. `cursor` is scratch space.
+    /// Builds the (symmetric) sets of `n` robots from unordered pairs `(i, j)`,
+    /// `i < j`, each given once; rows come out in ascending order (already so when
+    /// the pairs are sorted, which skips sorting the rows). `cursor` is scratch space.
     pub fn fill_from_pairs(&mut self, n: usize, pairs: &[(u32, u32)], cursor: &mut Vec<u32>) {
         self.offsets.clear();
         self.offsets.resize(n + 1, 0);
@@ -69,8 +70,11 @@ impl Neighbours {
             self.indices[cursor[j as usize] as usize] = i;
             cursor[j as usize] += 1;
         }
-        for k in 0..n {
-            self.indices[self.offsets[k] as usize..self.offsets[k + 1] as usize].sort_unstable();
+        // Sorted pairs fill row k with its i < k in ascending order, then its j > k.
+        if !pairs.is_sorted() {
+            for k in 0..n {
+                self.indices[self.offsets[k] as usize..self.offsets[k + 1] as usize].sort_unstable();
+            }
         }
     }
 
@@ -157,4 +161,20 @@ pub struct Snapshot<'a> {
     pub target: TargetState,
     /// Neighbour and obstacle sets.
     pub sensing: &'a Sensing,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fill_from_pairs_gives_ascending_rows_from_sorted_and_unsorted_pairs() {
+        let expect = Neighbours::from_rows(&[vec![1, 3], vec![0, 2, 3], vec![1], vec![0, 1]]);
+        let mut cursor = Vec::new();
+        for pairs in [[(0, 1), (0, 3), (1, 2), (1, 3)], [(1, 3), (0, 3), (1, 2), (0, 1)]] {
+            let mut n = Neighbours::default();
+            n.fill_from_pairs(4, &pairs, &mut cursor);
+            assert_eq!(n, expect, "from {pairs:?}");
+        }
+    }
 }
