@@ -140,9 +140,10 @@ fn rapier_sensing_modes_match_the_ideal_sets() {
 /// A 30 x 30 lattice whose edges contract under the links while it tracks a far
 /// target, with obstacles beside its top row: the robots' displacements soon
 /// differ by more than the candidates' margin across the swarm, but little
-/// between neighbours. The rapier backend keeps its robot pairs through such
-/// steps (its local test), queries its obstacle pairs again as the robots move,
-/// and its sets stay exactly the ideal backend's.
+/// between neighbours. The rapier backend keeps its wide robot pairs through
+/// such steps (its local test), refilters its near pairs from them, queries its
+/// obstacle pairs again as the robots move, and its sets stay exactly the ideal
+/// backend's.
 #[test]
 fn rapier_candidate_lists_hold_through_a_converging_swarm() {
     use swarmfind::backend::Backend;
@@ -162,7 +163,7 @@ fn rapier_candidate_lists_hold_through_a_converging_swarm() {
     let s = scenario_text(&text);
     let mut ideal = backend::create(BackendKind::Ideal, &s).unwrap();
     let mut rapier = Rapier::new(&s);
-    let margin = rapier.candidate_margin();
+    let (margin, _) = rapier.pair_margins();
     let (mut a, mut b) = (Sensing::default(), Sensing::default());
     let mut rule = PaperRule::default();
     let mut members = vec![false; s.robots.len()];
@@ -182,7 +183,7 @@ fn rapier_candidate_lists_hold_through_a_converging_swarm() {
             pair_queries = rapier.queries().pairs;
             anchor = rapier.positions().to_vec();
         } else {
-            // Pairs kept although two robots' displacements differ by more than the margin.
+            // Wide pairs kept although two robots' displacements differ by more than their margin.
             let (mut lo, mut hi) = (Vector2::repeat(f64::INFINITY), Vector2::repeat(f64::NEG_INFINITY));
             for (p, q) in rapier.positions().iter().zip(&anchor) {
                 lo = lo.inf(&(p - q));
@@ -210,8 +211,9 @@ fn rapier_candidate_lists_hold_through_a_converging_swarm() {
     assert!(kept_beyond_margin > 0, "the local test kept the pairs at least once");
     assert!(q.hits > 2, "the obstacle pairs were queried again: {q:?}");
     assert!(
-        q.pairs < steps / 4,
-        "the robot pairs were queried {} times in {steps} steps",
-        q.pairs
+        q.pairs < steps / 10 && q.near > q.pairs,
+        "the wide robot pairs were queried {} times and the near ones refiltered {} times in {steps} steps",
+        q.pairs,
+        q.near
     );
 }

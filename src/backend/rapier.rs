@@ -37,9 +37,13 @@ pub enum RapierSensing {
     Sensors,
 }
 
-/// Extra reach of the candidate lists, as a fraction of the larger sensing range:
-/// they are queried again once a robot has moved half of it.
-const CANDIDATE_MARGIN: f64 = 0.2;
+/// Extra reach of the robot pairs filtered each step, as a fraction of `r_alpha`.
+const NEAR_MARGIN: f64 = 0.2;
+/// Extra reach of the wide robot pairs queried from the BVH, from which the near
+/// ones are refiltered, as a fraction of `r_alpha`; below `QUERY_CELLS - 1`.
+const WIDE_MARGIN: f64 = 0.5;
+/// Extra reach of the (robot, obstacle) pairs, as a fraction of `r_beta`.
+const HIT_MARGIN: f64 = 0.2;
 
 /// Side of the cells whose robots share one BVH query, in units of `r_alpha`.
 const QUERY_CELLS: f64 = 2.0;
@@ -47,8 +51,10 @@ const QUERY_CELLS: f64 = 2.0;
 /// How often the rapier backend's BVH sensing queried its candidate lists.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct QueryCounts {
-    /// Queries of the robot pairs.
+    /// BVH queries of the wide robot pairs.
     pub pairs: u64,
+    /// Refilterings of the near robot pairs from the wide ones.
+    pub near: u64,
     /// Queries of the (robot, obstacle) pairs.
     pub hits: u64,
 }
@@ -168,11 +174,16 @@ pub struct Rapier {
     pairs: Vec<(u32, u32)>,
     cursor: Vec<u32>,
     hit_pairs: Vec<(u32, u32)>,
-    /// Robot pairs and (robot, obstacle) pairs that may be in range, from the BVH.
+    /// Robot pairs within `r_alpha` + the wide margin, from the BVH (sorted).
+    wide_pairs: Vec<(u32, u32)>,
+    /// Those of the wide pairs within `r_alpha` + the near margin (sorted).
     cand_pairs: Vec<(u32, u32)>,
+    /// (robot, obstacle) pairs within `r_beta` + its margin, from the BVH (sorted).
     cand_hits: Vec<(u32, u32)>,
-    /// Robot positions when the robot pairs were queried.
+    /// Robot positions when the wide pairs were queried.
     pair_anchor: Vec<Vector2<f64>>,
+    /// Robot positions when the near pairs were refiltered.
+    near_anchor: Vec<Vector2<f64>>,
     /// Robot positions when the (robot, obstacle) pairs were queried.
     hit_anchor: Vec<Vector2<f64>>,
     queries: QueryCounts,
@@ -214,6 +225,7 @@ impl Rapier {
         };
         let mut handles = Vec::with_capacity(s.robots.len());
         let mut leaf_body = Vec::new();
+        let mut ball: Option<(f64, SharedShape)> = None;
         for (i, r) in s.robots.iter().enumerate() {
             let body = RigidBodyBuilder::dynamic()
                 .translation(to_glam(r.position))
@@ -225,7 +237,12 @@ impl Rapier {
                 .additional_mass(r.mass)
                 .build();
             let h = world.bodies.insert(body);
-            let collider = ColliderBuilder::ball(r.radius)
+            // Robots of one radius share one shape (one allocation, not one each).
+            let shape = match &ball {
+                Some((radius, shape)) if *radius == r.radius => shape.clone(),
+                _ => ball.insert((r.radius, SharedShape::ball(r.radius))).1.clone(),
+            };
+            let collider = ColliderBuilder::new(shape)
                 .density(0.0)
                 .restitution(0.0)
                 .friction(0.0)
@@ -290,9 +307,11 @@ impl Rapier {
             pairs: Vec::new(),
             cursor: Vec::new(),
             hit_pairs: Vec::new(),
+            wide_pairs: Vec::new(),
             cand_pairs: Vec::new(),
             cand_hits: Vec::new(),
             pair_anchor: Vec::new(),
+            near_anchor: Vec::new(),
             hit_anchor: Vec::new(),
             queries: QueryCounts::default(),
             cell_boxes: Vec::new(),
@@ -415,16 +434,21 @@ impl Rapier {
     /// query pipeline over the broad phase's BVH found (see
     /// [`Rapier::query_candidates`]), filtered each step by the exact tests.
     ///
-    /// A list is queried again only when it may have lost a true pair (the margin
-    /// is `CANDIDATE_MARGIN` of the larger sensing range): the robot pairs when
-    /// [`Rapier::pairs_hold`] cannot show that they hold, the (robot, obstacle)
-    /// pairs once a robot has moved more than the margin since their query
-    /// ([`farthest_sq`]; obstacles stand still).
+    /// The robot pairs come in two lists: wide pairs (within `r_alpha` plus
+    /// `WIDE_MARGIN r_alpha`) queried from the BVH, and near pairs (plus
+    /// `NEAR_MARGIN r_alpha`) refiltered from the wide ones and filtered each step.
+    /// A list is rebuilt only when it may have lost a true pair: the wide pairs
+    /// when [`Rapier::wide_pairs_hold`] cannot show that they hold, the near pairs
+    /// when [`Rapier::near_pairs_hold`] cannot, the (robot, obstacle) pairs once a
+    /// robot has moved more than their margin since their query ([`farthest_sq`];
+    /// obstacles stand still).
     fn sense_by_bvh(&mut self, out: &mut Sensing) {
-        let margin = self.candidate_margin();
-        if !self.pairs_hold() {
+        if !self.wide_pairs_hold() {
             self.query_pairs();
+        } else if !self.near_pairs_hold() {
+            self.refilter_near_pairs();
         }
+        let margin = HIT_MARGIN * self.r_beta;
         if self.hit_anchor.len() != self.pos.len() || farthest_sq(&self.pos, &self.hit_anchor) > margin * margin {
             self.query_hits();
         }
@@ -455,35 +479,63 @@ impl Rapier {
         }
     }
 
-    /// Whether the robot pairs still hold every pair within `r_alpha`. A pair that
-    /// was not a candidate was more than `r_alpha + margin` apart at the query, so
-    /// it cannot be in range while its robots' displacements since then differ by
-    /// at most the margin. That holds for all pairs when the displacements'
-    /// [`spread`] is at most the margin (a swarm moving as a whole keeps its pairs
-    /// however far it goes). Otherwise, with the robots in the query's grid of
-    /// cells of side `L = 2 r_alpha`: robots in cells that do not touch were at
+    /// Whether the wide pairs still hold every pair within `r_alpha`. A pair that
+    /// was not a wide pair was more than `r_alpha + M` apart at the query (M the
+    /// wide margin), so it cannot be in range while its robots' displacements
+    /// since then differ by at most M. That holds for all pairs when the
+    /// displacements' [`spread`] is at most M (a swarm moving as a whole keeps its
+    /// pairs however far it goes). Otherwise, with the robots in the query's grid
+    /// of cells of side `L = 2 r_alpha`: robots in cells that do not touch were at
     /// least `L` apart and stay out of range while the spread is below
-    /// `L - r_alpha` (checked with a margin to spare), and robots in touching cells
-    /// lie in one 3x3 block of cells, so it is enough that every block's
-    /// displacements have a bounding box of diagonal at most the margin.
-    fn pairs_hold(&mut self) -> bool {
-        let (pos, anchor) = (&self.pos, &self.pair_anchor);
-        if anchor.len() != pos.len() {
+    /// `L - r_alpha` (checked with 10% to spare), and robots in touching cells lie
+    /// in one 3x3 block of cells, so it is enough that every block's displacements
+    /// have a bounding box of diagonal at most M ([`Rapier::blocks_hold`]).
+    fn wide_pairs_hold(&mut self) -> bool {
+        if self.pair_anchor.len() != self.pos.len() {
             return false;
         }
-        let margin = self.candidate_margin();
-        let global = spread(pos, anchor);
+        let margin = WIDE_MARGIN * self.r_alpha;
+        let global = spread(&self.pos, &self.pair_anchor);
         if global <= margin {
             return true;
         }
-        if global > (QUERY_CELLS - 1.0) * self.r_alpha - margin {
+        if global > 0.9 * (QUERY_CELLS - 1.0) * self.r_alpha {
             return false;
         }
-        let Some((nx, ny, cells)) = self.grid.dense_cells() else {
+        Self::blocks_hold(&self.grid, &self.pos, &self.pair_anchor, margin, &mut self.cell_boxes)
+    }
+
+    /// Whether the near pairs still hold every pair within `r_alpha`, given that
+    /// the wide pairs do. A wide pair that is not a near pair was more than
+    /// `r_alpha + m` apart at the refiltering (m the near margin), and is in range
+    /// only once its robots' displacements since then differ by more than m. Wide
+    /// pairs were within `r_alpha + M < L` at their query, so in touching cells of
+    /// the query's grid, in one 3x3 block: it is enough that the displacements'
+    /// [`spread`] is at most m, or every block's is ([`Rapier::blocks_hold`]).
+    fn near_pairs_hold(&mut self) -> bool {
+        if self.near_anchor.len() != self.pos.len() {
+            return false;
+        }
+        let margin = NEAR_MARGIN * self.r_alpha;
+        spread(&self.pos, &self.near_anchor) <= margin
+            || Self::blocks_hold(&self.grid, &self.pos, &self.near_anchor, margin, &mut self.cell_boxes)
+    }
+
+    /// Whether, in every 3x3 block of cells of `grid` (as it was built, on the
+    /// robots' positions at the last query of the wide pairs), the robots'
+    /// displacements since `anchor` have a bounding box of diagonal at most
+    /// `margin`; `false` for a hashed grid. `boxes` is reused space.
+    fn blocks_hold(
+        grid: &CellGrid,
+        pos: &[Vector2<f64>],
+        anchor: &[Vector2<f64>],
+        margin: f64,
+        boxes: &mut Vec<(Vector2<f64>, Vector2<f64>)>,
+    ) -> bool {
+        let Some((nx, ny, cells)) = grid.dense_cells() else {
             return false;
         };
         let empty = (Vector2::repeat(f64::INFINITY), Vector2::repeat(f64::NEG_INFINITY));
-        let boxes = &mut self.cell_boxes;
         boxes.clear();
         boxes.resize(nx * ny, empty);
         for ((p, a), &c) in pos.iter().zip(anchor).zip(cells) {
@@ -511,9 +563,9 @@ impl Rapier {
         true
     }
 
-    /// Extra reach of the candidate lists beyond the sensing ranges, m.
-    pub fn candidate_margin(&self) -> f64 {
-        CANDIDATE_MARGIN * self.r_alpha.max(self.r_beta)
+    /// The wide and near margins of the robot pairs, m.
+    pub fn pair_margins(&self) -> (f64, f64) {
+        (WIDE_MARGIN * self.r_alpha, NEAR_MARGIN * self.r_alpha)
     }
 
     /// How often each candidate list has been queried so far.
@@ -528,15 +580,15 @@ impl Rapier {
         self.query_hits();
     }
 
-    /// Fills the robot pairs within `r_alpha + margin` with one BVH query
-    /// (`Bvh::intersect_aabb`) per cell of a grid of side `2 r_alpha` over the
-    /// robots (the cell grown by that reach and the BVH's lag), or per robot when
-    /// the robots are too spread out for a grid.
+    /// Fills the wide robot pairs (within `r_alpha` plus the wide margin) with one
+    /// BVH query (`Bvh::intersect_aabb`) per cell of a grid of side `2 r_alpha`
+    /// over the robots (the cell grown by that reach and the BVH's lag), or per
+    /// robot when the robots are too spread out for a grid; then the near pairs.
     pub fn query_pairs(&mut self) {
-        let ra = self.r_alpha + self.candidate_margin();
+        let ra = self.r_alpha + WIDE_MARGIN * self.r_alpha;
         let reach = Vector::splat(ra + self.slack);
         let bvh = query_bvh(&self.world);
-        let (pos, leaf_body, cand_pairs) = (&self.pos, &self.leaf_body, &mut self.cand_pairs);
+        let (pos, leaf_body, cand_pairs) = (&self.pos, &self.leaf_body, &mut self.wide_pairs);
         cand_pairs.clear();
         let mut visit = |lo: Vector2<f64>, hi: Vector2<f64>, robots: &[u32]| {
             for leaf in bvh.intersect_aabb(&Aabb::new(to_glam(lo) - reach, to_glam(hi) + reach)) {
@@ -557,16 +609,33 @@ impl Rapier {
                 visit(p, p, &[i as u32]);
             }
         }
-        sort_pairs(&mut self.cand_pairs, pos.len(), &mut self.cursor, &mut self.pairs);
+        sort_pairs(&mut self.wide_pairs, pos.len(), &mut self.cursor, &mut self.pairs);
         self.pair_anchor.clear();
         self.pair_anchor.extend_from_slice(pos);
         self.queries.pairs += 1;
+        self.refilter_near_pairs();
+    }
+
+    /// Fills the near robot pairs (within `r_alpha` plus the near margin) from
+    /// the wide ones, keeping their order.
+    fn refilter_near_pairs(&mut self) {
+        let ra = self.r_alpha + NEAR_MARGIN * self.r_alpha;
+        let pos = &self.pos;
+        self.cand_pairs.clear();
+        self.cand_pairs.extend(
+            self.wide_pairs
+                .iter()
+                .filter(|&&(i, j)| neighbour_distance_sq(pos[i as usize], pos[j as usize], ra).is_some()),
+        );
+        self.near_anchor.clear();
+        self.near_anchor.extend_from_slice(pos);
+        self.queries.near += 1;
     }
 
     /// Fills the (robot, obstacle) pairs within `r_beta + margin` with one BVH
     /// query per obstacle, its bounds grown by that reach and the BVH's lag.
     pub fn query_hits(&mut self) {
-        let rb = self.r_beta + self.candidate_margin();
+        let rb = self.r_beta + HIT_MARGIN * self.r_beta;
         let reach = Vector::splat(rb + self.slack);
         let bvh = query_bvh(&self.world);
         let (pos, leaf_body, cand_hits) = (&self.pos, &self.leaf_body, &mut self.cand_hits);

@@ -443,6 +443,8 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
     }
     overlaps(&robots, &origin_of, c);
     inside_obstacles(&robots, &origin_of, &obstacles, &raw.obstacles, c);
+    // The list lives as long as the run: give back what growing it left over.
+    robots.shrink_to_fit();
 
     let mut s = Scenario {
         name: raw.name.unwrap_or_default(),
