@@ -41,7 +41,7 @@ pub enum RapierSensing {
 const NEAR_MARGIN: f64 = 0.2;
 /// Extra reach of the wide robot pairs queried from the BVH, from which the near
 /// ones are refiltered, as a fraction of `r_alpha`; below `QUERY_CELLS - 1`.
-const WIDE_MARGIN: f64 = 0.5;
+const WIDE_MARGIN: f64 = 0.35;
 /// Extra reach of the (robot, obstacle) pairs, as a fraction of `r_beta`.
 const HIT_MARGIN: f64 = 0.2;
 
@@ -609,7 +609,8 @@ impl Rapier {
                 visit(p, p, &[i as u32]);
             }
         }
-        sort_pairs(&mut self.wide_pairs, pos.len(), &mut self.cursor, &mut self.pairs);
+        // Sorted into a new list of the exact length; the old one, grown by doubling, goes.
+        sort_pairs(&mut self.wide_pairs, pos.len(), &mut self.cursor, &mut Vec::new());
         self.pair_anchor.clear();
         self.pair_anchor.extend_from_slice(pos);
         self.queries.pairs += 1;
