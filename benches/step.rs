@@ -4,58 +4,18 @@
 //! `cargo bench --bench step` (all), or e.g. `cargo bench --bench step -- 'ideal_step/10000'`.
 //! Throughput is in robots, so criterion's "elem/s" reads as robot-steps per second.
 
+mod common;
+
 use std::time::{Duration, Instant};
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use nalgebra::Vector2;
-use swarmfind::Scenario;
 use swarmfind::backend::rapier::{Rapier, RapierSensing};
 use swarmfind::backend::{self, BackendKind};
 use swarmfind::control::{self, Sensing, Snapshot};
 use swarmfind::sim::Simulation;
 
 const SIZES: [usize; 5] = [10, 100, 1_000, 10_000, 100_000];
-
-/// The layout of scenarios/stress_*.toml: a grid at spacing r0 = 20 m, 36 obstacles
-/// of mixed shapes in a ring 35 m outside it, a linear target, dt 0.1 s.
-fn stress(n: usize) -> Scenario {
-    let cols = (n as f64).sqrt().ceil() as usize;
-    let rows = n.div_ceil(cols);
-    let (w, h) = ((cols - 1) as f64 * 20.0, (rows - 1) as f64 * 20.0);
-    let mut text = format!(
-        "duration = 1000.0\ndt = 0.1\nrecord_every = 10.0\n[target]\nkind = \"linear\"\np0 = [{}, {}]\nvelocity = [0.3, -0.2]\n",
-        w / 2.0,
-        h + 500.0
-    );
-    for k in 0..n {
-        let (x, y) = ((k % cols) as f64 * 20.0, (k / cols) as f64 * 20.0);
-        text.push_str(&format!("[[robots]]\nposition = [{x}, {y}]\n"));
-    }
-    for k in 0..36 {
-        let f = (k % 9) as f64 / 9.0 + 0.5 / 9.0;
-        let (x, y) = match k / 9 {
-            0 => (f * w, -35.0),
-            1 => (w + 35.0, f * h),
-            2 => (w - f * w, h + 35.0),
-            _ => (-35.0, h - f * h),
-        };
-        text.push_str(&match k % 3 {
-            0 => format!("[[obstacles]]\nshape = \"circle\"\ncenter = [{x}, {y}]\nradius = 3.0\n"),
-            1 => {
-                format!("[[obstacles]]\nshape = \"box\"\ncenter = [{x}, {y}]\nhalf_extents = [4.0, 2.0]\nangle = 0.5\n")
-            }
-            _ => format!(
-                "[[obstacles]]\nshape = \"polygon\"\npoints = [[{}, {}], [{}, {}], [{x}, {}]]\n",
-                x - 4.0,
-                y - 3.0,
-                x + 4.0,
-                y - 3.0,
-                y + 4.0
-            ),
-        });
-    }
-    Scenario::from_toml(&text, "bench").expect("a valid stress scenario")
-}
 
 fn config<'a>(c: &'a mut Criterion, name: &str) -> criterion::BenchmarkGroup<'a, criterion::measurement::WallTime> {
     let mut g = c.benchmark_group(name);
@@ -98,7 +58,7 @@ fn stretches<'s>(iters: u64, make: &dyn Fn() -> Simulation<'s>) -> Duration {
 fn full_step(c: &mut Criterion, kind: BackendKind, name: &str) {
     let mut g = config(c, name);
     for n in SIZES {
-        let s = stress(n);
+        let s = common::stress(n);
         let make = || Simulation::new(&s, backend::create(kind, &s).unwrap());
         g.throughput(Throughput::Elements(n as u64));
         g.bench_function(BenchmarkId::from_parameter(n), |b| {
@@ -120,7 +80,7 @@ fn rapier_step(c: &mut Criterion) {
 fn rapier_step_sensors(c: &mut Criterion) {
     let mut g = config(c, "rapier_step_sensors");
     for n in SIZES {
-        let s = stress(n);
+        let s = common::stress(n);
         let make = || Simulation::new(&s, Box::new(Rapier::with_sensing(&s, RapierSensing::Sensors)));
         g.throughput(Throughput::Elements(n as u64));
         g.bench_function(BenchmarkId::from_parameter(n), |b| {
@@ -137,16 +97,12 @@ fn rapier_step_sensors(c: &mut Criterion) {
 fn bare_rapier_step(c: &mut Criterion) {
     let mut g = config(c, "bare_rapier_step");
     for n in SIZES {
-        let s = stress(n);
-        let pull = {
-            let p = &s.robots[0].position;
-            let d = s.target.state(0.0).position - p;
-            rapier2d_f64::math::Vector::new(d.x, d.y) * (s.params.target.gain / d.norm())
-        };
+        let s = common::stress(n);
+        let pull = common::pull(&s);
         let make = || {
             let mut r = Rapier::new(&s);
             for _ in 0..WARM {
-                bare_step(&mut r, pull);
+                common::bare_step(&mut r, pull);
             }
             r
         };
@@ -159,7 +115,7 @@ fn bare_rapier_step(c: &mut Criterion) {
                     let k = (iters - done).min(STRETCH);
                     let clock = Instant::now();
                     for _ in 0..k {
-                        bare_step(&mut r, pull);
+                        common::bare_step(&mut r, pull);
                     }
                     total += clock.elapsed();
                     done += k;
@@ -171,21 +127,12 @@ fn bare_rapier_step(c: &mut Criterion) {
     g.finish();
 }
 
-fn bare_step(r: &mut Rapier, pull: rapier2d_f64::math::Vector) {
-    let world = r.world_mut();
-    for (_, body) in world.bodies.iter_mut() {
-        body.reset_forces(false);
-        body.add_force(pull, false);
-    }
-    world.step();
-}
-
 /// Neighbour and obstacle sets alone.
 fn sensing(c: &mut Criterion) {
     for kind in [BackendKind::Ideal, BackendKind::Rapier] {
         let mut g = config(c, &format!("sensing_{kind}"));
         for n in SIZES {
-            let s = stress(n);
+            let s = common::stress(n);
             let mut b = backend::create(kind, &s).unwrap();
             let mut out = Sensing::default();
             g.throughput(Throughput::Elements(n as u64));
@@ -203,7 +150,7 @@ fn sensing(c: &mut Criterion) {
 fn rapier_query(c: &mut Criterion) {
     let mut g = config(c, "rapier_query");
     for n in SIZES {
-        let s = stress(n);
+        let s = common::stress(n);
         let mut r = Rapier::new(&s);
         g.throughput(Throughput::Elements(n as u64));
         g.bench_function(BenchmarkId::from_parameter(n), |bench| {
@@ -217,7 +164,7 @@ fn rapier_query(c: &mut Criterion) {
 fn controller(c: &mut Criterion) {
     let mut g = config(c, "controller");
     for n in SIZES {
-        let s = stress(n);
+        let s = common::stress(n);
         let mut b = backend::create(BackendKind::Ideal, &s).unwrap();
         let mut sensing = Sensing::default();
         b.sense(0.0, &mut sensing);

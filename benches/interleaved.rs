@@ -1,0 +1,79 @@
+//! The rapier backend against bare rapier, measured in alternating stretches.
+//!
+//! criterion (`benches/step.rs`) measures one bench after the other, so on a
+//! shared machine the rapier backend and bare rapier are timed tens of seconds
+//! apart and their ratio moves with the neighbours' load (1.16x to 1.64x at
+//! 10,000 robots over five rounds of `step`). Here every round times one stretch
+//! of each, back to back, on fresh worlds, so both see the same machine: the
+//! ratio's median over the rounds is the figure the README quotes against issue
+//! 5's 1.5x target, with its spread.
+//!
+//! `cargo bench --bench interleaved` (1,000, 10,000 and 100,000 robots), or
+//! `cargo bench --bench interleaved -- 10000 25` (sizes, then rounds, default 15).
+//! Not a criterion bench: criterion cannot time two routines in alternation.
+
+mod common;
+
+use std::time::Instant;
+
+use swarmfind::backend::rapier::Rapier;
+use swarmfind::backend::{self, BackendKind};
+use swarmfind::sim::Simulation;
+
+/// Untimed steps, then timed ones, per stretch (as in `benches/step.rs`).
+const WARM: usize = 5;
+const STRETCH: usize = 50;
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
+    let (sizes, rounds) = match args.as_slice() {
+        [] => (vec![1_000, 10_000, 100_000], 15),
+        [n] => (vec![*n], 15),
+        [n, r, ..] => (vec![*n], (*r).max(1)),
+    };
+    println!("| N | rapier backend | bare rapier | ratio, median | ratio, min - max | rounds |");
+    println!("|---|---|---|---|---|---|");
+    for n in sizes {
+        let s = common::stress(n);
+        let pull = common::pull(&s);
+        let (mut full, mut bare, mut ratio) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..rounds {
+            let mut sim = Simulation::new(&s, backend::create(BackendKind::Rapier, &s).expect("a rapier world"));
+            for _ in 0..WARM {
+                sim.observe();
+                sim.advance().expect("a finite step");
+            }
+            let clock = Instant::now();
+            for _ in 0..STRETCH {
+                sim.observe();
+                sim.advance().expect("a finite step");
+            }
+            let t_full = clock.elapsed().as_secs_f64() / STRETCH as f64;
+            drop(sim);
+            let mut r = Rapier::new(&s);
+            for _ in 0..WARM {
+                common::bare_step(&mut r, pull);
+            }
+            let clock = Instant::now();
+            for _ in 0..STRETCH {
+                common::bare_step(&mut r, pull);
+            }
+            let t_bare = clock.elapsed().as_secs_f64() / STRETCH as f64;
+            full.push(t_full);
+            bare.push(t_bare);
+            ratio.push(t_full / t_bare);
+        }
+        let (lo, hi) = ratio.iter().fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+        println!(
+            "| {n} | {:.3} ms | {:.3} ms | {:.2} | {lo:.2} - {hi:.2} | {rounds} |",
+            median(&mut full) * 1e3,
+            median(&mut bare) * 1e3,
+            median(&mut ratio),
+        );
+    }
+}
