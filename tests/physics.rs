@@ -217,3 +217,78 @@ fn rapier_candidate_lists_hold_through_a_converging_swarm() {
         q.near
     );
 }
+
+/// The sets a brute-force search finds at `pos`: every pair and every obstacle.
+fn brute_force_sets(s: &swarmfind::Scenario, pos: &[Vector2<f64>]) -> swarmfind::control::Sensing {
+    use swarmfind::backend::sensing::{neighbour_distance_sq, obstacle_hit};
+    let mut out = swarmfind::control::Sensing::default();
+    out.neighbours.clear();
+    out.obstacles.clear();
+    for (i, &p) in pos.iter().enumerate() {
+        for (j, &q) in pos.iter().enumerate() {
+            if let Some(d2) = neighbour_distance_sq(p, q, s.params.link.range).filter(|_| i != j) {
+                out.neighbours.indices.push(j as u32);
+                out.closest_pair_sq = out.closest_pair_sq.min(d2);
+            }
+        }
+        out.neighbours.end_row();
+        for (k, o) in s.obstacles.iter().enumerate() {
+            out.obstacles
+                .hits
+                .extend(obstacle_hit(o, k, p, s.params.obstacle.range));
+        }
+        out.obstacles.end_row();
+    }
+    out
+}
+
+/// Robots pushed about by random forces (and colliding), strong and weak by
+/// turns, so that their displacements differ everywhere: the rapier backend
+/// rebuilds its lists often and keeps them at times, and its sets are a
+/// brute-force search's at every step.
+#[test]
+fn rapier_candidate_lists_hold_under_random_forces() {
+    use swarmfind::backend::Backend;
+    use swarmfind::control::Sensing;
+    let mut text = String::from("duration = 10.0\ndt = 0.1\n[target]\nkind = \"linear\"\np0 = [0.0, 0.0]\n");
+    for k in 0..400 {
+        let (x, y) = ((k % 20) as f64 * 12.0, (k / 20) as f64 * 12.0);
+        text.push_str(&format!("[[robots]]\nposition = [{x}, {y}]\n"));
+    }
+    for (x, y) in [(66.0, 66.0), (174.0, 90.0), (114.0, 170.0)] {
+        text.push_str(&format!(
+            "[[obstacles]]\nshape = \"box\"\ncenter = [{x}, {y}]\nhalf_extents = [3.0, 1.0]\nangle = 0.4\n"
+        ));
+    }
+    let s = scenario_text(&text);
+    let mut rapier = Rapier::new(&s);
+    let mut sensed = Sensing::default();
+    let mut seed: u64 = 7;
+    let mut uniform = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let steps = 150;
+    for k in 0..steps {
+        let t = k as f64 * s.dt;
+        rapier.sense(t, &mut sensed);
+        assert_eq!(
+            sensed,
+            brute_force_sets(&s, rapier.positions()),
+            "step {k}: the rapier backend's sets differ from a brute-force search's"
+        );
+        // Stretches of strong and of weak pushes, damped: lists are rebuilt, then kept.
+        let strength = if (k / 25) % 2 == 0 { 40.0 } else { 1.0 };
+        let forces: Vec<_> = rapier
+            .velocities()
+            .iter()
+            .map(|v| Vector2::new(uniform(), uniform()) * strength - v * 2.0)
+            .collect();
+        rapier.step(&forces, t).unwrap();
+    }
+    let q = rapier.queries();
+    assert!(
+        q.pairs > 3 && q.near > q.pairs && q.hits > 3 && q.pairs < steps as u64 / 2,
+        "every list was rebuilt, and kept at times: {q:?}"
+    );
+}
