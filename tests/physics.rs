@@ -71,13 +71,34 @@ fn paper_scenarios_agree_exactly_on_both_backends() {
     }
 }
 
+/// Classifies the robots and computes eq. 8's forces from `b`'s state and the sets `sensed`.
+fn controller_forces(
+    s: &swarmfind::Scenario,
+    b: &dyn swarmfind::backend::Backend,
+    sensed: &swarmfind::control::Sensing,
+    t: f64,
+    rule: &mut swarmfind::control::PaperRule,
+    members: &mut [bool],
+    forces: &mut [Vector2<f64>],
+) {
+    use swarmfind::control::{self, MembershipRule, Snapshot};
+    rule.classify(&sensed.neighbours, members);
+    let snap = Snapshot {
+        positions: b.positions(),
+        velocities: b.velocities(),
+        target: s.target.state(t),
+        sensing: sensed,
+    };
+    control::forces(&s.params, &snap, members, forces);
+}
+
 /// The rapier backend's two ways of sensing find exactly the ideal backend's
 /// neighbour and obstacle sets, step after step.
 #[test]
 fn rapier_sensing_modes_match_the_ideal_sets() {
     use swarmfind::backend::Backend;
     use swarmfind::backend::rapier::RapierSensing;
-    use swarmfind::control::{self, MembershipRule, PaperRule, Sensing, Snapshot};
+    use swarmfind::control::{PaperRule, Sensing};
     let mut text = String::from(
         "duration = 100.0\ndt = 0.05\n[target]\nkind = \"circle\"\ncenter = [100.0, 100.0]\nradius = 80.0\nangular_speed = 0.05\n",
     );
@@ -117,14 +138,7 @@ fn rapier_sensing_modes_match_the_ideal_sets() {
         assert_eq!(a, b, "step {k}: BVH sensing differs from the ideal backend's");
         assert_eq!(a, c, "step {k}: sensor sensing differs from the ideal backend's");
         seen_hits += a.obstacles.hits.len();
-        rule.classify(&a.neighbours, &mut members);
-        let snap = Snapshot {
-            positions: ideal.positions(),
-            velocities: ideal.velocities(),
-            target: s.target.state(t),
-            sensing: &a,
-        };
-        control::forces(&s.params, &snap, &members, &mut forces);
+        controller_forces(&s, ideal.as_ref(), &a, t, &mut rule, &mut members, &mut forces);
         ideal.step(&forces, t).unwrap();
         bvh.step(&forces, t).unwrap();
         sensors.step(&forces, t).unwrap();
@@ -147,7 +161,7 @@ fn rapier_sensing_modes_match_the_ideal_sets() {
 #[test]
 fn rapier_candidate_lists_hold_through_a_converging_swarm() {
     use swarmfind::backend::Backend;
-    use swarmfind::control::{self, MembershipRule, PaperRule, Sensing, Snapshot};
+    use swarmfind::control::{PaperRule, Sensing};
     let mut text = String::from(
         "duration = 10.0\ndt = 0.1\n[target]\nkind = \"linear\"\np0 = [290.0, 1100.0]\nvelocity = [0.0, 0.5]\n",
     );
@@ -193,14 +207,7 @@ fn rapier_candidate_lists_hold_through_a_converging_swarm() {
                 kept_beyond_margin += 1;
             }
         }
-        rule.classify(&a.neighbours, &mut members);
-        let snap = Snapshot {
-            positions: ideal.positions(),
-            velocities: ideal.velocities(),
-            target: s.target.state(t),
-            sensing: &a,
-        };
-        control::forces(&s.params, &snap, &members, &mut forces);
+        controller_forces(&s, ideal.as_ref(), &a, t, &mut rule, &mut members, &mut forces);
         ideal.step(&forces, t).unwrap();
         rapier.step(&forces, t).unwrap();
         assert_eq!(ideal.positions(), rapier.positions(), "step {k}");
