@@ -92,6 +92,32 @@ fn controller_forces(
     control::forces(&s.params, &snap, members, forces);
 }
 
+/// The paper runs sense the same sets, row order included, on both backends,
+/// step after step (30 s of each at dt 0.01 s).
+#[test]
+fn paper_runs_sense_the_same_sets_on_both_backends() {
+    use swarmfind::backend::Backend;
+    use swarmfind::control::{PaperRule, Sensing};
+    for stem in ["paper_fig6_7", "paper_fig8_9", "paper_fig10"] {
+        let s = scenario(stem);
+        let mut ideal = backend::create(BackendKind::Ideal, &s).unwrap();
+        let mut rapier = Rapier::new(&s);
+        let (mut a, mut b) = (Sensing::default(), Sensing::default());
+        let mut rule = PaperRule::default();
+        let mut members = vec![false; s.robots.len()];
+        let mut forces = vec![Vector2::zeros(); s.robots.len()];
+        for k in 0..3000 {
+            let t = k as f64 * s.dt;
+            ideal.sense(t, &mut a);
+            rapier.sense(t, &mut b);
+            assert_eq!(a, b, "{stem}, step {k}: the backends sense different sets");
+            controller_forces(&s, ideal.as_ref(), &a, t, &mut rule, &mut members, &mut forces);
+            ideal.step(&forces, t).unwrap();
+            rapier.step(&forces, t).unwrap();
+        }
+    }
+}
+
 /// The rapier backend's two ways of sensing find exactly the ideal backend's
 /// neighbour and obstacle sets, step after step.
 #[test]

@@ -47,9 +47,10 @@ impl Neighbours {
         (self.offsets[i + 1] - self.offsets[i]) as usize
     }
 
-    /// Builds the (symmetric) sets of `n` robots from unordered pairs `(i, j)`,
-    /// `i < j`, each given once; rows come out in ascending order (already so when
-    /// the pairs are sorted, which skips sorting the rows). `cursor` is scratch space.
+    /// Builds the (symmetric) sets of `n` robots from unordered pairs, each given
+    /// once; rows come out in ascending order (already so when the pairs are
+    /// sorted with `i < j` in each, which skips sorting the rows). `cursor` is
+    /// scratch space.
     pub fn fill_from_pairs(&mut self, n: usize, pairs: &[(u32, u32)], cursor: &mut Vec<u32>) {
         self.offsets.clear();
         self.offsets.resize(n + 1, 0);
@@ -70,8 +71,9 @@ impl Neighbours {
             self.indices[cursor[j as usize] as usize] = i;
             cursor[j as usize] += 1;
         }
-        // Sorted pairs fill row k with its i < k in ascending order, then its j > k.
-        if !pairs.is_sorted() {
+        // Sorted pairs with i < j fill row k with its i < k in ascending order, then
+        // its j > k. (The ideal backend's pairs come in either orientation.)
+        if !(pairs.iter().all(|&(i, j)| i < j) && pairs.is_sorted()) {
             for k in 0..n {
                 self.indices[self.offsets[k] as usize..self.offsets[k + 1] as usize].sort_unstable();
             }
@@ -171,7 +173,12 @@ mod tests {
     fn fill_from_pairs_gives_ascending_rows_from_sorted_and_unsorted_pairs() {
         let expect = Neighbours::from_rows(&[vec![1, 3], vec![0, 2, 3], vec![1], vec![0, 1]]);
         let mut cursor = Vec::new();
-        for pairs in [[(0, 1), (0, 3), (1, 2), (1, 3)], [(1, 3), (0, 3), (1, 2), (0, 1)]] {
+        for pairs in [
+            [(0, 1), (0, 3), (1, 2), (1, 3)],
+            [(1, 3), (0, 3), (1, 2), (0, 1)],
+            // Sorted, but not every pair has i < j.
+            [(0, 1), (1, 2), (1, 3), (3, 0)],
+        ] {
             let mut n = Neighbours::default();
             n.fill_from_pairs(4, &pairs, &mut cursor);
             assert_eq!(n, expect, "from {pairs:?}");
