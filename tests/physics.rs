@@ -224,12 +224,15 @@ fn rapier_candidate_lists_hold_through_a_converging_swarm() {
             anchor = rapier.positions().to_vec();
         } else {
             // Wide pairs kept although two robots' displacements differ by more than their margin.
+            // (No two displacements differ by more than this: the backend's shortcut.)
             let (mut lo, mut hi) = (Vector2::repeat(f64::INFINITY), Vector2::repeat(f64::NEG_INFINITY));
+            let mut far: f64 = 0.0;
             for (p, q) in rapier.positions().iter().zip(&anchor) {
                 lo = lo.inf(&(p - q));
                 hi = hi.sup(&(p - q));
+                far = far.max((p - q).norm());
             }
-            if (hi - lo).norm() > margin {
+            if (hi - lo).norm().min(2.0 * far) > margin {
                 kept_beyond_margin += 1;
             }
         }

@@ -738,6 +738,59 @@ mod tests {
         assert_eq!(farthest_sq(&anchor, &anchor), 0.0);
     }
 
+    /// A backend on three robots at `anchor` (r_alpha = r_beta = 30 m), its lists
+    /// made there, with the robots then put at `pos`.
+    fn lists_made_at(anchor: [Vector2<f64>; 3], pos: [Vector2<f64>; 3]) -> Rapier {
+        let mut text = String::from("duration = 1.0\ndt = 0.1\n[target]\nkind = \"linear\"\np0 = [0.0, 500.0]\n");
+        for p in anchor {
+            text.push_str(&format!("[[robots]]\nposition = [{}, {}]\n", p.x, p.y));
+        }
+        let s = Scenario::from_toml(&text, "test.toml").unwrap_or_else(|e| panic!("{e}"));
+        let mut r = Rapier::new(&s);
+        r.query_pairs();
+        r.pos = pos.to_vec();
+        r
+    }
+
+    #[test]
+    fn wide_pairs_need_the_bound_on_the_spread_as_well_as_the_blocks() {
+        // Cells of 60 m from x = 0: robots 0 and 1 share cell 0, robot 2 is in cell 2.
+        // 1 and 2 start 60.3 m apart (no wide pair: that needs 40.5 m) and close to
+        // 27.3 m, in range; each block's displacements agree, so the blocks hold,
+        // and only the spread (33 m, above 0.9 x 30 m) shows the pair may be missing.
+        let anchor = [v(0.0, 0.0), v(59.7, 0.0), v(120.0, 0.0)];
+        let pos = [v(16.5, 0.0), v(76.2, 0.0), v(103.5, 0.0)];
+        let mut r = lists_made_at(anchor, pos);
+        assert!(r.wide_pairs.is_empty());
+        let (wide, _) = r.pair_margins();
+        assert!(Rapier::blocks_hold(
+            &r.grid,
+            &r.pos,
+            &r.pair_anchor,
+            wide,
+            &mut Vec::new()
+        ));
+        assert!(!r.wide_pairs_hold());
+        // Moved together, as a whole, the lists hold however far.
+        let mut r = lists_made_at(anchor, anchor.map(|a| a + v(500.0, -300.0)));
+        assert!(r.wide_pairs_hold() && r.near_pairs_hold());
+    }
+
+    #[test]
+    fn near_pairs_hold_until_a_wide_pair_may_have_closed_in() {
+        // Robots 0 and 1 start 36.5 m apart: a wide pair (<= 40.5 m), not a near
+        // one (<= 36 m). Closing by 7 m (each 3.5 m) takes them into range: the
+        // displacements differ by 7 m, more than the near margin of 6 m.
+        let anchor = [v(0.0, 0.0), v(36.5, 0.0), v(300.0, 0.0)];
+        let mut r = lists_made_at(anchor, [v(3.5, 0.0), v(33.0, 0.0), v(300.0, 0.0)]);
+        assert_eq!((r.wide_pairs.clone(), r.cand_pairs.clone()), (vec![(0, 1)], vec![]));
+        assert!(r.wide_pairs_hold());
+        assert!(!r.near_pairs_hold());
+        // Closing by 5 m keeps them out of range (31.5 m), and the near pairs hold.
+        let mut r = lists_made_at(anchor, [v(2.5, 0.0), v(34.0, 0.0), v(300.0, 0.0)]);
+        assert!(r.wide_pairs_hold() && r.near_pairs_hold());
+    }
+
     #[test]
     fn sort_pairs_orders_by_first_then_second() {
         let mut pairs = vec![(3, 9), (0, 4), (3, 5), (1, 2), (0, 1), (3, 4)];
