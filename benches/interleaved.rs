@@ -4,9 +4,9 @@
 //! shared machine the rapier backend and bare rapier are timed tens of seconds
 //! apart and their ratio moves with the neighbours' load (1.16x to 1.64x at
 //! 10,000 robots over five rounds of `step`). Here every round times one stretch
-//! of each, back to back, on fresh worlds, so both see the same machine: the
-//! ratio's median over the rounds is the figure the README quotes against issue
-//! 5's 1.5x target, with its spread.
+//! of each, back to back (each first in every other round), on fresh worlds, so
+//! both see the same machine: the ratio's median over the rounds is the figure
+//! the README quotes against issue 5's 1.5x target, with its spread.
 //!
 //! `cargo bench --bench interleaved` (1,000, 10,000 and 100,000 robots), or
 //! `cargo bench --bench interleaved -- 10000 25` (sizes, then rounds, default 15).
@@ -29,6 +29,34 @@ fn median(v: &mut [f64]) -> f64 {
     v[v.len() / 2]
 }
 
+/// Seconds per step of the rapier backend over one stretch from a fresh lattice.
+fn time_backend(s: &swarmfind::Scenario) -> f64 {
+    let mut sim = Simulation::new(s, backend::create(BackendKind::Rapier, s).expect("a rapier world"));
+    for _ in 0..WARM {
+        sim.observe();
+        sim.advance().expect("a finite step");
+    }
+    let clock = Instant::now();
+    for _ in 0..STRETCH {
+        sim.observe();
+        sim.advance().expect("a finite step");
+    }
+    clock.elapsed().as_secs_f64() / STRETCH as f64
+}
+
+/// Seconds per step of bare rapier over one stretch on the same bodies.
+fn time_bare(s: &swarmfind::Scenario, pull: rapier2d_f64::math::Vector) -> f64 {
+    let mut r = Rapier::new(s);
+    for _ in 0..WARM {
+        common::bare_step(&mut r, pull);
+    }
+    let clock = Instant::now();
+    for _ in 0..STRETCH {
+        common::bare_step(&mut r, pull);
+    }
+    clock.elapsed().as_secs_f64() / STRETCH as f64
+}
+
 fn main() {
     let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
     let (sizes, rounds) = match args.as_slice() {
@@ -42,28 +70,15 @@ fn main() {
         let s = common::stress(n);
         let pull = common::pull(&s);
         let (mut full, mut bare, mut ratio) = (Vec::new(), Vec::new(), Vec::new());
-        for _ in 0..rounds {
-            let mut sim = Simulation::new(&s, backend::create(BackendKind::Rapier, &s).expect("a rapier world"));
-            for _ in 0..WARM {
-                sim.observe();
-                sim.advance().expect("a finite step");
-            }
-            let clock = Instant::now();
-            for _ in 0..STRETCH {
-                sim.observe();
-                sim.advance().expect("a finite step");
-            }
-            let t_full = clock.elapsed().as_secs_f64() / STRETCH as f64;
-            drop(sim);
-            let mut r = Rapier::new(&s);
-            for _ in 0..WARM {
-                common::bare_step(&mut r, pull);
-            }
-            let clock = Instant::now();
-            for _ in 0..STRETCH {
-                common::bare_step(&mut r, pull);
-            }
-            let t_bare = clock.elapsed().as_secs_f64() / STRETCH as f64;
+        for round in 0..rounds {
+            // Which of the two goes first alternates, so neither always follows the other.
+            let (t_full, t_bare) = if round % 2 == 0 {
+                let t_full = time_backend(&s);
+                (t_full, time_bare(&s, pull))
+            } else {
+                let t_bare = time_bare(&s, pull);
+                (time_backend(&s), t_bare)
+            };
             full.push(t_full);
             bare.push(t_bare);
             ratio.push(t_full / t_bare);
