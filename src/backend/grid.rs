@@ -24,6 +24,8 @@ pub struct CellGrid {
     items: Vec<u32>,
     sorted: Vec<Vector2<f64>>,
     keys: Vec<u32>,
+    /// Scratch space of `build`.
+    fill: Vec<u32>,
 }
 
 /// `floor(x)` as an integer, without a libm call.
@@ -84,12 +86,13 @@ impl CellGrid {
         self.sorted.clear();
         self.sorted.resize(n, Vector2::zeros());
         // Fill back to front so that each cell lists its points in ascending order.
-        let mut fill = self.starts[1..].to_vec();
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.starts[1..]);
         for i in (0..n).rev() {
             let k = self.keys[i] as usize;
-            fill[k] -= 1;
-            self.items[fill[k] as usize] = i as u32;
-            self.sorted[fill[k] as usize] = points[i];
+            self.fill[k] -= 1;
+            self.items[self.fill[k] as usize] = i as u32;
+            self.sorted[self.fill[k] as usize] = points[i];
         }
     }
 
