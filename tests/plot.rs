@@ -1,19 +1,13 @@
 //! `swarmfind plot` on real run outputs: every figure is written, as SVG that parses and
 //! holds one tagged series per robot (or pair), and as PNG that decodes and is not blank.
 
-use std::collections::HashSet;
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 const BIN: &str = env!("CARGO_BIN_EXE_swarmfind");
 const FIGURES: [&str; 3] = ["distances", "trajectories", "membership"];
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("swarmfind-plot-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 fn scenario(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios").join(name)
@@ -60,39 +54,6 @@ fn count_class(svg: &Path, class: &str) -> usize {
         .count()
 }
 
-/// Checks that a PNG decodes, has the expected size, and is a picture rather than a blank.
-fn check_png(path: &Path, size: (u32, u32)) {
-    let decoder = png::Decoder::new(std::fs::File::open(path).unwrap());
-    let mut reader = decoder
-        .read_info()
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut buf = vec![0; reader.output_buffer_size()];
-    let info = reader.next_frame(&mut buf).unwrap();
-    assert_eq!((info.width, info.height), size, "{}", path.display());
-    assert_eq!(info.color_type, png::ColorType::Rgb);
-    let px = &buf[..info.buffer_size()];
-    let mut colours = HashSet::new();
-    let mut ink = 0usize;
-    for p in px.chunks_exact(3) {
-        colours.insert((p[0], p[1], p[2]));
-        if p != [255, 255, 255] {
-            ink += 1;
-        }
-    }
-    let total = (info.width * info.height) as usize;
-    assert!(
-        colours.len() >= 40,
-        "{}: only {} colours",
-        path.display(),
-        colours.len()
-    );
-    assert!(
-        ink * 50 > total,
-        "{}: only {ink} of {total} pixels are not background",
-        path.display()
-    );
-}
-
 fn figure_size(name: &str) -> (u32, u32) {
     match name {
         "trajectories" => (1000, 820),
@@ -104,7 +65,7 @@ fn figure_size(name: &str) -> (u32, u32) {
 fn check_figures(dir: &Path, robots: usize) {
     let fig = dir.join("figures");
     for name in FIGURES {
-        check_png(&fig.join(format!("{name}.png")), figure_size(name));
+        common::check_png(&fig.join(format!("{name}.png")), figure_size(name));
     }
     let pairs = robots * (robots - 1) / 2;
     assert_eq!(count_class(&fig.join("trajectories.svg"), "robot-path"), robots);
@@ -121,7 +82,7 @@ fn paper_scenarios_plot_every_figure() {
         ("paper_fig8_9.toml", 4),
         ("paper_fig10.toml", 7),
     ] {
-        let dir = scratch(file.trim_end_matches(".toml"));
+        let dir = common::temp_dir(file.trim_end_matches(".toml"));
         let out = dir.join("run");
         let printed = run(&scenario(file), &out, "300", &["--plot"]);
         for name in FIGURES {
@@ -153,7 +114,7 @@ fn paper_scenarios_plot_every_figure() {
 
 #[test]
 fn compare_directory_gets_the_deviation_figure() {
-    let dir = scratch("compare");
+    let dir = common::temp_dir("compare");
     let base = scenario("paper_fig8_9.toml");
     let text = std::fs::read_to_string(&base).unwrap();
     assert!(text.contains("seed = 0\n"));
@@ -164,7 +125,7 @@ fn compare_directory_gets_the_deviation_figure() {
     run(&nudged, &cmp.join("ideal"), "120", &[]);
     let printed = ok(&["plot", cmp.to_str().unwrap()]);
     assert!(printed.contains("compare.svg") && printed.contains("compare.png"));
-    check_png(&cmp.join("figures/compare.png"), (1000, 640));
+    common::check_png(&cmp.join("figures/compare.png"), (1000, 640));
     assert_eq!(count_class(&cmp.join("figures/compare.svg"), "robot-deviation"), 4);
     for sub in ["rapier", "ideal"] {
         check_figures(&cmp.join(sub), 4);
@@ -193,7 +154,7 @@ fn compare_directory_gets_the_deviation_figure() {
 
 #[test]
 fn thousands_of_robots_are_thinned() {
-    let dir = scratch("big");
+    let dir = common::temp_dir("big");
     let file = dir.join("big.toml");
     std::fs::write(
         &file,
@@ -234,7 +195,7 @@ velocity = [0.3, -0.2]
     let svg = std::fs::read_to_string(fig.join("distances.svg")).unwrap();
     assert!(svg.contains("45 of 4,498,500 pairs"), "the figure says it is thinned");
     for name in FIGURES {
-        check_png(&fig.join(format!("{name}.png")), figure_size(name));
+        common::check_png(&fig.join(format!("{name}.png")), figure_size(name));
     }
     assert!(started.elapsed().as_secs() < 120, "took {:?}", started.elapsed());
     std::fs::remove_dir_all(&dir).unwrap();
@@ -242,7 +203,7 @@ velocity = [0.3, -0.2]
 
 #[test]
 fn missing_or_malformed_outputs_are_named() {
-    let dir = scratch("bad");
+    let dir = common::temp_dir("bad");
     let out = swarmfind(&["plot", dir.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);

@@ -3,7 +3,6 @@
 //! value, and as PNG that decodes and is not blank; numeric and categorical axes;
 //! metrics undefined at a value; a sweep without grid keys; a lone shard refused.
 
-use std::collections::HashSet;
 use std::path::Path;
 use std::process::Command;
 
@@ -88,43 +87,17 @@ impl Svg {
     }
 }
 
-/// Checks that a PNG decodes, has the figure's size, and is a picture rather than a blank.
+/// Checks that a PNG decodes, has the figure's size, is a picture rather than a
+/// blank, and shows the means.
 fn check_png(path: &Path) {
-    let decoder = png::Decoder::new(std::fs::File::open(path).unwrap());
-    let mut reader = decoder
-        .read_info()
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut buf = vec![0; reader.output_buffer_size()];
-    let info = reader.next_frame(&mut buf).unwrap();
-    assert_eq!((info.width, info.height), SIZE, "{}", path.display());
-    assert_eq!(info.color_type, png::ColorType::Rgb);
-    let px = &buf[..info.buffer_size()];
-    let mut colours = HashSet::new();
-    let mut ink = 0usize;
-    let mut blue = 0usize;
-    for p in px.chunks_exact(3) {
-        colours.insert((p[0], p[1], p[2]));
-        if p != [255, 255, 255] {
-            ink += 1;
-        }
-        // the means' blue (31, 119, 180), as drawn at their marking opacity
-        let (r, g, b) = (p[0] as i32, p[1] as i32, p[2] as i32);
-        if b - r > 100 && b - g > 30 {
-            blue += 1;
-        }
-    }
-    let total = (info.width * info.height) as usize;
-    assert!(
-        colours.len() >= 40,
-        "{}: only {} colours",
-        path.display(),
-        colours.len()
-    );
-    assert!(
-        ink * 50 > total,
-        "{}: only {ink} of {total} pixels are ink",
-        path.display()
-    );
+    // the means' blue (31, 119, 180), as drawn at their marking opacity
+    let blue = common::check_png(path, SIZE)
+        .iter()
+        .filter(|p| {
+            let (r, g, b) = (p[0] as i32, p[1] as i32, p[2] as i32);
+            b - r > 100 && b - g > 30
+        })
+        .count();
     assert!(blue > 300, "{}: the means are drawn ({blue} pixels)", path.display());
 }
 

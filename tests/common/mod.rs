@@ -105,3 +105,36 @@ pub fn trajectory(dir: &Path) -> Vec<Row> {
         })
         .collect()
 }
+
+/// Checks that a PNG decodes, is RGB of `size`, and is a picture rather than a
+/// blank (at least 40 colours, more than one pixel in 50 not white); returns
+/// its pixels.
+pub fn check_png(path: &Path, size: (u32, u32)) -> Vec<[u8; 3]> {
+    let decoder = png::Decoder::new(std::fs::File::open(path).unwrap());
+    let mut reader = decoder
+        .read_info()
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!((info.width, info.height), size, "{}", path.display());
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    let px: Vec<[u8; 3]> = buf[..info.buffer_size()]
+        .chunks_exact(3)
+        .map(|p| [p[0], p[1], p[2]])
+        .collect();
+    let colours: std::collections::HashSet<_> = px.iter().collect();
+    let ink = px.iter().filter(|p| **p != [255, 255, 255]).count();
+    let total = (info.width * info.height) as usize;
+    assert!(
+        colours.len() >= 40,
+        "{}: only {} colours",
+        path.display(),
+        colours.len()
+    );
+    assert!(
+        ink * 50 > total,
+        "{}: only {ink} of {total} pixels are not background",
+        path.display()
+    );
+    px
+}
