@@ -19,6 +19,22 @@ fn linked_figures(report: &str) -> BTreeSet<String> {
         .collect()
 }
 
+/// `swarmfind reproduce` from the scenarios in `scenarios`, writing its figures to
+/// `dir/docs/reproduction` and its runs to `dir/runs`.
+fn reproduce(dir: &Path, scenarios: &Path) -> std::process::Output {
+    bin()
+        .arg("reproduce")
+        .arg("--out")
+        .arg(dir.join("docs").join("reproduction"))
+        .arg("--runs")
+        .arg(dir.join("runs"))
+        .arg("--scenarios")
+        .arg(scenarios)
+        .arg("--quiet")
+        .output()
+        .expect("swarmfind runs")
+}
+
 fn is_png(path: &Path) -> bool {
     std::fs::read(path).is_ok_and(|b| b.starts_with(b"\x89PNG\r\n\x1a\n"))
 }
@@ -27,17 +43,7 @@ fn is_png(path: &Path) -> bool {
 fn committed_report_is_what_the_command_writes() {
     let dir = temp_dir("reproduce");
     let figures = dir.join("docs").join("reproduction");
-    let out = bin()
-        .arg("reproduce")
-        .arg("--out")
-        .arg(&figures)
-        .arg("--runs")
-        .arg(dir.join("runs"))
-        .arg("--scenarios")
-        .arg(root().join("scenarios"))
-        .arg("--quiet")
-        .output()
-        .expect("swarmfind runs");
+    let out = reproduce(&dir, &root().join("scenarios"));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "exit {:?}: {stderr}", out.status.code());
 
@@ -120,17 +126,7 @@ fn committed_report_is_what_the_command_writes() {
 #[test]
 fn a_missing_scenario_directory_is_bad_input_and_writes_nothing() {
     let dir = temp_dir("reproduce-missing");
-    let figures = dir.join("docs").join("reproduction");
-    let out = bin()
-        .arg("reproduce")
-        .arg("--out")
-        .arg(&figures)
-        .arg("--runs")
-        .arg(dir.join("runs"))
-        .arg("--scenarios")
-        .arg(dir.join("no-such-dir"))
-        .output()
-        .expect("swarmfind runs");
+    let out = reproduce(&dir, &dir.join("no-such-dir"));
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("paper_fig6_7.toml"), "{stderr}");
