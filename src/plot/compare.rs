@@ -7,7 +7,7 @@ use super::distances::wrap;
 use super::geometry::spread;
 use super::read::RunOutput;
 use super::style::{
-    DrawResult, Figure, Swatch, colour, count, draw_legend, font, layout, polyline, robot_name, tag_alpha, tick,
+    DrawResult, Figure, Swatch, colour, count, draw_legend, font, layout, polyline, robot_legend, tag_alpha, tick,
 };
 use crate::error::{Error, Result};
 
@@ -15,7 +15,6 @@ use crate::error::{Error, Result};
 pub const MAX_ROBOTS: usize = 50;
 /// At most this many points per curve.
 pub const MAX_POINTS: usize = 2000;
-const LEGEND_ROBOTS: usize = 12;
 const MAX_BAND: RGBColor = RGBColor(190, 190, 190);
 
 /// Per-robot position deviation between two runs of the same scenario.
@@ -166,18 +165,7 @@ impl Figure for Compare<'_> {
                 raster,
             )?;
         }
-        let mut entries: Vec<(String, Swatch)> = self
-            .robots
-            .iter()
-            .take(LEGEND_ROBOTS)
-            .map(|&i| (robot_name(i), Swatch::Line(colour(i), 3)))
-            .collect();
-        if self.robots.len() > LEGEND_ROBOTS {
-            entries.push((
-                format!("... {} more robots", self.robots.len() - LEGEND_ROBOTS),
-                Swatch::Line(RGBColor(200, 200, 200), 3),
-            ));
-        }
+        let mut entries = robot_legend(&self.robots, "robots");
         entries.push((
             format!("max over {} robots", count(d.robots)),
             Swatch::Line(MAX_BAND, 6),

@@ -237,6 +237,26 @@ pub fn robot_name(i: usize) -> String {
     format!("R{}", i + 1)
 }
 
+/// Legend entries named one by one before the rest are summed up.
+const LEGEND_ROBOTS: usize = 12;
+
+/// Legend entries for `robots`, one line each in its colour, the first
+/// [`LEGEND_ROBOTS`] by name and the rest as "... N more `what`".
+pub fn robot_legend(robots: &[usize], what: &str) -> Vec<(String, Swatch)> {
+    let mut entries: Vec<(String, Swatch)> = robots
+        .iter()
+        .take(LEGEND_ROBOTS)
+        .map(|&i| (robot_name(i), Swatch::Line(colour(i), 3)))
+        .collect();
+    if robots.len() > LEGEND_ROBOTS {
+        entries.push((
+            format!("... {} more {what}", robots.len() - LEGEND_ROBOTS),
+            Swatch::Line(RGBColor(200, 200, 200), 3),
+        ));
+    }
+    entries
+}
+
 /// How a legend entry is drawn.
 #[derive(Debug, Clone, Copy)]
 pub enum Swatch {

@@ -9,7 +9,8 @@ use super::distances::run_notes;
 use super::geometry::{bounds, outline, pairs_within, range_ring, spread};
 use super::read::RunOutput;
 use super::style::{
-    DrawResult, Figure, Swatch, colour, count, draw_legend, font, layout, polyline, robot_name, tag_alpha, tick,
+    DrawResult, Figure, Swatch, colour, count, draw_legend, font, layout, polyline, robot_legend, robot_name,
+    tag_alpha, tick,
 };
 
 /// At most this many robot paths are drawn.
@@ -18,8 +19,6 @@ pub const MAX_PATHS: usize = 50;
 pub const MAX_POINTS: usize = 2000;
 /// At most this many links of the final formation are drawn.
 pub const MAX_LINKS: usize = 20_000;
-/// Legend entries named one by one.
-const LEGEND_ROBOTS: usize = 12;
 
 const OBSTACLE: RGBColor = RGBColor(90, 90, 90);
 const RING: RGBColor = RGBColor(150, 150, 150);
@@ -221,18 +220,7 @@ impl Figure for Trajectories<'_> {
         }))?;
 
         // legend
-        let mut entries: Vec<(String, Swatch)> = self
-            .robots
-            .iter()
-            .take(LEGEND_ROBOTS)
-            .map(|&i| (robot_name(i), Swatch::Line(colour(i), 3)))
-            .collect();
-        if self.robots.len() > LEGEND_ROBOTS {
-            entries.push((
-                format!("... {} more paths", self.robots.len() - LEGEND_ROBOTS),
-                Swatch::Line(RGBColor(200, 200, 200), 3),
-            ));
-        }
+        let mut entries = robot_legend(&self.robots, "paths");
         entries.extend([
             ("start (t = 0)".to_string(), Swatch::Ring(BLACK)),
             (
