@@ -13,7 +13,7 @@ use rapier2d_f64::prelude::*;
 use super::api::{Backend, BackendKind};
 use super::grid::CellGrid;
 use super::sensing::{neighbour_distance_sq, obstacle_hit};
-use crate::control::Sensing;
+use crate::control::{ObstacleHits, Sensing};
 use crate::error::{Error, Result};
 use crate::record::contacts::{Body, Contact, ContactTracker};
 use crate::scenario::{Obstacle, Scenario};
@@ -103,6 +103,31 @@ fn sort_pairs(pairs: &mut Vec<(u32, u32)>, n: usize, counts: &mut Vec<u32>, scra
         start = end as usize;
     }
     std::mem::swap(pairs, scratch);
+}
+
+/// Fills `out` with the obstacles each robot sees (eq. 17) among the candidate
+/// (robot, obstacle) pairs, which come sorted.
+fn fill_obstacle_rows(
+    obstacles: &[Obstacle],
+    pos: &[Vector2<f64>],
+    candidates: &[(u32, u32)],
+    r_beta: f64,
+    out: &mut ObstacleHits,
+) {
+    out.clear();
+    let mut next = candidates.iter().peekable();
+    for (i, &p) in pos.iter().enumerate() {
+        while let Some(&&(r, k)) = next.peek() {
+            if r as usize != i {
+                break;
+            }
+            next.next();
+            if let Some(h) = obstacle_hit(&obstacles[k as usize], k as usize, p, r_beta) {
+                out.hits.push(h);
+            }
+        }
+        out.end_row();
+    }
 }
 
 /// The BVH of the broad phase, which the query pipeline searches; its leaf ids
@@ -463,20 +488,7 @@ impl Rapier {
         }
         out.closest_pair_sq = closest;
         out.neighbours.fill_from_pairs(pos.len(), &self.pairs, &mut self.cursor);
-        out.obstacles.clear();
-        let mut next = self.cand_hits.iter().peekable();
-        for (i, &p) in pos.iter().enumerate() {
-            while let Some(&&(r, k)) = next.peek() {
-                if r as usize != i {
-                    break;
-                }
-                next.next();
-                if let Some(h) = obstacle_hit(&self.obstacles[k as usize], k as usize, p, r_beta) {
-                    out.obstacles.hits.push(h);
-                }
-            }
-            out.obstacles.end_row();
-        }
+        fill_obstacle_rows(&self.obstacles, pos, &self.cand_hits, r_beta, &mut out.obstacles);
     }
 
     /// Whether the wide pairs still hold every pair within `r_alpha`. A pair that
@@ -688,20 +700,13 @@ impl Rapier {
         out.neighbours
             .fill_from_pairs(self.pos.len(), &self.pairs, &mut self.cursor);
         self.hit_pairs.sort_unstable();
-        out.obstacles.clear();
-        let mut next = self.hit_pairs.iter().peekable();
-        for (i, &p) in self.pos.iter().enumerate() {
-            while let Some(&&(r, k)) = next.peek() {
-                if r as usize != i {
-                    break;
-                }
-                next.next();
-                if let Some(h) = obstacle_hit(&self.obstacles[k as usize], k as usize, p, self.r_beta) {
-                    out.obstacles.hits.push(h);
-                }
-            }
-            out.obstacles.end_row();
-        }
+        fill_obstacle_rows(
+            &self.obstacles,
+            &self.pos,
+            &self.hit_pairs,
+            self.r_beta,
+            &mut out.obstacles,
+        );
     }
 }
 
