@@ -144,8 +144,9 @@ fn sensing(c: &mut Criterion) {
     }
 }
 
-/// The rapier backend's BVH queries for its candidate lists alone (done again
-/// whenever a robot has moved half the candidates' margin; `sensing_rapier` is the
+/// One rebuild of all the rapier backend's candidate lists alone (the BVH queries
+/// of the wide robot pairs and of the obstacle pairs, and the near pairs' refilter;
+/// done again only when a list may have lost a pair; `sensing_rapier` is the
 /// per-step filter of the candidates).
 fn rapier_query(c: &mut Criterion) {
     let mut g = config(c, "rapier_query");

@@ -202,7 +202,7 @@ pub struct Rapier {
     /// Robot pairs within `r_alpha` + the wide margin, from the BVH (sorted).
     wide_pairs: Vec<(u32, u32)>,
     /// Those of the wide pairs within `r_alpha` + the near margin (sorted).
-    cand_pairs: Vec<(u32, u32)>,
+    near_pairs: Vec<(u32, u32)>,
     /// (robot, obstacle) pairs within `r_beta` + its margin, from the BVH (sorted).
     cand_hits: Vec<(u32, u32)>,
     /// Robot positions when the wide pairs were queried.
@@ -333,7 +333,7 @@ impl Rapier {
             cursor: Vec::new(),
             hit_pairs: Vec::new(),
             wide_pairs: Vec::new(),
-            cand_pairs: Vec::new(),
+            near_pairs: Vec::new(),
             cand_hits: Vec::new(),
             pair_anchor: Vec::new(),
             near_anchor: Vec::new(),
@@ -480,7 +480,7 @@ impl Rapier {
         let (pos, r_alpha, r_beta) = (&self.pos, self.r_alpha, self.r_beta);
         self.pairs.clear();
         let mut closest = f64::INFINITY;
-        for &(i, j) in &self.cand_pairs {
+        for &(i, j) in &self.near_pairs {
             if let Some(d2) = neighbour_distance_sq(pos[i as usize], pos[j as usize], r_alpha) {
                 self.pairs.push((i, j));
                 closest = closest.min(d2);
@@ -600,8 +600,8 @@ impl Rapier {
         let ra = self.r_alpha + WIDE_MARGIN * self.r_alpha;
         let reach = Vector::splat(ra + self.slack);
         let bvh = query_bvh(&self.world);
-        let (pos, leaf_body, cand_pairs) = (&self.pos, &self.leaf_body, &mut self.wide_pairs);
-        cand_pairs.clear();
+        let (pos, leaf_body, wide) = (&self.pos, &self.leaf_body, &mut self.wide_pairs);
+        wide.clear();
         let mut visit = |lo: Vector2<f64>, hi: Vector2<f64>, robots: &[u32]| {
             for leaf in bvh.intersect_aabb(&Aabb::new(to_glam(lo) - reach, to_glam(hi) + reach)) {
                 if let Some(Some(Body::Robot(j))) = leaf_body.get(leaf as usize) {
@@ -609,7 +609,7 @@ impl Rapier {
                     for &i in robots {
                         // Each pair (i < j) once: from i's cell, where j's leaf always shows.
                         if j > i && neighbour_distance_sq(pos[i as usize], pos[j as usize], ra).is_some() {
-                            cand_pairs.push((i, j));
+                            wide.push((i, j));
                         }
                     }
                 }
@@ -634,8 +634,8 @@ impl Rapier {
     fn refilter_near_pairs(&mut self) {
         let ra = self.r_alpha + NEAR_MARGIN * self.r_alpha;
         let pos = &self.pos;
-        self.cand_pairs.clear();
-        self.cand_pairs.extend(
+        self.near_pairs.clear();
+        self.near_pairs.extend(
             self.wide_pairs
                 .iter()
                 .filter(|&&(i, j)| neighbour_distance_sq(pos[i as usize], pos[j as usize], ra).is_some()),
@@ -788,7 +788,7 @@ mod tests {
         // displacements differ by 7 m, more than the near margin of 6 m.
         let anchor = [v(0.0, 0.0), v(36.5, 0.0), v(300.0, 0.0)];
         let mut r = lists_made_at(anchor, [v(3.5, 0.0), v(33.0, 0.0), v(300.0, 0.0)]);
-        assert_eq!((r.wide_pairs.clone(), r.cand_pairs.clone()), (vec![(0, 1)], vec![]));
+        assert_eq!((r.wide_pairs.clone(), r.near_pairs.clone()), (vec![(0, 1)], vec![]));
         assert!(r.wide_pairs_hold());
         assert!(!r.near_pairs_hold());
         // Closing by 5 m keeps them out of range (31.5 m), and the near pairs hold.
