@@ -27,7 +27,8 @@ const SENSOR_MARGIN: f64 = 1.0;
 /// How the rapier backend finds neighbours and obstacles.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum RapierSensing {
-    /// One query per robot on the query pipeline over the broad phase's BVH.
+    /// Candidate lists from queries on the query pipeline over the broad phase's
+    /// BVH, rebuilt only when they may have lost a pair (see `sense_by_bvh`).
     #[default]
     Bvh,
     /// Sensor colliders (a ball of radius `r_alpha/2 + margin` per robot, each
