@@ -5,9 +5,9 @@
 
 use nalgebra::Vector2;
 
+use super::params::Params;
 use super::snapshot::Snapshot;
 use super::{link, obstacle, target, vap};
-use crate::scenario::Params;
 
 /// Writes the control input `u_i` of every robot into `out` (eq. 8).
 ///
@@ -36,8 +36,8 @@ pub fn forces(params: &Params, snap: &Snapshot, members: &[bool], out: &mut [Vec
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::control::TargetState;
     use crate::control::snapshot::{Neighbours, ObstacleHit, ObstacleHits, Sensing};
-    use crate::scenario::TargetState;
 
     #[test]
     fn eq8_is_the_sum_of_the_four_terms() {

@@ -5,8 +5,8 @@
 
 use nalgebra::Vector2;
 
+use super::params::LinkParams;
 use super::snapshot::Neighbours;
-use crate::scenario::LinkParams;
 
 /// The magnitude of `F_i^j` along `n_i^j = (p_i - p_j)/d` (eq. 15): positive
 /// repels, negative attracts, zero at `d = r0` and beyond `r_alpha`.

@@ -4,10 +4,14 @@ pub mod controller;
 pub mod link;
 pub mod membership;
 pub mod obstacle;
+pub mod params;
 pub mod snapshot;
+pub mod stability;
 pub mod target;
 pub mod vap;
 
 pub use controller::forces;
 pub use membership::{MembershipKind, MembershipRule, PaperRule};
+pub use params::{FarField, LinkParams, ObstacleParams, Params, TargetParams, VapParams};
 pub use snapshot::{Neighbours, ObstacleHit, ObstacleHits, Sensing, Snapshot};
+pub use target::TargetState;

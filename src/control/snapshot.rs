@@ -2,7 +2,7 @@
 
 use nalgebra::Vector2;
 
-use crate::scenario::TargetState;
+use super::target::TargetState;
 
 /// Neighbour sets `N_i^alpha` (eq. 2) in compressed rows: robot i's neighbours are
 /// `indices[offsets[i]..offsets[i + 1]]`, in ascending order.

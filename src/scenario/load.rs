@@ -10,11 +10,11 @@ use serde::Deserialize;
 
 use super::generators::{self, Region};
 use super::obstacle::{Obstacle, ObstacleShape, is_convex_ccw, signed_area};
-use super::params::{Bound, Params};
 use super::source::SourceMap;
 use super::spec::{RobotInit, Scenario};
 use super::target::Target;
 use crate::control::membership::MembershipKind;
+use crate::control::params::{Bound, Params};
 use crate::error::{Error, InputError, InputErrors, Result};
 
 /// The most robots one scenario may hold (about 1 KiB each while running).

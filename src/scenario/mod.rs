@@ -3,14 +3,13 @@
 pub mod generators;
 mod load;
 pub mod obstacle;
-pub mod params;
 pub mod source;
 mod spec;
 pub mod stability;
 pub mod target;
 
+pub use crate::control::params::{FarField, LinkParams, ObstacleParams, Params, TargetParams, VapParams};
 pub use load::MAX_ROBOTS;
 pub use obstacle::{Obstacle, ObstacleShape, SurfaceHit};
-pub use params::{FarField, LinkParams, ObstacleParams, Params, TargetParams, VapParams};
 pub use spec::{RobotInit, Scenario, ScenarioRecord};
 pub use target::{Target, TargetState};

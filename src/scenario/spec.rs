@@ -6,8 +6,8 @@ use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
 use super::obstacle::Obstacle;
-use super::params::Params;
 use super::target::Target;
+use crate::control::Params;
 use crate::control::membership::MembershipKind;
 
 /// A robot's initial state and body.

@@ -1,6 +1,8 @@
 //! The moving target: where it is and how fast it moves at time t.
 
 use nalgebra::Vector2;
+
+pub use crate::control::TargetState;
 use serde::{Deserialize, Serialize};
 
 /// A target trajectory.
@@ -35,15 +37,6 @@ pub enum Target {
         /// Angle at t = 0, rad.
         phase: f64,
     },
-}
-
-/// Position and velocity of the target at one instant.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TargetState {
-    /// m.
-    pub position: Vector2<f64>,
-    /// m/s.
-    pub velocity: Vector2<f64>,
 }
 
 impl Target {
