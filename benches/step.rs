@@ -172,14 +172,16 @@ fn controller(c: &mut Criterion) {
         let members = vec![false; n];
         let mut out = vec![Vector2::zeros(); n];
         let snap = Snapshot {
+            t: 0.0,
             positions: b.positions(),
             velocities: b.velocities(),
             target: s.target.state(0.0),
             sensing: &sensing,
+            members: &members,
         };
         g.throughput(Throughput::Elements(n as u64));
         g.bench_function(BenchmarkId::from_parameter(n), |bench| {
-            bench.iter(|| control::forces(&s.params, &snap, &members, &mut out))
+            bench.iter(|| control::dang_horn::forces(&s.params, &snap, &mut out))
         });
     }
     g.finish();

@@ -5,9 +5,15 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use std::cell::RefCell;
+use std::rc::Rc;
+
+use nalgebra::Vector2;
+
 use crate::backend::BackendKind;
 use crate::error::Result;
 use crate::record::atomic;
+use crate::record::observer::{Observer, View};
 use crate::scenario::Scenario;
 use crate::sim::{Outcome, Progress, Run};
 
@@ -58,12 +64,67 @@ pub struct CompareReport {
     pub ideal: BackendSide,
 }
 
-fn side(kind: BackendKind, o: &Outcome) -> BackendSide {
+fn side(o: &Outcome) -> BackendSide {
     BackendSide {
-        backend: kind.name().into(),
+        backend: o.summary.backend.clone(),
         contacts: o.summary.contacts,
         wall_seconds: o.summary.wall_seconds,
         status: o.summary.status.clone(),
+    }
+}
+
+/// The state one run has just taken in, shared with the other run's [`Deviation`].
+#[derive(Default)]
+struct Shared {
+    /// Step index of `positions` (`None`: nothing yet).
+    step: Option<u64>,
+    positions: Vec<Vector2<f64>>,
+}
+
+/// Observer of the first run: keeps the state it took in for [`Deviation`].
+struct Mirror(Rc<RefCell<Shared>>);
+
+impl Observer for Mirror {
+    fn step(&mut self, v: &View) -> Result<()> {
+        let mut s = self.0.borrow_mut();
+        s.step = Some(v.step);
+        s.positions.clear();
+        s.positions.extend_from_slice(v.positions);
+        Ok(())
+    }
+}
+
+/// Observer of the second run: each robot's deviation from the first run's state
+/// of the same step, over every step after the initial one that both took in.
+struct Deviation {
+    other: Rc<RefCell<Shared>>,
+    max: Vec<f64>,
+    sum_sq: Vec<f64>,
+    first_cm: Option<f64>,
+    first_m: Option<f64>,
+    compared: u64,
+}
+
+impl Observer for Deviation {
+    fn step(&mut self, v: &View) -> Result<()> {
+        let other = self.other.borrow();
+        // The initial states are the same; a step the other run did not take in is skipped.
+        if v.step == 0 || other.step != Some(v.step) {
+            return Ok(());
+        }
+        self.compared += 1;
+        for (i, (a, b)) in other.positions.iter().zip(v.positions).enumerate() {
+            let d = (a - b).norm();
+            self.max[i] = self.max[i].max(d);
+            self.sum_sq[i] += d * d;
+            if d > 0.01 && self.first_cm.is_none() {
+                self.first_cm = Some(v.t);
+            }
+            if d > 1.0 && self.first_m.is_none() {
+                self.first_m = Some(v.t);
+            }
+        }
+        Ok(())
     }
 }
 
@@ -76,57 +137,68 @@ pub fn compare(
     mut progress: Option<&mut dyn FnMut(Progress)>,
 ) -> Result<(CompareReport, Outcome, Outcome)> {
     atomic::prepare_dir(out)?;
-    let mut a = Run::start(
-        scenario,
-        BackendKind::Rapier,
-        Some(&out.join("rapier")),
-        require_no_contact,
-    )?;
-    let mut b = Run::start(
-        scenario,
-        BackendKind::Ideal,
-        Some(&out.join("ideal")),
-        require_no_contact,
-    )?;
     let n = scenario.robots.len();
-    let (mut max, mut sum_sq) = (vec![0.0f64; n], vec![0.0f64; n]);
-    let (mut first_cm, mut first_m) = (None, None);
-    let mut compared = 0u64;
+    let shared = Rc::new(RefCell::new(Shared::default()));
+    let mut deviation = Deviation {
+        other: shared.clone(),
+        max: vec![0.0; n],
+        sum_sq: vec![0.0; n],
+        first_cm: None,
+        first_m: None,
+        compared: 0,
+    };
+    fn start<'a>(
+        scenario: &'a Scenario,
+        out: &Path,
+        kind: BackendKind,
+        require_no_contact: bool,
+        observer: Box<dyn Observer + 'a>,
+    ) -> Result<Run<'a>> {
+        Run::builder(scenario)
+            .backend_kind(kind)
+            .out_dir(out.join(kind.name()))
+            .require_no_contact(require_no_contact)
+            .observer(observer)
+            .start()
+    }
+    let mirror = Box::new(Mirror(shared.clone()));
+    let mut a = start(scenario, out, BackendKind::Rapier, require_no_contact, mirror)?;
+    let mut b = start(
+        scenario,
+        out,
+        BackendKind::Ideal,
+        require_no_contact,
+        Box::new(&mut deviation),
+    )?;
+    // Lockstep: a takes in step k, then b compares its own step k with it.
     let steps = scenario.steps();
+    let mut step = 0u64;
     loop {
         let (alive_a, alive_b) = (a.tick()?, b.tick()?);
-        // Both have just observed (and, if alive, advanced from) the state at time t.
-        let pa = a.sim().backend().positions();
-        let pb = b.sim().backend().positions();
         if !(alive_a && alive_b) {
             break;
         }
-        compared += 1;
-        let t_now = a.sim().time();
-        for i in 0..n {
-            let d = (pa[i] - pb[i]).norm();
-            max[i] = max[i].max(d);
-            sum_sq[i] += d * d;
-            if d > 0.01 && first_cm.is_none() {
-                first_cm = Some(t_now);
-            }
-            if d > 1.0 && first_m.is_none() {
-                first_m = Some(t_now);
-            }
-        }
+        step += 1;
         if let Some(p) = progress.as_mut()
-            && (compared.is_multiple_of(64) || compared == steps)
+            && (step.is_multiple_of(64) || step == steps)
         {
             p(Progress {
-                step: compared,
+                step,
                 steps,
-                t: t_now,
+                t: a.sim().time(),
             });
         }
     }
-    while a.tick()? {}
-    while b.tick()? {}
-    let (oa, ob) = (a.finish()?, b.finish()?);
+    // One of them has stopped: the other runs on alone.
+    let (oa, ob) = (a.run_to_end()?, b.run_to_end()?);
+    let Deviation {
+        max,
+        sum_sq,
+        first_cm,
+        first_m,
+        compared,
+        ..
+    } = deviation;
     let robots: Vec<RobotDeviation> = (0..n)
         .map(|i| RobotDeviation {
             robot: i,
@@ -142,8 +214,8 @@ pub fn compare(
         robots,
         first_exceeds_1cm: first_cm,
         first_exceeds_1m: first_m,
-        rapier: side(BackendKind::Rapier, &oa),
-        ideal: side(BackendKind::Ideal, &ob),
+        rapier: side(&oa),
+        ideal: side(&ob),
     };
     crate::record::json::write(&out.join("compare.json"), &report)?;
     Ok((report, oa, ob))

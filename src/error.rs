@@ -95,6 +95,8 @@ pub enum Error {
     Simulation {
         /// Simulated time of the failure, s.
         t: f64,
+        /// Which kind of failure ended the run.
+        stop: StopReason,
         /// What happened.
         reason: String,
     },
@@ -106,6 +108,42 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+}
+
+/// Why a run stopped; `summary.json` writes it as `stop_reason`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// It ran its whole duration.
+    #[default]
+    Completed,
+    /// A robot's position or velocity was not finite, or a controller's force was not.
+    NonFiniteState,
+    /// The coming step would have carried a robot's state beyond `f64::MAX / 4`.
+    OverflowAhead,
+    /// Two bodies touched and the run forbids contacts (`require_no_contact`).
+    ForbiddenContact,
+    /// rapier quarantined a body whose state went non-finite.
+    QuarantinedBody,
+}
+
+impl StopReason {
+    /// `"completed"`, `"non_finite_state"`, ... as in `summary.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            StopReason::Completed => "completed",
+            StopReason::NonFiniteState => "non_finite_state",
+            StopReason::OverflowAhead => "overflow_ahead",
+            StopReason::ForbiddenContact => "forbidden_contact",
+            StopReason::QuarantinedBody => "quarantined_body",
+        }
+    }
+}
+
+impl fmt::Display for StopReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 impl Error {

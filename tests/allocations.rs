@@ -103,12 +103,14 @@ fn hot_loops_do_not_allocate() {
         let before = allocations();
         rule.classify(&sensed.neighbours, &mut members);
         let snap = Snapshot {
+            t,
             positions: r.positions(),
             velocities: r.velocities(),
             target: s.target.state(t),
             sensing: &sensed,
+            members: &members,
         };
-        control::forces(&s.params, &snap, &members, &mut forces);
+        control::dang_horn::forces(&s.params, &snap, &mut forces);
         if k >= 20 {
             control_allocs += allocations() - before;
         }

@@ -84,12 +84,14 @@ fn controller_forces(
     use swarmfind::control::{self, MembershipRule, Snapshot};
     rule.classify(&sensed.neighbours, members);
     let snap = Snapshot {
+        t,
         positions: b.positions(),
         velocities: b.velocities(),
         target: s.target.state(t),
         sensing: sensed,
+        members,
     };
-    control::forces(&s.params, &snap, members, forces);
+    control::dang_horn::forces(&s.params, &snap, forces);
 }
 
 /// The paper runs sense the same sets, row order included, on both backends,

@@ -16,7 +16,8 @@
 
 use nalgebra::Vector2;
 use swarmfind::Error;
-use swarmfind::control::{Neighbours, ObstacleHit, ObstacleHits, Sensing, Snapshot, forces};
+use swarmfind::control::dang_horn::forces;
+use swarmfind::control::{Neighbours, ObstacleHit, ObstacleHits, Sensing, Snapshot};
 use swarmfind::scenario::{
     FarField, LinkParams, ObstacleParams, Params, Scenario, TargetParams, TargetState, VapParams,
 };
@@ -202,13 +203,15 @@ pub fn controller(data: &[u8]) {
         closest_pair_sq: f64::INFINITY,
     };
     let snap = Snapshot {
+        t: 0.0,
         positions: &pos,
         velocities: &vel,
         target,
         sensing: &sensing,
+        members: &members,
     };
     let mut out = vec![Vector2::zeros(); n];
-    forces(&p, &snap, &members, &mut out);
+    forces(&p, &snap, &mut out);
     for (i, u) in out.iter().enumerate() {
         assert!(
             u.iter().all(|c| c.is_finite()),

@@ -5,9 +5,9 @@ use std::str::FromStr;
 
 use nalgebra::Vector2;
 
+use super::contacts::Contact;
 use crate::control::Sensing;
 use crate::error::Result;
-use crate::record::contacts::Contact;
 
 /// Which backend runs a scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -46,9 +46,13 @@ impl FromStr for BackendKind {
 }
 
 /// A world that holds the robots, senses, and integrates one step at a time.
+///
+/// [`Run`](crate::sim::Run) takes any `Box<dyn Backend>`, so a backend of your own
+/// (another engine, a recorded trajectory, hardware in the loop) runs under the
+/// same loop, observers and output files.
 pub trait Backend: Send {
-    /// Which backend this is.
-    fn kind(&self) -> BackendKind;
+    /// The backend's name, written to `summary.json` (`"rapier"`, `"ideal"`, ...).
+    fn name(&self) -> &str;
     /// Robot centres now, m.
     fn positions(&self) -> &[Vector2<f64>];
     /// Robot velocities now, m/s.

@@ -7,12 +7,12 @@
 
 use nalgebra::Vector2;
 
-use super::api::{Backend, BackendKind};
+use super::api::Backend;
+use super::contacts::{Body, Contact, ContactTracker};
 use super::grid::CellGrid;
 use super::sensing::{ObstacleIndex, obstacle_hit};
-use crate::control::Sensing;
+use crate::control::{Sensing, SensingRanges};
 use crate::error::Result;
-use crate::record::contacts::{Body, Contact, ContactTracker};
 use crate::scenario::{Obstacle, Scenario};
 
 /// The ideal backend's world.
@@ -36,9 +36,15 @@ pub struct Ideal {
 }
 
 impl Ideal {
-    /// Places the scenario's robots at their initial states.
+    /// Places the scenario's robots at their initial states; senses with the
+    /// ranges of the scenario's controller.
     pub fn new(s: &Scenario) -> Self {
-        let r_beta = s.params.obstacle.range;
+        Self::with_ranges(s, s.sensing_ranges())
+    }
+
+    /// Like [`Ideal::new`], sensing with `ranges` (those of the controller that runs).
+    pub fn with_ranges(s: &Scenario, ranges: SensingRanges) -> Self {
+        let r_beta = ranges.obstacles;
         Ideal {
             pos: s.robots.iter().map(|r| r.position).collect(),
             vel: s.robots.iter().map(|r| r.velocity).collect(),
@@ -46,7 +52,7 @@ impl Ideal {
             radius: s.robots.iter().map(|r| r.radius).collect(),
             obstacle_index: ObstacleIndex::new(&s.obstacles, r_beta),
             obstacles: s.obstacles.clone(),
-            r_alpha: s.params.link.range,
+            r_alpha: ranges.robots,
             r_beta,
             dt: s.dt,
             substeps: s.substeps,
@@ -61,8 +67,8 @@ impl Ideal {
 }
 
 impl Backend for Ideal {
-    fn kind(&self) -> BackendKind {
-        BackendKind::Ideal
+    fn name(&self) -> &str {
+        "ideal"
     }
 
     fn positions(&self) -> &[Vector2<f64>] {

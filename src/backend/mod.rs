@@ -1,6 +1,7 @@
 //! Backends: the rapier2d physics world and the idealised integrator.
 
 mod api;
+pub mod contacts;
 pub mod grid;
 pub mod ideal;
 pub mod rapier;
@@ -8,13 +9,24 @@ pub mod sensing;
 
 pub use api::{Backend, BackendKind};
 
+use crate::control::SensingRanges;
 use crate::error::Result;
 use crate::scenario::Scenario;
 
-/// Builds the backend `kind` for `scenario`, at its initial state.
+/// Builds the backend `kind` for `scenario`, at its initial state, sensing with
+/// the ranges of the scenario's controller.
 pub fn create(kind: BackendKind, scenario: &Scenario) -> Result<Box<dyn Backend>> {
+    create_with_ranges(kind, scenario, scenario.sensing_ranges())
+}
+
+/// Builds the backend `kind` for `scenario`, sensing with `ranges`.
+pub fn create_with_ranges(kind: BackendKind, scenario: &Scenario, ranges: SensingRanges) -> Result<Box<dyn Backend>> {
     match kind {
-        BackendKind::Ideal => Ok(Box::new(ideal::Ideal::new(scenario))),
-        BackendKind::Rapier => Ok(Box::new(rapier::Rapier::new(scenario))),
+        BackendKind::Ideal => Ok(Box::new(ideal::Ideal::with_ranges(scenario, ranges))),
+        BackendKind::Rapier => Ok(Box::new(rapier::Rapier::with_ranges(
+            scenario,
+            ranges,
+            rapier::RapierSensing::default(),
+        ))),
     }
 }

@@ -10,12 +10,12 @@ use nalgebra::Vector2;
 use rapier2d_f64::parry::bounding_volume::Aabb;
 use rapier2d_f64::prelude::*;
 
-use super::api::{Backend, BackendKind};
+use super::api::Backend;
+use super::contacts::{Body, Contact, ContactTracker};
 use super::grid::CellGrid;
 use super::sensing::{neighbour_distance_sq, obstacle_hit};
-use crate::control::{ObstacleHits, Sensing};
+use crate::control::{ObstacleHits, Sensing, SensingRanges};
 use crate::error::{Error, Result};
-use crate::record::contacts::{Body, Contact, ContactTracker};
 use crate::scenario::{Obstacle, Scenario};
 
 const OBSTACLE_TAG: u128 = 1 << 64;
@@ -232,6 +232,11 @@ impl Rapier {
 
     /// Like [`Rapier::new`], with a choice of sensing (see [`RapierSensing`]).
     pub fn with_sensing(s: &Scenario, mode: RapierSensing) -> Self {
+        Self::with_ranges(s, s.sensing_ranges(), mode)
+    }
+
+    /// Like [`Rapier::with_sensing`], sensing with `ranges` (those of the controller that runs).
+    pub fn with_ranges(s: &Scenario, ranges: SensingRanges, mode: RapierSensing) -> Self {
         let sensors = mode == RapierSensing::Sensors;
         let mut world = PhysicsWorld::new();
         // Exact capacities: the arenas would otherwise double past the swarm's size.
@@ -278,7 +283,7 @@ impl Rapier {
             let ch = world.colliders.insert_with_parent(collider, h, &mut world.bodies);
             set_leaf(&mut leaf_body, ch, Body::Robot(i as u32));
             if sensors {
-                let sensor = ColliderBuilder::ball(s.params.link.range / 2.0 + SENSOR_MARGIN)
+                let sensor = ColliderBuilder::ball(ranges.robots / 2.0 + SENSOR_MARGIN)
                     .sensor(true)
                     .density(0.0)
                     .user_data(SENSOR_TAG | i as u128)
@@ -299,7 +304,7 @@ impl Rapier {
             let ch = world.colliders.insert(collider);
             set_leaf(&mut leaf_body, ch, Body::Obstacle(k as u32));
             if sensors {
-                let sensor = ColliderBuilder::new(o.dilated(s.params.obstacle.range + SENSOR_MARGIN))
+                let sensor = ColliderBuilder::new(o.dilated(ranges.obstacles + SENSOR_MARGIN))
                     .position(o.pose())
                     .sensor(true)
                     .user_data(SENSOR_TAG | OBSTACLE_TAG | k as u128)
@@ -326,8 +331,8 @@ impl Rapier {
             pos: Vec::new(),
             vel: Vec::new(),
             obstacles: s.obstacles.clone(),
-            r_alpha: s.params.link.range,
-            r_beta: s.params.obstacle.range,
+            r_alpha: ranges.robots,
+            r_beta: ranges.obstacles,
             mode,
             leaf_body,
             pairs: Vec::new(),
@@ -402,8 +407,8 @@ impl Rapier {
 }
 
 impl Backend for Rapier {
-    fn kind(&self) -> BackendKind {
-        BackendKind::Rapier
+    fn name(&self) -> &str {
+        "rapier"
     }
 
     fn positions(&self) -> &[Vector2<f64>] {
@@ -440,6 +445,7 @@ impl Backend for Rapier {
             let robot = self.handles.iter().position(|x| x == h).unwrap_or(usize::MAX);
             return Err(Error::Simulation {
                 t: t + self.world.integration_parameters.dt,
+                stop: crate::error::StopReason::QuarantinedBody,
                 reason: format!("robot {robot}: non-finite position or velocity (rapier quarantined the body)"),
             });
         }

@@ -1,90 +1,94 @@
-//! The control law of eq. 8: `u_i = f_vap + f_link + f_obstacle + f_target`.
+//! The controller seam: what a controller sees, what it must declare, and how a
+//! force term is added to the paper's controller.
 //!
-//! A pure function of a [`Snapshot`], the membership flags and the parameters;
-//! it knows nothing of the backends.
+//! A controller is given a [`Snapshot`] of the sensed state each step and
+//! writes one force per robot. It declares the sensing ranges it needs
+//! ([`SensingRanges`]); the backends sense with those, not with the paper's
+//! `r_alpha` and `r_beta`. The built-in [`DangHorn`](super::DangHorn) is the
+//! paper's controller (the default). One call per step goes through the trait object;
+//! the per-robot and per-pair work stays inside the controller.
 
 use nalgebra::Vector2;
 
-use super::params::Params;
 use super::snapshot::Snapshot;
-use super::{link, obstacle, target, vap};
 
-/// Writes the control input `u_i` of every robot into `out` (eq. 8).
+/// How far a robot senses other robots and obstacles, m.
 ///
-/// `members[i]` says whether robot i is a member (no VAP term) or free.
-///
-/// `out` first receives the link term of every robot (eq. 13, each pair once),
-/// then the full sum.
-pub fn forces(params: &Params, snap: &Snapshot, members: &[bool], out: &mut [Vector2<f64>]) {
-    let (pos, vel) = (snap.positions, snap.velocities);
-    let (p_vap, v_vap) = vap::vap(pos, vel);
-    let sensing = snap.sensing;
-    link::accumulate(&sensing.neighbours, pos, vel, &params.link, out);
-    for (i, u) in out.iter_mut().enumerate() {
-        let f_vap = if members[i] {
-            Vector2::zeros()
-        } else {
-            vap::force(pos[i], vel[i], p_vap, v_vap, &params.vap)
-        };
-        let f_link = *u;
-        let f_obstacle = obstacle::force(vel[i], sensing.obstacles.of(i), &params.obstacle);
-        let f_target = target::force(pos[i], vel[i], &snap.target, &params.target);
-        *u = f_vap + f_link + f_obstacle + f_target;
+/// Neighbour sets hold every other robot whose centre is within `robots`
+/// (strictly less than); obstacle sets every obstacle whose surface is within
+/// `obstacles` of the robot's centre.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensingRanges {
+    /// Robot-robot range (the paper's `r_alpha`), m.
+    pub robots: f64,
+    /// Robot-obstacle range (the paper's `r_beta`), m.
+    pub obstacles: f64,
+}
+
+impl Default for SensingRanges {
+    /// Table I: `r_alpha` = 30 m, `r_beta` = 30 m.
+    fn default() -> Self {
+        SensingRanges {
+            robots: 30.0,
+            obstacles: 30.0,
+        }
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::control::TargetState;
-    use crate::control::snapshot::{Neighbours, ObstacleHit, ObstacleHits, Sensing};
+/// A formation controller: from the sensed state, one force per robot.
+///
+/// Implement it in your own crate and hand it to
+/// [`Run::builder`](crate::sim::Run::builder); see `examples/custom_controller.rs`.
+pub trait Controller: Send {
+    /// A short name, written to `summary.json` (`"dang_horn"`, `"olfati_saber"`, ...).
+    fn name(&self) -> &str;
 
-    #[test]
-    fn eq8_is_the_sum_of_the_four_terms() {
-        let params = Params::default();
-        let pos = [
-            Vector2::new(0.0, 0.0),
-            Vector2::new(25.0, 0.0),
-            Vector2::new(200.0, 0.0),
-        ];
-        let vel = [Vector2::new(0.5, 0.0), Vector2::zeros(), Vector2::zeros()];
-        let mut obstacles = ObstacleHits::default();
-        obstacles.clear();
-        obstacles.hits.push(ObstacleHit {
-            obstacle: 0,
-            distance: 10.0,
-            normal: Vector2::new(0.0, 1.0),
-        });
-        obstacles.end_row();
-        obstacles.end_row();
-        obstacles.end_row();
-        let sensing = Sensing {
-            neighbours: Neighbours::from_rows(&[vec![1], vec![0], vec![]]),
-            obstacles,
-            closest_pair_sq: 625.0,
-        };
-        let target = TargetState {
-            position: Vector2::new(0.0, 100.0),
-            velocity: Vector2::zeros(),
-        };
-        let snap = Snapshot {
-            positions: &pos,
-            velocities: &vel,
-            target,
-            sensing: &sensing,
-        };
-        let members = [false, false, false];
-        let mut u = [Vector2::zeros(); 3];
-        forces(&params, &snap, &members, &mut u);
-        // robot 0 by hand: VAP at (75, 0), v_vap (1/6, 0); d = 75 > 10, continuous far field
-        let f_vap = Vector2::new(2.0 * 2.4, 0.0) - Vector2::new(0.5 - 0.5 / 3.0, 0.0) * 0.9;
-        let f_link = Vector2::new(18.0, 0.0) - Vector2::new(0.5, 0.0);
-        let f_obs = Vector2::new(0.0, 1_444.027_047_332_832_8);
-        let f_t = Vector2::new(0.0, 1.6) - Vector2::new(0.5, 0.0) * 0.9;
-        assert!((u[0] - (f_vap + f_link + f_obs + f_t)).norm() < 1e-9, "{}", u[0]);
-        // a member gets no VAP term
-        let mut u2 = [Vector2::zeros(); 3];
-        forces(&params, &snap, &[true, false, false], &mut u2);
-        assert!((u[0] - u2[0] - f_vap).norm() < 1e-9);
+    /// The sensing ranges this controller needs; the backend senses with them.
+    fn ranges(&self) -> SensingRanges;
+
+    /// The inter-robot distance this controller aims for, m, if it has one; the
+    /// spacing error of the metrics is measured against it (none: no spacing error).
+    fn desired_distance(&self) -> Option<f64> {
+        None
+    }
+
+    /// Writes the force (N) on every robot into `out` (`out.len()` = number of robots;
+    /// its previous contents are unspecified).
+    fn forces(&mut self, snap: &Snapshot, out: &mut [Vector2<f64>]);
+}
+
+/// An extra force term, added on top of another controller's forces
+/// (see [`DangHorn::with_term`](super::DangHorn::with_term)).
+///
+/// One call per step for the whole swarm, so a term can keep its own buffers and
+/// loop over robots without a virtual call per robot.
+pub trait ForceTerm: Send {
+    /// Adds this term's force on every robot to `out`, which already holds the
+    /// forces of the controller the term is attached to.
+    fn add(&mut self, snap: &Snapshot, out: &mut [Vector2<f64>]);
+}
+
+impl<F> ForceTerm for F
+where
+    F: FnMut(&Snapshot, &mut [Vector2<f64>]) + Send,
+{
+    fn add(&mut self, snap: &Snapshot, out: &mut [Vector2<f64>]) {
+        self(snap, out)
+    }
+}
+
+/// Which built-in controller a scenario runs (`[controller] kind`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// The paper's controller, [`DangHorn`](super::DangHorn) (the default).
+    #[default]
+    DangHorn,
+}
+
+impl ControllerKind {
+    /// Is this the default, `dang_horn`? (Records leave the default out.)
+    pub fn is_default(&self) -> bool {
+        *self == ControllerKind::default()
     }
 }

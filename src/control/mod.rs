@@ -1,6 +1,9 @@
-//! The controller of Dang & Horn (2014), section IV: one module per force term.
+//! Controllers: the seam ([`Controller`], [`ForceTerm`], [`SensingRanges`]), the
+//! controller of Dang & Horn (2014), section IV, with one module per force term,
+//! and membership.
 
 pub mod controller;
+pub mod dang_horn;
 pub mod link;
 pub mod membership;
 pub mod obstacle;
@@ -10,7 +13,8 @@ pub mod stability;
 pub mod target;
 pub mod vap;
 
-pub use controller::forces;
+pub use controller::{Controller, ControllerKind, ForceTerm, SensingRanges};
+pub use dang_horn::DangHorn;
 pub use membership::{MembershipKind, MembershipRule, PaperRule};
 pub use params::{FarField, LinkParams, ObstacleParams, Params, TargetParams, VapParams};
 pub use snapshot::{Neighbours, ObstacleHit, ObstacleHits, Sensing, Snapshot};

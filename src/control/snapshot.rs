@@ -152,17 +152,21 @@ impl Default for Sensing {
     }
 }
 
-/// The state the controller computes its forces from.
+/// The state the controller computes its forces from: what the robots sense now.
 #[derive(Debug, Clone, Copy)]
 pub struct Snapshot<'a> {
+    /// Simulated time, s.
+    pub t: f64,
     /// Robot centres, m.
     pub positions: &'a [Vector2<f64>],
     /// Robot velocities, m/s.
     pub velocities: &'a [Vector2<f64>],
     /// The target now.
     pub target: TargetState,
-    /// Neighbour and obstacle sets.
+    /// Neighbour and obstacle sets, with their distances and normals.
     pub sensing: &'a Sensing,
+    /// Membership flags, as the scenario's rule classified them (`true`: member).
+    pub members: &'a [bool],
 }
 
 #[cfg(test)]

@@ -35,7 +35,7 @@ const BRUTE_FORCE_PAIRS: usize = 1 << 16;
 /// of the recorded instants (the last one is the final state).
 #[derive(Debug, Clone)]
 pub struct Metrics {
-    r0: f64,
+    r0: Option<f64>,
     /// First time each robot is a member, s.
     pub first_member_time: Vec<Option<f64>>,
     /// First time every robot is a member, s.
@@ -49,8 +49,8 @@ pub struct Metrics {
 }
 
 impl Metrics {
-    /// Metrics for `n` robots with desired spacing `r0`.
-    pub fn new(n: usize, r0: f64) -> Self {
+    /// Metrics for `n` robots with desired spacing `r0` (none: no spacing error).
+    pub fn new(n: usize, r0: Option<f64>) -> Self {
         Metrics {
             r0,
             first_member_time: vec![None; n],
@@ -115,11 +115,13 @@ impl Metrics {
             return None;
         }
         let (mut sum, mut pairs) = (0.0, 0usize);
-        for i in 0..positions.len() {
-            for &j in sensing.neighbours.of(i) {
-                if (j as usize) > i {
-                    sum += ((positions[i] - positions[j as usize]).norm() - self.r0).abs();
-                    pairs += 1;
+        if let Some(r0) = self.r0 {
+            for i in 0..positions.len() {
+                for &j in sensing.neighbours.of(i) {
+                    if (j as usize) > i {
+                        sum += ((positions[i] - positions[j as usize]).norm() - r0).abs();
+                        pairs += 1;
+                    }
                 }
             }
         }

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::Result;
+use crate::error::{Result, StopReason};
 
 /// The contents of `summary.json` (DESIGN.md section 4, plus a few extras).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -49,6 +49,16 @@ pub struct Summary {
     pub status: String,
     /// swarmfind's version.
     pub version: String,
+    /// The controller that ran (`"dang_horn"`, `"olfati_saber"`, or a custom one's name).
+    #[serde(default = "dang_horn")]
+    pub controller: String,
+    /// Why the run stopped.
+    #[serde(default)]
+    pub stop_reason: StopReason,
+}
+
+fn dang_horn() -> String {
+    "dang_horn".to_string()
 }
 
 impl Summary {

@@ -109,7 +109,7 @@ pub fn crossing(p: Vector2<f64>, q: Vector2<f64>, a: Vector2<f64>, b: Vector2<f6
 }
 
 /// Accumulates [`Measures`] from the states of a run, one step at a time.
-pub struct Observer<'s> {
+pub struct Measurer<'s> {
     scenario: &'s Scenario,
     core: usize,
     step: u64,
@@ -122,7 +122,7 @@ pub struct Observer<'s> {
     m: Measures,
 }
 
-impl<'s> Observer<'s> {
+impl<'s> Measurer<'s> {
     /// An observer of `scenario` whose basic swarm is its first `core` robots; the late
     /// phase is the second half of the scenario's steps.
     pub fn new(scenario: &'s Scenario, core: usize) -> Self {
@@ -133,7 +133,7 @@ impl<'s> Observer<'s> {
             distance: f64::INFINITY,
             t: 0.0,
         };
-        Observer {
+        Measurer {
             scenario,
             core: core.clamp(1, n.max(1)),
             step: 0,
@@ -293,6 +293,13 @@ impl<'s> Observer<'s> {
     }
 }
 
+impl crate::record::Observer for Measurer<'_> {
+    fn step(&mut self, v: &crate::record::View) -> Result<()> {
+        self.observe(v.positions, v.velocities, v.members);
+        Ok(())
+    }
+}
+
 /// Runs `scenario` on `kind`, measuring every step; writes the usual output files
 /// into `out_dir` if given. The basic swarm is the first `core` robots.
 pub fn measure(
@@ -301,27 +308,15 @@ pub fn measure(
     core: usize,
     out_dir: Option<&std::path::Path>,
 ) -> Result<(Measures, Summary)> {
-    let mut run = Run::start(scenario, kind, out_dir, false)?;
-    let mut observer = Observer::new(scenario, core);
-    let (mut positions, mut velocities) = (Vec::new(), Vec::new());
-    loop {
-        // The state before the tick is the one the tick observes and classifies.
-        positions.clear();
-        positions.extend_from_slice(run.sim().backend().positions());
-        velocities.clear();
-        velocities.extend_from_slice(run.sim().backend().velocities());
-        let step = run.sim().steps_done();
-        let more = run.tick()?;
-        // Observed unless the check failed before the state was taken in.
-        if run.sim().steps_done() > step || step == scenario.steps() {
-            observer.observe(&positions, &velocities, run.sim().members());
-        }
-        if !more {
-            break;
-        }
+    let mut measurer = Measurer::new(scenario, core);
+    let mut run = Run::builder(scenario)
+        .backend_kind(kind)
+        .observer(Box::new(&mut measurer));
+    if let Some(dir) = out_dir {
+        run = run.out_dir(dir);
     }
-    let outcome = run.finish()?;
-    Ok((observer.finish(), outcome.summary))
+    let outcome = run.start()?.run_to_end()?;
+    Ok((measurer.finish(), outcome.summary))
 }
 
 impl Measures {
@@ -466,7 +461,7 @@ mod tests {
     #[test]
     fn observer_counts_links_breaks_losses_and_crossings() {
         let s = scenario(&[[0.0, 0.0], [25.0, 0.0], [200.0, 0.0]]);
-        let mut o = Observer::new(&s, 2);
+        let mut o = Measurer::new(&s, 2);
         let zero = [Vector2::zeros(); 3];
         // Step 0: R1-R2 linked at 25 m (6 m from r0), both members.
         o.observe(&[v(0.0, 0.0), v(25.0, 0.0), v(200.0, 0.0)], &zero, &[true, true, false]);
@@ -517,7 +512,7 @@ mod tests {
     #[test]
     fn late_phase_follows_the_pairs_linked_when_it_begins() {
         let s = scenario(&[[0.0, 0.0], [25.0, 0.0]]);
-        let mut o = Observer::new(&s, 2);
+        let mut o = Measurer::new(&s, 2);
         let zero = [Vector2::zeros(); 2];
         for x in [40.0, 21.0, 20.5] {
             o.observe(&[v(0.0, 0.0), v(x, 0.0)], &zero, &[true, true]);
@@ -529,7 +524,7 @@ mod tests {
 
     fn series(worst: &[Option<f64>]) -> Measures {
         let s = scenario(&[[0.0, 0.0], [25.0, 0.0]]);
-        let mut m = Observer::new(&s, 2).finish();
+        let mut m = Measurer::new(&s, 2).finish();
         m.dt = 1.0;
         m.worst_deviation = worst.to_vec();
         m.core_centroid = (0..worst.len()).map(|k| v(k as f64, 0.0)).collect();

@@ -461,6 +461,7 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
         target: target?,
         params: raw.params,
         membership: raw.membership.rule,
+        controller: Default::default(),
         warnings,
     };
     if c.errors.is_empty()

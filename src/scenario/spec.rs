@@ -7,8 +7,8 @@ use serde::{Deserialize, Serialize};
 
 use super::obstacle::Obstacle;
 use super::target::Target;
-use crate::control::Params;
 use crate::control::membership::MembershipKind;
+use crate::control::{Controller, ControllerKind, DangHorn, Params, SensingRanges};
 
 /// A robot's initial state and body.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -54,6 +54,8 @@ pub struct Scenario {
     pub params: Params,
     /// Membership rule.
     pub membership: MembershipKind,
+    /// The built-in controller the scenario runs (`[controller] kind`).
+    pub controller: ControllerKind,
     /// Things that are allowed but probably not meant (zero gains, ...).
     pub warnings: Vec<String>,
 }
@@ -67,6 +69,20 @@ impl Scenario {
     /// Steps between two trajectory records.
     pub fn record_stride(&self) -> u64 {
         ((self.record_every / self.dt).round() as u64).max(1)
+    }
+
+    /// The scenario's own controller (`[controller] kind`, with its parameters).
+    pub fn controller(&self) -> Box<dyn Controller> {
+        match self.controller {
+            ControllerKind::DangHorn => Box::new(DangHorn::new(self.params.clone())),
+        }
+    }
+
+    /// The sensing ranges of the scenario's own controller.
+    pub fn sensing_ranges(&self) -> SensingRanges {
+        match self.controller {
+            ControllerKind::DangHorn => crate::control::dang_horn::ranges(&self.params),
+        }
     }
 
     /// The same scenario cut (or stretched) to `duration` seconds, rounded to whole steps.

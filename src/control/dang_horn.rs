@@ -1,0 +1,183 @@
+//! The paper's controller, eq. 8: `u_i = f_vap + f_link + f_obstacle + f_target`,
+//! with optional extra [`ForceTerm`]s of the user's own.
+//!
+//! [`forces`] is a pure function of a [`Snapshot`] and the parameters; it knows
+//! nothing of the backends. [`DangHorn`] wraps it as a [`Controller`].
+
+use nalgebra::Vector2;
+
+use super::controller::{Controller, ForceTerm, SensingRanges};
+use super::params::Params;
+use super::snapshot::Snapshot;
+use super::{link, obstacle, target, vap};
+
+/// Writes the control input `u_i` of every robot into `out` (eq. 8).
+///
+/// `snap.members[i]` says whether robot i is a member (no VAP term) or free.
+///
+/// `out` first receives the link term of every robot (eq. 13, each pair once),
+/// then the full sum.
+pub fn forces(params: &Params, snap: &Snapshot, out: &mut [Vector2<f64>]) {
+    let (pos, vel, members) = (snap.positions, snap.velocities, snap.members);
+    let (p_vap, v_vap) = vap::vap(pos, vel);
+    let sensing = snap.sensing;
+    link::accumulate(&sensing.neighbours, pos, vel, &params.link, out);
+    for (i, u) in out.iter_mut().enumerate() {
+        let f_vap = if members[i] {
+            Vector2::zeros()
+        } else {
+            vap::force(pos[i], vel[i], p_vap, v_vap, &params.vap)
+        };
+        let f_link = *u;
+        let f_obstacle = obstacle::force(vel[i], sensing.obstacles.of(i), &params.obstacle);
+        let f_target = target::force(pos[i], vel[i], &snap.target, &params.target);
+        *u = f_vap + f_link + f_obstacle + f_target;
+    }
+}
+
+/// The sensing ranges the paper's controller needs: `r_alpha` and `r_beta`.
+pub fn ranges(params: &Params) -> SensingRanges {
+    SensingRanges {
+        robots: params.link.range,
+        obstacles: params.obstacle.range,
+    }
+}
+
+/// The controller of Dang & Horn (2014), the default: eq. 8, plus any extra
+/// terms added with [`DangHorn::with_term`] (summed after the paper's four, in
+/// the order they were added).
+pub struct DangHorn {
+    /// Table I and the interpretation choices.
+    pub params: Params,
+    terms: Vec<Box<dyn ForceTerm>>,
+}
+
+impl DangHorn {
+    /// The paper's controller with these parameters and no extra term.
+    pub fn new(params: Params) -> Self {
+        DangHorn {
+            params,
+            terms: Vec::new(),
+        }
+    }
+
+    /// Adds a force term after the paper's four (and after those added before).
+    pub fn with_term(mut self, term: impl ForceTerm + 'static) -> Self {
+        self.terms.push(Box::new(term));
+        self
+    }
+}
+
+impl std::fmt::Debug for DangHorn {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("DangHorn")
+            .field("params", &self.params)
+            .field("extra_terms", &self.terms.len())
+            .finish()
+    }
+}
+
+impl Controller for DangHorn {
+    fn name(&self) -> &str {
+        "dang_horn"
+    }
+
+    fn ranges(&self) -> SensingRanges {
+        ranges(&self.params)
+    }
+
+    fn desired_distance(&self) -> Option<f64> {
+        Some(self.params.link.desired_distance)
+    }
+
+    fn forces(&mut self, snap: &Snapshot, out: &mut [Vector2<f64>]) {
+        forces(&self.params, snap, out);
+        for term in &mut self.terms {
+            term.add(snap, out);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::TargetState;
+    use crate::control::snapshot::{Neighbours, ObstacleHit, ObstacleHits, Sensing};
+
+    #[test]
+    fn eq8_is_the_sum_of_the_four_terms() {
+        let params = Params::default();
+        let pos = [
+            Vector2::new(0.0, 0.0),
+            Vector2::new(25.0, 0.0),
+            Vector2::new(200.0, 0.0),
+        ];
+        let vel = [Vector2::new(0.5, 0.0), Vector2::zeros(), Vector2::zeros()];
+        let mut obstacles = ObstacleHits::default();
+        obstacles.clear();
+        obstacles.hits.push(ObstacleHit {
+            obstacle: 0,
+            distance: 10.0,
+            normal: Vector2::new(0.0, 1.0),
+        });
+        obstacles.end_row();
+        obstacles.end_row();
+        obstacles.end_row();
+        let sensing = Sensing {
+            neighbours: Neighbours::from_rows(&[vec![1], vec![0], vec![]]),
+            obstacles,
+            closest_pair_sq: 625.0,
+        };
+        let target = TargetState {
+            position: Vector2::new(0.0, 100.0),
+            velocity: Vector2::zeros(),
+        };
+        let members = [false, false, false];
+        let snap = Snapshot {
+            t: 0.0,
+            positions: &pos,
+            velocities: &vel,
+            target,
+            sensing: &sensing,
+            members: &members,
+        };
+        let mut u = [Vector2::zeros(); 3];
+        forces(&params, &snap, &mut u);
+        // robot 0 by hand: VAP at (75, 0), v_vap (1/6, 0); d = 75 > 10, continuous far field
+        let f_vap = Vector2::new(2.0 * 2.4, 0.0) - Vector2::new(0.5 - 0.5 / 3.0, 0.0) * 0.9;
+        let f_link = Vector2::new(18.0, 0.0) - Vector2::new(0.5, 0.0);
+        let f_obs = Vector2::new(0.0, 1_444.027_047_332_832_8);
+        let f_t = Vector2::new(0.0, 1.6) - Vector2::new(0.5, 0.0) * 0.9;
+        assert!((u[0] - (f_vap + f_link + f_obs + f_t)).norm() < 1e-9, "{}", u[0]);
+        // a member gets no VAP term
+        let mut u2 = [Vector2::zeros(); 3];
+        let members = [true, false, false];
+        forces(
+            &params,
+            &Snapshot {
+                members: &members,
+                ..snap
+            },
+            &mut u2,
+        );
+        assert!((u[0] - u2[0] - f_vap).norm() < 1e-9);
+        // an extra term is added after the paper's four, on every robot
+        let mut c = DangHorn::new(params.clone()).with_term(|_: &Snapshot, out: &mut [Vector2<f64>]| {
+            for f in out.iter_mut() {
+                f.x += 0.25;
+            }
+        });
+        let mut u3 = [Vector2::zeros(); 3];
+        c.forces(&snap, &mut u3);
+        for k in 0..3 {
+            assert_eq!(u3[k], u[k] + Vector2::new(0.25, 0.0));
+        }
+        assert_eq!(
+            c.ranges(),
+            SensingRanges {
+                robots: 30.0,
+                obstacles: 30.0
+            }
+        );
+    }
+}

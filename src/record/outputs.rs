@@ -1,0 +1,67 @@
+//! The standard output directory as an observer: `scenario.json` at the start,
+//! `trajectory.csv` and `metrics.csv` streamed at every recorded instant,
+//! `contacts.csv` and `summary.json` at the end. Every file is atomic.
+
+use std::path::{Path, PathBuf};
+
+use super::observer::{End, Observer, View};
+use super::trajectory::{MetricsWriter, TrajectoryWriter};
+use super::{atomic, contacts};
+use crate::error::Result;
+use crate::scenario::Scenario;
+
+/// Writes a run's output files into one directory.
+pub struct OutputFiles {
+    dir: PathBuf,
+    files: Option<(TrajectoryWriter, MetricsWriter)>,
+}
+
+impl OutputFiles {
+    /// The output files of a run, in `dir` (created when the run starts).
+    pub fn new(dir: &Path) -> Self {
+        OutputFiles {
+            dir: dir.to_path_buf(),
+            files: None,
+        }
+    }
+}
+
+impl Observer for OutputFiles {
+    fn start(&mut self, scenario: &Scenario) -> Result<()> {
+        let dir = &self.dir;
+        atomic::prepare_dir(dir)?;
+        let record = scenario.record();
+        // Pretty for people; compact for large swarms, where it would run to megabytes.
+        let mut json = if record.robots.len() <= 1000 {
+            serde_json::to_string_pretty(&record)
+        } else {
+            serde_json::to_string(&record)
+        }
+        .expect("a scenario always serializes");
+        json.push('\n');
+        atomic::write(&dir.join("scenario.json"), json.as_bytes())?;
+        self.files = Some((
+            TrajectoryWriter::create(&dir.join("trajectory.csv"))?,
+            MetricsWriter::create(&dir.join("metrics.csv"))?,
+        ));
+        Ok(())
+    }
+
+    fn step(&mut self, v: &View) -> Result<()> {
+        if let (Some(instant), Some((traj, met))) = (v.instant, self.files.as_mut()) {
+            traj.record(v.t, v.positions, v.velocities, v.members)?;
+            met.record(instant)?;
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self, end: &End) -> Result<()> {
+        if let Some((traj, met)) = self.files.take() {
+            traj.finish()?;
+            met.finish()?;
+            contacts::write_csv(&self.dir.join("contacts.csv"), end.contacts)?;
+            end.summary.write(&self.dir.join("summary.json"))?;
+        }
+        Ok(())
+    }
+}

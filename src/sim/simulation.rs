@@ -1,0 +1,230 @@
+//! One scenario on one backend, under one controller and membership rule.
+
+use nalgebra::Vector2;
+
+use super::time_at;
+use crate::backend::Backend;
+use crate::control::{Controller, MembershipRule, Sensing, Snapshot, TargetState, membership};
+use crate::error::{Error, Result, StopReason};
+use crate::scenario::Scenario;
+
+/// One scenario on one backend, advanced step by step.
+pub struct Simulation<'s> {
+    scenario: &'s Scenario,
+    backend: Box<dyn Backend>,
+    controller: Box<dyn Controller>,
+    rule: Box<dyn MembershipRule>,
+    sensing: Sensing,
+    members: Vec<bool>,
+    target: TargetState,
+    forces: Vec<Vector2<f64>>,
+    inv_mass: Vec<f64>,
+    step: u64,
+}
+
+impl<'s> Simulation<'s> {
+    /// Sets up `scenario` on `backend` at t = 0, under the scenario's own
+    /// controller and membership rule.
+    pub fn new(scenario: &'s Scenario, backend: Box<dyn Backend>) -> Self {
+        Self::with_parts(
+            scenario,
+            backend,
+            scenario.controller(),
+            membership::rule(scenario.membership),
+        )
+    }
+
+    /// Sets up `scenario` on `backend` at t = 0 under `controller` and `rule`.
+    /// The backend should sense with the controller's
+    /// [`ranges`](Controller::ranges) (see [`crate::backend::create_with_ranges`]).
+    pub fn with_parts(
+        scenario: &'s Scenario,
+        backend: Box<dyn Backend>,
+        controller: Box<dyn Controller>,
+        rule: Box<dyn MembershipRule>,
+    ) -> Self {
+        let n = scenario.robots.len();
+        Simulation {
+            scenario,
+            backend,
+            controller,
+            rule,
+            sensing: Sensing::default(),
+            members: vec![false; n],
+            target: scenario.target.state(0.0),
+            forces: vec![Vector2::zeros(); n],
+            inv_mass: scenario.robots.iter().map(|r| 1.0 / r.mass).collect(),
+            step: 0,
+        }
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &'s Scenario {
+        self.scenario
+    }
+
+    /// Steps taken so far.
+    pub fn steps_done(&self) -> u64 {
+        self.step
+    }
+
+    /// Simulated time now, s.
+    pub fn time(&self) -> f64 {
+        time_at(self.step, self.scenario.dt)
+    }
+
+    /// The backend.
+    pub fn backend(&self) -> &dyn Backend {
+        self.backend.as_ref()
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &dyn Controller {
+        self.controller.as_ref()
+    }
+
+    /// What was sensed at the last [`Simulation::sense`].
+    pub fn sensing(&self) -> &Sensing {
+        &self.sensing
+    }
+
+    /// Membership flags from the last [`Simulation::classify`].
+    pub fn members(&self) -> &[bool] {
+        &self.members
+    }
+
+    /// The target at the last [`Simulation::sense`].
+    pub fn target(&self) -> TargetState {
+        self.target
+    }
+
+    /// The forces of the last [`Simulation::control`], N.
+    pub fn forces(&self) -> &[Vector2<f64>] {
+        &self.forces
+    }
+
+    /// Stage 1: senses the current state (neighbour and obstacle sets, the target).
+    pub fn sense(&mut self) {
+        let t = self.time();
+        self.backend.sense(t, &mut self.sensing);
+        self.target = self.scenario.target.state(t);
+    }
+
+    /// Stage 2: classifies every robot as member or free from what was sensed.
+    pub fn classify(&mut self) {
+        self.rule.classify(&self.sensing.neighbours, &mut self.members);
+    }
+
+    /// Senses and classifies ([`Simulation::sense`], then [`Simulation::classify`]).
+    pub fn observe(&mut self) {
+        self.sense();
+        self.classify();
+    }
+
+    /// Checks the observed state: finite positions and velocities, and no
+    /// contact if `require_no_contact`.
+    pub fn check(&self, require_no_contact: bool) -> Result<()> {
+        let t = self.time();
+        for (i, (p, v)) in self
+            .backend
+            .positions()
+            .iter()
+            .zip(self.backend.velocities())
+            .enumerate()
+        {
+            for (what, x) in [("position", p), ("velocity", v)] {
+                if !x.iter().all(|c| c.is_finite()) {
+                    return Err(Error::Simulation {
+                        t,
+                        stop: StopReason::NonFiniteState,
+                        reason: format!("robot {i}: non-finite {what} ({}, {})", x.x, x.y),
+                    });
+                }
+            }
+        }
+        if require_no_contact && let Some(c) = self.backend.contacts().first() {
+            return Err(Error::Simulation {
+                t: c.t_start,
+                stop: StopReason::ForbiddenContact,
+                reason: format!(
+                    "contact between {} and {} at t = {} s (depth {:.4} m), and the scenario requires none",
+                    c.a, c.b, c.t_start, c.max_depth
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// Stage 4: the controller's force on every robot, from the sensed state.
+    pub fn control(&mut self) {
+        let snapshot = Snapshot {
+            t: self.time(),
+            positions: self.backend.positions(),
+            velocities: self.backend.velocities(),
+            target: self.target,
+            sensing: &self.sensing,
+            members: &self.members,
+        };
+        self.controller.forces(&snapshot, &mut self.forces);
+    }
+
+    /// Stage 5: fails on a non-finite force, or if the coming step would carry a
+    /// robot's velocity or position beyond f64 (a quarter of `f64::MAX`),
+    /// predicted from the scheme both backends share (force held over the step,
+    /// `K` substeps): `v' = v + dt a`, `p' = p + dt v + (K+1)/(2K) dt^2 a`.
+    ///
+    /// The check after the step would see such a state on the ideal backend, but
+    /// rapier 0.36 quarantines a body whose state goes non-finite (rolls it back,
+    /// zeroes its velocity and disables it), so without this guard a blown-up
+    /// rapier run would go on with frozen robots.
+    pub fn guard(&self) -> Result<()> {
+        const LIMIT: f64 = f64::MAX / 4.0;
+        let t = self.time();
+        let dt = self.scenario.dt;
+        let k = self.scenario.substeps.max(1) as f64;
+        let c = (k + 1.0) / (2.0 * k) * dt * dt;
+        let fits = |x: &Vector2<f64>| x.iter().all(|c| c.abs() < LIMIT);
+        let (pos, vel) = (self.backend.positions(), self.backend.velocities());
+        for (i, (((p, v), f), inv_m)) in pos.iter().zip(vel).zip(&self.forces).zip(&self.inv_mass).enumerate() {
+            if !f.iter().all(|c| c.is_finite()) {
+                return Err(Error::Simulation {
+                    t,
+                    stop: StopReason::NonFiniteState,
+                    reason: format!("robot {i}: non-finite force ({}, {})", f.x, f.y),
+                });
+            }
+            let a = f * *inv_m;
+            let v1 = v + a * dt;
+            let p1 = p + v * dt + a * c;
+            for (what, now, next) in [("velocity", v, v1), ("position", p, p1)] {
+                if !fits(&next) {
+                    return Err(Error::Simulation {
+                        t,
+                        stop: StopReason::OverflowAhead,
+                        reason: format!(
+                            "robot {i}: non-finite {what} ahead: from ({}, {}) under the force ({}, {}) \
+                             the next step takes it to ({}, {}), beyond f64::MAX / 4, where the integration overflows",
+                            now.x, now.y, f.x, f.y, next.x, next.y
+                        ),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Stage 6: one step of the backend under the last forces.
+    pub fn step(&mut self) -> Result<()> {
+        self.backend.step(&self.forces, self.time())?;
+        self.step += 1;
+        Ok(())
+    }
+
+    /// Control, guard and step ([`Simulation::control`], [`Simulation::guard`],
+    /// [`Simulation::step`]) from the observed state.
+    pub fn advance(&mut self) -> Result<()> {
+        self.control();
+        self.guard()?;
+        self.step()
+    }
+}
