@@ -17,8 +17,7 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::plot::geometry::{bounds, outline, range_ring, spread};
-use crate::plot::{RunOutput, is_compare_dir};
-use crate::record::atomic;
+use crate::record::{RunOutput, atomic, is_compare_dir};
 use crate::scenario::ObstacleShape;
 
 /// At most this many recorded instants are embedded.

@@ -132,8 +132,8 @@ fn compare_directory_gets_the_deviation_figure() {
     }
 
     // the numbers: the jitter moves every robot by at most 0.5 m per axis at t = 0
-    let a = swarmfind::plot::RunOutput::read(&cmp.join("rapier")).unwrap();
-    let b = swarmfind::plot::RunOutput::read(&cmp.join("ideal")).unwrap();
+    let a = swarmfind::record::RunOutput::read(&cmp.join("rapier")).unwrap();
+    let b = swarmfind::record::RunOutput::read(&cmp.join("ideal")).unwrap();
     let dev = swarmfind::plot::Deviation::between(["rapier", "ideal"], &a, &b).unwrap();
     assert_eq!(dev.times.len(), a.trajectory.frames());
     assert_eq!(dev.robots, 4);
@@ -146,7 +146,7 @@ fn compare_directory_gets_the_deviation_figure() {
     // two runs of different scenarios are refused
     let other = dir.join("other");
     run(&scenario("paper_fig10.toml"), &other, "10", &[]);
-    let c = swarmfind::plot::RunOutput::read(&other).unwrap();
+    let c = swarmfind::record::RunOutput::read(&other).unwrap();
     let e = swarmfind::plot::Deviation::between(["a", "c"], &a, &c).unwrap_err();
     assert!(e.to_string().contains("robots"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();

@@ -69,7 +69,7 @@ fn check(dir: &Path, robots: usize, source_frames: usize, embedded_frames: usize
     assert_eq!(member.len(), frames * robots);
 
     // the last embedded frame is the last record of trajectory.csv
-    let run = swarmfind::plot::RunOutput::read(dir).unwrap();
+    let run = swarmfind::record::RunOutput::read(dir).unwrap();
     let tr = &run.trajectory;
     assert_eq!(times[frames - 1].as_f64().unwrap(), tr.times[tr.frames() - 1]);
     assert_eq!(times[0].as_f64().unwrap(), tr.times[0]);

@@ -5,11 +5,11 @@ use plotters::prelude::*;
 
 use super::distances::wrap;
 use super::geometry::spread;
-use super::read::RunOutput;
 use super::style::{
     DrawResult, Figure, Swatch, colour, count, draw_legend, font, layout, polyline, robot_legend, tag_alpha, tick,
 };
 use crate::error::{Error, Result};
+use crate::record::RunOutput;
 
 /// At most this many robot curves.
 pub const MAX_ROBOTS: usize = 50;
@@ -26,7 +26,7 @@ pub struct Deviation {
     pub times: Vec<f64>,
     /// Number of robots.
     pub robots: usize,
-    /// `|p_a - p_b|`, m, frame-major as [`super::read::Trajectory::positions`].
+    /// `|p_a - p_b|`, m, frame-major as [`crate::record::Trajectory::positions`].
     pub deviation: Vec<f64>,
     /// The scenario's name.
     pub scenario: String,

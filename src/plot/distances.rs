@@ -5,10 +5,10 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::geometry::{pairs_within, spread};
-use super::read::RunOutput;
 use super::style::{
     DrawResult, Figure, Swatch, colour, count, draw_legend, font, layout, polyline, robot_name, tag_alpha, tick,
 };
+use crate::record::RunOutput;
 
 /// At most this many pair curves are drawn (all pairs up to 10 robots).
 pub const MAX_PAIRS: usize = 45;

@@ -5,10 +5,10 @@ use plotters::prelude::*;
 
 use super::distances::run_notes;
 use super::geometry::spread;
-use super::read::RunOutput;
 use super::style::{
     DrawResult, Figure, Swatch, colour, count, draw_legend, font, layout, polyline, robot_name, tag_alpha, tick,
 };
+use crate::record::RunOutput;
 
 /// At most this many robot rows.
 pub const MAX_ROWS: usize = 50;

@@ -21,7 +21,6 @@ mod compare;
 mod distances;
 pub mod geometry;
 mod membership;
-mod read;
 mod style;
 mod sweep;
 mod trajectories;
@@ -29,7 +28,6 @@ mod trajectories;
 pub use compare::{Compare, Deviation};
 pub use distances::Distances;
 pub use membership::Membership;
-pub use read::{COMPARE_RUNS, RunOutput, Trajectory, is_compare_dir};
 pub use style::{Figure, TAGS, render};
 pub use sweep::{PANELS, SweepFigure, file_stem, is_sweep_dir};
 pub use trajectories::Trajectories;
@@ -38,6 +36,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::Result;
 use crate::record::atomic;
+use crate::record::{COMPARE_RUNS, RunOutput, is_compare_dir};
 
 /// Draws the figures of the run, `compare` or sweep output in `dir` into `dir/figures/`
 /// and returns the files written (an SVG and a PNG per figure).

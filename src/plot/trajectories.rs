@@ -7,11 +7,11 @@ use plotters::prelude::*;
 
 use super::distances::run_notes;
 use super::geometry::{bounds, outline, pairs_within, range_ring, spread};
-use super::read::RunOutput;
 use super::style::{
     DrawResult, Figure, Swatch, colour, count, draw_legend, font, layout, polyline, robot_legend, robot_name,
     tag_alpha, tick,
 };
+use crate::record::RunOutput;
 
 /// At most this many robot paths are drawn.
 pub const MAX_PATHS: usize = 50;

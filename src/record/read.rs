@@ -4,8 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
+use super::Summary;
 use crate::error::{Error, Result};
-use crate::record::Summary;
 use crate::scenario::ScenarioRecord;
 
 /// The columns `trajectory.csv` starts with.
@@ -215,12 +215,7 @@ impl RunOutput {
     /// that they describe the same robots.
     pub fn read(dir: &Path) -> Result<Self> {
         let scenario = ScenarioRecord::read(&dir.join("scenario.json"))?;
-        let summary_path = dir.join("summary.json");
-        let text = std::fs::read_to_string(&summary_path).map_err(|source| Error::Read {
-            path: summary_path.clone(),
-            source,
-        })?;
-        let summary: Summary = serde_json::from_str(&text).map_err(|e| bad(&summary_path, e.to_string()))?;
+        let summary = Summary::read(&dir.join("summary.json"))?;
         let trajectory_path = dir.join("trajectory.csv");
         let trajectory = Trajectory::read(&trajectory_path)?;
         if trajectory.robots != scenario.robots.len() {
