@@ -146,6 +146,13 @@ pub struct Paper {
     pub plots: &'static [(&'static str, &'static str)],
 }
 
+impl Paper {
+    /// The file name of figure `name` (one of [`Paper::plots`]) beside the report.
+    pub fn figure_file(&self, name: &str) -> String {
+        format!("{}-{name}.png", self.stem)
+    }
+}
+
 /// The three runs of section V.
 pub const PAPERS: [Paper; 3] = [
     Paper {

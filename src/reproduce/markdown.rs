@@ -5,7 +5,6 @@ use std::fmt::Write;
 
 use super::claims::{Claim, OBSTACLE_MARGIN, Row, Runs, SETTLE_TOLERANCE, Value, find, rows};
 use super::runs::{Measured, PaperRuns, VARIANTS, Variant};
-use super::write::figure_file;
 use crate::scenario::{ObstacleShape, Params, Scenario, Target};
 
 /// A table cell: `|` escaped.
@@ -353,7 +352,7 @@ fn paper_section(w: &mut String, p: &PaperRuns, t: &[Vec<Vec<Row>>], figures_lin
             w,
             "![{}, {caption}]({figures_link}/{})\n",
             p.paper.figures,
-            figure_file(p.paper.stem, name)
+            p.paper.figure_file(name)
         );
     }
     let _ = writeln!(w, "The figures are `swarmfind plot` of the base rapier run.\n");

@@ -4,6 +4,9 @@
 //! The report is a deterministic function of the simulations (no wall times, dates or
 //! paths in it; numbers with fixed precision), so a test can check that the committed
 //! report is what the command writes.
+//!
+//! The modules import one way: `write` (the files) -> `markdown` (the text) -> `runs`
+//! (the simulations) -> `claims` (the rows) -> `measure` (the per-step measurements).
 
 pub mod claims;
 mod markdown;

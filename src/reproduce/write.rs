@@ -66,18 +66,13 @@ pub fn write(options: &Options) -> Result<Written> {
         for (name, _) in p.paper.plots {
             let from = dir.join("figures").join(format!("{name}.png"));
             let bytes = std::fs::read(&from).map_err(|source| Error::Read { path: from, source })?;
-            let to = options.figures.join(figure_file(p.paper.stem, name));
+            let to = options.figures.join(p.paper.figure_file(name));
             atomic::write(&to, &bytes)?;
             written.figures.push(to);
         }
     }
     atomic::write(options.report, render(&papers, &link).as_bytes())?;
     Ok(written)
-}
-
-/// The file name of a figure of the report.
-pub(super) fn figure_file(stem: &str, name: &str) -> String {
-    format!("{stem}-{name}.png")
 }
 
 /// The path of directory `to` as seen from directory `from`, with `/` separators
