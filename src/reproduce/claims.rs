@@ -1,6 +1,7 @@
 //! The claims of the paper's section V, one row each, measured on one run.
 
 use super::measure::{Measures, path_gap, path_gap_after};
+use super::paper::PaperRun;
 use crate::record::Summary;
 use crate::scenario::Scenario;
 
@@ -132,58 +133,6 @@ impl Row {
     }
 }
 
-/// One of the paper's three runs.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Paper {
-    /// The scenario file's stem in `scenarios/`.
-    pub stem: &'static str,
-    /// The paper's figures.
-    pub figures: &'static str,
-    /// The basic swarm is robots R1..R`core`; the rest are the free robots whose effect on
-    /// the swarm's path is measured (none for Figs. 6-7).
-    pub core: usize,
-    /// The figures shown in the report: (figure name of `swarmfind plot`, caption).
-    pub plots: &'static [(&'static str, &'static str)],
-}
-
-impl Paper {
-    /// The file name of figure `name` (one of [`Paper::plots`]) beside the report.
-    pub fn figure_file(&self, name: &str) -> String {
-        format!("{}-{name}.png", self.stem)
-    }
-}
-
-/// The three runs of section V.
-pub const PAPERS: [Paper; 3] = [
-    Paper {
-        stem: "paper_fig6_7",
-        figures: "Figs. 6-7",
-        core: 4,
-        plots: &[
-            ("distances", "distance between robots over time (the paper's Fig. 6)"),
-            ("trajectories", "paths past the obstacle (the paper's Fig. 7)"),
-        ],
-    },
-    Paper {
-        stem: "paper_fig8_9",
-        figures: "Figs. 8-9",
-        core: 3,
-        plots: &[
-            ("distances", "distance between robots over time (the paper's Fig. 8)"),
-            (
-                "trajectories",
-                "R4 finds the swarm past the obstacles (the paper's Fig. 9)",
-            ),
-        ],
-    },
-    Paper {
-        stem: "paper_fig10",
-        figures: "Fig. 10",
-        core: 5,
-        plots: &[("trajectories", "R6 and R7 find the basic swarm (the paper's Fig. 10)")],
-    },
-];
-
 /// The runs one table is measured on: the scenario, and its run without the free robots.
 pub struct Runs<'a> {
     /// The scenario as run.
@@ -219,10 +168,10 @@ fn obstacle_name(s: &Scenario, o: usize) -> String {
 
 /// The rows of `paper`'s table, measured on `runs`. The rows (their keys and order)
 /// depend on the paper scenario only, not on what the run did.
-pub fn rows(paper: &Paper, runs: &Runs) -> Vec<Row> {
-    let mut rows = match paper.stem {
-        "paper_fig6_7" => connection(runs),
-        _ => swarm_finding(paper, runs),
+pub fn rows(paper: PaperRun, runs: &Runs) -> Vec<Row> {
+    let mut rows = match paper {
+        PaperRun::Fig6_7 => connection(runs),
+        PaperRun::Fig8_9 | PaperRun::Fig10 => swarm_finding(paper, runs),
     };
     rows.extend(common(runs));
     rows
@@ -358,13 +307,13 @@ fn connection(r: &Runs) -> Vec<Row> {
 
 /// Figs. 8-9 and Fig. 10: the basic swarm forms, the free robots find it past the obstacles,
 /// and the basic swarm's path is (or is not) changed by them.
-fn swarm_finding(paper: &Paper, r: &Runs) -> Vec<Row> {
+fn swarm_finding(paper: PaperRun, r: &Runs) -> Vec<Row> {
     let (m, s) = (r.full, r.scenario);
     let n = s.robots.len();
-    let core = paper.core.min(n);
+    let core = paper.core().min(n);
     let tol = SETTLE_TOLERANCE;
-    let fig10 = paper.stem == "paper_fig10";
-    let figs = paper.figures;
+    let fig10 = paper == PaperRun::Fig10;
+    let figs = paper.figures();
     let (basic, free) = (robots(0..core), robots(core..n));
     let core_joins = m.first_member[..core].to_vec();
     let basic_done = Value::Times(core_joins.clone()).latest();

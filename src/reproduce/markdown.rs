@@ -4,34 +4,35 @@
 use std::fmt::Write;
 
 use super::claims::{Claim, OBSTACLE_MARGIN, Row, Runs, SETTLE_TOLERANCE, Value, find, rows};
-use super::runs::{Measured, PaperRuns, VARIANTS, Variant};
+use super::paper::PaperRun;
+use super::runs::{PaperRuns, RunGrid, VARIANTS, Variant};
+use crate::backend::BackendKind::{Ideal, Rapier};
 use crate::scenario::{ObstacleShape, Params, Scenario, Target};
+
+/// The rows of one paper scenario's table, per variant and backend.
+type Tables = RunGrid<Vec<Row>>;
+
+/// The base run on rapier: the report's main column, verdicts and summaries.
+const BASE: (Variant, crate::backend::BackendKind) = (Variant::Base, Rapier);
 
 /// A table cell: `|` escaped.
 fn cell(s: &str) -> String {
     s.replace('|', "\\|")
 }
 
-/// `rows[variant][backend]` of one paper scenario.
-fn tables(p: &PaperRuns) -> Vec<Vec<Vec<Row>>> {
-    p.runs
-        .iter()
-        .map(|v| {
-            v.iter()
-                .map(|m: &Measured| {
-                    rows(
-                        &p.paper,
-                        &Runs {
-                            scenario: &m.scenario,
-                            full: &m.full,
-                            summary: &m.summary,
-                            without: m.without.as_ref(),
-                        },
-                    )
-                })
-                .collect()
-        })
-        .collect()
+/// The rows of one paper scenario, per variant and backend.
+fn tables(p: &PaperRuns) -> Tables {
+    p.runs.map(|m| {
+        rows(
+            p.paper,
+            &Runs {
+                scenario: &m.scenario,
+                full: &m.full,
+                summary: &m.summary,
+                without: m.without.as_ref(),
+            },
+        )
+    })
 }
 
 /// The value of row `key`, as a cell.
@@ -55,9 +56,9 @@ fn metres(rows: &[Row], key: &str) -> Option<f64> {
     }
 }
 
-/// The ideal and rapier cells of a row: one value if they agree, both otherwise.
-fn both(t: &[Vec<Row>], key: &str) -> String {
-    let (i, r) = (get(&t[0], key), get(&t[1], key));
+/// The ideal and rapier cells of a row of `variant`: one value if they agree, both otherwise.
+fn both(t: &Tables, variant: Variant, key: &str) -> String {
+    let (i, r) = (get(&t[(variant, Ideal)], key), get(&t[(variant, Rapier)], key));
     if i == r {
         i
     } else {
@@ -88,7 +89,7 @@ fn describe_obstacle(o: &ObstacleShape) -> String {
     }
 }
 
-fn setup(stem: &str, s: &Scenario) -> String {
+fn setup(paper: PaperRun, s: &Scenario) -> String {
     let obstacles: Vec<String> = s.obstacles.iter().map(|o| describe_obstacle(&o.shape)).collect();
     let masses: Vec<f64> = s.robots.iter().map(|r| r.mass).collect();
     let mass = if masses.iter().all(|&m| m == masses[0]) {
@@ -97,8 +98,9 @@ fn setup(stem: &str, s: &Scenario) -> String {
         "several masses".into()
     };
     format!(
-        "`scenarios/{stem}.toml`: {} robots ({mass}, collision radius {:.0} m), {} obstacle{} ({}), \
+        "`scenarios/{}`: {} robots ({mass}, collision radius {:.0} m), {} obstacle{} ({}), \
          target {}, {:.0} s in steps of {} s ({} substeps), Table I parameters, VAP far field `{}`.",
+        paper.scenario_file(),
         s.robots.len(),
         s.robots[0].radius,
         s.obstacles.len(),
@@ -183,7 +185,7 @@ fn event_nevers(figures: &str, base: &[Row], other: &[Row]) -> Vec<String> {
 
 /// The report, figures linked under `figures_link` (relative to the report).
 pub fn render(papers: &[PaperRuns], figures_link: &str) -> String {
-    let all: Vec<Vec<Vec<Vec<Row>>>> = papers.iter().map(tables).collect();
+    let all: Vec<Tables> = papers.iter().map(tables).collect();
     let mut out = String::new();
     let w = &mut out;
     header(w, papers, &all);
@@ -195,24 +197,21 @@ pub fn render(papers: &[PaperRuns], figures_link: &str) -> String {
     out
 }
 
-fn header(w: &mut String, papers: &[PaperRuns], all: &[Vec<Vec<Vec<Row>>>]) {
+fn header(w: &mut String, papers: &[PaperRuns], all: &[Tables]) {
     let runs: usize = papers
         .iter()
-        .map(|p| {
-            p.runs
-                .iter()
-                .flatten()
-                .map(|m| 1 + m.without.is_some() as usize)
-                .sum::<usize>()
-        })
+        .map(|p| p.runs.values().map(|m| 1 + m.without.is_some() as usize).sum::<usize>())
         .sum();
     let seconds: f64 = papers
         .iter()
-        .flat_map(|p| p.runs.iter().flatten())
+        .flat_map(|p| p.runs.values())
         .map(|m| m.full.end() * (1 + m.without.is_some() as usize) as f64)
         .sum();
-    let identical = papers.iter().flat_map(|p| &p.runs).all(|v| {
-        v[0].full == v[1].full && v[0].without == v[1].without && v[0].summary.contacts == v[1].summary.contacts
+    let identical = papers.iter().all(|p| {
+        VARIANTS.iter().all(|&v| {
+            let (i, r) = (&p.runs[(v, Ideal)], &p.runs[(v, Rapier)]);
+            i.full == r.full && i.without == r.without && i.summary.contacts == r.summary.contacts
+        })
     });
     let _ = writeln!(w, "# Reproducing Dang & Horn (2014), section V\n");
     let _ = writeln!(
@@ -236,12 +235,12 @@ fn header(w: &mut String, papers: &[PaperRuns], all: &[Vec<Vec<Vec<Row>>>]) {
     let mut flags = (0, Vec::new());
     let mut ratios = Vec::new();
     for (p, t) in papers.iter().zip(all) {
-        for r in &t[0][1] {
+        for r in &t[BASE] {
             match (r.paper_value, &r.value) {
                 (Claim::Flag(expected), Value::Flag(got)) => {
                     flags.0 += 1;
                     if expected != *got {
-                        flags.1.push(format!("{}: {}", p.paper.figures, r.claim));
+                        flags.1.push(format!("{}: {}", p.paper.figures(), r.claim));
                     }
                 }
                 (Claim::Time(paper), v) => {
@@ -270,7 +269,7 @@ fn header(w: &mut String, papers: &[PaperRuns], all: &[Vec<Vec<Vec<Row>>>]) {
     );
     let order = all
         .iter()
-        .flat_map(|t| find(&t[0][1], "order"))
+        .flat_map(|t| find(&t[BASE], "order"))
         .all(|r| r.value == Value::Flag(true));
     let _ = writeln!(
         w,
@@ -300,7 +299,7 @@ fn header(w: &mut String, papers: &[PaperRuns], all: &[Vec<Vec<Vec<Row>>>]) {
         }
     );
     let _ = writeln!(w);
-    let base = &papers[0].runs[0][1].scenario;
+    let base = &papers[0].runs[BASE].scenario;
     let (dt, p) = (base.dt, &base.params);
     let (r_alpha, r_beta, r0) = (p.link.range, p.obstacle.range, p.link.desired_distance);
     let _ = writeln!(w, "## How it is measured\n");
@@ -328,38 +327,38 @@ fn header(w: &mut String, papers: &[PaperRuns], all: &[Vec<Vec<Vec<Row>>>]) {
     );
 }
 
-fn paper_section(w: &mut String, p: &PaperRuns, t: &[Vec<Vec<Row>>], figures_link: &str) {
-    let base = &p.runs[0];
-    let s = &base[1].scenario;
+fn paper_section(w: &mut String, p: &PaperRuns, t: &Tables, figures_link: &str) {
+    let base = &p.runs[BASE];
+    let s = &base.scenario;
     let _ = writeln!(w, "## {}\n", s.name);
-    let _ = writeln!(w, "{}\n", setup(p.paper.stem, s));
+    let _ = writeln!(w, "{}\n", setup(p.paper, s));
     let _ = writeln!(w, "| claim | paper | ideal | rapier | rapier vs paper |");
     let _ = writeln!(w, "|---|---|---|---|---|");
-    for r in &t[0][1] {
+    for r in &t[BASE] {
         let _ = writeln!(
             w,
             "| {} | {} | {} | {} | {} |",
             cell(&r.claim),
             cell(&r.paper),
-            cell(&get(&t[0][0], r.key)),
+            cell(&get(&t[(Variant::Base, Ideal)], r.key)),
             cell(&r.value.cell()),
             r.verdict()
         );
     }
     let _ = writeln!(w);
-    for (name, caption) in p.paper.plots {
+    for (name, caption) in p.paper.plots() {
         let _ = writeln!(
             w,
             "![{}, {caption}]({figures_link}/{})\n",
-            p.paper.figures,
+            p.paper.figures(),
             p.paper.figure_file(name)
         );
     }
     let _ = writeln!(w, "The figures are `swarmfind plot` of the base rapier run.\n");
-    let rows = &t[0][1];
-    let m = &base[1].full;
-    match p.paper.stem {
-        "paper_fig6_7" => {
+    let rows = &t[BASE];
+    let m = &base.full;
+    match p.paper {
+        PaperRun::Fig6_7 => {
             let (Some(meets), Some(closest)) = (m.sensed[0].map(|x| x.0), metres(rows, "closest")) else {
                 let _ = writeln!(w, "The swarm never comes within r_beta of the obstacle.\n");
                 return;
@@ -385,7 +384,7 @@ fn paper_section(w: &mut String, p: &PaperRuns, t: &[Vec<Vec<Row>>], figures_lin
                 }
             );
         }
-        _ => {
+        PaperRun::Fig8_9 | PaperRun::Fig10 => {
             let name = format!("R{}", s.robots.len());
             let _ = writeln!(
                 w,
@@ -409,14 +408,14 @@ fn paper_section(w: &mut String, p: &PaperRuns, t: &[Vec<Vec<Row>>], figures_lin
                 get(rows, "gap_after"),
                 get(rows, "gap_end"),
                 get(rows, "without_joins"),
-                p.paper.core,
+                p.paper.core(),
             );
         }
     }
 }
 
-fn choices(w: &mut String, papers: &[PaperRuns], all: &[Vec<Vec<Vec<Row>>>]) {
-    let base = &papers[0].runs[0][1].scenario;
+fn choices(w: &mut String, papers: &[PaperRuns], all: &[Tables]) {
+    let base = &papers[0].runs[BASE].scenario;
     let _ = writeln!(w, "## Interpretation choices\n");
     let _ = writeln!(
         w,
@@ -430,22 +429,25 @@ fn choices(w: &mut String, papers: &[PaperRuns], all: &[Vec<Vec<Vec<Row>>>]) {
                  r_delta = 10 N outside r_delta, instead of the continuous `-2 k_vap (p - p_vap)/d` of magnitude \
                  2 k_vap = 4.8 N (README, interpretation note 1);"
                 .into(),
-            Variant::Mass(m) => format!(
+            Variant::Heavy => format!(
                 "every robot {m:.0} kg instead of {:.0} kg: the paper gives no mass (README, interpretation \
                  note 3), and {m:.0} kg is a plausible small ground robot;",
-                base.robots[0].mass
+                base.robots[0].mass,
+                m = Variant::HEAVY_MASS
             ),
-            Variant::Step { dt, substeps } => format!(
+            Variant::CoarseStep => format!(
                 "a step of {dt} s with {substeps} substep{} ({}) instead of {} s with {}: the paper gives \
                  neither its integrator nor its step.",
-                if *substeps == 1 { "" } else { "s" },
-                if *substeps == 1 {
+                if Variant::COARSE_SUBSTEPS == 1 { "" } else { "s" },
+                if Variant::COARSE_SUBSTEPS == 1 {
                     "the textbook symplectic Euler scheme"
                 } else {
                     "substepped symplectic Euler"
                 },
                 base.dt,
-                base.substeps
+                base.substeps,
+                dt = Variant::COARSE_DT,
+                substeps = Variant::COARSE_SUBSTEPS
             ),
         };
         let _ = writeln!(w, "- **{}**: {text}", v.label());
@@ -457,44 +459,44 @@ fn choices(w: &mut String, papers: &[PaperRuns], all: &[Vec<Vec<Vec<Row>>>]) {
          value when the two backends agree and `ideal / rapier` when they do not.\n"
     );
     for (p, t) in papers.iter().zip(all) {
-        let _ = writeln!(w, "### {}\n", p.paper.figures);
+        let _ = writeln!(w, "### {}\n", p.paper.figures());
         let heads: Vec<String> = VARIANTS.iter().map(|v| v.label()).collect();
         let _ = writeln!(w, "| claim | paper | {} |", heads.join(" | "));
         let _ = writeln!(w, "|---|---|{}", "---|".repeat(heads.len()));
-        for r in &t[0][1] {
-            let cells: Vec<String> = t.iter().map(|v| cell(&both(v, r.key))).collect();
+        for r in &t[BASE] {
+            let cells: Vec<String> = VARIANTS.iter().map(|&v| cell(&both(t, v, r.key))).collect();
             let _ = writeln!(w, "| {} | {} | {} |", cell(&r.claim), cell(&r.paper), cells.join(" | "));
         }
         let _ = writeln!(w);
     }
     let _ = writeln!(w, "### What the choices change\n");
-    for (v, variant) in VARIANTS.iter().enumerate().skip(1) {
+    for &variant in &VARIANTS[1..] {
         let mut ratios = Vec::new();
         let mut nevers = Vec::new();
         let mut flips = Vec::new();
         let mut moved = Vec::new();
         let mut shapes = Vec::new();
         for (p, t) in papers.iter().zip(all) {
-            let (base, other) = (&t[0][1], &t[v][1]);
+            let (base, other) = (&t[BASE], &t[(variant, Rapier)]);
             ratios.extend(event_ratios(base, other, false));
-            nevers.extend(event_nevers(p.paper.figures, base, other));
+            nevers.extend(event_nevers(p.paper.figures(), base, other));
             let (a, b) = (get(base, "end_links"), get(other, "end_links"));
             if a != b {
-                shapes.push(format!("{}: {a} -> {b}", p.paper.figures));
+                shapes.push(format!("{}: {a} -> {b}", p.paper.figures()));
             }
             for r in base {
                 let Some(o) = find(other, r.key) else { continue };
                 match (&r.value, &o.value) {
                     (Value::Flag(a), Value::Flag(b)) if a != b => flips.push(format!(
                         "{}: {} ({} -> {})",
-                        p.paper.figures,
+                        p.paper.figures(),
                         r.claim,
                         r.value.cell(),
                         o.value.cell()
                     )),
                     (Value::Metres(Some(a)), Value::Metres(Some(b))) if (a - b).abs() >= 1.0 => moved.push(format!(
                         "{}: {} ({} -> {})",
-                        p.paper.figures,
+                        p.paper.figures(),
                         r.claim,
                         r.value.cell(),
                         o.value.cell()
@@ -543,7 +545,7 @@ fn choices(w: &mut String, papers: &[PaperRuns], all: &[Vec<Vec<Vec<Row>>>]) {
     }
 }
 
-fn differences(w: &mut String, papers: &[PaperRuns], all: &[Vec<Vec<Vec<Row>>>]) {
+fn differences(w: &mut String, papers: &[PaperRuns], all: &[Tables]) {
     let _ = writeln!(w, "## Where swarmfind differs from the paper, and why\n");
     let _ = writeln!(
         w,
@@ -552,12 +554,12 @@ fn differences(w: &mut String, papers: &[PaperRuns], all: &[Vec<Vec<Vec<Row>>>])
     let _ = writeln!(w, "| run | event | paper | swarmfind | paper / swarmfind |");
     let _ = writeln!(w, "|---|---|---|---|---|");
     for (p, t) in papers.iter().zip(all) {
-        for r in &t[0][1] {
+        for r in &t[BASE] {
             if let (Claim::Time(paper), Some(got)) = (r.paper_value, r.value.latest()) {
                 let _ = writeln!(
                     w,
                     "| {} | {} | {paper:.0} s | {got:.2} s | {:.1} |",
-                    p.paper.figures,
+                    p.paper.figures(),
                     cell(&r.claim),
                     paper / got
                 );
@@ -565,27 +567,23 @@ fn differences(w: &mut String, papers: &[PaperRuns], all: &[Vec<Vec<Vec<Row>>>])
         }
     }
     let _ = writeln!(w);
-    let params = &papers[0].runs[0][1].scenario.params;
+    let params = &papers[0].runs[BASE].scenario.params;
     let (t, vap) = (&params.target, &params.vap);
     let member = t.gain / t.damping;
     let free = |far: f64| (t.gain + far) / (t.damping + vap.damping);
-    let ratio_of = |variant: usize| {
+    let ratio_of = |variant: Variant| {
         let mut r = Vec::new();
         for t in all {
-            r.extend(event_ratios(&t[0][1], &t[variant][1], true));
+            r.extend(event_ratios(&t[BASE], &t[(variant, Rapier)], true));
         }
         r
     };
-    let ratio_text = |variant: usize| span(&ratio_of(variant));
-    let index = |f: fn(&Variant) -> bool| VARIANTS.iter().position(f);
-    let printed_at = index(|v| matches!(v, Variant::PrintedFarField));
-    let printed = printed_at.map_or("-".into(), ratio_text);
-    let faster = printed_at.is_some_and(|v| ratio_of(v).iter().all(|&r| r <= 1.0));
-    let mass = index(|v| matches!(v, Variant::Mass(_))).map_or("-".into(), ratio_text);
-    let step_at = index(|v| matches!(v, Variant::Step { .. }));
-    let step = step_at.map_or("-".into(), ratio_text);
-    let step_label = step_at.map_or("-".into(), |v| VARIANTS[v].label());
-    let base_mass = papers[0].runs[0][1].scenario.robots[0].mass;
+    let printed = span(&ratio_of(Variant::PrintedFarField));
+    let faster = ratio_of(Variant::PrintedFarField).iter().all(|&r| r <= 1.0);
+    let mass = span(&ratio_of(Variant::Heavy));
+    let step = span(&ratio_of(Variant::CoarseStep));
+    let step_label = Variant::CoarseStep.label();
+    let base_mass = papers[0].runs[BASE].scenario.robots[0].mass;
     let _ = writeln!(
         w,
         "Likely reasons, measured where swarmfind can measure them:\n\n\
@@ -623,9 +621,9 @@ fn differences(w: &mut String, papers: &[PaperRuns], all: &[Vec<Vec<Vec<Row>>>])
             ""
         },
     );
-    let fig = |stem: &str| papers.iter().position(|p| p.paper.stem == stem);
-    if let Some(k) = fig("paper_fig6_7") {
-        let rows = &all[k][0][1];
+    let fig = |paper: PaperRun| papers.iter().position(|p| p.paper == paper);
+    if let Some(k) = fig(PaperRun::Fig6_7) {
+        let rows = &all[k][BASE];
         let _ = writeln!(
             w,
             "**The obstacle in Figs. 6-7.** The paper's swarm meets its obstacle at t = 800 s and its \
@@ -643,9 +641,12 @@ fn differences(w: &mut String, papers: &[PaperRuns], all: &[Vec<Vec<Vec<Row>>>])
             }
         );
     }
-    if let Some(k) = fig("paper_fig8_9") {
-        let between = all[k].iter().filter(|v| flag(&v[1], "between")).count();
-        let rows = &all[k][0][1];
+    if let Some(k) = fig(PaperRun::Fig8_9) {
+        let between = VARIANTS
+            .iter()
+            .filter(|&&v| flag(&all[k][(v, Rapier)], "between"))
+            .count();
+        let rows = &all[k][BASE];
         let _ = writeln!(
             w,
             "**R4 between the obstacles (Figs. 8-9).** The paper says R4 \"passes through obstacles\" \
@@ -654,7 +655,7 @@ fn differences(w: &mut String, papers: &[PaperRuns], all: &[Vec<Vec<Vec<Row>>>])
              the basic swarm moves toward the target, so this too likely depends on the time axis.\n",
             get(rows, "closest_1"),
             get(rows, "closest_2"),
-            all[k].len()
+            VARIANTS.len()
         );
     }
     let _ = writeln!(

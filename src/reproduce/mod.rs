@@ -6,13 +6,17 @@
 //! report is what the command writes.
 //!
 //! The modules import one way: `write` (the files) -> `markdown` (the text) -> `runs`
-//! (the simulations) -> `claims` (the rows) -> `measure` (the per-step measurements).
+//! (the simulations) -> `claims` (the rows) -> `measure` (the per-step measurements);
+//! `paper` (the three runs) is below them all.
 
 pub mod claims;
 mod markdown;
 pub mod measure;
+pub mod paper;
 pub mod runs;
 mod write;
 
 pub use markdown::render;
+pub use paper::PaperRun;
+pub use runs::{RunGrid, Variant};
 pub use write::{Options, Written, report, write};

@@ -3,7 +3,7 @@
 use std::path::{Component, Path, PathBuf};
 
 use super::markdown::render;
-use super::runs::{run_all, run_dir};
+use super::runs::{BACKENDS, run_all, run_dir};
 use crate::backend::BackendKind;
 use crate::error::{Error, Result};
 use crate::record::atomic;
@@ -58,12 +58,12 @@ pub fn write(options: &Options) -> Result<Written> {
         runs: Vec::new(),
     };
     for p in &papers {
-        for kind in [BackendKind::Ideal, BackendKind::Rapier] {
-            written.runs.push(run_dir(options.runs, p.paper.stem, kind));
+        for kind in BACKENDS {
+            written.runs.push(run_dir(options.runs, p.paper.stem(), kind));
         }
-        let dir = run_dir(options.runs, p.paper.stem, BackendKind::Rapier);
+        let dir = run_dir(options.runs, p.paper.stem(), BackendKind::Rapier);
         crate::plot::plot_dir(&dir)?;
-        for (name, _) in p.paper.plots {
+        for (name, _) in p.paper.plots() {
             let from = dir.join("figures").join(format!("{name}.png"));
             let bytes = std::fs::read(&from).map_err(|source| Error::Read { path: from, source })?;
             let to = options.figures.join(p.paper.figure_file(name));
