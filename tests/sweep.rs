@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use swarmfind::BackendKind;
+use swarmfind::record::Metric;
 use swarmfind::sweep::{self, Shard, Sweep, SweepOptions, Table};
 
 mod common;
@@ -22,7 +23,7 @@ backend = "ideal"
 fn without_wall(t: &Table) -> Table {
     let mut t = t.clone();
     for r in &mut t.rows {
-        r.wall_seconds = None;
+        r.metrics[Metric::WallSeconds] = None;
     }
     t
 }
@@ -64,18 +65,28 @@ fn run_order_and_values() {
     // the target gain changes how far the swarm gets.
     for r in &t.rows {
         assert_eq!(r.status, "ok");
-        assert!(r.min_robot_distance.unwrap() > 0.0);
-        assert!(r.tracking_error.unwrap() > 0.0);
-        assert_eq!(r.contacts, Some(0));
+        assert!(r.metric(Metric::MinRobotDistance).unwrap() > 0.0);
+        assert!(r.metric(Metric::TrackingError).unwrap() > 0.0);
+        assert_eq!(r.metric(Metric::Contacts), Some(0.0));
         let summary = swarmfind::record::Summary::read(&out.join(format!("runs/{}/summary.json", r.run_id))).unwrap();
         assert_eq!(summary.seed, r.seed);
-        assert_eq!(summary.tracking_error, r.tracking_error);
+        assert_eq!(summary.tracking_error, r.metric(Metric::TrackingError));
         assert!(!out.join(format!("runs/{}/trajectory.csv", r.run_id)).exists());
     }
-    assert_ne!(t.rows[0].min_robot_distance, t.rows[1].min_robot_distance);
+    assert_ne!(
+        t.rows[0].metric(Metric::MinRobotDistance),
+        t.rows[1].metric(Metric::MinRobotDistance)
+    );
     // The far robot joins in some runs, so the join time's cells are exercised too.
-    assert!(t.rows.iter().any(|r| r.all_members_time.is_some_and(|x| x > 0.0)));
-    assert_ne!(t.rows[0].tracking_error, t.rows[3].tracking_error);
+    assert!(
+        t.rows
+            .iter()
+            .any(|r| r.metric(Metric::AllMembersTime).is_some_and(|x| x > 0.0))
+    );
+    assert_ne!(
+        t.rows[0].metric(Metric::TrackingError),
+        t.rows[3].metric(Metric::TrackingError)
+    );
     // The generated scenario is kept, with the run's values.
     let text = std::fs::read_to_string(out.join("runs/4/scenario.toml")).unwrap();
     let table: toml::Table = text.parse().unwrap();
@@ -271,7 +282,7 @@ seeds = [4, 5]
     for r in &t.rows {
         if r.values[0] == "20.0" {
             assert_eq!(r.status, "ok");
-            assert!(r.tracking_error.is_some() && r.wall_seconds.is_some());
+            assert!(r.metric(Metric::TrackingError).is_some() && r.metric(Metric::WallSeconds).is_some());
             assert!(out.join(format!("runs/{}/summary.json", r.run_id)).is_file());
         } else {
             assert_eq!(r.values[0], "40.0");
@@ -282,7 +293,10 @@ seeds = [4, 5]
                 r.run_id, r.seed
             );
             assert!(r.status.starts_with(&label), "{}", r.status);
-            assert_eq!((r.tracking_error, r.contacts, r.wall_seconds), (None, None, None));
+            assert_eq!(
+                [Metric::TrackingError, Metric::Contacts, Metric::WallSeconds].map(|m| r.metric(m)),
+                [None; 3]
+            );
         }
     }
     assert_eq!(t.rows.iter().filter(|r| r.is_ok()).count(), 2);
@@ -305,8 +319,8 @@ seeds = [4, 5]
     assert_eq!(ag.len(), 2);
     assert_eq!((ag[0].value.as_str(), ag[0].runs, ag[0].ok), ("20.0", 2, 2));
     assert_eq!((ag[1].value.as_str(), ag[1].runs, ag[1].ok), ("40.0", 2, 0));
-    assert_eq!(ag[1].stat("tracking_error").unwrap().n, 0);
-    assert_eq!(ag[1].stat("tracking_error").unwrap().mean, None);
+    assert_eq!(ag[1].stat(Metric::TrackingError).n, 0);
+    assert_eq!(ag[1].stat(Metric::TrackingError).mean, None);
 }
 
 #[test]
@@ -330,9 +344,9 @@ fn aggregate_means_over_seeds_and_other_keys() {
         .rows
         .iter()
         .filter(|row| row.values[1] == "3.0")
-        .map(|row| row.tracking_error.unwrap())
+        .map(|row| row.metric(Metric::TrackingError).unwrap())
         .collect();
-    let s = ag[3].stat("tracking_error").unwrap();
+    let s = ag[3].stat(Metric::TrackingError);
     assert_eq!(s.n, 6);
     let mean = gain3.iter().sum::<f64>() / 6.0;
     assert!((s.mean.unwrap() - mean).abs() < 1e-12 * mean.abs().max(1.0));

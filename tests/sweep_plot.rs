@@ -7,6 +7,7 @@ use std::path::Path;
 use std::process::Command;
 
 use swarmfind::plot::PANELS;
+use swarmfind::record::Metric;
 use swarmfind::sweep::{self, Aggregate, Shard};
 
 mod common;
@@ -102,16 +103,16 @@ fn check_png(path: &Path) {
 }
 
 /// The defined means of `metric` at each value, in value order.
-fn defined(points: &[&Aggregate], metric: &str) -> Vec<bool> {
-    points.iter().map(|a| a.stat(metric).unwrap().n > 0).collect()
+fn defined(points: &[&Aggregate], metric: Metric) -> Vec<bool> {
+    points.iter().map(|a| a.stat(metric).n > 0).collect()
 }
 
 /// The x of each value's mean marker in the panel of `metric` (`None` where undefined).
-fn panel_xs(svg: &Svg, points: &[&Aggregate], metric: &str) -> Vec<Option<f64>> {
+fn panel_xs(svg: &Svg, points: &[&Aggregate], metric: Metric) -> Vec<Option<f64>> {
     let before: usize = PANELS
         .iter()
-        .take_while(|(m, _)| *m != metric)
-        .map(|(m, _)| defined(points, m).iter().filter(|&&d| d).count())
+        .take_while(|&&m| m != metric)
+        .map(|&m| defined(points, m).iter().filter(|&&d| d).count())
         .sum();
     let mut xs = svg.mean_xs().into_iter().skip(before);
     defined(points, metric)
@@ -135,7 +136,7 @@ fn check_figure(dir: &Path, key: &str, stem: &str, aggregates: &[Aggregate], lab
     let points: Vec<&Aggregate> = aggregates.iter().filter(|a| a.key == key).collect();
     assert_eq!(points.len(), labels.len(), "{key}");
     let (mut markers, mut lines) = (0, 0);
-    for (metric, _) in PANELS {
+    for metric in PANELS {
         let d = defined(&points, metric);
         markers += d.iter().filter(|&&x| x).count();
         lines += pieces(&d);
@@ -147,8 +148,11 @@ fn check_figure(dir: &Path, key: &str, stem: &str, aggregates: &[Aggregate], lab
     assert_eq!(svg.count("sweep-mean-line"), lines, "{stem}: mean lines");
     let texts = svg.texts();
     let has = |t: &str| texts.iter().any(|x| x == t);
-    for (metric, unit) in PANELS {
-        assert!(has(&format!("{metric} ({unit})")), "{stem}: caption of {metric}");
+    for metric in PANELS {
+        assert!(
+            has(&format!("{} ({})", metric.name(), metric.unit())),
+            "{stem}: caption of {metric}"
+        );
     }
     for l in labels {
         assert!(has(l), "{stem}: the value {l} labels the axis: {texts:?}");
@@ -204,7 +208,7 @@ backend = "ideal"
 
     // Numeric: the markers sit at the values' positions (1.6, 2.0, 3.0: gaps of 0.4 and 1.0).
     let gain: Vec<&Aggregate> = ag.iter().filter(|a| a.key == "params.target.gain").collect();
-    for metric in ["min_robot_distance", "tracking_error"] {
+    for metric in [Metric::MinRobotDistance, Metric::TrackingError] {
         let x: Vec<f64> = panel_xs(&svg, &gain, metric).into_iter().map(Option::unwrap).collect();
         let ratio = (x[1] - x[0]) / (x[2] - x[1]);
         assert!(x[0] < x[1] && x[1] < x[2], "{x:?}");
@@ -240,10 +244,10 @@ obstacles = [[{ shape = "circle", center = [40.0, 40.0], radius = 2.0 }], []]
     );
     // Categorical: the values in file order.
     let far: Vec<&Aggregate> = ag.iter().filter(|a| a.key == "params.vap.far_field").collect();
-    let x = panel_xs(&svg, &far, "tracking_error");
+    let x = panel_xs(&svg, &far, Metric::TrackingError);
     assert!(x[0].unwrap() < x[1].unwrap(), "{x:?}");
     // Half the runs have no obstacle, so its distance is defined in 2 of the 4 ok runs of each value.
-    assert!(far.iter().all(|a| a.stat("min_obstacle_distance").unwrap().n == 2));
+    assert!(far.iter().all(|a| a.stat(Metric::MinObstacleDistance).n == 2));
     let notes = svg.texts().join(" ");
     assert!(
         notes.contains("min_obstacle_distance defined in n = 2 of 4 at continuous, n = 2 of 4 at printed"),
@@ -257,7 +261,7 @@ obstacles = [[{ shape = "circle", center = [40.0, 40.0], radius = 2.0 }], []]
     assert!(long.starts_with("[{") && long.chars().count() > 20, "{long}");
     let short: String = long.chars().take(19).chain(std::iter::once('…')).collect();
     assert_eq!(obstacles[1].value, "[]");
-    assert_eq!(defined(&obstacles, "min_obstacle_distance"), [true, false]);
+    assert_eq!(defined(&obstacles, Metric::MinObstacleDistance), [true, false]);
     let svg = check_figure(&out, "obstacles", "sweep-obstacles", &ag, &[&short, "[]"]);
     let texts = svg.texts();
     assert_eq!(texts.iter().filter(|t| *t == "n = 0").count(), 1, "{texts:?}");
@@ -268,9 +272,9 @@ obstacles = [[{ shape = "circle", center = [40.0, 40.0], radius = 2.0 }], []]
     );
     assert!(notes.contains("(n = 0: absent)"), "{notes}");
     // No marker where undefined.
-    let x = panel_xs(&svg, &obstacles, "min_obstacle_distance");
+    let x = panel_xs(&svg, &obstacles, Metric::MinObstacleDistance);
     assert!(x[0].is_some() && x[1].is_none());
-    let both = panel_xs(&svg, &obstacles, "tracking_error");
+    let both = panel_xs(&svg, &obstacles, Metric::TrackingError);
     assert!(both[0].unwrap() < both[1].unwrap());
 }
 

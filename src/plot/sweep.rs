@@ -21,17 +21,19 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::distances::wrap;
 use super::style::{DrawResult, Figure, Swatch, draw_legend, font, polyline, tag_alpha, tick};
+use crate::record::Metric;
 use crate::sweep::{Aggregate, Manifest, Stats};
 
-/// The panels, in drawing order: each metric of `sweep.csv` and its unit.
-pub const PANELS: [(&str, &str); 7] = [
-    ("all_members_time", "s"),
-    ("min_robot_distance", "m"),
-    ("min_obstacle_distance", "m"),
-    ("spacing_error", "m"),
-    ("tracking_error", "m"),
-    ("contacts", "count"),
-    ("wall_seconds", "s"),
+/// The panels, in drawing order (left to right, top to bottom): every [`Metric`] once,
+/// the counts and the wall time last.
+pub const PANELS: [Metric; Metric::COUNT] = [
+    Metric::AllMembersTime,
+    Metric::MinRobotDistance,
+    Metric::MinObstacleDistance,
+    Metric::SpacingError,
+    Metric::TrackingError,
+    Metric::Contacts,
+    Metric::WallSeconds,
 ];
 
 /// At most this many x tick labels on a categorical axis.
@@ -68,14 +70,14 @@ pub fn file_stem(key: &str) -> String {
 }
 
 /// The defined statistics of one metric at one value: `(mean, min, max)`.
-fn defined(s: Option<&Stats>) -> Option<(f64, f64, f64)> {
+fn defined(s: &Stats) -> Option<(f64, f64, f64)> {
     match s {
-        Some(Stats {
+        Stats {
             n,
             mean: Some(mean),
             min: Some(min),
             max: Some(max),
-        }) if *n > 0 => Some((*mean, *min, *max)),
+        } if *n > 0 => Some((*mean, *min, *max)),
         _ => None,
     }
 }
@@ -240,13 +242,13 @@ impl SweepFigure {
                 .collect();
             notes.extend(wrap(&each.join(", "), 70));
         }
-        for (metric, _) in PANELS {
+        for metric in PANELS {
             let fewer: Vec<String> = self
                 .points
                 .iter()
                 .zip(&labels)
                 .filter_map(|(a, l)| {
-                    let n = a.stat(metric).map(|s| s.n).unwrap_or(0);
+                    let n = a.stat(metric).n;
                     (n < a.ok).then(|| {
                         if self.key.is_empty() {
                             format!("n = {n} of {}", a.ok)
@@ -269,13 +271,7 @@ impl SweepFigure {
     }
 
     /// Draws the panel of `metric`.
-    fn panel<DB: DrawingBackend>(
-        &self,
-        area: &DrawingArea<DB, Shift>,
-        metric: &str,
-        unit: &str,
-        raster: bool,
-    ) -> DrawResult
+    fn panel<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>, metric: Metric, raster: bool) -> DrawResult
     where
         DB::ErrorType: 'static,
     {
@@ -302,7 +298,7 @@ impl SweepFigure {
         };
         let mut chart = ChartBuilder::on(area)
             .margin(8)
-            .caption(format!("{metric} ({unit})"), font(16))
+            .caption(metric.label(), font(16))
             .x_label_area_size(if self.key.is_empty() { 28 } else { 46 })
             .y_label_area_size(58)
             .build_cartesian_2d(
@@ -497,8 +493,8 @@ impl Figure for SweepFigure {
         let mut cells = top.split_evenly((2, 3));
         let (last, legend) = bottom.split_horizontally(w / 3);
         cells.push(last);
-        for (cell, (metric, unit)) in cells.iter().zip(PANELS) {
-            self.panel(cell, metric, unit, raster)?;
+        for (cell, metric) in cells.iter().zip(PANELS) {
+            self.panel(cell, metric, raster)?;
         }
 
         let entries = vec![
@@ -520,8 +516,15 @@ impl Figure for SweepFigure {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sweep::METRICS;
+    use crate::record::PerMetric;
     use crate::sweep::manifest::ManifestKey;
+
+    #[test]
+    fn a_panel_per_metric() {
+        let mut panels = PANELS.to_vec();
+        panels.sort();
+        assert_eq!(panels, Metric::ALL);
+    }
 
     #[test]
     fn file_stems_are_file_safe() {
@@ -550,19 +553,16 @@ mod tests {
 
     fn point(value: &str, joined: usize) -> Aggregate {
         let x: f64 = value.parse().unwrap_or(1.0);
-        let stats = METRICS
-            .iter()
-            .map(|m| {
-                let n = if *m == "all_members_time" { joined } else { 2 };
-                let some = |v: f64| (n > 0).then_some(v);
-                Stats {
-                    n,
-                    mean: some(x),
-                    min: some(x - 0.5),
-                    max: some(x + 0.5),
-                }
-            })
-            .collect();
+        let stats = PerMetric::from_fn(|m| {
+            let n = if m == Metric::AllMembersTime { joined } else { 2 };
+            let some = |v: f64| (n > 0).then_some(v);
+            Stats {
+                n,
+                mean: some(x),
+                min: some(x - 0.5),
+                max: some(x + 0.5),
+            }
+        });
         Aggregate {
             key: "k".into(),
             value: value.into(),

@@ -11,8 +11,9 @@
 use std::path::Path;
 
 use super::manifest::Manifest;
-use super::table::{METRICS, Table, write_csv};
+use super::table::{Table, write_csv};
 use crate::error::{Error, Result};
+use crate::record::{Metric, PerMetric};
 
 /// Mean, min and max of one metric over a set of runs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -57,14 +58,14 @@ pub struct Aggregate {
     pub runs: usize,
     /// Of them, runs whose status is `ok`.
     pub ok: usize,
-    /// One per metric, in the order of [`METRICS`].
-    pub stats: Vec<Stats>,
+    /// The statistics of each metric.
+    pub stats: PerMetric<Stats>,
 }
 
 impl Aggregate {
-    /// The statistics of `metric` (one of [`METRICS`]).
-    pub fn stat(&self, metric: &str) -> Option<&Stats> {
-        METRICS.iter().position(|m| *m == metric).map(|i| &self.stats[i])
+    /// The statistics of `metric`.
+    pub fn stat(&self, metric: Metric) -> &Stats {
+        &self.stats[metric]
     }
 }
 
@@ -78,10 +79,7 @@ pub fn compute(manifest: &Manifest, table: &Table) -> Vec<Aggregate> {
             value,
             runs: rows.len(),
             ok: ok.len(),
-            stats: METRICS
-                .iter()
-                .map(|m| Stats::of(ok.iter().filter_map(|r| r.metric(m))))
-                .collect(),
+            stats: PerMetric::from_fn(|m| Stats::of(ok.iter().filter_map(|r| r.metric(m)))),
         }
     };
     if manifest.grid.is_empty() {
@@ -100,16 +98,16 @@ pub fn compute(manifest: &Manifest, table: &Table) -> Vec<Aggregate> {
 /// Writes `aggregate.csv`: `key,value,runs,ok`, then `<metric>_n,<metric>_mean,<metric>_min,<metric>_max` per metric.
 pub fn write(path: &Path, aggregates: &[Aggregate]) -> Result<()> {
     let mut header = vec!["key".to_string(), "value".into(), "runs".into(), "ok".into()];
-    for m in METRICS {
+    for m in Metric::ALL {
         for s in ["n", "mean", "min", "max"] {
-            header.push(format!("{m}_{s}"));
+            header.push(format!("{}_{s}", m.name()));
         }
     }
     let cell = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
     let mut records = vec![header];
     for a in aggregates {
         let mut r = vec![a.key.clone(), a.value.clone(), a.runs.to_string(), a.ok.to_string()];
-        for s in &a.stats {
+        for s in a.stats.values() {
             r.extend([s.n.to_string(), cell(s.mean), cell(s.min), cell(s.max)]);
         }
         records.push(r);
@@ -161,8 +159,8 @@ mod tests {
 
     fn row(id: usize, values: [&str; 2], status: &str, t: Option<f64>, contacts: usize) -> Row {
         let mut r = Row::failed(id, 0, values.iter().map(|v| v.to_string()).collect(), status);
-        r.all_members_time = t;
-        r.contacts = Some(contacts);
+        r.metrics[Metric::AllMembersTime] = t;
+        r.metrics[Metric::Contacts] = Some(contacts as f64);
         r
     }
 
@@ -203,17 +201,17 @@ mod tests {
         assert_eq!(ag.len(), 4);
         let a1 = &ag[0];
         assert_eq!((a1.key.as_str(), a1.value.as_str(), a1.runs, a1.ok), ("a", "1", 2, 2));
-        let t = a1.stat("all_members_time").unwrap();
+        let t = a1.stat(Metric::AllMembersTime);
         assert_eq!((t.n, t.mean, t.min, t.max), (1, Some(10.0), Some(10.0), Some(10.0)));
-        let c = a1.stat("contacts").unwrap();
+        let c = a1.stat(Metric::Contacts);
         assert_eq!((c.n, c.mean, c.min, c.max), (2, Some(1.0), Some(0.0), Some(2.0)));
         // The failed run does not count.
         let a2 = &ag[1];
         assert_eq!((a2.runs, a2.ok), (2, 1));
-        assert_eq!(a2.stat("contacts").unwrap().max, Some(1.0));
+        assert_eq!(a2.stat(Metric::Contacts).max, Some(1.0));
         let by = &ag[3];
         assert_eq!((by.key.as_str(), by.value.as_str()), ("b", "y"));
-        let t = by.stat("all_members_time").unwrap();
+        let t = by.stat(Metric::AllMembersTime);
         assert_eq!((t.n, t.mean), (0, None));
     }
 }

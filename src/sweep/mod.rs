@@ -16,4 +16,4 @@ pub use manifest::Manifest;
 pub use merge::{MergeReport, merge};
 pub use run::{SweepOptions, SweepProgress, SweepReport, run};
 pub use spec::{GridKey, RunPoint, Shard, Sweep};
-pub use table::{METRICS, Row, Table};
+pub use table::{Row, Table};

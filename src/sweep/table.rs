@@ -1,7 +1,8 @@
 //! `sweep.csv`: one row per run, in run id order.
 //!
-//! Header: `run_id,seed,<grid keys...>,status,all_members_time,min_robot_distance,
-//! min_obstacle_distance,contacts,spacing_error,tracking_error,wall_seconds`.
+//! Header: `run_id,seed,<grid keys...>,status`, then one column per [`Metric`] in the
+//! order of [`Metric::ALL`] (`all_members_time,min_robot_distance,min_obstacle_distance,
+//! contacts,spacing_error,tracking_error,wall_seconds`).
 //! A metric that is not defined (null in `summary.json`, or a run that never
 //! started) is an empty cell.
 
@@ -10,19 +11,8 @@ use std::path::Path;
 use std::io::Write;
 
 use crate::error::{Error, Result};
-use crate::record::Summary;
 use crate::record::atomic::AtomicFile;
-
-/// The metric columns of `sweep.csv`, after `status`, in order.
-pub const METRICS: [&str; 7] = [
-    "all_members_time",
-    "min_robot_distance",
-    "min_obstacle_distance",
-    "contacts",
-    "spacing_error",
-    "tracking_error",
-    "wall_seconds",
-];
+use crate::record::{Metric, PerMetric, Summary};
 
 /// One run's row.
 #[derive(Debug, Clone, PartialEq)]
@@ -35,20 +25,8 @@ pub struct Row {
     pub values: Vec<String>,
     /// `ok`, or what went wrong (an invalid scenario, a simulation failure).
     pub status: String,
-    /// First time every robot is a member, s.
-    pub all_members_time: Option<f64>,
-    /// Smallest centre-to-centre distance, m.
-    pub min_robot_distance: Option<f64>,
-    /// Smallest centre-to-surface distance, m.
-    pub min_obstacle_distance: Option<f64>,
-    /// Number of contacts.
-    pub contacts: Option<usize>,
-    /// At the end: mean `|d_ij - r0|` over neighbour pairs, m.
-    pub spacing_error: Option<f64>,
-    /// At the end: distance from the centroid to the target, m.
-    pub tracking_error: Option<f64>,
-    /// Wall-clock time of the simulation loop, s.
-    pub wall_seconds: Option<f64>,
+    /// The run's metrics (`None`: not defined, or the run never started).
+    pub metrics: PerMetric<Option<f64>>,
 }
 
 /// Error messages may run over lines; a row keeps to one.
@@ -64,13 +42,7 @@ impl Row {
             seed,
             values,
             status: one_line(&summary.status),
-            all_members_time: summary.all_members_time,
-            min_robot_distance: summary.min_robot_distance,
-            min_obstacle_distance: summary.min_obstacle_distance,
-            contacts: Some(summary.contacts),
-            spacing_error: summary.spacing_error,
-            tracking_error: summary.tracking_error,
-            wall_seconds: Some(summary.wall_seconds),
+            metrics: PerMetric::from_fn(|m| m.of(summary)),
         }
     }
 
@@ -81,13 +53,7 @@ impl Row {
             seed,
             values,
             status: one_line(status),
-            all_members_time: None,
-            min_robot_distance: None,
-            min_obstacle_distance: None,
-            contacts: None,
-            spacing_error: None,
-            tracking_error: None,
-            wall_seconds: None,
+            metrics: PerMetric::from_fn(|_| None),
         }
     }
 
@@ -96,18 +62,9 @@ impl Row {
         self.status == "ok"
     }
 
-    /// The metric named `name` (one of [`METRICS`]), as a number.
-    pub fn metric(&self, name: &str) -> Option<f64> {
-        match name {
-            "all_members_time" => self.all_members_time,
-            "min_robot_distance" => self.min_robot_distance,
-            "min_obstacle_distance" => self.min_obstacle_distance,
-            "contacts" => self.contacts.map(|c| c as f64),
-            "spacing_error" => self.spacing_error,
-            "tracking_error" => self.tracking_error,
-            "wall_seconds" => self.wall_seconds,
-            _ => None,
-        }
+    /// The value of `metric`, if defined.
+    pub fn metric(&self, metric: Metric) -> Option<f64> {
+        self.metrics[metric]
     }
 }
 
@@ -130,7 +87,7 @@ impl Table {
         let mut h = vec!["run_id".to_string(), "seed".to_string()];
         h.extend(self.keys.iter().cloned());
         h.push("status".into());
-        h.extend(METRICS.iter().map(|m| m.to_string()));
+        h.extend(Metric::ALL.iter().map(|m| m.name().to_string()));
         h
     }
 
@@ -142,15 +99,7 @@ impl Table {
             let mut rec = vec![r.run_id.to_string(), r.seed.to_string()];
             rec.extend(r.values.iter().cloned());
             rec.push(r.status.clone());
-            rec.extend([
-                cell(r.all_members_time),
-                cell(r.min_robot_distance),
-                cell(r.min_obstacle_distance),
-                r.contacts.map(|c| c.to_string()).unwrap_or_default(),
-                cell(r.spacing_error),
-                cell(r.tracking_error),
-                cell(r.wall_seconds),
-            ]);
+            rec.extend(r.metrics.values().map(|&x| cell(x)));
             records.push(rec);
         }
         write_csv(path, &records)
@@ -176,7 +125,7 @@ impl Table {
             None => return Err(bad("empty: no header".into())),
         };
         let header: Vec<String> = header.iter().map(str::to_string).collect();
-        let tail: Vec<&str> = std::iter::once("status").chain(METRICS).collect();
+        let tail: Vec<&str> = std::iter::once("status").chain(Metric::ALL.map(Metric::name)).collect();
         let n = header.len();
         if n < 2 + tail.len()
             || header[0] != "run_id"
@@ -220,23 +169,22 @@ impl Table {
                     .map(Some)
                     .map_err(|_| bad(format!("line {line}: `{}` = `{}` is not a number", header[i], &rec[i])))
             };
-            let m = n - METRICS.len();
+            let first = n - Metric::COUNT;
+            let mut metrics = PerMetric::from_fn(|_| None);
+            for (k, m) in Metric::ALL.into_iter().enumerate() {
+                let i = first + k;
+                metrics[m] = if m.is_count() && !rec[i].is_empty() {
+                    Some(int(i)? as f64)
+                } else {
+                    num(i)?
+                };
+            }
             rows.push(Row {
                 run_id: int(0)? as usize,
                 seed: int(1)?,
                 values: (2..2 + keys.len()).map(|i| rec[i].to_string()).collect(),
-                status: rec[m - 1].to_string(),
-                all_members_time: num(m)?,
-                min_robot_distance: num(m + 1)?,
-                min_obstacle_distance: num(m + 2)?,
-                contacts: if rec[m + 3].is_empty() {
-                    None
-                } else {
-                    Some(int(m + 3)? as usize)
-                },
-                spacing_error: num(m + 4)?,
-                tracking_error: num(m + 5)?,
-                wall_seconds: num(m + 6)?,
+                status: rec[first - 1].to_string(),
+                metrics,
             });
         }
         Ok(Table { keys, rows })
@@ -276,10 +224,10 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("sweep.csv");
         let mut ok = Row::failed(0, 7, vec!["1.2".into(), "[1.0, 2.0]".into()], "ok");
-        ok.all_members_time = Some(12.34);
-        ok.contacts = Some(3);
-        ok.wall_seconds = Some(0.1);
-        ok.spacing_error = Some(1e-12);
+        ok.metrics[Metric::AllMembersTime] = Some(12.34);
+        ok.metrics[Metric::Contacts] = Some(3.0);
+        ok.metrics[Metric::WallSeconds] = Some(0.1);
+        ok.metrics[Metric::SpacingError] = Some(1e-12);
         let bad = Row::failed(1, 8, vec!["1.8".into(), "x, \"y\"".into()], "line one\nline two");
         let t = Table {
             keys: vec!["params.link.k3".into(), "robots[0].position".into()],
@@ -289,12 +237,13 @@ mod tests {
         let text = std::fs::read_to_string(&path).unwrap();
         assert!(text.starts_with("run_id,seed,params.link.k3,robots[0].position,status,all_members_time,"));
         assert!(text.contains("line one; line two"));
+        assert!(text.contains(",ok,12.34,,,3,0.000000000001,,0.1\n"), "{text}");
         let back = Table::read(&path).unwrap();
         assert_eq!(back.keys, t.keys);
         assert_eq!(back.rows[0], t.rows[0]);
         assert_eq!(back.rows[1].status, "line one; line two");
         assert_eq!(back.rows[1].values[1], "x, \"y\"");
-        assert_eq!(back.rows[1].contacts, None);
+        assert_eq!(back.rows[1].metric(Metric::Contacts), None);
     }
 
     #[test]
