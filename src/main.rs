@@ -178,8 +178,11 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
         }
         Command::Check { scenario } => {
             let s = load(&scenario, None)?;
+            let controller = s.controller();
+            let ranges = controller.ranges();
             println!(
-                "{}: ok: \"{}\", {} robots, {} obstacles, {} steps of {} s ({} substeps), records every {} s",
+                "{}: ok: \"{}\", {} robots, {} obstacles, {} steps of {} s ({} substeps), records every {} s; \
+                 controller {} (desired distance {} m, senses robots within {} m and obstacles within {} m)",
                 scenario.display(),
                 s.name,
                 s.robots.len(),
@@ -187,7 +190,11 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
                 s.steps(),
                 s.dt,
                 s.substeps,
-                s.record_every
+                s.record_every,
+                controller.name(),
+                controller.desired_distance().map_or("-".to_string(), |d| d.to_string()),
+                ranges.robots,
+                ranges.obstacles
             );
             Ok(ExitCode::SUCCESS)
         }

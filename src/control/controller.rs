@@ -84,6 +84,8 @@ pub enum ControllerKind {
     /// The paper's controller, [`DangHorn`](super::DangHorn) (the default).
     #[default]
     DangHorn,
+    /// Olfati-Saber's (2006) flocking Algorithm 3, [`OlfatiSaber`](super::OlfatiSaber).
+    OlfatiSaber,
 }
 
 impl ControllerKind {

@@ -1,12 +1,13 @@
 //! Controllers: the seam ([`Controller`], [`ForceTerm`], [`SensingRanges`]), the
 //! controller of Dang & Horn (2014), section IV, with one module per force term,
-//! and membership.
+//! Olfati-Saber's (2006) flocking Algorithm 3 ([`OlfatiSaber`]), and membership.
 
 pub mod controller;
 pub mod dang_horn;
 pub mod link;
 pub mod membership;
 pub mod obstacle;
+pub mod olfati_saber;
 pub mod params;
 pub mod snapshot;
 pub mod stability;
@@ -16,6 +17,7 @@ pub mod vap;
 pub use controller::{Controller, ControllerKind, ForceTerm, SensingRanges};
 pub use dang_horn::DangHorn;
 pub use membership::{MembershipKind, MembershipRule, PaperRule};
+pub use olfati_saber::{BetaObstacle, OlfatiSaber, OlfatiSaberParams};
 pub use params::{FarField, LinkParams, ObstacleParams, Params, TargetParams, VapParams};
 pub use snapshot::{Neighbours, ObstacleHit, ObstacleHits, Sensing, Snapshot};
 pub use target::TargetState;

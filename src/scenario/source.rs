@@ -111,16 +111,21 @@ impl<'a> SourceMap<'a> {
     }
 
     fn value_at(&self, path: &str) -> Option<&DeValue<'a>> {
+        self.spanned_at(path).map(|v| v.get_ref())
+    }
+
+    /// The value at `path` with its span (and the spans of everything in it), if it is there.
+    pub fn spanned_at(&self, path: &str) -> Option<&Spanned<DeValue<'a>>> {
         let mut table: &DeTable<'a> = self.root.get_ref();
-        let mut cur: Option<&DeValue<'a>> = None;
+        let mut cur: Option<&Spanned<DeValue<'a>>> = None;
         for seg in parse_path(path) {
-            let next = match (seg, cur) {
-                (Seg::Key(k), None) => table.iter().find(|(key, _)| key.get_ref() == k)?.1.get_ref(),
-                (Seg::Key(k), Some(DeValue::Table(t))) => t.iter().find(|(key, _)| key.get_ref() == k)?.1.get_ref(),
-                (Seg::Index(i), Some(DeValue::Array(a))) => a.get(i)?.get_ref(),
+            let next = match (seg, cur.map(|v| v.get_ref())) {
+                (Seg::Key(k), None) => table.iter().find(|(key, _)| key.get_ref() == k)?.1,
+                (Seg::Key(k), Some(DeValue::Table(t))) => t.iter().find(|(key, _)| key.get_ref() == k)?.1,
+                (Seg::Index(i), Some(DeValue::Array(a))) => a.get(i)?,
                 _ => return None,
             };
-            if let DeValue::Table(t) = next {
+            if let DeValue::Table(t) = next.get_ref() {
                 table = t;
             }
             cur = Some(next);

@@ -6,9 +6,12 @@ use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
 use super::obstacle::Obstacle;
+use super::obstacle::ObstacleShape;
 use super::target::Target;
 use crate::control::membership::MembershipKind;
-use crate::control::{Controller, ControllerKind, DangHorn, Params, SensingRanges};
+use crate::control::{
+    BetaObstacle, Controller, ControllerKind, DangHorn, OlfatiSaber, OlfatiSaberParams, Params, SensingRanges,
+};
 
 /// A robot's initial state and body.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -56,6 +59,8 @@ pub struct Scenario {
     pub membership: MembershipKind,
     /// The built-in controller the scenario runs (`[controller] kind`).
     pub controller: ControllerKind,
+    /// The parameters of the `olfati_saber` controller (`[params.olfati_saber]`).
+    pub olfati_saber: OlfatiSaberParams,
     /// Things that are allowed but probably not meant (zero gains, ...).
     pub warnings: Vec<String>,
 }
@@ -75,13 +80,32 @@ impl Scenario {
     pub fn controller(&self) -> Box<dyn Controller> {
         match self.controller {
             ControllerKind::DangHorn => Box::new(DangHorn::new(self.params.clone())),
+            ControllerKind::OlfatiSaber => Box::new(self.olfati_saber_with(self.olfati_saber)),
         }
+    }
+
+    /// The Olfati-Saber controller with parameters `params`, given this scenario's
+    /// obstacle shapes for its β-agents (whatever the scenario's own `[controller]`).
+    pub fn olfati_saber_with(&self, params: OlfatiSaberParams) -> OlfatiSaber {
+        let shapes = self
+            .obstacles
+            .iter()
+            .map(|o| match o.shape {
+                ObstacleShape::Circle { radius, .. } => BetaObstacle::Circle { radius },
+                ObstacleShape::Box { .. } | ObstacleShape::Polygon { .. } => BetaObstacle::Wall,
+            })
+            .collect();
+        OlfatiSaber::new(params, shapes)
     }
 
     /// The sensing ranges of the scenario's own controller.
     pub fn sensing_ranges(&self) -> SensingRanges {
         match self.controller {
             ControllerKind::DangHorn => crate::control::dang_horn::ranges(&self.params),
+            ControllerKind::OlfatiSaber => SensingRanges {
+                robots: self.olfati_saber.r,
+                obstacles: self.olfati_saber.r_obstacle,
+            },
         }
     }
 
@@ -120,6 +144,13 @@ pub struct ScenarioRecord {
     pub params: Params,
     /// Membership rule.
     pub membership: MembershipKind,
+    /// The controller, left out for the default `dang_horn`.
+    #[serde(default, skip_serializing_if = "ControllerKind::is_default")]
+    pub controller: ControllerKind,
+    /// `[params.olfati_saber]`, written when the controller is `olfati_saber`
+    /// or the parameters are not the defaults.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub olfati_saber: Option<OlfatiSaberParams>,
 }
 
 impl ScenarioRecord {
@@ -145,6 +176,10 @@ impl Scenario {
             target: self.target.clone(),
             params: self.params.clone(),
             membership: self.membership,
+            controller: self.controller,
+            olfati_saber: (self.controller == ControllerKind::OlfatiSaber
+                || self.olfati_saber != OlfatiSaberParams::default())
+            .then_some(self.olfati_saber),
         }
     }
 }

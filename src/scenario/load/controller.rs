@@ -1,0 +1,190 @@
+//! `[controller]` and `[params.olfati_saber]`.
+
+use super::check::Check;
+use crate::control::{ControllerKind, OlfatiSaberParams};
+
+/// Checks Olfati-Saber's parameters (whichever controller runs: a scenario
+/// holds no invalid value); warns of zero gains when `olfati_saber` runs.
+pub(super) fn olfati_saber(p: &OlfatiSaberParams, kind: ControllerKind, c: &mut Check, warnings: &mut Vec<String>) {
+    const AT: &str = "params.olfati_saber";
+    let path = |key: &str| format!("{AT}.{key}");
+    let mut ok = true;
+    for (key, x) in [
+        ("epsilon", p.epsilon),
+        ("a", p.a),
+        ("b", p.b),
+        ("d", p.d),
+        ("r", p.r),
+        ("d_obstacle", p.d_obstacle),
+        ("r_obstacle", p.r_obstacle),
+    ] {
+        ok &= c.positive(&path(key), x);
+    }
+    for (key, h) in [("h_alpha", p.h_alpha), ("h_beta", p.h_beta)] {
+        if c.finite(&path(key), h) && !(h > 0.0 && h < 1.0) {
+            c.err(&path(key), format!("must be between 0 and 1 (both excluded), got {h}"));
+        }
+    }
+    for (key, x) in [
+        ("c1_alpha", p.c1_alpha),
+        ("c2_alpha", p.c2_alpha),
+        ("c1_beta", p.c1_beta),
+        ("c2_beta", p.c2_beta),
+        ("c1_gamma", p.c1_gamma),
+        ("c2_gamma", p.c2_gamma),
+    ] {
+        if c.non_negative(&path(key), x) && x == 0.0 && kind == ControllerKind::OlfatiSaber {
+            warnings.push(format!("{} = 0 switches that force term off", path(key)));
+        }
+    }
+    // The relations, once every one of their values is valid.
+    if !ok {
+        return;
+    }
+    if p.a > p.b {
+        c.err(
+            &path("a"),
+            format!(
+                "a = {} must not exceed b = {} (the action function φ rises from -b to a; Olfati-Saber takes 0 < a <= b)",
+                p.a, p.b
+            ),
+        );
+    }
+    if p.d >= p.r {
+        c.err(
+            &path("d"),
+            format!(
+                "d = {} must be smaller than the interaction range r = {AT}.r = {}",
+                p.d, p.r
+            ),
+        );
+    }
+    if p.d_obstacle >= p.r_obstacle {
+        c.err(
+            &path("d_obstacle"),
+            format!(
+                "d_obstacle = {} must be smaller than the obstacle range r_obstacle = {AT}.r_obstacle = {}",
+                p.d_obstacle, p.r_obstacle
+            ),
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::Scenario;
+    use crate::control::{ControllerKind, OlfatiSaberParams};
+    use crate::error::Error;
+
+    const BASE: &str = "duration = 1.0\n[[robots]]\nposition = [0.0, 0.0]\n[[robots]]\nposition = [5.0, 0.0]\n[target]\nkind = \"linear\"\np0 = [0.0, 50.0]\n";
+
+    /// The one error of `extra` appended to BASE (from line 9 on): (line, column, field, message).
+    fn error(extra: &str) -> (usize, usize, String, String) {
+        match Scenario::from_toml(&format!("{BASE}{extra}"), "s.toml") {
+            Err(Error::Input(e)) => {
+                assert_eq!(e.0.len(), 1, "{e}");
+                let e = &e.0[0];
+                (e.line, e.column, e.field.clone(), e.message.clone())
+            }
+            Err(e) => panic!("{e}"),
+            Ok(_) => panic!("{extra:?} must be rejected"),
+        }
+    }
+
+    #[test]
+    fn the_controller_kind_and_its_parameters_are_read() {
+        let s = Scenario::from_toml(BASE, "s.toml").unwrap();
+        assert_eq!(s.controller, ControllerKind::DangHorn);
+        assert_eq!(s.controller().name(), "dang_horn");
+        assert_eq!(s.sensing_ranges().robots, 30.0);
+        let s = Scenario::from_toml(
+            &format!("{BASE}[controller]\nkind = \"olfati_saber\"\n[params.olfati_saber]\nd = 20.0\nr = 24.0\n"),
+            "s.toml",
+        )
+        .unwrap();
+        assert_eq!(s.controller, ControllerKind::OlfatiSaber);
+        let c = s.controller();
+        assert_eq!(c.name(), "olfati_saber");
+        assert_eq!(c.desired_distance(), Some(20.0));
+        assert_eq!((c.ranges().robots, c.ranges().obstacles), (24.0, 5.04));
+        assert_eq!(s.sensing_ranges(), c.ranges());
+        assert_eq!(
+            s.olfati_saber,
+            OlfatiSaberParams {
+                d: 20.0,
+                r: 24.0,
+                ..Default::default()
+            }
+        );
+    }
+
+    #[test]
+    fn bad_values_are_located() {
+        let os = "[params.olfati_saber]\n"; // line 9; the key is on line 10
+        let cases: &[(&str, usize, usize, &str, &str)] = &[
+            ("epsilon = nan", 10, 11, "params.olfati_saber.epsilon", "finite"),
+            ("r = 0.0", 10, 5, "params.olfati_saber.r", "must be positive"),
+            (
+                "d_obstacle = -1.0",
+                10,
+                14,
+                "params.olfati_saber.d_obstacle",
+                "must be positive",
+            ),
+            (
+                "d = 9.0",
+                10,
+                5,
+                "params.olfati_saber.d",
+                "d = 9 must be smaller than the interaction range r = params.olfati_saber.r = 8.4",
+            ),
+            (
+                "h_alpha = 1.0",
+                10,
+                11,
+                "params.olfati_saber.h_alpha",
+                "between 0 and 1",
+            ),
+            ("h_beta = 0.0", 10, 10, "params.olfati_saber.h_beta", "between 0 and 1"),
+            ("a = 6.0", 10, 5, "params.olfati_saber.a", "a = 6 must not exceed b = 5"),
+            // d_obstacle is not in the file: the error stands at its table's header
+            (
+                "r_obstacle = 4.0",
+                9,
+                1,
+                "params.olfati_saber.d_obstacle",
+                "d_obstacle = 4.2 must be smaller than the obstacle range",
+            ),
+            (
+                "c2_gamma = -1.0",
+                10,
+                12,
+                "params.olfati_saber.c2_gamma",
+                "must be zero or positive",
+            ),
+            ("c3 = 1.0", 10, 1, "params.olfati_saber.c3", "unknown field `c3`"),
+        ];
+        for &(line, at_line, at_col, field, phrase) in cases {
+            let (l, col, f, m) = error(&format!("{os}{line}\n"));
+            assert_eq!((l, col, f.as_str()), (at_line, at_col, field), "{line}: {m}");
+            assert!(m.contains(phrase), "{line}: {m}");
+        }
+        let (l, col, f, m) = error("[controller]\nkind = \"boids\"\n");
+        assert_eq!((l, col, f.as_str()), (10, 8, "controller.kind"), "{m}");
+        assert!(
+            m.contains("unknown variant `boids`") && m.contains("olfati_saber"),
+            "{m}"
+        );
+        let (_, _, f, m) = error("[controller]\nrule = 1\n");
+        assert_eq!(f, "controller.rule", "{m}");
+    }
+
+    #[test]
+    fn zero_gains_warn_only_when_the_controller_runs() {
+        let text = format!("{BASE}[params.olfati_saber]\nc1_beta = 0.0\n");
+        assert!(Scenario::from_toml(&text, "s.toml").unwrap().warnings.is_empty());
+        let text = format!("{text}[controller]\nkind = \"olfati_saber\"\n");
+        let w = Scenario::from_toml(&text, "s.toml").unwrap().warnings;
+        assert_eq!(w, ["params.olfati_saber.c1_beta = 0 switches that force term off"]);
+    }
+}
