@@ -1,0 +1,277 @@
+//! The Olfati-Saber controller through the scenario and the backends: both
+//! backends agree to rounding contact-free, the flock scenario stays
+//! contact-free, bad parameters are located, the records leave the default out,
+//! and sweeps reach its parameters by dotted key.
+
+mod common;
+
+use common::{bin, scenario, temp_dir};
+use swarmfind::control::{ControllerKind, OlfatiSaberParams};
+use swarmfind::sim::Run;
+use swarmfind::{BackendKind, Scenario};
+
+/// Runs `s` on both backends side by side and checks that they agree to
+/// rounding (measured: 0 m on every scenario below), with no contact and no failure.
+fn parity(s: &Scenario, name: &str) {
+    let dir = temp_dir(&format!("os-parity-{name}"));
+    let (r, a, b) = swarmfind::compare::compare(s, &dir, true, None).unwrap();
+    assert!(
+        a.failure.is_none() && b.failure.is_none(),
+        "{name}: {:?} {:?}",
+        a.failure,
+        b.failure
+    );
+    assert_eq!(r.steps_compared, s.steps(), "{name}");
+    assert!(
+        r.max_deviation <= 1e-9,
+        "{name}: rapier and ideal drift apart by {} m",
+        r.max_deviation
+    );
+    assert_eq!(
+        (r.rapier.contacts, a.summary.controller.as_str()),
+        (0, "olfati_saber"),
+        "{name}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A shipped scenario under Olfati-Saber's controller with parameters `p`.
+fn under_olfati_saber(stem: &str, p: OlfatiSaberParams) -> Scenario {
+    let mut s = scenario(stem);
+    s.controller = ControllerKind::OlfatiSaber;
+    s.olfati_saber = p;
+    s
+}
+
+#[test]
+fn the_flock_agrees_on_both_backends() {
+    let s = scenario("olfati_saber_flock");
+    assert_eq!(s.controller, ControllerKind::OlfatiSaber);
+    assert!(s.robots.len() >= 30 && s.obstacles.len() >= 3);
+    parity(&s.with_duration(300.0), "flock");
+}
+
+#[test]
+fn the_paper_runs_under_olfati_saber_agree_on_both_backends() {
+    for stem in ["paper_fig8_9", "paper_fig10"] {
+        for (scale, p) in [
+            ("d7", OlfatiSaberParams::default()),
+            ("d20", OlfatiSaberParams::default().scaled(20.0 / 7.0)),
+        ] {
+            let s = under_olfati_saber(stem, p).with_duration(300.0);
+            parity(&s, &format!("{stem}-{scale}"));
+        }
+    }
+}
+
+both_backends!(the_flock_is_contact_free, |kind: BackendKind| {
+    let s = scenario("olfati_saber_flock");
+    let out = Run::builder(&s)
+        .backend_kind(kind)
+        .require_no_contact(true)
+        .start()
+        .unwrap()
+        .run_to_end()
+        .unwrap();
+    let m = &out.summary;
+    assert!(out.failure.is_none(), "{kind}: {:?}", out.failure);
+    assert_eq!((m.contacts, m.steps), (0, s.steps()), "{kind}");
+    // radii 1 m: centres more than 2 m apart, more than 1 m from every surface
+    let (robots, obstacles) = (m.min_robot_distance.unwrap(), m.min_obstacle_distance.unwrap());
+    assert!(robots > 2.0 && obstacles > 1.0, "{kind}: {robots} m, {obstacles} m");
+    // the flock follows its target and holds its spacing (d = 7 m)
+    assert!(m.tracking_error.unwrap() < 10.0, "{kind}: {:?}", m.tracking_error);
+    assert!(m.spacing_error.unwrap() < 1.0, "{kind}: {:?}", m.spacing_error);
+});
+
+const GOOD: &str = "duration = 10.0\n[[robots]]\nposition = [0.0, 0.0]\n[[robots]]\nposition = [5.0, 0.0]\n[target]\nkind = \"linear\"\np0 = [0.0, 50.0]\n[controller]\nkind = \"olfati_saber\"\n";
+
+/// `swarmfind check` and `run` on GOOD plus `extra` exit 2 naming `file:line:column` and the field.
+fn rejects(name: &str, extra: &str, line: usize, column: usize, field: &str, phrase: &str) {
+    let dir = temp_dir(&format!("os-bad-{name}"));
+    let file = dir.join(format!("{name}.toml"));
+    std::fs::write(&file, format!("{GOOD}{extra}")).unwrap();
+    let out_dir = dir.join("out");
+    for cmd in ["check", "run"] {
+        let mut c = bin();
+        c.arg(cmd).arg(&file);
+        if cmd == "run" {
+            c.args(["--backend", "ideal", "--quiet", "--out"]).arg(&out_dir);
+        }
+        let out = c.output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name} ({cmd}): {stderr}");
+        let at = format!("{}:{line}:{column}: field `{field}`:", file.display());
+        assert!(stderr.contains(&at), "{name} ({cmd}): expected `{at}` in\n{stderr}");
+        assert!(
+            stderr.contains(phrase),
+            "{name} ({cmd}): expected `{phrase}` in\n{stderr}"
+        );
+    }
+    assert!(!out_dir.exists(), "{name}: nothing may be written for a bad input");
+}
+
+#[test]
+fn bad_olfati_saber_parameters_are_located() {
+    let t = "[params.olfati_saber]\n"; // line 11; its keys from line 12
+    rejects(
+        "os-inf",
+        &format!("{t}c1_alpha = inf\n"),
+        12,
+        12,
+        "params.olfati_saber.c1_alpha",
+        "finite",
+    );
+    rejects(
+        "os-range",
+        &format!("{t}r_obstacle = -5.0\n"),
+        12,
+        14,
+        "params.olfati_saber.r_obstacle",
+        "must be positive",
+    );
+    rejects(
+        "os-d",
+        &format!("{t}d = 8.4\n"),
+        12,
+        5,
+        "params.olfati_saber.d",
+        "must be smaller than the interaction range",
+    );
+    rejects(
+        "os-h",
+        &format!("{t}h_beta = 1.5\n"),
+        12,
+        10,
+        "params.olfati_saber.h_beta",
+        "between 0 and 1",
+    );
+    rejects(
+        "os-ab",
+        &format!("{t}a = 5.5\n"),
+        12,
+        5,
+        "params.olfati_saber.a",
+        "must not exceed b",
+    );
+    rejects(
+        "os-dobst",
+        &format!("{t}d_obstacle = 6.0\n"),
+        12,
+        14,
+        "params.olfati_saber.d_obstacle",
+        "must be smaller than the obstacle range",
+    );
+    rejects(
+        "os-gain",
+        &format!("{t}c1_beta = -4.5\n"),
+        12,
+        11,
+        "params.olfati_saber.c1_beta",
+        "must be zero or positive",
+    );
+    rejects(
+        "os-key",
+        &format!("{t}gain = 1.0\n"),
+        12,
+        1,
+        "params.olfati_saber.gain",
+        "unknown field",
+    );
+    let t = GOOD.replace("\"olfati_saber\"", "\"reynolds\"");
+    let dir = temp_dir("os-kind");
+    let file = dir.join("kind.toml");
+    std::fs::write(&file, t).unwrap();
+    let out = bin().arg("check").arg(&file).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains(&format!(
+            "{}:10:8: field `controller.kind`: unknown variant `reynolds`",
+            file.display()
+        )),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn check_prints_the_controller() {
+    let out = bin()
+        .arg("check")
+        .arg(common::root().join("scenarios/olfati_saber_flock.toml"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success());
+    assert!(
+        stdout.contains(
+            "controller olfati_saber (desired distance 7 m, senses robots within 8.4 m and obstacles within 5.04 m)"
+        ),
+        "{stdout}"
+    );
+    let out = bin()
+        .arg("check")
+        .arg(common::root().join("scenarios/paper_fig8_9.toml"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains(
+            "controller dang_horn (desired distance 20 m, senses robots within 30 m and obstacles within 30 m)"
+        ),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn the_record_names_the_controller_only_when_it_is_not_the_default() {
+    let paper = serde_json::to_string(&scenario("paper_fig8_9").record()).unwrap();
+    assert!(
+        !paper.contains("controller") && !paper.contains("olfati_saber"),
+        "{paper}"
+    );
+    let flock = scenario("olfati_saber_flock").record();
+    let json = serde_json::to_value(&flock).unwrap();
+    assert_eq!(json["controller"], "olfati_saber");
+    assert_eq!(json["olfati_saber"]["d"], 7.0);
+    assert_eq!(
+        json["olfati_saber"]["r_obstacle"],
+        OlfatiSaberParams::default().r_obstacle
+    );
+    // and it reads back
+    let back: swarmfind::scenario::ScenarioRecord = serde_json::from_value(json).unwrap();
+    assert_eq!(back, flock);
+}
+
+#[test]
+fn a_sweep_reaches_the_olfati_saber_parameters_by_dotted_key() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        common::root().join("scenarios/olfati_saber_flock.toml"),
+        dir.path().join("flock.toml"),
+    )
+    .unwrap();
+    let text = "base = \"flock.toml\"\nseeds = [1]\n[grid]\n\"params.olfati_saber.d\" = [6.0, 7.5]\n\"params.olfati_saber.c1_gamma\" = [1.5]\n";
+    let sweep = swarmfind::sweep::Sweep::from_toml(text, "sweep.toml", dir.path()).unwrap();
+    assert_eq!(sweep.len(), 2);
+    for (id, d) in [(0, 6.0), (1, 7.5)] {
+        let s = sweep.scenario(&sweep.point(id)).unwrap();
+        assert_eq!((s.olfati_saber.d, s.olfati_saber.c1_gamma), (d, 1.5));
+        assert_eq!(s.olfati_saber.r, OlfatiSaberParams::default().r);
+        assert_eq!(s.controller, ControllerKind::OlfatiSaber);
+    }
+    // a value the scenario rejects is that run's located error
+    let text = text.replace("[6.0, 7.5]", "[9.0]");
+    let sweep = swarmfind::sweep::Sweep::from_toml(&text, "sweep.toml", dir.path()).unwrap();
+    let e = sweep.scenario(&sweep.point(0)).unwrap_err().to_string();
+    assert!(
+        e.contains("field `params.olfati_saber.d`: d = 9 must be smaller"),
+        "{e}"
+    );
+    // a key that is not one is refused up front
+    let text = text.replace("params.olfati_saber.d\"", "params.olfati_saber.dd\"");
+    let e = swarmfind::sweep::Sweep::from_toml(&text, "sweep.toml", dir.path())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("is not a scenario key"), "{e}");
+}
