@@ -16,11 +16,13 @@
 //! - [`plot`]: figures (SVG and PNG) from a run's output files.
 //! - [`replay`]: one self-contained HTML page that animates a run.
 //! - [`reproduce`]: the paper's section V claim by claim, as `docs/REPRODUCTION.md`.
+//! - [`controllers_report`]: both built-in controllers side by side, as `docs/CONTROLLERS.md`.
 #![warn(missing_docs)]
 
 pub mod backend;
 pub mod compare;
 pub mod control;
+pub mod controllers_report;
 pub mod error;
 pub mod plot;
 pub mod record;

@@ -122,6 +122,23 @@ enum Command {
         #[arg(long, short)]
         quiet: bool,
     },
+    /// Run the paper's three scenarios and the flocking scenario under both built-in
+    /// controllers (and Olfati-Saber at the paper's scale) on both backends, and write
+    /// the side-by-side report (docs/CONTROLLERS.md).
+    Controllers {
+        /// The report.
+        #[arg(long, value_name = "FILE", default_value = "docs/CONTROLLERS.md")]
+        out: PathBuf,
+        /// Where the scenario files are.
+        #[arg(long, value_name = "DIR", default_value = "scenarios")]
+        scenarios: PathBuf,
+        /// Runs at once [default: the number of cores].
+        #[arg(long, value_name = "J")]
+        jobs: Option<std::num::NonZeroUsize>,
+        /// Do not list the runs on stderr as they finish.
+        #[arg(long, short)]
+        quiet: bool,
+    },
     /// Join the shard directories of one sweep into OUT/sweep.csv, as an unsharded sweep writes it.
     Merge {
         /// Output directory.
@@ -229,6 +246,27 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             })?;
             report(written.figures);
             report(vec![written.report]);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Controllers {
+            out,
+            scenarios,
+            jobs,
+            quiet,
+        } => {
+            let jobs = jobs
+                .map(|j| j.get())
+                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            let tell = |m: &swarmfind::controllers_report::Measured| {
+                eprintln!("ran {} under {} on {}", m.stem, m.setting.label(), m.backend)
+            };
+            let written = swarmfind::controllers_report::write(&swarmfind::controllers_report::Options {
+                scenarios: &scenarios,
+                report: &out,
+                jobs,
+                progress: if quiet { None } else { Some(&tell) },
+            })?;
+            report(vec![written]);
             Ok(ExitCode::SUCCESS)
         }
         Command::Merge { out, dirs } => {

@@ -11,7 +11,8 @@ use swarmfind::sim::Run;
 use swarmfind::{BackendKind, Scenario};
 
 /// Runs `s` on both backends side by side and checks that they agree to
-/// rounding (measured: 0 m on every scenario below), with no contact and no failure.
+/// rounding (measured with `swarmfind compare` on the whole flock run: 0 m), with
+/// no contact and no failure.
 fn parity(s: &Scenario, name: &str) {
     let dir = temp_dir(&format!("os-parity-{name}"));
     let (r, a, b) = swarmfind::compare::compare(s, &dir, true, None).unwrap();

@@ -1,0 +1,49 @@
+//! `swarmfind controllers`: the committed docs/CONTROLLERS.md is exactly what
+//! the command writes now.
+
+mod common;
+
+use common::{bin, root, temp_dir};
+
+#[test]
+fn committed_report_is_what_the_command_writes() {
+    let dir = temp_dir("controllers");
+    let fresh_path = dir.join("docs").join("CONTROLLERS.md");
+    let out = bin()
+        .arg("controllers")
+        .arg("--out")
+        .arg(&fresh_path)
+        .arg("--scenarios")
+        .arg(root().join("scenarios"))
+        .arg("--quiet")
+        .output()
+        .expect("swarmfind runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "exit {:?}: {stderr}", out.status.code());
+    let fresh = std::fs::read_to_string(&fresh_path).expect("the report");
+    let committed =
+        std::fs::read_to_string(root().join("docs").join("CONTROLLERS.md")).expect("docs/CONTROLLERS.md is committed");
+    if fresh != committed {
+        let (n, (a, b)) = committed
+            .lines()
+            .chain(std::iter::repeat(""))
+            .zip(fresh.lines().chain(std::iter::repeat("")))
+            .enumerate()
+            .find(|(_, (a, b))| a != b)
+            .expect("the texts differ somewhere");
+        panic!(
+            "docs/CONTROLLERS.md is stale: line {} is\n  {a}\nbut the command now writes\n  {b}\n\
+             Run `cargo run --release -- controllers` and commit docs/CONTROLLERS.md.",
+            n + 1
+        );
+    }
+    // Every scenario under every controller, and nothing of this machine or run.
+    for name in ["paper_fig6_7", "paper_fig8_9", "paper_fig10", "olfati_saber_flock"] {
+        assert!(fresh.contains(&format!("(`scenarios/{name}.toml`)")), "{name}");
+    }
+    assert_eq!(fresh.matches("| olfati_saber, d = 20 m |").count(), 4);
+    assert_eq!(fresh.matches("| dang_horn |").count(), 4);
+    assert!(!fresh.contains(dir.to_string_lossy().as_ref()));
+    assert!(!fresh.contains("wall"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
