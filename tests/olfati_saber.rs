@@ -276,3 +276,94 @@ fn a_sweep_reaches_the_olfati_saber_parameters_by_dotted_key() {
         .to_string();
     assert!(e.contains("is not a scenario key"), "{e}");
 }
+
+/// The controller built from outside the crate, as a user would, on a scenario
+/// that does not select it, runs exactly as the scenario's own `[controller]`.
+#[test]
+fn built_from_the_public_api_it_runs_as_the_scenario_selects_it() {
+    use swarmfind::control::{BetaObstacle, OlfatiSaber};
+    use swarmfind::scenario::ObstacleShape;
+    let paper = scenario("paper_fig8_9").with_duration(200.0);
+    let shapes = paper
+        .obstacles
+        .iter()
+        .map(|o| match o.shape {
+            ObstacleShape::Circle { radius, .. } => BetaObstacle::Circle { radius },
+            _ => BetaObstacle::Wall,
+        })
+        .collect();
+    let mine = OlfatiSaber::new(OlfatiSaberParams::default(), shapes);
+    let a = Run::builder(&paper)
+        .backend_kind(BackendKind::Ideal)
+        .controller(Box::new(mine))
+        .start()
+        .unwrap()
+        .run_to_end()
+        .unwrap();
+    let mut selected = paper.clone();
+    selected.controller = ControllerKind::OlfatiSaber;
+    let b = Run::builder(&selected)
+        .backend_kind(BackendKind::Ideal)
+        .start()
+        .unwrap()
+        .run_to_end()
+        .unwrap();
+    let (mut sa, mut sb) = (a.summary, b.summary);
+    sa.wall_seconds = 0.0;
+    sb.wall_seconds = 0.0;
+    assert_eq!(sa, sb);
+    assert_eq!(sa.controller, "olfati_saber");
+}
+
+proptest::proptest! {
+    /// Finite forces for any finite snapshot: coincident robots, robots at
+    /// exactly r, centres on and inside obstacles (circles and walls), any sets.
+    #[test]
+    fn forces_are_finite_for_any_finite_snapshot(
+        robots in proptest::collection::vec(((-50.0..50.0f64, -50.0..50.0f64), (-20.0..20.0f64, -20.0..20.0f64)), 1..8),
+        coincide in proptest::bool::ANY,
+        hits in proptest::collection::vec((0usize..8, -12.0..12.0f64, 0.0..std::f64::consts::TAU, 0u32..3), 0..10),
+        scale in 0.1..5.0f64,
+    ) {
+        use nalgebra::Vector2;
+        use swarmfind::control::{BetaObstacle, Controller, Neighbours, ObstacleHit, ObstacleHits, OlfatiSaber, Sensing, Snapshot, TargetState};
+        let mut pos: Vec<Vector2<f64>> = robots.iter().map(|((x, y), _)| Vector2::new(*x, *y)).collect();
+        let vel: Vec<Vector2<f64>> = robots.iter().map(|(_, (x, y))| Vector2::new(*x, *y)).collect();
+        let n = pos.len();
+        let p = OlfatiSaberParams::default().scaled(scale);
+        if coincide && n > 1 {
+            pos[1] = pos[0];
+        }
+        if n > 2 {
+            pos[2] = pos[0] + Vector2::new(p.r, 0.0);
+        }
+        let rows: Vec<Vec<u32>> = (0..n).map(|i| (0..n as u32).filter(|&j| j as usize != i).collect()).collect();
+        let mut obstacles = ObstacleHits::default();
+        obstacles.clear();
+        for i in 0..n {
+            for &(robot, distance, angle, k) in &hits {
+                if robot % n == i {
+                    obstacles.hits.push(ObstacleHit { obstacle: k, distance, normal: Vector2::new(angle.cos(), angle.sin()) });
+                }
+            }
+            obstacles.end_row();
+        }
+        let sensing = Sensing { neighbours: Neighbours::from_rows(&rows), obstacles, closest_pair_sq: 0.0 };
+        let members = vec![false; n];
+        let snap = Snapshot {
+            t: 0.0,
+            positions: &pos,
+            velocities: &vel,
+            target: TargetState { position: Vector2::new(3.0, -4.0), velocity: Vector2::new(0.5, 0.0) },
+            sensing: &sensing,
+            members: &members,
+        };
+        // obstacle 0 a circle of radius 2 (a hit at distance -2 is its centre), 1 a wall, 2 beyond the list
+        let mut c = OlfatiSaber::new(p, vec![BetaObstacle::Circle { radius: 2.0 }, BetaObstacle::Wall]);
+        let mut u = vec![Vector2::zeros(); n];
+        c.forces(&snap, &mut u);
+        for (i, f) in u.iter().enumerate() {
+            proptest::prop_assert!(f.iter().all(|x| x.is_finite()), "robot {}: {}", i, f);
+        }
+    }
+}
