@@ -201,6 +201,7 @@ pub fn controller(data: &[u8]) {
         neighbours,
         obstacles,
         closest_pair_sq: f64::INFINITY,
+        observed: Vec::new(),
     };
     let snap = Snapshot {
         t: 0.0,

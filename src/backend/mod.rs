@@ -19,8 +19,12 @@ pub fn create(kind: BackendKind, scenario: &Scenario) -> Result<Box<dyn Backend>
     create_with_ranges(kind, scenario, scenario.sensing_ranges())
 }
 
-/// Builds the backend `kind` for `scenario`, sensing with `ranges`.
+/// Builds the backend `kind` for `scenario`, sensing with `ranges` (widened by
+/// the margin of the scenario's imperfect sensing, if any:
+/// [`Imperfections::widen`](crate::control::imperfect::Imperfections::widen)).
 pub fn create_with_ranges(kind: BackendKind, scenario: &Scenario, ranges: SensingRanges) -> Result<Box<dyn Backend>> {
+    // Imperfect sensing: a margin, so that the sensing layer can cut the sensed sets.
+    let ranges = scenario.imperfect.widen(ranges, scenario.dt);
     match kind {
         BackendKind::Ideal => Ok(Box::new(ideal::Ideal::with_ranges(scenario, ranges))),
         BackendKind::Rapier => Ok(Box::new(rapier::Rapier::with_ranges(

@@ -16,12 +16,24 @@ use super::{link, obstacle, target, vap};
 /// `snap.members[i]` says whether robot i is a member (no VAP term) or free.
 ///
 /// `out` first receives the link term of every robot (eq. 13, each pair once),
-/// then the full sum.
+/// then the full sum. Under imperfect sensing (`snap.sensing.observed` not
+/// empty) the link term of robot i is the sum over its own observations of its
+/// neighbours, in ascending neighbour order ([`link::observed_force`]).
 pub fn forces(params: &Params, snap: &Snapshot, out: &mut [Vector2<f64>]) {
     let (pos, vel, members) = (snap.positions, snap.velocities, snap.members);
     let (p_vap, v_vap) = vap::vap(pos, vel);
     let sensing = snap.sensing;
-    link::accumulate(&sensing.neighbours, pos, vel, &params.link, out);
+    let observed = !sensing.observed.is_empty();
+    if observed {
+        // Imperfect sensing: each robot sums its own observations (not symmetric).
+        let nb = &sensing.neighbours;
+        for (i, u) in out.iter_mut().enumerate() {
+            let (a, b) = (nb.offsets[i] as usize, nb.offsets[i + 1] as usize);
+            *u = link::observed_force(i, pos[i], vel[i], nb.of(i), &sensing.observed[a..b], &params.link);
+        }
+    } else {
+        link::accumulate(&sensing.neighbours, pos, vel, &params.link, out);
+    }
     for (i, u) in out.iter_mut().enumerate() {
         let f_vap = if members[i] {
             Vector2::zeros()
@@ -127,6 +139,7 @@ mod tests {
             neighbours: Neighbours::from_rows(&[vec![1], vec![0], vec![]]),
             obstacles,
             closest_pair_sq: 625.0,
+            observed: Vec::new(),
         };
         let target = TargetState {
             position: Vector2::new(0.0, 100.0),

@@ -6,7 +6,7 @@
 use nalgebra::Vector2;
 
 use super::params::LinkParams;
-use super::snapshot::Neighbours;
+use super::snapshot::{Neighbours, Observation};
 
 /// The magnitude of `F_i^j` along `n_i^j = (p_i - p_j)/d` (eq. 15): positive
 /// repels, negative attracts, zero at `d = r0` and beyond `r_alpha`.
@@ -64,6 +64,26 @@ pub fn force(
         let rel = pi - positions[j];
         let d = rel.norm();
         f += pair_term(i, j, rel, d, vi - velocities[j], p);
+    }
+    f
+}
+
+/// `f_i^j` of eq. 13 from robot i's own observations (imperfect sensing): the sum,
+/// in the order given, over its neighbours `row` and what it sensed of them,
+/// `observed` (parallel to `row`), with its own true state `p_i`, `v_i`.
+pub fn observed_force(
+    i: usize,
+    p_i: Vector2<f64>,
+    v_i: Vector2<f64>,
+    row: &[u32],
+    observed: &[Observation],
+    p: &LinkParams,
+) -> Vector2<f64> {
+    let mut f = Vector2::zeros();
+    for (&j, o) in row.iter().zip(observed) {
+        let rel = p_i - o.position;
+        let d = rel.norm();
+        f += pair_term(i, j as usize, rel, d, v_i - o.velocity, p);
     }
     f
 }
@@ -164,6 +184,27 @@ mod tests {
         for (i, f) in all.iter().enumerate() {
             assert_eq!(*f, force(i, nb.of(i), &pos, &vel, &p), "robot {i}");
         }
+    }
+
+    #[test]
+    fn observed_force_uses_the_observations_not_the_true_states() {
+        let p = LinkParams::default();
+        // Robot 0 at the origin, moving (1, 0); it senses robot 1 at (25, 0) at rest and
+        // robot 2 at (0, 10) moving (0, 2), whatever their true states are.
+        let obs = [
+            Observation {
+                position: Vector2::new(25.0, 0.0),
+                velocity: Vector2::zeros(),
+            },
+            Observation {
+                position: Vector2::new(0.0, 10.0),
+                velocity: Vector2::new(0.0, 2.0),
+            },
+        ];
+        let f = observed_force(0, Vector2::zeros(), Vector2::new(1.0, 0.0), &[1, 2], &obs, &p);
+        // the same pairs as in force_sums_neighbours_with_damping
+        let expect = Vector2::new(18.0 - 1.0 - 1.0, -159.951_257_288_629_8 + 2.0);
+        assert!((f - expect).norm() < 1e-9, "{f}");
     }
 
     #[test]

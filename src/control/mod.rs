@@ -4,6 +4,7 @@
 
 pub mod controller;
 pub mod dang_horn;
+pub mod imperfect;
 pub mod link;
 pub mod membership;
 pub mod obstacle;
@@ -17,5 +18,5 @@ pub use controller::{Controller, ControllerKind, ForceTerm, SensingRanges};
 pub use dang_horn::DangHorn;
 pub use membership::{MembershipKind, MembershipRule, PaperRule};
 pub use params::{FarField, LinkParams, ObstacleParams, Params, TargetParams, VapParams};
-pub use snapshot::{Neighbours, ObstacleHit, ObstacleHits, Sensing, Snapshot};
+pub use snapshot::{Neighbours, Observation, ObstacleHit, ObstacleHits, Sensing, Snapshot};
 pub use target::TargetState;

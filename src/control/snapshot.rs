@@ -131,6 +131,16 @@ impl ObstacleHits {
     }
 }
 
+/// What an observer robot senses of one neighbour under imperfect sensing
+/// (`[sensing]`): its position and velocity with noise and delay.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation {
+    /// The neighbour's sensed centre, m.
+    pub position: Vector2<f64>,
+    /// The neighbour's sensed velocity, m/s.
+    pub velocity: Vector2<f64>,
+}
+
 /// Everything a backend senses at one instant.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sensing {
@@ -140,6 +150,12 @@ pub struct Sensing {
     pub obstacles: ObstacleHits,
     /// Squared distance of the closest pair of neighbours, m^2 (infinite without pairs).
     pub closest_pair_sq: f64,
+    /// Under imperfect sensing, what each robot senses of each of its neighbours,
+    /// parallel to `neighbours.indices` (robot i's of its neighbour
+    /// `neighbours.indices[k]` is `observed[k]`); the sets are then not
+    /// symmetric. Empty when sensing is perfect: the controller reads the
+    /// neighbours' true states from the snapshot.
+    pub observed: Vec<Observation>,
 }
 
 impl Default for Sensing {
@@ -148,6 +164,7 @@ impl Default for Sensing {
             neighbours: Neighbours::default(),
             obstacles: ObstacleHits::default(),
             closest_pair_sq: f64::INFINITY,
+            observed: Vec::new(),
         }
     }
 }

@@ -3,6 +3,7 @@
 
 pub mod atomic;
 pub mod contacts;
+pub mod events;
 pub mod json;
 pub mod metrics;
 pub mod observer;

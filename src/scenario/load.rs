@@ -52,6 +52,10 @@ struct RawScenario {
     params: Params,
     #[serde(default)]
     membership: RawMembership,
+    actuation: Option<super::imperfect::RawActuation>,
+    sensing: Option<super::imperfect::RawSensing>,
+    #[serde(default)]
+    events: Vec<super::imperfect::RawEvent>,
 }
 
 fn default_dt() -> f64 {
@@ -437,6 +441,13 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
     }
 
     let target = target(&raw.target, c);
+    let (actuation, sensing, events) = (&raw.actuation, &raw.sensing, &raw.events[..]);
+    let imperfect_raw = super::imperfect::Raw {
+        actuation,
+        sensing,
+        events,
+    };
+    let imperfect = super::imperfect::build(imperfect_raw, raw.dt, raw.duration, &robots, c.src, &mut c.errors);
 
     if !c.errors.is_empty() || !mass_ok || !radius_ok {
         return None;
@@ -462,6 +473,7 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
         params: raw.params,
         membership: raw.membership.rule,
         controller: Default::default(),
+        imperfect,
         warnings,
     };
     if c.errors.is_empty()

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::obstacle::Obstacle;
 use super::target::Target;
+use crate::control::imperfect::Imperfections;
 use crate::control::membership::MembershipKind;
 use crate::control::{Controller, ControllerKind, DangHorn, Params, SensingRanges};
 
@@ -56,6 +57,8 @@ pub struct Scenario {
     pub membership: MembershipKind,
     /// The built-in controller the scenario runs (`[controller] kind`).
     pub controller: ControllerKind,
+    /// Imperfect robots: actuation limits, sensing errors, fault events (DESIGN.md section 8).
+    pub imperfect: Imperfections,
     /// Things that are allowed but probably not meant (zero gains, ...).
     pub warnings: Vec<String>,
 }
@@ -120,6 +123,9 @@ pub struct ScenarioRecord {
     pub params: Params,
     /// Membership rule.
     pub membership: MembershipKind,
+    /// Imperfect robots (left out when the robots are perfect).
+    #[serde(default, skip_serializing_if = "Imperfections::is_none")]
+    pub imperfect: Imperfections,
 }
 
 impl ScenarioRecord {
@@ -145,6 +151,7 @@ impl Scenario {
             target: self.target.clone(),
             params: self.params.clone(),
             membership: self.membership,
+            imperfect: self.imperfect.clone(),
         }
     }
 }

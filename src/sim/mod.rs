@@ -3,6 +3,7 @@
 //! stages sense, classify, observe, control, guard and step, with its metrics
 //! and [`Observer`]s, until it completes or fails ([`StopReason`]).
 
+pub mod imperfect;
 mod run;
 mod simulation;
 

@@ -127,6 +127,9 @@ impl<'a> RunBuilder<'a> {
         let mut observers: Vec<Box<dyn Observer + 'a>> = Vec::new();
         if let Some(dir) = &self.out_dir {
             observers.push(Box::new(OutputFiles::new(dir)));
+            if !scenario.imperfect.events.is_empty() {
+                observers.push(Box::new(crate::record::events::EventsFile::new(dir)));
+            }
         }
         observers.extend(self.observers);
         for o in &mut observers {

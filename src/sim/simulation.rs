@@ -2,8 +2,10 @@
 
 use nalgebra::Vector2;
 
+use super::imperfect::SensingLayer;
 use super::time_at;
 use crate::backend::Backend;
+use crate::control::imperfect::EventKind;
 use crate::control::{Controller, MembershipRule, Sensing, Snapshot, TargetState, membership};
 use crate::error::{Error, Result, StopReason};
 use crate::scenario::Scenario;
@@ -20,6 +22,11 @@ pub struct Simulation<'s> {
     forces: Vec<Vector2<f64>>,
     inv_mass: Vec<f64>,
     step: u64,
+    // Imperfect robots (DESIGN.md section 8); unused for the paper's.
+    layer: Option<SensingLayer>,
+    perceived: Sensing,
+    failed: Vec<bool>,
+    next_event: usize,
 }
 
 impl<'s> Simulation<'s> {
@@ -44,6 +51,8 @@ impl<'s> Simulation<'s> {
         rule: Box<dyn MembershipRule>,
     ) -> Self {
         let n = scenario.robots.len();
+        let errors = scenario.imperfect.sensing;
+        let layer = (!errors.is_perfect()).then(|| SensingLayer::new(errors, controller.ranges(), scenario.seed, n));
         Simulation {
             scenario,
             backend,
@@ -55,6 +64,10 @@ impl<'s> Simulation<'s> {
             forces: vec![Vector2::zeros(); n],
             inv_mass: scenario.robots.iter().map(|r| 1.0 / r.mass).collect(),
             step: 0,
+            layer,
+            perceived: Sensing::default(),
+            failed: vec![false; n],
+            next_event: 0,
         }
     }
 
@@ -83,9 +96,27 @@ impl<'s> Simulation<'s> {
         self.controller.as_ref()
     }
 
-    /// What was sensed at the last [`Simulation::sense`].
+    /// What was sensed at the last [`Simulation::sense`]: the true sets at the
+    /// controller's ranges (under imperfect sensing too; the metrics use them).
     pub fn sensing(&self) -> &Sensing {
         &self.sensing
+    }
+
+    /// What the robots sensed at the last [`Simulation::sense`], which membership
+    /// and the controller act on: under imperfect sensing (`[sensing]`) the
+    /// sensed sets with their observations, otherwise [`Simulation::sensing`].
+    pub fn perceived(&self) -> &Sensing {
+        if self.layer.is_some() {
+            &self.perceived
+        } else {
+            &self.sensing
+        }
+    }
+
+    /// Which robots have failed (`[[events]] kind = "fail"`) by the last
+    /// [`Simulation::limit`].
+    pub fn failed(&self) -> &[bool] {
+        &self.failed
     }
 
     /// Membership flags from the last [`Simulation::classify`].
@@ -103,16 +134,30 @@ impl<'s> Simulation<'s> {
         &self.forces
     }
 
-    /// Stage 1: senses the current state (neighbour and obstacle sets, the target).
+    /// Stage 1: senses the current state (neighbour and obstacle sets, the target);
+    /// under imperfect sensing, then the sensing layer
+    /// ([`crate::sim::imperfect`]) makes what the robots perceive of it.
     pub fn sense(&mut self) {
         let t = self.time();
-        self.backend.sense(t, &mut self.sensing);
+        if let Some(layer) = &mut self.layer {
+            self.backend.sense(t, &mut layer.raw);
+            let (pos, vel) = (self.backend.positions(), self.backend.velocities());
+            layer.perceive(self.step, pos, vel, &mut self.sensing, &mut self.perceived);
+        } else {
+            self.backend.sense(t, &mut self.sensing);
+        }
         self.target = self.scenario.target.state(t);
     }
 
-    /// Stage 2: classifies every robot as member or free from what was sensed.
+    /// Stage 2: classifies every robot as member or free from what was sensed
+    /// ([`Simulation::perceived`]).
     pub fn classify(&mut self) {
-        self.rule.classify(&self.sensing.neighbours, &mut self.members);
+        let sensing = if self.layer.is_some() {
+            &self.perceived
+        } else {
+            &self.sensing
+        };
+        self.rule.classify(&sensing.neighbours, &mut self.members);
     }
 
     /// Senses and classifies ([`Simulation::sense`], then [`Simulation::classify`]).
@@ -162,10 +207,46 @@ impl<'s> Simulation<'s> {
             positions: self.backend.positions(),
             velocities: self.backend.velocities(),
             target: self.target,
-            sensing: &self.sensing,
+            sensing: if self.layer.is_some() {
+                &self.perceived
+            } else {
+                &self.sensing
+            },
             members: &self.members,
         };
         self.controller.forces(&snapshot, &mut self.forces);
+    }
+
+    /// Stage 4b: the robots' imperfections act on the controller's forces. The
+    /// events due by this step happen (a failed robot applies no force from then
+    /// on), then the actuators of the others limit theirs (`[actuation]`: the
+    /// force to `max_force` by its norm, then projected so that the velocity at
+    /// the end of the step is within `max_speed`; see
+    /// [`Actuation::apply`](crate::control::imperfect::Actuation::apply)). A no-op
+    /// for the paper's robots.
+    pub fn limit(&mut self) {
+        let imp = &self.scenario.imperfect;
+        while let Some(e) = imp.events.get(self.next_event)
+            && e.step <= self.step
+        {
+            match e.kind {
+                EventKind::Fail => self.failed[e.robot as usize] = true,
+            }
+            self.next_event += 1;
+        }
+        let (limited, any_failed) = (!imp.actuation.is_unlimited(), self.next_event > 0);
+        if !limited && !any_failed {
+            return;
+        }
+        let dt = self.scenario.dt;
+        let vel = self.backend.velocities();
+        for (i, f) in self.forces.iter_mut().enumerate() {
+            if self.failed[i] {
+                *f = Vector2::zeros();
+            } else if limited {
+                *f = imp.actuation.apply(*f, vel[i], self.inv_mass[i], dt);
+            }
+        }
     }
 
     /// Stage 5: fails on a non-finite force, or if the coming step would carry a
@@ -220,10 +301,12 @@ impl<'s> Simulation<'s> {
         Ok(())
     }
 
-    /// Control, guard and step ([`Simulation::control`], [`Simulation::guard`],
-    /// [`Simulation::step`]) from the observed state.
+    /// Control, limit, guard and step ([`Simulation::control`],
+    /// [`Simulation::limit`], [`Simulation::guard`], [`Simulation::step`]) from
+    /// the observed state.
     pub fn advance(&mut self) -> Result<()> {
         self.control();
+        self.limit();
         self.guard()?;
         self.step()
     }
