@@ -1,7 +1,8 @@
 //! No allocation in the hot loop: after warm-up, a step of the ideal backend
 //! (sense, classify, control, integrate) allocates nothing, and neither does
 //! the rapier backend's sensing in a step that keeps its candidate lists, nor
-//! the controller. (rapier's own `step` is rapier's business.)
+//! the controller, nor the ideal backend with imperfect robots (the sensing
+//! layer, actuation limits, a failed robot). (rapier's own `step` is rapier's business.)
 //!
 //! One test in this file: the counting allocator counts every thread's calls.
 
@@ -46,6 +47,10 @@ fn allocations() -> usize {
 
 /// A 40 x 40 lattice at spacing r0 tracking a far target, with obstacles beside it.
 fn lattice() -> swarmfind::Scenario {
+    scenario_text(&lattice_text())
+}
+
+fn lattice_text() -> String {
     let mut text = String::from(
         "duration = 100.0\ndt = 0.1\n[target]\nkind = \"linear\"\np0 = [390.0, 1300.0]\nvelocity = [0.3, -0.2]\n",
     );
@@ -61,7 +66,7 @@ fn lattice() -> swarmfind::Scenario {
             "[[obstacles]]\nshape = \"circle\"\ncenter = [{x}, 815.0]\nradius = 3.0\n"
         ));
     }
-    scenario_text(&text)
+    text
 }
 
 #[test]
@@ -83,6 +88,29 @@ fn hot_loops_do_not_allocate() {
         allocations() - before,
         0,
         "allocations in 100 steps of the ideal backend"
+    );
+
+    // The ideal backend with every imperfection: the sensing layer (noise, a delay's
+    // ring buffer, loss), the actuation limits and a failed robot.
+    let text = "[actuation]\nmax_force = 5.0\nmax_speed = 2.0\n[sensing]\nposition_noise = 0.5\n\
+                velocity_noise = 0.1\ndelay = 0.5\ndrop_probability = 0.2\n[[events]]\nt = 1.0\nkind = \"fail\"\nrobot = 7\n";
+    let noisy = swarmfind::Scenario::from_toml(&format!("{}\n{text}", lattice_text()), "noisy-lattice.toml").unwrap();
+    let mut sim = Simulation::new(&noisy, backend::create(BackendKind::Ideal, &noisy).unwrap());
+    // A longer warm-up: the buffers grow until the (wider) sets stop growing.
+    for _ in 0..60 {
+        sim.observe();
+        sim.advance().unwrap();
+    }
+    let before = allocations();
+    for _ in 0..100 {
+        sim.observe();
+        sim.advance().unwrap();
+    }
+    assert!(sim.failed()[7] && !sim.perceived().observed.is_empty());
+    assert_eq!(
+        allocations() - before,
+        0,
+        "allocations in 100 steps of the ideal backend with imperfect robots"
     );
 
     // The rapier backend: sensing in the steps that keep the lists, and the controller.

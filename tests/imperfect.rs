@@ -383,3 +383,89 @@ backend = "ideal"
     let metrics = |r: &str| r.splitn(6, ',').nth(5).unwrap().rsplit_once(',').unwrap().0.to_string();
     assert_ne!(metrics(rows[1]), metrics(rows[2]), "{table}");
 }
+
+/// Robot 0 coasts up at the cap (1 m/s); robot 1, ten times heavier, coasts
+/// into its side at the cap. Every gain is 0: only the actuator cap acts.
+const SIDE_HIT: &str = r#"
+duration = 6.0
+dt = 0.01
+[[robots]]
+position = [0.0, 0.0]
+velocity = [0.0, 1.0]
+[[robots]]
+position = [-5.0, 3.0]
+velocity = [1.0, 0.0]
+mass = 10.0
+[target]
+kind = "linear"
+p0 = [0.0, 0.0]
+[params.link]
+k1 = 0.0
+k3 = 0.0
+damping = 0.0
+[params.vap]
+gain = 0.0
+damping = 0.0
+[params.target]
+gain = 0.0
+damping = 0.0
+[actuation]
+max_speed = 1.0
+"#;
+
+/// On rapier, contact impulses act after the force is projected, so a robot hit
+/// in a contact can exceed the cap at the end of the steps the contact lasts;
+/// the projection takes it back to the cap once the contact is over. On ideal
+/// nothing but the force acts.
+#[test]
+fn on_rapier_a_contact_can_exceed_the_cap_while_it_lasts() {
+    let s = Scenario::from_toml(SIDE_HIT, "side_hit.toml").unwrap();
+    for kind in [BackendKind::Ideal, BackendKind::Rapier] {
+        let mut above = Vec::new();
+        let mut run = Run::builder(&s).backend_kind(kind).start().unwrap();
+        while run.tick().unwrap() {
+            let sim = run.sim();
+            for (i, v) in sim.backend().velocities().iter().enumerate() {
+                if v.norm() > 1.0 + 1e-12 {
+                    above.push((sim.steps_done(), i, v.norm()));
+                }
+            }
+        }
+        let contact_list = run.sim().backend().contacts().to_vec();
+        let contacts = contact_list.len();
+        run.finish().unwrap();
+        match kind {
+            BackendKind::Ideal => assert!(above.is_empty(), "{above:?}"),
+            BackendKind::Rapier => {
+                assert!(contacts > 0);
+                // Robot 0 is knocked sideways above the cap, and is above it only at
+                // the end of steps in which it touches robot 1 (the contacts of the
+                // step from state k - 1 are those of time (k - 1) dt), or is about
+                // to: rapier's speculative contacts push before the bodies touch (here two
+                // steps before the first touching state, 3.01 s).
+                assert!(!above.is_empty() && above.iter().all(|a| a.1 == 0), "{above:?}");
+                let touching = |t: f64| {
+                    contact_list.iter().any(|c| {
+                        c.a.to_string() == "robot:0" && c.t_start <= t + 1e-9 && c.t_end.is_none_or(|e| t < e - 1e-9)
+                    })
+                };
+                for &(k, _, v) in &above {
+                    let t = (k - 1) as f64 * s.dt;
+                    assert!(
+                        (0..3).any(|j| touching(t + j as f64 * s.dt)),
+                        "step {k}: {v} m/s without a contact"
+                    );
+                }
+                // And within the cap from the state in which the contact is over on.
+                let last = above.last().unwrap().0 as f64 * s.dt;
+                let end = contact_list.iter().filter_map(|c| c.t_end).fold(0.0, f64::max);
+                assert!(
+                    last < end,
+                    "above the cap at {last} s, after the contact ended at {end} s"
+                );
+                let worst = above.iter().map(|a| a.2).fold(0.0, f64::max);
+                eprintln!("rapier: {} steps above the cap, worst {worst} m/s", above.len());
+            }
+        }
+    }
+}

@@ -120,6 +120,14 @@ impl SensingLayer {
         sensed.obstacles.clear();
         sensed.observed.clear();
         truth.observed.clear();
+        // Every set is a subset of the backend's: room for that many, so that the
+        // buffers stop growing as soon as the backend's do.
+        let (pairs, hits) = (self.raw.neighbours.indices.len(), self.raw.obstacles.hits.len());
+        for s in [&mut *truth, &mut *sensed] {
+            s.neighbours.indices.reserve(pairs);
+            s.obstacles.hits.reserve(hits);
+        }
+        sensed.observed.reserve(pairs);
         let (mut closest, mut closest_sensed) = (f64::INFINITY, f64::INFINITY);
         for (i, &p_i) in pos.iter().enumerate() {
             for &j in self.raw.neighbours.of(i) {
