@@ -26,6 +26,7 @@ pub mod plot;
 pub mod record;
 pub mod replay;
 pub mod reproduce;
+pub mod robustness;
 pub mod scenario;
 pub mod sim;
 pub mod sweep;

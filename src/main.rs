@@ -122,6 +122,19 @@ enum Command {
         #[arg(long, short)]
         quiet: bool,
     },
+    /// Run the paper's three scenarios under each imperfection (README, "Imperfect
+    /// robots") and write the robustness report (docs/ROBUSTNESS.md).
+    Robustness {
+        /// The report.
+        #[arg(long, value_name = "FILE", default_value = "docs/ROBUSTNESS.md")]
+        report: PathBuf,
+        /// Where the paper's scenario files are.
+        #[arg(long, value_name = "DIR", default_value = "scenarios")]
+        scenarios: PathBuf,
+        /// Do not list the runs on stderr as they finish.
+        #[arg(long, short)]
+        quiet: bool,
+    },
     /// Join the shard directories of one sweep into OUT/sweep.csv, as an unsharded sweep writes it.
     Merge {
         /// Output directory.
@@ -222,6 +235,20 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             })?;
             report(written.figures);
             report(vec![written.report]);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Robustness {
+            report: file,
+            scenarios,
+            quiet,
+        } => {
+            let tell = |line: &str| eprintln!("ran {line}");
+            swarmfind::robustness::write(&swarmfind::robustness::Options {
+                scenarios: &scenarios,
+                report: &file,
+                progress: if quiet { None } else { Some(&tell) },
+            })?;
+            report(vec![file]);
             Ok(ExitCode::SUCCESS)
         }
         Command::Merge { out, dirs } => {
