@@ -79,6 +79,7 @@ pub mod plot;
 pub mod record;
 pub mod replay;
 pub mod reproduce;
+pub mod robustness;
 pub mod scenario;
 pub mod sim;
 pub mod sweep;

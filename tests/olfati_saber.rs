@@ -348,7 +348,7 @@ proptest::proptest! {
             }
             obstacles.end_row();
         }
-        let sensing = Sensing { neighbours: Neighbours::from_rows(&rows), obstacles, closest_pair_sq: 0.0 };
+        let sensing = Sensing { neighbours: Neighbours::from_rows(&rows), obstacles, closest_pair_sq: 0.0, observed: Vec::new() };
         let members = vec![false; n];
         let snap = Snapshot {
             t: 0.0,

@@ -4,6 +4,7 @@
 
 pub mod atomic;
 pub mod contacts;
+pub mod events;
 pub mod json;
 pub mod metric;
 pub mod metrics;

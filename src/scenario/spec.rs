@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::obstacle::Obstacle;
 use super::obstacle::ObstacleShape;
 use super::target::Target;
+use crate::control::imperfect::Imperfections;
 use crate::control::membership::MembershipKind;
 use crate::control::{
     BetaObstacle, Controller, ControllerKind, DangHorn, OlfatiSaber, OlfatiSaberParams, Params, SensingRanges,
@@ -61,6 +62,8 @@ pub struct Scenario {
     pub controller: ControllerKind,
     /// The parameters of the `olfati_saber` controller (`[params.olfati_saber]`).
     pub olfati_saber: OlfatiSaberParams,
+    /// Imperfect robots: actuation limits, sensing errors, fault events (DESIGN.md section 8).
+    pub imperfect: Imperfections,
     /// Things that are allowed but probably not meant (zero gains, ...).
     pub warnings: Vec<String>,
 }
@@ -151,6 +154,9 @@ pub struct ScenarioRecord {
     /// or the parameters are not the defaults.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub olfati_saber: Option<OlfatiSaberParams>,
+    /// Imperfect robots (left out when the robots are perfect).
+    #[serde(default, skip_serializing_if = "Imperfections::is_none")]
+    pub imperfect: Imperfections,
 }
 
 impl ScenarioRecord {
@@ -180,6 +186,7 @@ impl Scenario {
             olfati_saber: (self.controller == ControllerKind::OlfatiSaber
                 || self.olfati_saber != OlfatiSaberParams::default())
             .then_some(self.olfati_saber),
+            imperfect: self.imperfect.clone(),
         }
     }
 }

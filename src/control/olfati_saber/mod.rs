@@ -126,9 +126,17 @@ impl OlfatiSaber {
         let mut gradient = Vector2::zeros();
         let mut consensus = Vector2::zeros();
         let r_sq = p.r * p.r;
-        for &j in snap.sensing.neighbours.of(i) {
+        // What robot i senses of its neighbours: their true states, or its own
+        // (noisy, delayed) observations when sensing is imperfect.
+        let observed = &snap.sensing.observed;
+        let start = snap.sensing.neighbours.offsets[i] as usize;
+        for (k, &j) in snap.sensing.neighbours.of(i).iter().enumerate() {
             let j = j as usize;
-            let z = snap.positions[j] - q_i;
+            let (q_j, p_j) = match observed.get(start + k) {
+                Some(o) => (o.position, o.velocity),
+                None => (snap.positions[j], snap.velocities[j]),
+            };
+            let z = q_j - q_i;
             let norm_sq = z.norm_squared();
             if j == i || norm_sq >= r_sq {
                 continue;
@@ -136,7 +144,7 @@ impl OlfatiSaber {
             let k = (1.0 + e * norm_sq).sqrt();
             let s = (k - 1.0) / e;
             gradient += z / k * phi_alpha(s, self.r_alpha, self.d_alpha, p.h_alpha, p.a, p.b);
-            consensus += (snap.velocities[j] - p_i) * bump(s / self.r_alpha, p.h_alpha);
+            consensus += (p_j - p_i) * bump(s / self.r_alpha, p.h_alpha);
         }
         let mut beta_gradient = Vector2::zeros();
         let mut beta_consensus = Vector2::zeros();
@@ -320,6 +328,7 @@ mod tests {
             neighbours: Neighbours::from_rows(&[vec![1, 2], vec![0], vec![0]]),
             obstacles,
             closest_pair_sq: 400.0 / 9.0,
+            observed: Vec::new(),
         };
         let snap = Snapshot {
             t: 0.0,

@@ -168,6 +168,12 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
     }
 
     let target = target::target(c);
+    let imperfect_raw = super::imperfect::Raw {
+        actuation: &raw.actuation,
+        sensing: &raw.sensing,
+        events: &raw.events[..],
+    };
+    let imperfect = super::imperfect::build(imperfect_raw, raw.dt, raw.duration, &robots, c.src, &mut c.errors);
 
     if !c.errors.is_empty() || !c.fatal.is_empty() || !mass_ok || !radius_ok {
         return None;
@@ -194,6 +200,7 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
         membership: raw.membership.rule,
         controller: kind,
         olfati_saber,
+        imperfect,
         warnings,
     };
     // The step-size bound is that of the paper's force laws.

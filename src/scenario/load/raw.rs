@@ -52,6 +52,10 @@ pub(super) struct RawScenario {
     pub membership: RawMembership,
     #[serde(default)]
     pub controller: RawController,
+    pub actuation: Option<crate::scenario::imperfect::RawActuation>,
+    pub sensing: Option<crate::scenario::imperfect::RawSensing>,
+    #[serde(default)]
+    pub events: Vec<crate::scenario::imperfect::RawEvent>,
 }
 
 fn default_dt() -> f64 {
