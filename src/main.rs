@@ -346,6 +346,13 @@ fn progress_bar(steps: u64, quiet: bool, label: &str) -> Option<ProgressBar> {
     Some(bar)
 }
 
+/// The stability monitor's warning, on stderr.
+fn warn_unstable(backend: BackendKind, departure: Option<&swarmfind::control::stability::Departure>) {
+    if let Some(d) = departure {
+        eprintln!("warning: {backend}: {d}");
+    }
+}
+
 fn run_one(
     s: &Scenario,
     backend: BackendKind,
@@ -372,6 +379,7 @@ fn run_one(
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    warn_unstable(backend, outcome.unstable.as_ref());
     let m = &outcome.summary;
     println!(
         "{}: {} on {}: {} steps in {:.2} s wall; all members at {}; min robot distance {}; contacts {}; status {}",
@@ -410,6 +418,8 @@ fn compare(s: &Scenario, out: &Path, require_no_contact: bool, quiet: bool) -> a
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    warn_unstable(BackendKind::Rapier, rapier.unstable.as_ref());
+    warn_unstable(BackendKind::Ideal, ideal.unstable.as_ref());
     let opt = |t: Option<f64>| t.map(|t| format!("{t} s")).unwrap_or_else(|| "never".into());
     println!(
         "{}: {} over {} s ({} steps)",

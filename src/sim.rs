@@ -5,6 +5,7 @@ use std::path::Path;
 use nalgebra::Vector2;
 
 use crate::backend::{self, Backend, BackendKind};
+use crate::control::stability::{Departure, StabilityMonitor};
 use crate::control::{self, MembershipRule, Sensing, Snapshot, membership};
 use crate::error::{Error, Result};
 use crate::record::contacts;
@@ -197,6 +198,8 @@ pub struct Outcome {
     pub summary: Summary,
     /// `Some` if the simulation failed (exit code 1); the outputs up to then are written.
     pub failure: Option<Error>,
+    /// The first time the run left the stability bound (`summary.unstable_since`), if it did.
+    pub unstable: Option<Departure>,
 }
 
 /// A run in progress: a [`Simulation`] with its metrics and output files.
@@ -206,6 +209,7 @@ pub struct Run<'s> {
     kind: BackendKind,
     sim: Simulation<'s>,
     metrics: Metrics,
+    monitor: StabilityMonitor,
     out_dir: Option<std::path::PathBuf>,
     files: Option<(TrajectoryWriter, MetricsWriter)>,
     require_no_contact: bool,
@@ -249,6 +253,7 @@ impl<'s> Run<'s> {
             kind,
             sim: Simulation::new(scenario, backend),
             metrics: Metrics::new(scenario.robots.len(), scenario.params.link.desired_distance),
+            monitor: crate::scenario::stability::monitor(scenario),
             out_dir: out_dir.map(Path::to_path_buf),
             files,
             require_no_contact: require_no_contact || scenario.require_no_contact,
@@ -288,6 +293,7 @@ impl<'s> Run<'s> {
         };
         let sensing = self.sim.sensing();
         let members = self.sim.members();
+        self.monitor.observe(t, b.positions(), sensing);
         let instant = self.metrics.observe(
             t,
             b.positions(),
@@ -335,6 +341,7 @@ impl<'s> Run<'s> {
             spacing_error: last.and_then(|l| l.spacing_error),
             tracking_error: last.map(|l| l.tracking_error),
             contacts: sim.backend().contacts().len(),
+            unstable_since: self.monitor.departure().map(|d| d.t),
             status: self
                 .failure
                 .as_ref()
@@ -351,6 +358,7 @@ impl<'s> Run<'s> {
         Ok(Outcome {
             summary,
             failure: self.failure,
+            unstable: self.monitor.departure().copied(),
         })
     }
 }

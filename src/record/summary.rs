@@ -45,6 +45,10 @@ pub struct Summary {
     pub tracking_error: Option<f64>,
     /// Number of contacts.
     pub contacts: usize,
+    /// The first time the run left the stability bound at its closest robot pair or
+    /// obstacle approach, s (null if never; see docs/RELIABILITY.md).
+    #[serde(default)]
+    pub unstable_since: Option<f64>,
     /// `"ok"`, or what went wrong.
     pub status: String,
     /// swarmfind's version.

@@ -78,11 +78,21 @@ pub fn closest_pair(points: &[Vector2<f64>], start: f64, limit: f64) -> Option<f
     }
 }
 
+/// The lightest robot's mass, kg (1 without robots): the conservative choice of the bound.
+fn lightest_mass(s: &Scenario) -> f64 {
+    let mass = s.robots.iter().map(|r| r.mass).fold(f64::INFINITY, f64::min);
+    if mass.is_finite() { mass } else { 1.0 }
+}
+
+/// The monitor of a run of `s`: the bound of [`analyse`], evaluated on the live state.
+pub fn monitor(s: &Scenario) -> StabilityMonitor {
+    StabilityMonitor::new(&s.params, s.dt, s.substeps, lightest_mass(s))
+}
+
 /// Analyses a scenario at its initial state.
 pub fn analyse(s: &Scenario) -> Analysis {
     let pos: Vec<Vector2<f64>> = s.robots.iter().map(|r| r.position).collect();
     let rmax = s.robots.iter().map(|r| r.radius).fold(0.0, f64::max);
-    let mass = s.robots.iter().map(|r| r.mass).fold(f64::INFINITY, f64::min);
     let closest_robots = closest_pair(&pos, 2.0 * rmax, s.params.link.desired_distance);
     let r_beta = s.params.obstacle.range;
     let mut closest_obstacle: Option<f64> = None;
@@ -104,7 +114,7 @@ pub fn analyse(s: &Scenario) -> Analysis {
         modes: modes(
             &s.params,
             s.substeps,
-            if mass.is_finite() { mass } else { 1.0 },
+            lightest_mass(s),
             closest_robots,
             closest_obstacle,
         ),

@@ -1,7 +1,7 @@
 //! `sweep.csv`: one row per run, in run id order.
 //!
 //! Header: `run_id,seed,<grid keys...>,status,all_members_time,min_robot_distance,
-//! min_obstacle_distance,contacts,spacing_error,tracking_error,wall_seconds`.
+//! min_obstacle_distance,contacts,spacing_error,tracking_error,wall_seconds,unstable_since`.
 //! A metric that is not defined (null in `summary.json`, or a run that never
 //! started) is an empty cell.
 
@@ -14,7 +14,7 @@ use crate::record::Summary;
 use crate::record::atomic::AtomicFile;
 
 /// The metric columns of `sweep.csv`, after `status`, in order.
-pub const METRICS: [&str; 7] = [
+pub const METRICS: [&str; 8] = [
     "all_members_time",
     "min_robot_distance",
     "min_obstacle_distance",
@@ -22,6 +22,7 @@ pub const METRICS: [&str; 7] = [
     "spacing_error",
     "tracking_error",
     "wall_seconds",
+    "unstable_since",
 ];
 
 /// One run's row.
@@ -49,6 +50,8 @@ pub struct Row {
     pub tracking_error: Option<f64>,
     /// Wall-clock time of the simulation loop, s.
     pub wall_seconds: Option<f64>,
+    /// First time the run left the stability bound, s (`summary.unstable_since`).
+    pub unstable_since: Option<f64>,
 }
 
 /// Error messages may run over lines; a row keeps to one.
@@ -71,6 +74,7 @@ impl Row {
             spacing_error: summary.spacing_error,
             tracking_error: summary.tracking_error,
             wall_seconds: Some(summary.wall_seconds),
+            unstable_since: summary.unstable_since,
         }
     }
 
@@ -88,6 +92,7 @@ impl Row {
             spacing_error: None,
             tracking_error: None,
             wall_seconds: None,
+            unstable_since: None,
         }
     }
 
@@ -106,6 +111,7 @@ impl Row {
             "spacing_error" => self.spacing_error,
             "tracking_error" => self.tracking_error,
             "wall_seconds" => self.wall_seconds,
+            "unstable_since" => self.unstable_since,
             _ => None,
         }
     }
@@ -150,6 +156,7 @@ impl Table {
                 cell(r.spacing_error),
                 cell(r.tracking_error),
                 cell(r.wall_seconds),
+                cell(r.unstable_since),
             ]);
             records.push(rec);
         }
@@ -237,6 +244,7 @@ impl Table {
                 spacing_error: num(m + 4)?,
                 tracking_error: num(m + 5)?,
                 wall_seconds: num(m + 6)?,
+                unstable_since: num(m + 7)?,
             });
         }
         Ok(Table { keys, rows })
@@ -280,6 +288,7 @@ mod tests {
         ok.contacts = Some(3);
         ok.wall_seconds = Some(0.1);
         ok.spacing_error = Some(1e-12);
+        ok.unstable_since = Some(81.5);
         let bad = Row::failed(1, 8, vec!["1.8".into(), "x, \"y\"".into()], "line one\nline two");
         let t = Table {
             keys: vec!["params.link.k3".into(), "robots[0].position".into()],
