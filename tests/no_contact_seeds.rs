@@ -7,7 +7,8 @@
 //! The scenarios are TOML text from a seeded generator, loaded by
 //! `Scenario::from_toml`, so the real parser and validator are exercised.
 //! `where_the_guarantee_stops` (ignored; run it by hand, see docs/RELIABILITY.md)
-//! sweeps dt, the initial spacing and the gains.
+//! sweeps dt, the initial spacing and the gains, and counts how often the
+//! stability monitor's flag (`unstable_since`) and a contact go together.
 
 use std::f64::consts::{PI, TAU};
 use std::fmt::Write as _;
@@ -214,6 +215,8 @@ struct Outcome {
     min_obstacle: Option<f64>,
     status: String,
     warned: bool,
+    /// The stability monitor's `unstable_since`.
+    unstable_since: Option<f64>,
     /// Mean |d_ij - r0| over neighbour pairs at the end, m.
     spacing_error: Option<f64>,
 }
@@ -232,6 +235,7 @@ fn run_seed(seed: u64, c: &Config) -> Outcome {
         min_obstacle: o.summary.min_obstacle_distance,
         status: o.summary.status,
         warned: s.warnings.iter().any(|w| w.contains("stability bound")),
+        unstable_since: o.summary.unstable_since,
         spacing_error: o.summary.spacing_error,
     }
 }
@@ -296,11 +300,16 @@ fn a_thousand_random_scenarios_never_touch() {
     spacing.sort_by(f64::total_cmp);
     let robots: usize = all.iter().map(|o| o.robots).sum();
     let obstacles: usize = all.iter().map(|o| o.obstacles).sum();
+    let flagged: Vec<(u64, f64)> = all
+        .iter()
+        .filter_map(|o| o.unstable_since.map(|t| (o.seed, t)))
+        .collect();
     eprintln!(
-        "1000 scenarios, {robots} robots, {obstacles} obstacles: {} with contacts; all members by {} s in {formed}; \
+        "1000 scenarios, {robots} robots, {obstacles} obstacles: {} with contacts, {} flagged unstable; all members by {} s in {formed}; \
          closest robot centres {min_robot:.3} m, closest centre to an obstacle surface {min_obstacle:.3} m; \
          spacing error at the end: median {:.3} m, 90% {:.3} m",
         touched.len(),
+        flagged.len(),
         PAPER.duration,
         spacing[spacing.len() / 2],
         spacing[spacing.len() * 9 / 10]
@@ -311,6 +320,8 @@ fn a_thousand_random_scenarios_never_touch() {
         touched.len()
     );
     assert!(min_robot > 2.0 && min_obstacle > 1.0);
+    // The stability monitor agrees: no run of the regime leaves the bound.
+    assert!(flagged.is_empty(), "flagged unstable (seed, t): {flagged:?}");
     // long enough for the swarm to form in most scenarios (measured: see docs/RELIABILITY.md)
     assert!(
         formed >= 950,
@@ -377,6 +388,20 @@ fn where_the_guarantee_stops() {
             q(0.5),
             q(0.9),
             times.last()
+        );
+        let both = |flag: bool, touch: bool| {
+            all.iter()
+                .filter(|o| o.unstable_since.is_some() == flag && (o.contacts > 0) == touch)
+                .count()
+        };
+        println!(
+            "{what} = {v}: flagged unstable {} (with contacts {}, without {}); unflagged {} (with contacts {}, without {})",
+            both(true, true) + both(true, false),
+            both(true, true),
+            both(true, false),
+            both(false, true) + both(false, false),
+            both(false, true),
+            both(false, false)
         );
         println!(
             "{what} = {v}: {} of {seeds} with contacts ({} contacts), {failed} failed, {warned} warned, \
