@@ -99,6 +99,9 @@ enum Command {
         /// Backend for every run, overriding the sweep file's `backend` [default: rapier].
         #[arg(long)]
         backend: Option<BackendKind>,
+        /// Take on more than 100000 runs in this call (without it such a sweep is refused at once).
+        #[arg(long)]
+        allow_large: bool,
         /// No progress bar.
         #[arg(long, short)]
         quiet: bool,
@@ -198,8 +201,18 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             jobs,
             keep_runs,
             backend,
+            allow_large,
             quiet,
-        } => run_sweep(&sweep, &out, shard, jobs.map(|j| j.get()), keep_runs, backend, quiet),
+        } => run_sweep(
+            &sweep,
+            &out,
+            shard,
+            jobs.map(|j| j.get()),
+            keep_runs,
+            backend,
+            allow_large,
+            quiet,
+        ),
         Command::Reproduce {
             out,
             report: file,
@@ -240,6 +253,7 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn run_sweep(
     file: &Path,
     out: &Path,
@@ -247,11 +261,13 @@ fn run_sweep(
     jobs: Option<usize>,
     keep_runs: bool,
     backend: Option<BackendKind>,
+    allow_large: bool,
     quiet: bool,
 ) -> anyhow::Result<ExitCode> {
-    use swarmfind::sweep::{SweepOptions, SweepProgress};
+    use swarmfind::sweep::{SweepOptions, SweepProgress, limits};
     let sweep = swarmfind::sweep::Sweep::from_file(file)?;
-    let total = (0..sweep.len()).filter(|&id| shard.is_none_or(|s| s.holds(id))).count();
+    limits::check_size(&sweep, shard, allow_large)?;
+    let total = limits::shard_len(sweep.len(), shard);
     let label = match shard {
         Some(s) => format!("sweep {s}"),
         None => "sweep".to_string(),
@@ -274,6 +290,7 @@ fn run_sweep(
             jobs,
             keep_runs,
             backend,
+            allow_large,
             progress: Some(&tick),
         },
     )?;

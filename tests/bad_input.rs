@@ -245,7 +245,18 @@ fn robot_group_too_large() {
         14,
         9,
         "robot_groups[0].count",
-        "could not place 500 robots",
+        "it holds at most 58 (a packing bound)",
+    );
+    // Below the packing bound, but more than dart throwing can place.
+    let t =
+        format!("{GOOD}[[robot_groups]]\nkind = \"random_disc\"\ncenter = [100.0, 100.0]\nradius = 10.0\ncount = 50\n");
+    rejects(
+        "dense-group-2",
+        &t,
+        14,
+        9,
+        "robot_groups[0].count",
+        "could not place 50 robots",
     );
 }
 

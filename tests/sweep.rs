@@ -194,6 +194,7 @@ fn resume_runs_only_what_is_missing() {
         jobs: None,
         keep_runs: true,
         backend: None,
+        allow_large: false,
         progress: None,
     };
     let kept = sweep::run(&s, opts()).unwrap();
@@ -219,6 +220,7 @@ fn a_directory_of_another_sweep_is_refused() {
         jobs: Some(1),
         keep_runs: false,
         backend: None,
+        allow_large: false,
         progress: None,
     };
     let e = sweep::run(&s, opts(None)).unwrap_err();

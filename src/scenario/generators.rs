@@ -67,11 +67,35 @@ impl Region {
             Region::Box { min, max } => (max.x - min.x) * (max.y - min.y),
         }
     }
+
+    /// Perimeter, m.
+    pub fn perimeter(&self) -> f64 {
+        match *self {
+            Region::Disc { radius, .. } => std::f64::consts::TAU * radius,
+            Region::Box { min, max } => 2.0 * ((max.x - min.x) + (max.y - min.y)),
+        }
+    }
+
+    /// The most points at least `spacing` apart the region can hold (a packing
+    /// bound): discs of radius `s/2` around them do not overlap and lie in the
+    /// region grown by `s/2`, whose area is `A + P s/2 + pi s^2/4` (Steiner's
+    /// formula, the region being convex), so there are at most that over `pi s^2/4`.
+    pub fn packing_bound(&self, spacing: f64) -> usize {
+        let s = spacing.max(f64::MIN_POSITIVE);
+        let disc = std::f64::consts::PI * s * s / 4.0;
+        let grown = self.area() + self.perimeter() * s / 2.0 + disc;
+        let n = (grown / disc).floor();
+        if n >= usize::MAX as f64 { usize::MAX } else { n as usize }
+    }
 }
 
 /// `count` points in `region`, no two closer than `min_spacing`, by dart throwing
-/// on a hash grid (O(count)). `None` if the attempt budget runs out.
+/// on a hash grid (O(count)). `None` at once if `count` is above the region's
+/// [`Region::packing_bound`], and `None` if the attempt budget runs out.
 pub fn random(region: Region, count: usize, min_spacing: f64, rng: &mut Pcg64) -> Option<Vec<Vector2<f64>>> {
+    if count > region.packing_bound(min_spacing) {
+        return None;
+    }
     let mut out: Vec<Vector2<f64>> = Vec::with_capacity(count);
     let cell = min_spacing.max(f64::MIN_POSITIVE);
     let mut cells: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
@@ -128,5 +152,30 @@ mod tests {
         let again = random(region, 40, 3.0, &mut rng(7, 0)).unwrap();
         assert_eq!(pts, again, "same seed, same robots");
         assert!(random(region, 10_000, 3.0, &mut rng(7, 0)).is_none(), "cannot fit");
+    }
+
+    #[test]
+    fn packing_bound_by_hand() {
+        let disc = Region::Disc {
+            center: Vector2::new(0.0, 0.0),
+            radius: 10.0,
+        };
+        // pi 11.5^2 / (pi 1.5^2) = 58.78: the disc grown by 1.5 m over a disc of radius 1.5 m
+        assert_eq!(disc.packing_bound(3.0), 58);
+        let b = Region::Box {
+            min: Vector2::new(0.0, 0.0),
+            max: Vector2::new(10.0, 4.0),
+        };
+        // (40 + 28 * 1 + pi) / pi = 22.64 at spacing 2
+        assert_eq!(b.packing_bound(2.0), 22);
+        // a square 10 x 10 grid at spacing 1 (121 points) fits in [0, 10]^2: the bound holds it
+        let square = Region::Box {
+            min: Vector2::new(0.0, 0.0),
+            max: Vector2::new(10.0, 10.0),
+        };
+        assert!(square.packing_bound(1.0) >= 121);
+        // Over the bound: refused (tests/pathological_sizes.rs checks that it is at once).
+        assert!(random(disc, 3_000_000, 3.0, &mut rng(1, 0)).is_none());
+        assert!(random(disc, 59, 3.0, &mut rng(1, 0)).is_none());
     }
 }

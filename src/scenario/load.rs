@@ -601,6 +601,14 @@ fn group_points(
                     max: v(max),
                 }
             };
+            let bound = region.packing_bound(min_spacing);
+            if count as u128 > bound as u128 {
+                c.err(
+                    &format!("{path}.count"),
+                    format!("{count} robots at least {min_spacing} m apart cannot fit in this region: it holds at most {bound} (a packing bound); refused before placing any"),
+                );
+                return None;
+            }
             let mut rng = generators::rng(seed, g.seed.unwrap_or(index));
             let pts = generators::random(region, count as usize, min_spacing, &mut rng);
             if pts.is_none() {

@@ -5,6 +5,7 @@
 //! See `docs/SWEEPS.md` for the file format, the outputs and the cluster recipes.
 
 pub mod aggregate;
+pub mod limits;
 pub mod manifest;
 pub mod merge;
 pub mod run;

@@ -48,6 +48,8 @@ pub struct SweepOptions<'a> {
     pub keep_runs: bool,
     /// The backend, overriding the sweep file's (default: rapier, as for `swarmfind run`).
     pub backend: Option<BackendKind>,
+    /// Take on more than [`super::limits::DEFAULT_MAX_RUNS`] runs (`--allow-large`).
+    pub allow_large: bool,
     /// Called after every run.
     pub progress: Option<&'a (dyn Fn(SweepProgress) + Sync)>,
 }
@@ -207,6 +209,7 @@ fn claim_dir(out: &Path, manifest: &Manifest) -> Result<()> {
 /// runs an earlier attempt completed, and writes `sweep.csv` (and, for a whole
 /// sweep, `aggregate.csv`).
 pub fn run(sweep: &Sweep, opts: SweepOptions) -> Result<SweepReport> {
+    super::limits::check_size(sweep, opts.shard, opts.allow_large)?;
     let backend = opts.backend.or(sweep.backend).unwrap_or(BackendKind::Rapier);
     let manifest = Manifest::new(sweep, backend, opts.shard);
     claim_dir(opts.out_dir, &manifest)?;

@@ -52,6 +52,7 @@ pub fn run(file: &Path, out: &Path, shard: Option<Shard>) -> SweepReport {
             jobs: Some(2),
             keep_runs: false,
             backend: Some(BackendKind::Ideal),
+            allow_large: false,
             progress: None,
         },
     )
