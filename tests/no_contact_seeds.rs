@@ -17,7 +17,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
-use swarmfind::{BackendKind, RunOptions, Scenario};
+use swarmfind::{BackendKind, Scenario};
 
 /// What varies between the guarantee test and the sweeps.
 #[derive(Debug, Clone, Copy)]
@@ -217,6 +217,8 @@ struct Outcome {
     warned: bool,
     /// The stability monitor's `unstable_since`.
     unstable_since: Option<f64>,
+    /// Start of the first contact, s.
+    first_contact: Option<f64>,
     /// Mean |d_ij - r0| over neighbour pairs at the end, m.
     spacing_error: Option<f64>,
 }
@@ -224,7 +226,17 @@ struct Outcome {
 fn run_seed(seed: u64, c: &Config) -> Outcome {
     let text = scenario_toml(seed, c);
     let s = Scenario::from_toml(&text, &format!("seed-{seed}.toml")).unwrap_or_else(|e| panic!("{e}\n{text}"));
-    let o = swarmfind::run(&s, BackendKind::Rapier, RunOptions::default()).unwrap();
+    // `swarmfind::run`, step by step, to read the contacts' times before the summary.
+    let mut run = swarmfind::sim::Run::start(&s, BackendKind::Rapier, None, false).unwrap();
+    while run.tick().unwrap() {}
+    let first_contact = run
+        .sim()
+        .backend()
+        .contacts()
+        .iter()
+        .map(|c| c.t_start)
+        .min_by(f64::total_cmp);
+    let o = run.finish().unwrap();
     Outcome {
         seed,
         robots: s.robots.len(),
@@ -236,6 +248,7 @@ fn run_seed(seed: u64, c: &Config) -> Outcome {
         status: o.summary.status,
         warned: s.warnings.iter().any(|w| w.contains("stability bound")),
         unstable_since: o.summary.unstable_since,
+        first_contact,
         spacing_error: o.summary.spacing_error,
     }
 }
@@ -402,6 +415,19 @@ fn where_the_guarantee_stops() {
             both(false, true) + both(false, false),
             both(false, true),
             both(false, false)
+        );
+        let mut leads: Vec<f64> = all
+            .iter()
+            .filter_map(|o| Some(o.first_contact? - o.unstable_since?))
+            .collect();
+        leads.sort_by(f64::total_cmp);
+        println!(
+            "{what} = {v}: flag before the first contact in {} of {} (lead s: min {:?}, median {:?}, max {:?})",
+            leads.iter().filter(|&&l| l > 0.0).count(),
+            leads.len(),
+            leads.first(),
+            leads.get(leads.len() / 2),
+            leads.last()
         );
         println!(
             "{what} = {v}: {} of {seeds} with contacts ({} contacts), {failed} failed, {warned} warned, \
