@@ -112,7 +112,7 @@ JobAcctGatherType=jobacct_gather/none
 NodeName=$H CPUs=$(nproc) RealMemory=20000 State=UNKNOWN
 PartitionName=ci Nodes=$H Default=YES MaxTime=INFINITE State=UP
 EOF
-if scontrol ping >/dev/null 2>&1 && pgrep -x slurmctld >/dev/null; then
+if pgrep -x slurmctld >/dev/null; then
     loud "a slurmctld is already running on this machine; refusing to start a second one beside it"
 fi
 slurmctld -f "$SLURM_CONF" || loud "slurmctld does not start (see $WORK/slurmctld.log)"
@@ -121,7 +121,7 @@ slurmd -f "$SLURM_CONF" || loud "slurmd does not start (see $WORK/slurmd.log)"
 STARTED+=("$WORK/slurmd.pid")
 state=""
 for _ in $(seq 60); do
-    state=$(sinfo -h -N -o %t 2>/dev/null | head -1 || true)
+    state=$(timeout 5 sinfo -h -N -o %t 2>/dev/null | head -1 || true)
     [ "$state" = idle ] && break
     sleep 1
 done
@@ -142,7 +142,14 @@ mergeid=$("${SBATCH[@]}" --parsable --dependency=afterok:$jobid --export=ALL,MER
     || loud "sbatch of the merge job failed"
 echo "slurm.sh: submitted array $jobid (shards 1-$SHARDS) and merge job $mergeid; waiting up to $TIMEOUT s"
 deadline=$((SECONDS + TIMEOUT))
-while [ -n "$(squeue -h -j "$jobid,$mergeid" -o %i 2>/dev/null)" ]; do
+# Ours are queued or running while squeue lists their (array) job ids; a squeue
+# that fails or times out counts as "still there".
+ours_queued() {
+    local q
+    q=$(timeout 10 squeue -h -o %F 2>/dev/null) || return 0
+    grep -qxE "($jobid|$mergeid)" <<<"$q"
+}
+while ours_queued; do
     if [ $SECONDS -ge $deadline ]; then
         squeue -j "$jobid,$mergeid" >&2 || true
         scancel "$jobid" "$mergeid" 2>/dev/null || true
