@@ -165,3 +165,39 @@ fn the_cli_warns_on_stderr_and_goes_on() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_sweep_run_carries_the_flag_in_its_summary_and_row() {
+    let dir = common::temp_dir("lattice-sweep");
+    std::fs::write(dir.join("lattice.toml"), lattice(40, 0.1, 90.0)).unwrap();
+    std::fs::write(
+        dir.join("sweep.toml"),
+        "base = \"lattice.toml\"\nseeds = [0]\nbackend = \"ideal\"\n[grid]\ndt = [0.1]\n",
+    )
+    .unwrap();
+    let out = common::bin()
+        .arg("sweep")
+        .arg(dir.join("sweep.toml"))
+        .arg("--out")
+        .arg(dir.join("out"))
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        !stderr.contains("stability bound"),
+        "sweeps do not warn on stderr: {stderr}"
+    );
+    let table = swarmfind::sweep::Table::read(&dir.join("out/sweep.csv")).unwrap();
+    assert_eq!(table.rows.len(), 1);
+    let csv = std::fs::read_to_string(dir.join("out/sweep.csv")).unwrap();
+    assert!(
+        csv.lines().next().unwrap().ends_with(",wall_seconds,unstable_since"),
+        "{csv}"
+    );
+    let summary = swarmfind::record::Summary::read(&dir.join("out/runs/0/summary.json")).unwrap();
+    assert_eq!(summary.unstable_since, Some(85.8));
+    assert_eq!(table.rows[0].unstable_since, Some(85.8));
+    std::fs::remove_dir_all(&dir).ok();
+}
