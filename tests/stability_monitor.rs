@@ -193,7 +193,7 @@ fn a_sweep_run_carries_the_flag_in_its_summary_and_row() {
     assert_eq!(table.rows.len(), 1);
     let csv = std::fs::read_to_string(dir.join("out/sweep.csv")).unwrap();
     assert!(
-        csv.lines().next().unwrap().ends_with(",wall_seconds,unstable_since"),
+        csv.lines().next().unwrap().ends_with(",unstable_since,wall_seconds"),
         "{csv}"
     );
     let summary = swarmfind::record::Summary::read(&dir.join("out/runs/0/summary.json")).unwrap();

@@ -24,7 +24,7 @@
 //!
 //! (`W > 0` covers the third condition, and the first implies `D > -1`.)
 //!
-//! [`StabilityMonitor`] evaluates the same bound on the live state of a run, step
+//! [`StabilityMonitor`] evaluates both conditions on the live state of a run, step
 //! by step, at the closest robot pair and the closest obstacle approach.
 
 use std::fmt;

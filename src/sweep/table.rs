@@ -1,7 +1,7 @@
 //! `sweep.csv`: one row per run, in run id order.
 //!
 //! Header: `run_id,seed,<grid keys...>,status,all_members_time,min_robot_distance,
-//! min_obstacle_distance,contacts,spacing_error,tracking_error,wall_seconds,unstable_since`.
+//! min_obstacle_distance,contacts,spacing_error,tracking_error,unstable_since,wall_seconds`.
 //! A metric that is not defined (null in `summary.json`, or a run that never
 //! started) is an empty cell.
 
@@ -21,8 +21,8 @@ pub const METRICS: [&str; 8] = [
     "contacts",
     "spacing_error",
     "tracking_error",
-    "wall_seconds",
     "unstable_since",
+    "wall_seconds",
 ];
 
 /// One run's row.
@@ -155,8 +155,8 @@ impl Table {
                 r.contacts.map(|c| c.to_string()).unwrap_or_default(),
                 cell(r.spacing_error),
                 cell(r.tracking_error),
-                cell(r.wall_seconds),
                 cell(r.unstable_since),
+                cell(r.wall_seconds),
             ]);
             records.push(rec);
         }
@@ -243,8 +243,8 @@ impl Table {
                 },
                 spacing_error: num(m + 4)?,
                 tracking_error: num(m + 5)?,
-                wall_seconds: num(m + 6)?,
-                unstable_since: num(m + 7)?,
+                unstable_since: num(m + 6)?,
+                wall_seconds: num(m + 7)?,
             });
         }
         Ok(Table { keys, rows })
