@@ -99,6 +99,9 @@ enum Command {
         /// Backend for every run, overriding the sweep file's `backend` [default: rapier].
         #[arg(long)]
         backend: Option<BackendKind>,
+        /// Take on more than 100000 runs in this call (without it such a sweep is refused at once).
+        #[arg(long)]
+        allow_large: bool,
         /// No progress bar.
         #[arg(long, short)]
         quiet: bool,
@@ -235,8 +238,18 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             jobs,
             keep_runs,
             backend,
+            allow_large,
             quiet,
-        } => run_sweep(&sweep, &out, shard, jobs.map(|j| j.get()), keep_runs, backend, quiet),
+        } => run_sweep(
+            &sweep,
+            &out,
+            shard,
+            jobs.map(|j| j.get()),
+            keep_runs,
+            backend,
+            allow_large,
+            quiet,
+        ),
         Command::Reproduce {
             out,
             report: file,
@@ -312,6 +325,7 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn run_sweep(
     file: &Path,
     out: &Path,
@@ -319,11 +333,13 @@ fn run_sweep(
     jobs: Option<usize>,
     keep_runs: bool,
     backend: Option<BackendKind>,
+    allow_large: bool,
     quiet: bool,
 ) -> anyhow::Result<ExitCode> {
-    use swarmfind::sweep::{SweepOptions, SweepProgress};
+    use swarmfind::sweep::{SweepOptions, SweepProgress, limits};
     let sweep = swarmfind::sweep::Sweep::from_file(file)?;
-    let total = (0..sweep.len()).filter(|&id| shard.is_none_or(|s| s.holds(id))).count();
+    limits::check_size(&sweep, shard, allow_large)?;
+    let total = limits::shard_len(sweep.len(), shard);
     let label = match shard {
         Some(s) => format!("sweep {s}"),
         None => "sweep".to_string(),
@@ -346,6 +362,7 @@ fn run_sweep(
             jobs,
             keep_runs,
             backend,
+            allow_large,
             progress: Some(&tick),
         },
     )?;
@@ -418,6 +435,13 @@ fn progress_bar(steps: u64, quiet: bool, label: &str) -> Option<ProgressBar> {
     Some(bar)
 }
 
+/// The stability monitor's warning, on stderr.
+fn warn_unstable(backend: BackendKind, departure: Option<&swarmfind::control::stability::Departure>) {
+    if let Some(d) = departure {
+        eprintln!("warning: {backend}: {d}");
+    }
+}
+
 fn run_one(
     s: &Scenario,
     backend: BackendKind,
@@ -444,6 +468,7 @@ fn run_one(
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    warn_unstable(backend, outcome.unstable.as_ref());
     let m = &outcome.summary;
     println!(
         "{}: {} on {}: {} steps in {:.2} s wall; all members at {}; min robot distance {}; contacts {}; status {}",
@@ -482,6 +507,8 @@ fn compare(s: &Scenario, out: &Path, require_no_contact: bool, quiet: bool) -> a
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    warn_unstable(BackendKind::Rapier, rapier.unstable.as_ref());
+    warn_unstable(BackendKind::Ideal, ideal.unstable.as_ref());
     let opt = |t: Option<f64>| t.map(|t| format!("{t} s")).unwrap_or_else(|| "never".into());
     println!(
         "{}: {} over {} s ({} steps)",

@@ -264,7 +264,8 @@ obstacles = [[{ shape = "circle", center = [40.0, 40.0], radius = 2.0 }], []]
     assert_eq!(defined(&obstacles, Metric::MinObstacleDistance), [true, false]);
     let svg = check_figure(&out, "obstacles", "sweep-obstacles", &ag, &[&short, "[]"]);
     let texts = svg.texts();
-    assert_eq!(texts.iter().filter(|t| *t == "n = 0").count(), 1, "{texts:?}");
+    // One for the obstacle distance at `[]`, two for unstable_since (never set in a stable run).
+    assert_eq!(texts.iter().filter(|t| *t == "n = 0").count(), 3, "{texts:?}");
     let notes = texts.join(" ");
     assert!(
         notes.contains("min_obstacle_distance defined in n = 0 of 4 at []"),

@@ -32,6 +32,7 @@ pub const PANELS: [Metric; Metric::COUNT] = [
     Metric::MinObstacleDistance,
     Metric::SpacingError,
     Metric::TrackingError,
+    Metric::UnstableSince,
     Metric::Contacts,
     Metric::WallSeconds,
 ];
@@ -488,11 +489,13 @@ impl Figure for SweepFigure {
             format!("Sweep: the metrics against {} (mean, min to max)", self.key)
         };
         let body = root.titled(&title, font(22))?;
-        let (w, h) = body.dim_in_pixel();
+        let (_, h) = body.dim_in_pixel();
         let (top, bottom) = body.split_vertically(h * 2 / 3);
         let mut cells = top.split_evenly((2, 3));
-        let (last, legend) = bottom.split_horizontally(w / 3);
-        cells.push(last);
+        // The last two panels beside the legend, a third of the width each.
+        let mut low = bottom.split_evenly((1, 3));
+        let legend = low.pop().expect("three cells");
+        cells.extend(low);
         for (cell, metric) in cells.iter().zip(PANELS) {
             self.panel(cell, metric, raster)?;
         }

@@ -24,13 +24,15 @@ pub enum Metric {
     SpacingError,
     /// At the end: distance from the centroid to the target, m.
     TrackingError,
+    /// First time the run left the stability bound, s (undefined if never).
+    UnstableSince,
     /// Wall-clock time of the simulation loop, s.
     WallSeconds,
 }
 
 impl Metric {
     /// The number of metrics.
-    pub const COUNT: usize = 7;
+    pub const COUNT: usize = 8;
 
     /// Every metric, in the order of the columns of `sweep.csv` and `aggregate.csv`.
     pub const ALL: [Metric; Metric::COUNT] = [
@@ -40,6 +42,7 @@ impl Metric {
         Metric::Contacts,
         Metric::SpacingError,
         Metric::TrackingError,
+        Metric::UnstableSince,
         Metric::WallSeconds,
     ];
 
@@ -52,6 +55,7 @@ impl Metric {
             Metric::Contacts => "contacts",
             Metric::SpacingError => "spacing_error",
             Metric::TrackingError => "tracking_error",
+            Metric::UnstableSince => "unstable_since",
             Metric::WallSeconds => "wall_seconds",
         }
     }
@@ -59,7 +63,7 @@ impl Metric {
     /// The unit, as figures write it: `s`, `m` or `count`.
     pub const fn unit(self) -> &'static str {
         match self {
-            Metric::AllMembersTime | Metric::WallSeconds => "s",
+            Metric::AllMembersTime | Metric::UnstableSince | Metric::WallSeconds => "s",
             Metric::MinRobotDistance | Metric::MinObstacleDistance | Metric::SpacingError | Metric::TrackingError => {
                 "m"
             }
@@ -91,6 +95,7 @@ impl Metric {
             Metric::Contacts => Some(summary.contacts as f64),
             Metric::SpacingError => summary.spacing_error,
             Metric::TrackingError => summary.tracking_error,
+            Metric::UnstableSince => summary.unstable_since,
             Metric::WallSeconds => Some(summary.wall_seconds),
         }
     }
@@ -184,6 +189,14 @@ mod tests {
             .filter(|(_, x)| x.is_none())
             .map(|(m, _)| m.to_string())
             .collect();
-        assert_eq!(names, ["all_members_time", "min_obstacle_distance", "wall_seconds"]);
+        assert_eq!(
+            names,
+            [
+                "all_members_time",
+                "min_obstacle_distance",
+                "unstable_since",
+                "wall_seconds"
+            ]
+        );
     }
 }

@@ -5,6 +5,7 @@ use std::time::Duration;
 
 use super::simulation::Simulation;
 use crate::backend::{self, Backend, BackendKind};
+use crate::control::stability::{Departure, StabilityMonitor};
 use crate::control::{Controller, MembershipRule, membership};
 use crate::error::{Error, Result, StopReason};
 use crate::record::observer::{End, Observer, View};
@@ -43,6 +44,8 @@ pub struct Outcome {
     pub stop: StopReason,
     /// `Some` if the simulation failed (exit code 1); the outputs up to then are written.
     pub failure: Option<Error>,
+    /// The first time the run left the stability bound (`summary.unstable_since`), if it did.
+    pub unstable: Option<Departure>,
 }
 
 enum BackendChoice {
@@ -143,10 +146,13 @@ impl<'a> RunBuilder<'a> {
             BackendChoice::Given(b) => b,
         };
         let metrics = Metrics::new(scenario.robots.len(), controller.desired_distance());
+        // The bound is that of the paper's force laws: it watches the paper's controller only.
+        let monitor = (controller.name() == "dang_horn").then(|| crate::scenario::stability::monitor(scenario));
         Ok(Run {
             scenario,
             sim: Simulation::with_parts(scenario, backend, controller, rule),
             metrics,
+            monitor,
             observers,
             require_no_contact: self.require_no_contact || scenario.require_no_contact,
             stop: None,
@@ -162,6 +168,7 @@ pub struct Run<'a> {
     scenario: &'a Scenario,
     sim: Simulation<'a>,
     metrics: Metrics,
+    monitor: Option<StabilityMonitor>,
     observers: Vec<Box<dyn Observer + 'a>>,
     require_no_contact: bool,
     stop: Option<StopReason>,
@@ -255,6 +262,9 @@ impl<'a> Run<'a> {
         let step = self.sim.steps_done();
         let record = last || step.is_multiple_of(self.scenario.record_stride());
         let (sim, b) = (&self.sim, self.sim.backend());
+        if let Some(monitor) = self.monitor.as_mut() {
+            monitor.observe(sim.time(), b.positions(), sim.sensing());
+        }
         let instant = self.metrics.observe(
             sim.time(),
             b.positions(),
@@ -309,6 +319,7 @@ impl<'a> Run<'a> {
             spacing_error: last.and_then(|l| l.spacing_error),
             tracking_error: last.map(|l| l.tracking_error),
             contacts: sim.backend().contacts().len(),
+            unstable_since: self.monitor.as_ref().and_then(|m| m.departure()).map(|d| d.t),
             status: self
                 .failure
                 .as_ref()
@@ -331,6 +342,7 @@ impl<'a> Run<'a> {
             summary,
             stop,
             failure: self.failure,
+            unstable: self.monitor.as_ref().and_then(|m| m.departure()).copied(),
         })
     }
 }

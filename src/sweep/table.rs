@@ -237,7 +237,7 @@ mod tests {
         let text = std::fs::read_to_string(&path).unwrap();
         assert!(text.starts_with("run_id,seed,params.link.k3,robots[0].position,status,all_members_time,"));
         assert!(text.contains("line one; line two"));
-        assert!(text.contains(",ok,12.34,,,3,0.000000000001,,0.1\n"), "{text}");
+        assert!(text.contains(",ok,12.34,,,3,0.000000000001,,,0.1\n"), "{text}");
         let back = Table::read(&path).unwrap();
         assert_eq!(back.keys, t.keys);
         assert_eq!(back.rows[0], t.rows[0]);
