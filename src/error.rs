@@ -1,7 +1,7 @@
 //! The library's error type.
 
 use std::fmt;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// A problem in a scenario (or sweep) file, located at a line, a column and a field.
 #[derive(Debug, Clone, PartialEq)]
@@ -121,7 +121,69 @@ impl Error {
     pub fn input(e: InputError) -> Self {
         Error::Input(InputErrors(vec![e]))
     }
+
+    /// [`Error::Read`]: `path` cannot be read.
+    pub fn read(path: impl AsRef<Path>, source: std::io::Error) -> Self {
+        Error::Read {
+            path: path.as_ref().to_path_buf(),
+            source,
+        }
+    }
+
+    /// [`Error::Write`]: `path` cannot be written.
+    pub fn write(path: impl AsRef<Path>, source: std::io::Error) -> Self {
+        Error::Write {
+            path: path.as_ref().to_path_buf(),
+            source,
+        }
+    }
+
+    /// [`Error::Csv`]: the CSV file `path` cannot be read or written.
+    pub fn csv(path: impl AsRef<Path>, source: csv::Error) -> Self {
+        Error::Csv {
+            path: path.as_ref().to_path_buf(),
+            source,
+        }
+    }
+
+    /// [`Error::BadOutput`]: the output file `path` of an earlier run is missing or malformed.
+    pub fn bad_output(path: impl AsRef<Path>, message: impl Into<String>) -> Self {
+        Error::BadOutput {
+            path: path.as_ref().to_path_buf(),
+            message: message.into(),
+        }
+    }
+
+    /// [`Error::Plot`]: the figure `path` cannot be drawn.
+    pub fn plot(path: impl AsRef<Path>, message: impl Into<String>) -> Self {
+        Error::Plot {
+            path: path.as_ref().to_path_buf(),
+            message: message.into(),
+        }
+    }
 }
 
 /// The library's result type.
 pub type Result<T> = std::result::Result<T, Error>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn constructors_name_the_file() {
+        let io = || std::io::Error::new(std::io::ErrorKind::NotFound, "gone");
+        let e = Error::read(Path::new("a/b.csv"), io());
+        assert!(matches!(&e, Error::Read { path, .. } if path == Path::new("a/b.csv")));
+        assert_eq!(e.to_string(), "a/b.csv: cannot read: gone");
+        assert_eq!(
+            Error::write(PathBuf::from("o"), io()).to_string(),
+            "o: cannot write: gone"
+        );
+        let e = Error::bad_output("x/summary.json", "no rows");
+        assert!(matches!(&e, Error::BadOutput { message, .. } if message == "no rows"));
+        assert_eq!(e.to_string(), "x/summary.json: no rows");
+        assert_eq!(Error::plot("f.svg", "boom").to_string(), "f.svg: cannot draw: boom");
+        assert_eq!(e.exit_code(), 2);
+    }
+}

@@ -183,10 +183,10 @@ pub fn page(run: &RunOutput) -> String {
 /// Writes `dir/replay.html` for the run output in `dir` and returns its path.
 pub fn write_replay(dir: &Path) -> Result<PathBuf> {
     if is_compare_dir(dir) && !dir.join("trajectory.csv").exists() {
-        return Err(Error::BadOutput {
-            path: dir.to_path_buf(),
-            message: "a `compare` directory holds two runs: replay one of them, e.g. DIR/rapier or DIR/ideal".into(),
-        });
+        return Err(Error::bad_output(
+            dir,
+            "a `compare` directory holds two runs: replay one of them, e.g. DIR/rapier or DIR/ideal",
+        ));
     }
     let run = RunOutput::read(dir)?;
     let path = dir.join("replay.html");

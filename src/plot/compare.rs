@@ -6,7 +6,8 @@ use plotters::prelude::*;
 use super::distances::wrap;
 use super::geometry::spread;
 use super::style::{
-    DrawResult, Figure, Swatch, colour, count, draw_legend, font, layout, polyline, robot_legend, tag_alpha, tick,
+    DrawResult, Figure, GRID, Swatch, build_chart, colour, count, draw_legend, layout, mesh, polyline, robot_legend,
+    tag_alpha, tick,
 };
 use crate::error::{Error, Result};
 use crate::record::RunOutput;
@@ -40,27 +41,27 @@ impl Deviation {
         let (ta, tb) = (&a.trajectory, &b.trajectory);
         let path_b = b.dir.join("trajectory.csv");
         if ta.robots != tb.robots {
-            return Err(Error::BadOutput {
-                path: path_b,
-                message: format!(
+            return Err(Error::bad_output(
+                &path_b,
+                format!(
                     "{} robots, but {} has {}: not two runs of one scenario",
                     tb.robots,
                     a.dir.display(),
                     ta.robots
                 ),
-            });
+            ));
         }
         let frames = ta.frames().min(tb.frames());
         for k in 0..frames {
             let (x, y) = (ta.times[k], tb.times[k]);
             if (x - y).abs() > 1e-9 * x.abs().max(1.0) {
-                return Err(Error::BadOutput {
-                    path: path_b,
-                    message: format!(
+                return Err(Error::bad_output(
+                    &path_b,
+                    format!(
                         "record {k} is at t = {y} s, but at t = {x} s in {}: the runs record different instants",
                         a.dir.display()
                     ),
-                });
+                ));
             }
         }
         let n = ta.robots;
@@ -130,13 +131,8 @@ impl Figure for Compare<'_> {
         let y_max = (0..d.times.len()).map(|k| d.max_at(k)).fold(0.0, f64::max);
         let y_top = if y_max > 0.0 { y_max * 1.08 } else { 1e-9 };
         let scientific = y_top < 1e-2;
-        let mut chart = ChartBuilder::on(&area)
-            .margin(16)
-            .x_label_area_size(52)
-            .y_label_area_size(if scientific { 96 } else { 72 })
-            .build_cartesian_2d(t0..t1, 0.0..y_top)?;
-        chart
-            .configure_mesh()
+        let mut chart = build_chart(&area, (52, if scientific { 96 } else { 72 }), t0..t1, 0.0..y_top)?;
+        mesh(&mut chart, (16, 18), GRID)
             .x_desc("time t (s)")
             .y_desc("position deviation (m)")
             .x_label_formatter(&tick)
@@ -147,9 +143,6 @@ impl Figure for Compare<'_> {
                     tick(v)
                 }
             })
-            .label_style(font(16))
-            .axis_desc_style(font(18))
-            .light_line_style(RGBColor(235, 235, 235))
             .draw()?;
         polyline(
             &mut chart,

@@ -6,7 +6,8 @@ use plotters::prelude::*;
 
 use super::geometry::{pairs_within, spread};
 use super::style::{
-    DrawResult, Figure, Swatch, colour, count, draw_legend, font, layout, polyline, robot_name, tag_alpha, tick,
+    DrawResult, Figure, GRID, Swatch, build_chart, colour, count, draw_legend, font, layout, mesh, polyline,
+    robot_name, tag_alpha, tick,
 };
 use crate::record::RunOutput;
 
@@ -132,20 +133,12 @@ impl Figure for Distances<'_> {
             }
         }
         let (chart_area, legend) = layout(root, "Distance between robots at time t", 240)?;
-        let mut chart = ChartBuilder::on(&chart_area)
-            .margin(16)
-            .x_label_area_size(52)
-            .y_label_area_size(72)
-            .build_cartesian_2d(t0..t1, 0.0..y_max * 1.05)?;
-        chart
-            .configure_mesh()
+        let mut chart = build_chart(&chart_area, (52, 72), t0..t1, 0.0..y_max * 1.05)?;
+        mesh(&mut chart, (16, 18), GRID)
             .x_desc("time t (s)")
             .y_desc("distance d_ij (m)")
             .x_label_formatter(&tick)
             .y_label_formatter(&tick)
-            .label_style(font(16))
-            .axis_desc_style(font(18))
-            .light_line_style(RGBColor(235, 235, 235))
             .draw()?;
         for (k, &p) in self.pairs.iter().enumerate() {
             let style = colour(k).mix(tag_alpha("pair-distance")).stroke_width(2);

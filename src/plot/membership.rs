@@ -6,7 +6,8 @@ use plotters::prelude::*;
 use super::distances::run_notes;
 use super::geometry::spread;
 use super::style::{
-    DrawResult, Figure, Swatch, colour, count, draw_legend, font, layout, polyline, robot_name, tag_alpha, tick,
+    DrawResult, Figure, GRID, Swatch, build_chart, colour, count, draw_legend, layout, mesh, polyline, robot_name,
+    tag_alpha, tick,
 };
 use crate::record::RunOutput;
 
@@ -73,20 +74,12 @@ impl Figure for Membership<'_> {
         let (_, h) = area.dim_in_pixel();
         let (top, bottom) = area.split_vertically(h * 30 / 100);
 
-        let mut chart = ChartBuilder::on(&top)
-            .margin(16)
-            .x_label_area_size(30)
-            .y_label_area_size(72)
-            .build_cartesian_2d(t0..t1, 0.0..(n as f64) * 1.05)?;
-        chart
-            .configure_mesh()
+        let mut chart = build_chart(&top, (30, 72), t0..t1, 0.0..(n as f64) * 1.05)?;
+        mesh(&mut chart, (16, 18), GRID)
             .y_desc("members")
             .y_labels((n + 1).min(6))
             .x_label_formatter(&tick)
             .y_label_formatter(&tick)
-            .label_style(font(16))
-            .axis_desc_style(font(18))
-            .light_line_style(RGBColor(235, 235, 235))
             .draw()?;
         let members = (0..tr.frames()).map(|k| tr.frame_members(k).iter().filter(|&&m| m).count());
         let counts: Vec<(f64, f64)> = tr.times.iter().copied().zip(members.map(|m| m as f64)).collect();
@@ -111,13 +104,8 @@ impl Figure for Membership<'_> {
 
         let rows = self.robots.len() as i32;
         let robots = self.robots.clone();
-        let mut chart = ChartBuilder::on(&bottom)
-            .margin(16)
-            .x_label_area_size(52)
-            .y_label_area_size(72)
-            .build_cartesian_2d(t0..t1, (0..rows - 1).into_segmented())?; // `a..b` holds b here
-        chart
-            .configure_mesh()
+        let mut chart = build_chart(&bottom, (52, 72), t0..t1, (0..rows - 1).into_segmented())?; // `a..b` holds b here
+        mesh(&mut chart, (if rows > 25 { 12 } else { 16 }, 18), GRID)
             .disable_y_mesh()
             .x_desc("time t (s)")
             .x_label_formatter(&tick)
@@ -126,9 +114,6 @@ impl Figure for Membership<'_> {
                 SegmentValue::CenterOf(r) if (0..rows).contains(r) => robot_name(robots[(rows - 1 - r) as usize]),
                 _ => String::new(),
             })
-            .label_style(font(if rows > 25 { 12 } else { 16 }))
-            .axis_desc_style(font(18))
-            .light_line_style(RGBColor(235, 235, 235))
             .draw()?;
         for (r, &i) in self.robots.iter().enumerate() {
             let y = rows - 1 - r as i32;

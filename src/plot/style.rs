@@ -7,7 +7,9 @@
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
+use plotters::chart::MeshStyle;
 use plotters::coord::Shift;
+use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
@@ -88,10 +90,7 @@ pub fn tag_svg(svg: &str) -> String {
 }
 
 fn draw_err(path: &Path) -> impl Fn(Box<dyn std::error::Error>) -> Error + '_ {
-    move |e| Error::Plot {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    }
+    move |e| Error::plot(path, e.to_string())
 }
 
 /// Draws `fig` as `dir/NAME.svg` and `dir/NAME.png` (written atomically) and returns both paths.
@@ -122,10 +121,7 @@ pub fn render<F: Figure>(fig: &F, dir: &Path) -> Result<Vec<PathBuf>> {
         enc.set_depth(png::BitDepth::Eight);
         enc.set_compression(png::Compression::Best);
         enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
-        let png_err = |e: png::EncodingError| Error::Plot {
-            path: png_path.clone(),
-            message: e.to_string(),
-        };
+        let png_err = |e: png::EncodingError| Error::plot(&png_path, e.to_string());
         let mut writer = enc.write_header().map_err(png_err)?;
         writer.write_image_data(&rgb).map_err(png_err)?;
         writer.finish().map_err(png_err)?;
@@ -349,6 +345,54 @@ where
     let (w, _) = body.dim_in_pixel();
     let (chart, legend) = body.split_horizontally(w.saturating_sub(legend_w));
     Ok((chart, legend))
+}
+
+/// The light grid lines of the charts.
+pub const GRID: RGBColor = RGBColor(235, 235, 235);
+
+/// A chart over `f64`-or-other ranges `X` and `Y`, as [`build_chart`] makes it.
+pub type Chart<'a, DB, X, Y> =
+    ChartContext<'a, DB, Cartesian2d<<X as AsRangedCoord>::CoordDescType, <Y as AsRangedCoord>::CoordDescType>>;
+
+/// A chart filling `area` with the figures' 16 px margin, `x_area` px for the x axis
+/// below and `y_area` px for the y axis on the left, over the ranges `x` and `y`.
+pub fn build_chart<'a, DB, X, Y>(
+    area: &'a DrawingArea<DB, Shift>,
+    (x_area, y_area): (u32, u32),
+    x: X,
+    y: Y,
+) -> std::result::Result<Chart<'a, DB, X, Y>, Box<dyn std::error::Error>>
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+    X: AsRangedCoord,
+    Y: AsRangedCoord,
+{
+    Ok(ChartBuilder::on(area)
+        .margin(16)
+        .x_label_area_size(x_area)
+        .y_label_area_size(y_area)
+        .build_cartesian_2d(x, y)?)
+}
+
+/// The mesh of `chart` styled as the figures style it: tick labels of `label_px`, axis
+/// names of `desc_px`, light grid lines in `grid`. The caller adds names and formatters,
+/// then draws it.
+pub fn mesh<'a, 'b, DB, X, Y, XT, YT>(
+    chart: &'b mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    (label_px, desc_px): (u32, u32),
+    grid: RGBColor,
+) -> MeshStyle<'a, 'b, X, Y, DB>
+where
+    DB: DrawingBackend,
+    X: Ranged<ValueType = XT> + ValueFormatter<XT>,
+    Y: Ranged<ValueType = YT> + ValueFormatter<YT>,
+{
+    let mut mesh = chart.configure_mesh();
+    mesh.label_style(font(label_px))
+        .axis_desc_style(font(desc_px))
+        .light_line_style(grid);
+    mesh
 }
 
 /// An axis tick label: `450` rather than `450.0`.

@@ -20,7 +20,7 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::distances::wrap;
-use super::style::{DrawResult, Figure, Swatch, draw_legend, font, polyline, tag_alpha, tick};
+use super::style::{DrawResult, Figure, GRID, Swatch, draw_legend, font, mesh, polyline, tag_alpha, tick};
 use crate::record::Metric;
 use crate::sweep::{Aggregate, Manifest, Stats};
 
@@ -309,13 +309,8 @@ impl SweepFigure {
                 y0..y1,
             )?;
         chart.plotting_area().fill(&WHITE.mix(tag_alpha("sweep-panel")))?;
-        let mut mesh = chart.configure_mesh();
-        mesh.x_label_formatter(&x_label)
-            .y_label_formatter(&y_tick)
-            .y_labels(5)
-            .label_style(font(13))
-            .axis_desc_style(font(14))
-            .light_line_style(RGBColor(235, 235, 235));
+        let mut mesh = mesh(&mut chart, (13, 14), GRID);
+        mesh.x_label_formatter(&x_label).y_label_formatter(&y_tick).y_labels(5);
         if !self.key.is_empty() {
             mesh.x_desc(self.key.as_str());
         }

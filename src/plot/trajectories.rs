@@ -8,8 +8,8 @@ use plotters::prelude::*;
 use super::distances::run_notes;
 use super::geometry::{bounds, outline, pairs_within, range_ring, spread};
 use super::style::{
-    DrawResult, Figure, Swatch, colour, count, draw_legend, font, layout, polyline, robot_legend, robot_name,
-    tag_alpha, tick,
+    DrawResult, Figure, Swatch, build_chart, colour, count, draw_legend, font, layout, mesh, polyline, robot_legend,
+    robot_name, tag_alpha, tick,
 };
 use crate::record::RunOutput;
 
@@ -113,24 +113,17 @@ impl Figure for Trajectories<'_> {
         let tr = &self.run.trajectory;
         let n = tr.robots;
         let last = tr.frames() - 1;
+        // the chart's margin (see `build_chart`) and axis areas
         let (margin, xl, yl) = (16u32, 52u32, 72u32);
         let (chart_area, legend) = layout(root, "Robot trajectories, target and obstacles", 240)?;
         let (cw, ch) = chart_area.dim_in_pixel();
         let ((x0, x1), (y0, y1)) = self.ranges(cw.saturating_sub(2 * margin + yl), ch.saturating_sub(2 * margin + xl));
-        let mut chart = ChartBuilder::on(&chart_area)
-            .margin(margin)
-            .x_label_area_size(xl)
-            .y_label_area_size(yl)
-            .build_cartesian_2d(x0..x1, y0..y1)?;
-        chart
-            .configure_mesh()
+        let mut chart = build_chart(&chart_area, (xl, yl), x0..x1, y0..y1)?;
+        mesh(&mut chart, (16, 18), RGBColor(238, 238, 238))
             .x_desc("x (m)")
             .y_desc("y (m)")
             .x_label_formatter(&tick)
             .y_label_formatter(&tick)
-            .label_style(font(16))
-            .axis_desc_style(font(18))
-            .light_line_style(RGBColor(238, 238, 238))
             .draw()?;
 
         // obstacles and their ranges

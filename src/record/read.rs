@@ -24,29 +24,16 @@ pub struct Trajectory {
     pub members: Vec<bool>,
 }
 
-fn bad(path: &Path, message: impl Into<String>) -> Error {
-    Error::BadOutput {
-        path: path.to_path_buf(),
-        message: message.into(),
-    }
-}
-
 impl Trajectory {
     /// Reads and checks `trajectory.csv`: the header, one row per robot per instant
     /// with robots numbered from 0 in order, the same instant within a frame, and
     /// instants strictly ascending.
     pub fn read(path: &Path) -> Result<Self> {
-        let file = std::fs::File::open(path).map_err(|source| Error::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let file = std::fs::File::open(path).map_err(|source| Error::read(path, source))?;
         let mut rdr = csv::ReaderBuilder::new()
             .has_headers(true)
             .from_reader(std::io::BufReader::with_capacity(1 << 16, file));
-        let csv_err = |source| Error::Csv {
-            path: path.to_path_buf(),
-            source,
-        };
+        let csv_err = |source| Error::csv(path, source);
         let header = rdr.byte_headers().map_err(csv_err)?.clone();
         let names: Vec<&[u8]> = header.iter().collect();
         if names.len() < TRAJECTORY_HEADER.len()
@@ -55,7 +42,7 @@ impl Trajectory {
                 .zip(&names)
                 .any(|(want, got)| want.as_bytes() != *got)
         {
-            return Err(bad(
+            return Err(Error::bad_output(
                 path,
                 format!(
                     "the header is `{}`, expected `{}`",
@@ -81,7 +68,7 @@ impl Trajectory {
                     .and_then(|s| s.trim().parse::<f64>().ok())
                     .filter(|v| v.is_finite())
                     .ok_or_else(|| {
-                        bad(
+                        Error::bad_output(
                             path,
                             format!(
                                 "line {line}: column `{}` is `{}`, not a finite number",
@@ -96,7 +83,10 @@ impl Trajectory {
             let (x, y) = (field(2)?, field(3)?);
             let member = field(6)?;
             if robot < 0.0 || robot.fract() != 0.0 {
-                return Err(bad(path, format!("line {line}: robot `{robot}` is not an index")));
+                return Err(Error::bad_output(
+                    path,
+                    format!("line {line}: robot `{robot}` is not an index"),
+                ));
             }
             let robot = robot as usize;
             if robot == 0 {
@@ -105,7 +95,7 @@ impl Trajectory {
                 } else if t.robots == 0 {
                     t.robots = in_frame; // the first frame ended
                 } else if in_frame != t.robots {
-                    return Err(bad(
+                    return Err(Error::bad_output(
                         path,
                         format!(
                             "line {line}: the frame at t = {} has {in_frame} robots, the first had {}",
@@ -117,7 +107,7 @@ impl Trajectory {
                 if let Some(&last) = t.times.last()
                     && time <= last
                 {
-                    return Err(bad(
+                    return Err(Error::bad_output(
                         path,
                         format!("line {line}: t = {time} after t = {last}; instants must ascend"),
                     ));
@@ -125,10 +115,13 @@ impl Trajectory {
                 t.times.push(time);
                 in_frame = 0;
             } else if t.times.is_empty() {
-                return Err(bad(path, format!("line {line}: the first row must be robot 0")));
+                return Err(Error::bad_output(
+                    path,
+                    format!("line {line}: the first row must be robot 0"),
+                ));
             }
             if robot != in_frame || (t.robots > 0 && robot >= t.robots) {
-                return Err(bad(
+                return Err(Error::bad_output(
                     path,
                     format!("line {line}: robot {robot} where robot {in_frame} was expected"),
                 ));
@@ -136,25 +129,28 @@ impl Trajectory {
             if let Some(&frame_t) = t.times.last()
                 && time != frame_t
             {
-                return Err(bad(
+                return Err(Error::bad_output(
                     path,
                     format!("line {line}: t = {time} inside the frame at t = {frame_t}"),
                 ));
             }
             if member != 0.0 && member != 1.0 {
-                return Err(bad(path, format!("line {line}: member is `{member}`, not 0 or 1")));
+                return Err(Error::bad_output(
+                    path,
+                    format!("line {line}: member is `{member}`, not 0 or 1"),
+                ));
             }
             t.positions.push([x, y]);
             t.members.push(member == 1.0);
             in_frame += 1;
         }
         if t.times.is_empty() {
-            return Err(bad(path, "no rows"));
+            return Err(Error::bad_output(path, "no rows"));
         }
         if t.robots == 0 {
             t.robots = in_frame;
         } else if in_frame != t.robots {
-            return Err(bad(
+            return Err(Error::bad_output(
                 path,
                 format!(
                     "the last frame (t = {}) has {in_frame} robots, not {}: the file is cut short",
@@ -219,7 +215,7 @@ impl RunOutput {
         let trajectory_path = dir.join("trajectory.csv");
         let trajectory = Trajectory::read(&trajectory_path)?;
         if trajectory.robots != scenario.robots.len() {
-            return Err(bad(
+            return Err(Error::bad_output(
                 &trajectory_path,
                 format!(
                     "{} robots per instant, but scenario.json lists {}",

@@ -65,7 +65,7 @@ pub fn write(options: &Options) -> Result<Written> {
         crate::plot::plot_dir(&dir)?;
         for (name, _) in p.paper.plots() {
             let from = dir.join("figures").join(format!("{name}.png"));
-            let bytes = std::fs::read(&from).map_err(|source| Error::Read { path: from, source })?;
+            let bytes = std::fs::read(&from).map_err(|source| Error::read(&from, source))?;
             let to = options.figures.join(p.paper.figure_file(name));
             atomic::write(&to, &bytes)?;
             written.figures.push(to);
@@ -78,12 +78,7 @@ pub fn write(options: &Options) -> Result<Written> {
 /// The path of directory `to` as seen from directory `from`, with `/` separators
 /// (both must exist).
 fn relative_link(from: &Path, to: &Path) -> Result<String> {
-    let canon = |p: &Path| {
-        p.canonicalize().map_err(|source| Error::Read {
-            path: p.to_path_buf(),
-            source,
-        })
-    };
+    let canon = |p: &Path| p.canonicalize().map_err(|source| Error::read(p, source));
     let (from, to) = (canon(from)?, canon(to)?);
     let (a, b): (Vec<Component>, Vec<Component>) = (from.components().collect(), to.components().collect());
     let common = a.iter().zip(&b).take_while(|(x, y)| x == y).count();

@@ -128,24 +128,22 @@ pub fn aggregate(dir: &Path) -> Result<Vec<Aggregate>> {
 pub fn load(dir: &Path) -> Result<(Manifest, Vec<Aggregate>)> {
     let manifest = Manifest::read(&dir.join("sweep.json"))?;
     if let Some(s) = manifest.shard {
-        return Err(Error::BadOutput {
-            path: dir.to_path_buf(),
-            message: format!(
-                "holds only shard {s} of its sweep; merge the shards first (`swarmfind merge OUT DIR...`)"
-            ),
-        });
+        return Err(Error::bad_output(
+            dir,
+            format!("holds only shard {s} of its sweep; merge the shards first (`swarmfind merge OUT DIR...`)"),
+        ));
     }
     let path = dir.join("sweep.csv");
     let table = Table::read(&path)?;
     if table.keys != manifest.keys() {
-        return Err(Error::BadOutput {
-            path,
-            message: format!(
+        return Err(Error::bad_output(
+            &path,
+            format!(
                 "its grid columns ({}) are not the grid keys of sweep.json ({})",
                 table.keys.join(", "),
                 manifest.keys().join(", ")
             ),
-        });
+        ));
     }
     let aggregates = compute(&manifest, &table);
     Ok((manifest, aggregates))

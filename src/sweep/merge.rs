@@ -20,13 +20,6 @@ pub struct MergeReport {
     pub table: Table,
 }
 
-fn bad(path: &Path, message: String) -> Error {
-    Error::BadOutput {
-        path: path.to_path_buf(),
-        message,
-    }
-}
-
 /// Up to ten ids, then how many more.
 fn some_ids(ids: &[usize]) -> String {
     let shown: Vec<String> = ids.iter().take(10).map(usize::to_string).collect();
@@ -43,18 +36,18 @@ fn some_ids(ids: &[usize]) -> String {
 /// two shards, a shard without all its runs, and runs that no shard holds.
 pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<MergeReport> {
     let Some(first) = dirs.first() else {
-        return Err(bad(out, "no shard directory to merge".into()));
+        return Err(Error::bad_output(out, "no shard directory to merge"));
     };
     let mut shards: Vec<(PathBuf, Manifest, Table)> = Vec::new();
     for dir in dirs {
         let mpath = dir.join("sweep.json");
         if !mpath.is_file() {
-            return Err(bad(dir, "not a sweep directory: it has no sweep.json".into()));
+            return Err(Error::bad_output(dir, "not a sweep directory: it has no sweep.json"));
         }
         let manifest = Manifest::read(&mpath)?;
         let tpath = dir.join("sweep.csv");
         if !tpath.is_file() {
-            return Err(bad(
+            return Err(Error::bad_output(
                 dir,
                 format!(
                     "{} has not finished: it has no sweep.csv (run `swarmfind sweep` on it again to complete it)",
@@ -64,7 +57,7 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<MergeReport> {
         }
         let table = Table::read(&tpath)?;
         if table.keys != manifest.keys() {
-            return Err(bad(
+            return Err(Error::bad_output(
                 &tpath,
                 format!(
                     "its grid columns ({}) are not the grid keys of its sweep.json ({})",
@@ -74,7 +67,10 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<MergeReport> {
             ));
         }
         if let Some((other, _, _)) = shards.iter().find(|(d, _, _)| same_dir(d, dir)) {
-            return Err(bad(dir, format!("is given twice (also as {})", other.display())));
+            return Err(Error::bad_output(
+                dir,
+                format!("is given twice (also as {})", other.display()),
+            ));
         }
         shards.push((dir.clone(), manifest, table));
     }
@@ -82,7 +78,7 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<MergeReport> {
     let reference = &shards[0].1;
     for (dir, m, _) in &shards[1..] {
         if m.fingerprint != reference.fingerprint {
-            return Err(bad(
+            return Err(Error::bad_output(
                 dir,
                 format!(
                     "holds another sweep than {}: fingerprint {} (sweep file {}, backend {}) against {} (sweep file {}, backend {})",
@@ -107,8 +103,8 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<MergeReport> {
         if got != expected {
             let missing: Vec<usize> = expected.iter().copied().filter(|id| !got.contains(id)).collect();
             let extra: Vec<usize> = got.iter().copied().filter(|id| !expected.contains(id)).collect();
-            return Err(bad(
-                &dir.join("sweep.csv"),
+            return Err(Error::bad_output(
+                dir.join("sweep.csv"),
                 format!(
                     "does not hold exactly the runs of {} ({} of them, in order){}{}",
                     m.describe_shard(),
@@ -128,7 +124,7 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<MergeReport> {
         }
         for row in &table.rows {
             if let Some((other, om, _)) = by_id.get(&row.run_id) {
-                return Err(bad(
+                return Err(Error::bad_output(
                     dir,
                     format!(
                         "{} overlaps {} of {}: both hold run {}",
@@ -156,7 +152,7 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<MergeReport> {
             }
             _ => String::new(),
         };
-        return Err(bad(
+        return Err(Error::bad_output(
             out,
             format!(
                 "the shards do not cover the sweep: {} of its {runs} runs are missing: {}{hint}",
@@ -171,7 +167,7 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<MergeReport> {
     if opath.exists() {
         let old = Manifest::read(&opath)?;
         if old.fingerprint != reference.fingerprint || old.shard.is_some() {
-            return Err(bad(
+            return Err(Error::bad_output(
                 &opath,
                 format!(
                     "the output directory already holds {} of a sweep with fingerprint {}; give another OUT",

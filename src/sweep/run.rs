@@ -116,10 +116,7 @@ fn run_one(ctx: &Ctx, id: usize) -> Result<(Row, bool)> {
     // A summary left by another sweep must not pass for this run's if we stop half-way.
     let summary_path = dir.join("summary.json");
     if summary_path.exists() {
-        std::fs::remove_file(&summary_path).map_err(|source| Error::Write {
-            path: summary_path.clone(),
-            source,
-        })?;
+        std::fs::remove_file(&summary_path).map_err(|source| Error::write(&summary_path, source))?;
     }
     let label = ctx.sweep.label(&point);
     let record = RunRecord {
@@ -168,34 +165,33 @@ fn claim_dir(out: &Path, manifest: &Manifest) -> Result<()> {
     if path.exists() {
         let old = Manifest::read(&path)?;
         if old.fingerprint != manifest.fingerprint {
-            return Err(Error::BadOutput {
-                path,
-                message: format!(
+            return Err(Error::bad_output(
+                &path,
+                format!(
                     "this directory holds another sweep (fingerprint {}, sweep file {}, base {}, backend {}), \
                      not this one (fingerprint {}); give another --out, or remove the directory to start over",
                     old.fingerprint, old.sweep_file, old.base, old.backend, manifest.fingerprint
                 ),
-            });
+            ));
         }
         if old.shard != manifest.shard {
-            return Err(Error::BadOutput {
-                path,
-                message: format!(
+            return Err(Error::bad_output(
+                &path,
+                format!(
                     "this directory holds {} of this sweep, not {}; give every shard its own --out",
                     old.describe_shard(),
                     manifest.describe_shard()
                 ),
-            });
+            ));
         }
     } else {
         for name in ["sweep.csv", "runs"] {
             if out.join(name).exists() {
-                return Err(Error::BadOutput {
-                    path: out.join(name),
-                    message: "is there but sweep.json is not: this directory was not written by `swarmfind sweep`; \
-                              give another --out"
-                        .into(),
-                });
+                return Err(Error::bad_output(
+                    out.join(name),
+                    "is there but sweep.json is not: this directory was not written by `swarmfind sweep`; \
+                              give another --out",
+                ));
             }
         }
     }

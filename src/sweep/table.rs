@@ -107,21 +107,12 @@ impl Table {
 
     /// Reads a `sweep.csv`.
     pub fn read(path: &Path) -> Result<Table> {
-        let bad = |message: String| Error::BadOutput {
-            path: path.to_path_buf(),
-            message,
-        };
-        let bytes = std::fs::read(path).map_err(|source| Error::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let bad = |message: String| Error::bad_output(path, message);
+        let bytes = std::fs::read(path).map_err(|source| Error::read(path, source))?;
         let mut reader = csv::ReaderBuilder::new().has_headers(false).from_reader(&bytes[..]);
         let mut records = reader.records();
         let header = match records.next() {
-            Some(h) => h.map_err(|source| Error::Csv {
-                path: path.to_path_buf(),
-                source,
-            })?,
+            Some(h) => h.map_err(|source| Error::csv(path, source))?,
             None => return Err(bad("empty: no header".into())),
         };
         let header: Vec<String> = header.iter().map(str::to_string).collect();
@@ -145,10 +136,7 @@ impl Table {
         let mut rows = Vec::new();
         for (line, rec) in records.enumerate() {
             let line = line + 2;
-            let rec = rec.map_err(|source| Error::Csv {
-                path: path.to_path_buf(),
-                source,
-            })?;
+            let rec = rec.map_err(|source| Error::csv(path, source))?;
             if rec.len() != n {
                 return Err(bad(format!("line {line}: {} cells, expected {n}", rec.len())));
             }
@@ -193,25 +181,16 @@ impl Table {
 
 /// Writes CSV `records` (the first one the header) to `path`, atomically.
 pub(crate) fn write_csv(path: &Path, records: &[Vec<String>]) -> Result<()> {
-    let csv_err = |source| Error::Csv {
-        path: path.to_path_buf(),
-        source,
-    };
+    let csv_err = |source| Error::csv(path, source);
     let mut file = AtomicFile::create(path)?;
     {
         let mut w = csv::Writer::from_writer(file.writer());
         for r in records {
             w.write_record(r).map_err(csv_err)?;
         }
-        w.flush().map_err(|source| Error::Write {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        w.flush().map_err(|source| Error::write(path, source))?;
     }
-    file.writer().flush().map_err(|source| Error::Write {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    file.writer().flush().map_err(|source| Error::write(path, source))?;
     file.commit()
 }
 

@@ -76,10 +76,7 @@ fn grid_leaves<'d, 'a>(
 impl Sweep {
     /// Reads and checks a sweep file; `base` is resolved against its directory.
     pub fn from_file(path: &Path) -> Result<Sweep> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path).map_err(|source| Error::read(path, source))?;
         let dir = path.parent().unwrap_or(Path::new(""));
         let mut s = Sweep::from_toml(&text, &path.display().to_string(), dir)?;
         s.file = path.to_path_buf();
