@@ -78,7 +78,7 @@ impl<'a> Distances<'a> {
 }
 
 /// Breaks a note into lines of at most `width` characters.
-pub fn wrap(text: &str, width: usize) -> Vec<String> {
+pub(crate) fn wrap(text: &str, width: usize) -> Vec<String> {
     let mut lines = Vec::new();
     let mut cur = String::new();
     for word in text.split_whitespace() {
@@ -97,7 +97,7 @@ pub fn wrap(text: &str, width: usize) -> Vec<String> {
 }
 
 /// The notes under a legend: the scenario, the backend and span, and any thinning.
-pub fn run_notes(run: &RunOutput, extra: &[&str]) -> Vec<String> {
+pub(crate) fn run_notes(run: &RunOutput, extra: &[&str]) -> Vec<String> {
     let tr = &run.trajectory;
     let mut notes = wrap(&run.scenario.name, 26);
     notes.push(format!("backend: {}", run.summary.backend));

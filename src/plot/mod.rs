@@ -19,7 +19,7 @@
 
 mod compare;
 mod distances;
-pub mod geometry;
+pub(crate) mod geometry;
 mod membership;
 mod style;
 mod sweep;

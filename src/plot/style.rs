@@ -19,7 +19,7 @@ use crate::record::atomic;
 /// The font every figure uses, registered as `sans-serif`.
 static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 /// The family name figures ask for.
-pub const FAMILY: &str = "sans-serif";
+pub(crate) const FAMILY: &str = "sans-serif";
 
 /// What a figure's drawing returns.
 pub type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
@@ -64,13 +64,13 @@ pub const TAGS: [(&str, f64); 9] = [
 ];
 
 /// The marking opacity of a tag of [`TAGS`].
-pub fn tag_alpha(class: &str) -> f64 {
+pub(crate) fn tag_alpha(class: &str) -> f64 {
     TAGS.iter().find(|(c, _)| *c == class).map(|(_, a)| *a).unwrap_or(1.0)
 }
 
 /// Adds `class="..."` to every element drawn with a marking opacity of [`TAGS`], so
 /// that a robot's path can be found (styled, counted) in the SVG.
-pub fn tag_svg(svg: &str) -> String {
+pub(crate) fn tag_svg(svg: &str) -> String {
     let mut out = String::with_capacity(svg.len() + svg.len() / 16);
     for line in svg.split_inclusive('\n') {
         let tag = TAGS
@@ -139,7 +139,7 @@ pub fn render<F: Figure>(fig: &F, dir: &Path) -> Result<Vec<PathBuf>> {
 ///
 /// Any chart whose axes both take `f64` values will do (plain, or with
 /// chosen key points as the sweep figures' x axes have).
-pub fn polyline<DB, X, Y>(
+pub(crate) fn polyline<DB, X, Y>(
     chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
     points: impl IntoIterator<Item = (f64, f64)>,
     style: ShapeStyle,
@@ -201,7 +201,7 @@ const TAB10: [(u8, u8, u8); 10] = [
 ];
 
 /// The colour of series `k` (robot `k`, pair `k`).
-pub fn colour(k: usize) -> RGBColor {
+pub(crate) fn colour(k: usize) -> RGBColor {
     if k < TAB10.len() {
         let (r, g, b) = TAB10[k];
         return RGBColor(r, g, b);
@@ -229,7 +229,7 @@ fn hsl_to_rgb(h: f64, s: f64, l: f64) -> RGBColor {
 }
 
 /// The robot's name as the paper writes it: R1 for robot 0.
-pub fn robot_name(i: usize) -> String {
+pub(crate) fn robot_name(i: usize) -> String {
     format!("R{}", i + 1)
 }
 
@@ -238,7 +238,7 @@ const LEGEND_ROBOTS: usize = 12;
 
 /// Legend entries for `robots`, one line each in its colour, the first
 /// [`LEGEND_ROBOTS`] by name and the rest as "... N more `what`".
-pub fn robot_legend(robots: &[usize], what: &str) -> Vec<(String, Swatch)> {
+pub(crate) fn robot_legend(robots: &[usize], what: &str) -> Vec<(String, Swatch)> {
     let mut entries: Vec<(String, Swatch)> = robots
         .iter()
         .take(LEGEND_ROBOTS)
@@ -255,7 +255,7 @@ pub fn robot_legend(robots: &[usize], what: &str) -> Vec<(String, Swatch)> {
 
 /// How a legend entry is drawn.
 #[derive(Debug, Clone, Copy)]
-pub enum Swatch {
+pub(crate) enum Swatch {
     /// A line.
     Line(RGBColor, u32),
     /// A dashed line.
@@ -271,13 +271,13 @@ pub enum Swatch {
 }
 
 /// Font of the given pixel size.
-pub fn font(px: u32) -> TextStyle<'static> {
+pub(crate) fn font(px: u32) -> TextStyle<'static> {
     (FAMILY, px).into_font().color(&BLACK)
 }
 
 /// Draws `entries` top to bottom in `area` (the panel beside a chart), with `note`
 /// lines (e.g. what was thinned) below them.
-pub fn draw_legend<DB: DrawingBackend>(
+pub(crate) fn draw_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     entries: &[(String, Swatch)],
     note: &[String],
@@ -329,10 +329,10 @@ where
 }
 
 /// A chart area and the legend panel beside it.
-pub type Panels<DB> = (DrawingArea<DB, Shift>, DrawingArea<DB, Shift>);
+pub(crate) type Panels<DB> = (DrawingArea<DB, Shift>, DrawingArea<DB, Shift>);
 
 /// Splits off a title line at the top and a legend panel of `legend_w` pixels on the right.
-pub fn layout<DB: DrawingBackend>(
+pub(crate) fn layout<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
     legend_w: u32,
@@ -348,15 +348,15 @@ where
 }
 
 /// The light grid lines of the charts.
-pub const GRID: RGBColor = RGBColor(235, 235, 235);
+pub(crate) const GRID: RGBColor = RGBColor(235, 235, 235);
 
 /// A chart over `f64`-or-other ranges `X` and `Y`, as [`build_chart`] makes it.
-pub type Chart<'a, DB, X, Y> =
+pub(crate) type Chart<'a, DB, X, Y> =
     ChartContext<'a, DB, Cartesian2d<<X as AsRangedCoord>::CoordDescType, <Y as AsRangedCoord>::CoordDescType>>;
 
 /// A chart filling `area` with the figures' 16 px margin, `x_area` px for the x axis
 /// below and `y_area` px for the y axis on the left, over the ranges `x` and `y`.
-pub fn build_chart<'a, DB, X, Y>(
+pub(crate) fn build_chart<'a, DB, X, Y>(
     area: &'a DrawingArea<DB, Shift>,
     (x_area, y_area): (u32, u32),
     x: X,
@@ -378,7 +378,7 @@ where
 /// The mesh of `chart` styled as the figures style it: tick labels of `label_px`, axis
 /// names of `desc_px`, light grid lines in `grid`. The caller adds names and formatters,
 /// then draws it.
-pub fn mesh<'a, 'b, DB, X, Y, XT, YT>(
+pub(crate) fn mesh<'a, 'b, DB, X, Y, XT, YT>(
     chart: &'b mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
     (label_px, desc_px): (u32, u32),
     grid: RGBColor,
@@ -396,7 +396,7 @@ where
 }
 
 /// An axis tick label: `450` rather than `450.0`.
-pub fn tick(v: &f64) -> String {
+pub(crate) fn tick(v: &f64) -> String {
     if v.fract() == 0.0 && v.abs() < 1e15 {
         format!("{v:.0}")
     } else {
@@ -406,7 +406,7 @@ pub fn tick(v: &f64) -> String {
 }
 
 /// Thousands separators, for figure captions.
-pub fn count(n: usize) -> String {
+pub(crate) fn count(n: usize) -> String {
     let s = n.to_string();
     let mut out = String::new();
     for (k, c) in s.chars().enumerate() {

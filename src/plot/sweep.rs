@@ -512,7 +512,7 @@ impl Figure for SweepFigure {
 mod tests {
     use super::*;
     use crate::record::PerMetric;
-    use crate::sweep::manifest::ManifestKey;
+    use crate::sweep::ManifestKey;
 
     #[test]
     fn a_panel_per_metric() {

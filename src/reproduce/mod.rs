@@ -9,14 +9,13 @@
 //! (the simulations) -> `claims` (the rows) -> `measure` (the per-step measurements);
 //! `paper` (the three runs) is below them all.
 
-pub mod claims;
+mod claims;
 mod markdown;
 pub mod measure;
-pub mod paper;
-pub mod runs;
+mod paper;
+mod runs;
 mod write;
 
-pub use markdown::render;
 pub use paper::PaperRun;
-pub use runs::{RunGrid, Variant};
+pub use runs::Variant;
 pub use write::{Options, Written, report, write};

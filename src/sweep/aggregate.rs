@@ -71,7 +71,7 @@ impl Aggregate {
 
 /// The aggregates of `table`, a whole sweep described by `manifest`: the keys in
 /// file order, the values of each in file order.
-pub fn compute(manifest: &Manifest, table: &Table) -> Vec<Aggregate> {
+pub(crate) fn compute(manifest: &Manifest, table: &Table) -> Vec<Aggregate> {
     let group = |key: String, value: String, rows: Vec<&super::table::Row>| {
         let ok: Vec<_> = rows.iter().filter(|r| r.is_ok()).collect();
         Aggregate {
@@ -96,7 +96,7 @@ pub fn compute(manifest: &Manifest, table: &Table) -> Vec<Aggregate> {
 }
 
 /// Writes `aggregate.csv`: `key,value,runs,ok`, then `<metric>_n,<metric>_mean,<metric>_min,<metric>_max` per metric.
-pub fn write(path: &Path, aggregates: &[Aggregate]) -> Result<()> {
+pub(crate) fn write(path: &Path, aggregates: &[Aggregate]) -> Result<()> {
     let mut header = vec!["key".to_string(), "value".into(), "runs".into(), "ok".into()];
     for m in Metric::ALL {
         for s in ["n", "mean", "min", "max"] {

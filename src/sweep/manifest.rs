@@ -47,7 +47,7 @@ pub struct Manifest {
 
 impl Manifest {
     /// The manifest of `sweep` on `backend`, shard `shard`.
-    pub fn new(sweep: &Sweep, backend: BackendKind, shard: Option<Shard>) -> Manifest {
+    pub(crate) fn new(sweep: &Sweep, backend: BackendKind, shard: Option<Shard>) -> Manifest {
         Manifest {
             format: 1,
             fingerprint: sweep.fingerprint(backend),

@@ -5,15 +5,15 @@
 //! See `docs/SWEEPS.md` for the file format, the outputs and the cluster recipes.
 
 pub mod aggregate;
-pub mod manifest;
-pub mod merge;
-pub mod run;
-pub mod spec;
-pub mod table;
+mod manifest;
+mod merge;
+mod run;
+mod spec;
+mod table;
 
 pub use aggregate::{Aggregate, Stats, aggregate};
-pub use manifest::Manifest;
+pub use manifest::{Manifest, ManifestKey};
 pub use merge::{MergeReport, merge};
 pub use run::{SweepOptions, SweepProgress, SweepReport, run};
-pub use spec::{GridKey, RunPoint, Shard, Sweep};
+pub use spec::{GridKey, MAX_RUNS, RunPoint, Shard, Sweep};
 pub use table::{Row, Table};
