@@ -134,17 +134,7 @@ pub fn load(dir: &Path) -> Result<(Manifest, Vec<Aggregate>)> {
         ));
     }
     let path = dir.join("sweep.csv");
-    let table = Table::read(&path)?;
-    if table.keys != manifest.keys() {
-        return Err(Error::bad_output(
-            &path,
-            format!(
-                "its grid columns ({}) are not the grid keys of sweep.json ({})",
-                table.keys.join(", "),
-                manifest.keys().join(", ")
-            ),
-        ));
-    }
+    let table = Table::read_of(&path, &manifest, "sweep.json")?;
     let aggregates = compute(&manifest, &table);
     Ok((manifest, aggregates))
 }

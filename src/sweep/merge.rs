@@ -55,17 +55,7 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<MergeReport> {
                 ),
             ));
         }
-        let table = Table::read(&tpath)?;
-        if table.keys != manifest.keys() {
-            return Err(Error::bad_output(
-                &tpath,
-                format!(
-                    "its grid columns ({}) are not the grid keys of its sweep.json ({})",
-                    table.keys.join(", "),
-                    manifest.keys().join(", ")
-                ),
-            ));
-        }
+        let table = Table::read_of(&tpath, &manifest, "its sweep.json")?;
         if let Some((other, _, _)) = shards.iter().find(|(d, _, _)| same_dir(d, dir)) {
             return Err(Error::bad_output(
                 dir,

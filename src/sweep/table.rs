@@ -10,6 +10,7 @@ use std::path::Path;
 
 use std::io::Write;
 
+use super::manifest::Manifest;
 use crate::error::{Error, Result};
 use crate::record::atomic::AtomicFile;
 use crate::record::{Metric, PerMetric, Summary};
@@ -179,6 +180,25 @@ impl Table {
     }
 }
 
+impl Table {
+    /// Reads the `sweep.csv` at `path` of the sweep `manifest` describes: its grid
+    /// columns must be the manifest's keys (`manifest_name` names the manifest in the error).
+    pub(crate) fn read_of(path: &Path, manifest: &Manifest, manifest_name: &str) -> Result<Table> {
+        let table = Table::read(path)?;
+        if table.keys != manifest.keys() {
+            return Err(Error::bad_output(
+                path,
+                format!(
+                    "its grid columns ({}) are not the grid keys of {manifest_name} ({})",
+                    table.keys.join(", "),
+                    manifest.keys().join(", ")
+                ),
+            ));
+        }
+        Ok(table)
+    }
+}
+
 /// Writes CSV `records` (the first one the header) to `path`, atomically.
 pub(crate) fn write_csv(path: &Path, records: &[Vec<String>]) -> Result<()> {
     let csv_err = |source| Error::csv(path, source);
@@ -223,6 +243,41 @@ mod tests {
         assert_eq!(back.rows[1].status, "line one; line two");
         assert_eq!(back.rows[1].values[1], "x, \"y\"");
         assert_eq!(back.rows[1].metric(Metric::Contacts), None);
+    }
+
+    #[test]
+    fn the_grid_columns_must_be_the_manifests_keys() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("sweep.csv");
+        let t = Table {
+            keys: vec!["a".into()],
+            rows: vec![Row::failed(0, 1, vec!["1".into()], "ok")],
+        };
+        t.write(&path).unwrap();
+        let manifest = |key: &str| Manifest {
+            format: 1,
+            fingerprint: "f".into(),
+            sweep_file: "s.toml".into(),
+            base: "b.toml".into(),
+            backend: "ideal".into(),
+            seeds: vec![1],
+            grid: vec![crate::sweep::ManifestKey {
+                key: key.into(),
+                values: vec!["1".into()],
+            }],
+            runs: 1,
+            shard: None,
+            merged_from: vec![],
+            version: "0".into(),
+        };
+        assert_eq!(Table::read_of(&path, &manifest("a"), "sweep.json").unwrap(), t);
+        let e = Table::read_of(&path, &manifest("b"), "its sweep.json").unwrap_err();
+        assert!(matches!(&e, Error::BadOutput { path: p, .. } if *p == path));
+        assert!(
+            e.to_string()
+                .ends_with("its grid columns (a) are not the grid keys of its sweep.json (b)"),
+            "{e}"
+        );
     }
 
     #[test]
