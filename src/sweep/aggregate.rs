@@ -71,7 +71,7 @@ impl Aggregate {
 
 /// The aggregates of `table`, a whole sweep described by `manifest`: the keys in
 /// file order, the values of each in file order.
-pub fn compute(manifest: &Manifest, table: &Table) -> Vec<Aggregate> {
+pub(crate) fn compute(manifest: &Manifest, table: &Table) -> Vec<Aggregate> {
     let group = |key: String, value: String, rows: Vec<&super::table::Row>| {
         let ok: Vec<_> = rows.iter().filter(|r| r.is_ok()).collect();
         Aggregate {
@@ -96,7 +96,7 @@ pub fn compute(manifest: &Manifest, table: &Table) -> Vec<Aggregate> {
 }
 
 /// Writes `aggregate.csv`: `key,value,runs,ok`, then `<metric>_n,<metric>_mean,<metric>_min,<metric>_max` per metric.
-pub fn write(path: &Path, aggregates: &[Aggregate]) -> Result<()> {
+pub(crate) fn write(path: &Path, aggregates: &[Aggregate]) -> Result<()> {
     let mut header = vec!["key".to_string(), "value".into(), "runs".into(), "ok".into()];
     for m in Metric::ALL {
         for s in ["n", "mean", "min", "max"] {
@@ -128,25 +128,13 @@ pub fn aggregate(dir: &Path) -> Result<Vec<Aggregate>> {
 pub fn load(dir: &Path) -> Result<(Manifest, Vec<Aggregate>)> {
     let manifest = Manifest::read(&dir.join("sweep.json"))?;
     if let Some(s) = manifest.shard {
-        return Err(Error::BadOutput {
-            path: dir.to_path_buf(),
-            message: format!(
-                "holds only shard {s} of its sweep; merge the shards first (`swarmfind merge OUT DIR...`)"
-            ),
-        });
+        return Err(Error::bad_output(
+            dir,
+            format!("holds only shard {s} of its sweep; merge the shards first (`swarmfind merge OUT DIR...`)"),
+        ));
     }
     let path = dir.join("sweep.csv");
-    let table = Table::read(&path)?;
-    if table.keys != manifest.keys() {
-        return Err(Error::BadOutput {
-            path,
-            message: format!(
-                "its grid columns ({}) are not the grid keys of sweep.json ({})",
-                table.keys.join(", "),
-                manifest.keys().join(", ")
-            ),
-        });
-    }
+    let table = Table::read_of(&path, &manifest, "sweep.json")?;
     let aggregates = compute(&manifest, &table);
     Ok((manifest, aggregates))
 }
