@@ -119,6 +119,29 @@ fn committed_report_is_what_the_command_writes() {
         assert!(fresh.contains(row), "no row `{row}`");
     }
     assert!(fresh.contains("| claim | paper | ideal | rapier | rapier vs paper |"));
+    // The time-axis section: five hypotheses, each fitted on R4's join and checked on the
+    // other events, then a verdict.
+    let axis = &fresh[fresh.find("\n## Time axis\n").expect("a Time axis section")..];
+    for (letter, symbol) in [("a", "v_max"), ("b", "u_max"), ("c", "alpha"), ("d", "m"), ("e", "c")] {
+        let heading = format!("\n### ({letter}) ");
+        let at = axis.find(&heading).unwrap_or_else(|| panic!("no section ({letter})"));
+        let section = &axis[at..];
+        assert!(
+            section.contains(&format!("Fitted: **{symbol} = ")) || section.contains("No fit in the bracket"),
+            "({letter}) has no fitted value"
+        );
+    }
+    for row in [
+        "| R4 becomes a member (**the fitting event**) | about 650 s (Fig. 8) |",
+        "| Figs. 6-7 | The swarm meets the obstacle",
+        "| Figs. 6-7 | A link breaks in the obstacle window",
+        "| Figs. 8-9 | R4 passes between O1 and O2",
+        "| Fig. 10 | R6 and R7 join after R1-R5",
+        "### Verdict",
+        "within a factor of 1.3",
+    ] {
+        assert!(axis.contains(row), "no `{row}` in the Time axis section");
+    }
     assert!(fresh.contains("| claim | paper | base | far field printed | mass 10 kg |"));
     std::fs::remove_dir_all(&dir).ok();
 }

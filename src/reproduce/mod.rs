@@ -5,7 +5,8 @@
 //! paths in it; numbers with fixed precision), so a test can check that the committed
 //! report is what the command writes.
 //!
-//! The modules import one way: `write` (the files) -> `markdown` (the text) -> `runs`
+//! The modules import one way: `write` (the files) -> `markdown` (the text) and
+//! `timeaxis` (the "Time axis" section: its own runs and text) -> `runs`
 //! (the simulations) -> `claims` (the rows) -> `measure` (the per-step measurements);
 //! `paper` (the three runs) is below them all.
 
@@ -14,6 +15,7 @@ mod markdown;
 pub mod measure;
 pub mod paper;
 pub mod runs;
+pub mod timeaxis;
 mod write;
 
 pub use markdown::render;

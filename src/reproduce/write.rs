@@ -4,6 +4,7 @@ use std::path::{Component, Path, PathBuf};
 
 use super::markdown::render;
 use super::runs::{BACKENDS, run_all, run_dir};
+use super::timeaxis;
 use crate::backend::BackendKind;
 use crate::error::{Error, Result};
 use crate::record::atomic;
@@ -36,11 +37,12 @@ pub struct Written {
 /// The report's markdown, from fresh runs of the scenarios in `scenarios`; figures are
 /// linked as `figures_link/<name>.png` (relative to the report), but not drawn.
 pub fn report(scenarios: &Path, figures_link: &str) -> Result<String> {
-    let papers = run_all(scenarios, None, None)?;
-    Ok(render(&papers, figures_link))
+    let (papers, axis) = rayon::join(|| run_all(scenarios, None, None), || timeaxis::run(scenarios, None));
+    let (papers, axis) = (papers?, axis?);
+    Ok(render(&papers, figures_link) + &timeaxis::render(&papers, &axis))
 }
 
-/// Runs everything, draws the figures of the base rapier runs, copies the ones the
+/// Runs everything (the time-axis hypotheses beside the paper runs), draws the figures of the base rapier runs, copies the ones the
 /// report shows into `options.figures` and writes the report (all files atomically).
 pub fn write(options: &Options) -> Result<Written> {
     let report_dir = match options.report.parent() {
@@ -48,7 +50,11 @@ pub fn write(options: &Options) -> Result<Written> {
         _ => PathBuf::from("."),
     };
     // Runs first: a bad scenario file stops everything before a directory is made.
-    let papers = run_all(options.scenarios, Some(options.runs), options.progress)?;
+    let (papers, axis) = rayon::join(
+        || run_all(options.scenarios, Some(options.runs), options.progress),
+        || timeaxis::run(options.scenarios, options.progress),
+    );
+    let (papers, axis) = (papers?, axis?);
     atomic::prepare_dir(&report_dir)?;
     atomic::prepare_dir(options.figures)?;
     let link = relative_link(&report_dir, options.figures)?;
@@ -71,7 +77,8 @@ pub fn write(options: &Options) -> Result<Written> {
             written.figures.push(to);
         }
     }
-    atomic::write(options.report, render(&papers, &link).as_bytes())?;
+    let text = render(&papers, &link) + &timeaxis::render(&papers, &axis);
+    atomic::write(options.report, text.as_bytes())?;
     Ok(written)
 }
 
