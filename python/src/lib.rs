@@ -1,0 +1,914 @@
+//! `swarmfind._swarmfind`: the Python extension module over the swarmfind library.
+//!
+//! The pure-Python package `swarmfind` (python/swarmfind/) wraps this module; its
+//! names (`load`, `run`, `Simulation`, `DangHorn`, `env.parallel_env`) are the
+//! public API. Everything here works on the library's own types: a run is a
+//! `swarmfind::sim::Run`, a step-wise simulation a `swarmfind::sim::Simulation`,
+//! so the numbers are the CLI's.
+
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+
+use nalgebra::Vector2;
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use swarmfind::backend::{self, BackendKind};
+use swarmfind::control::params::Params;
+use swarmfind::control::{
+    Controller, MembershipRule, Sensing, SensingRanges, Snapshot, TargetState, dang_horn, membership,
+};
+use swarmfind::record::Metrics;
+use swarmfind::record::contacts::Contact;
+use swarmfind::sim::{End, Observer, Run, View};
+use swarmfind::{Error, Scenario};
+
+create_exception!(
+    _swarmfind,
+    ScenarioError,
+    PyValueError,
+    "A scenario that cannot be read or is invalid; the message is the CLI's file:line:column: field `...`: ... lines."
+);
+create_exception!(
+    _swarmfind,
+    SimulationError,
+    PyRuntimeError,
+    "The simulation failed: a non-finite value, a value about to overflow, or a forbidden contact."
+);
+
+/// The library's error as a Python exception: bad input is a `ScenarioError`, a
+/// failed simulation a `SimulationError`, an output that cannot be written an `OSError`.
+fn to_py(e: Error) -> PyErr {
+    match &e {
+        Error::Input(_) | Error::Read { .. } => ScenarioError::new_err(e.to_string()),
+        Error::Simulation { .. } => SimulationError::new_err(e.to_string()),
+        Error::Write { .. } | Error::Csv { .. } => PyOSError::new_err(e.to_string()),
+        _ => PyValueError::new_err(e.to_string()),
+    }
+}
+
+/// Lets a value that holds no Python object cross `Python::detach`. The closure
+/// runs at once on this same thread; the values are only type-erased (boxed
+/// observers) so the compiler cannot see they are `Send`.
+struct AssertSend<T>(T);
+// SAFETY: used only for closures run synchronously by `Python::detach` on the
+// calling thread, over values that hold no Python object (no Python controller).
+unsafe impl<T> Send for AssertSend<T> {}
+impl<T> AssertSend<T> {
+    fn into_inner(self) -> T {
+        self.0
+    }
+}
+
+// ---------------------------------------------------------------- scenario
+
+/// A validated scenario (`swarmfind.load` makes one).
+#[pyclass(name = "Scenario", module = "swarmfind._swarmfind", frozen)]
+#[derive(Clone)]
+struct PyScenario {
+    inner: Arc<Scenario>,
+}
+
+#[pymethods]
+impl PyScenario {
+    /// Reads and validates a scenario file.
+    #[staticmethod]
+    fn from_file(path: PathBuf) -> PyResult<Self> {
+        let s = Scenario::from_file(&path).map_err(to_py)?;
+        Ok(PyScenario { inner: Arc::new(s) })
+    }
+
+    /// Parses and validates scenario text; `file` names it in error messages.
+    #[staticmethod]
+    #[pyo3(signature = (text, file = "<string>"))]
+    fn from_toml(text: &str, file: &str) -> PyResult<Self> {
+        let s = Scenario::from_toml(text, file).map_err(to_py)?;
+        Ok(PyScenario { inner: Arc::new(s) })
+    }
+
+    /// The scenario's name.
+    #[getter]
+    fn name(&self) -> String {
+        self.inner.name.clone()
+    }
+
+    /// The file it came from, if any.
+    #[getter]
+    fn source(&self) -> Option<String> {
+        self.inner.source.as_ref().map(|p| p.display().to_string())
+    }
+
+    /// Simulated time, s.
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.inner.duration
+    }
+
+    /// Control and physics step, s.
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.dt
+    }
+
+    /// Steps of the whole run.
+    #[getter]
+    fn steps(&self) -> u64 {
+        self.inner.steps()
+    }
+
+    /// Integration substeps per step.
+    #[getter]
+    fn substeps(&self) -> u32 {
+        self.inner.substeps
+    }
+
+    /// Trajectory sampling interval, s.
+    #[getter]
+    fn record_every(&self) -> f64 {
+        self.inner.record_every
+    }
+
+    /// The scenario's seed.
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.inner.seed
+    }
+
+    /// Number of robots.
+    #[getter]
+    fn n_robots(&self) -> usize {
+        self.inner.robots.len()
+    }
+
+    /// Number of obstacles.
+    #[getter]
+    fn n_obstacles(&self) -> usize {
+        self.inner.obstacles.len()
+    }
+
+    /// The desired inter-robot distance r0 (`params.link.desired_distance`), m.
+    #[getter]
+    fn desired_distance(&self) -> f64 {
+        self.inner.params.link.desired_distance
+    }
+
+    /// The sensing ranges of the scenario's controller, (robots, obstacles), m.
+    #[getter]
+    fn sensing_ranges(&self) -> (f64, f64) {
+        let r = self.inner.sensing_ranges();
+        (r.robots, r.obstacles)
+    }
+
+    /// Initial robot centres, an (N, 2) array, m.
+    #[getter]
+    fn initial_positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let p: Vec<Vector2<f64>> = self.inner.robots.iter().map(|r| r.position).collect();
+        vec2_array(py, &p)
+    }
+
+    /// Initial robot velocities, an (N, 2) array, m/s.
+    #[getter]
+    fn initial_velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let v: Vec<Vector2<f64>> = self.inner.robots.iter().map(|r| r.velocity).collect();
+        vec2_array(py, &v)
+    }
+
+    /// Robot masses, kg.
+    #[getter]
+    fn masses<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.robots.iter().map(|r| r.mass).collect())
+    }
+
+    /// Warnings of the scenario (zero gains, a step above the stability bound, ...).
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.inner.warnings.clone()
+    }
+
+    /// The same scenario cut (or stretched) to `duration` s, rounded to whole steps.
+    fn with_duration(&self, duration: f64) -> PyResult<Self> {
+        if !(duration.is_finite() && duration > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "duration must be a positive number of seconds, got {duration}"
+            )));
+        }
+        Ok(PyScenario {
+            inner: Arc::new((*self.inner).clone().with_duration(duration)),
+        })
+    }
+
+    /// The same scenario starting from other initial positions (and velocities),
+    /// (N, 2) arrays. Overlaps are not checked: the physics resolves them.
+    #[pyo3(signature = (positions, velocities = None))]
+    fn with_initial_state(
+        &self,
+        positions: PyReadonlyArray2<f64>,
+        velocities: Option<PyReadonlyArray2<f64>>,
+    ) -> PyResult<Self> {
+        let n = self.inner.robots.len();
+        let pos = read_vec2(&positions, n, "positions")?;
+        let vel = velocities.map(|v| read_vec2(&v, n, "velocities")).transpose()?;
+        let mut s = (*self.inner).clone();
+        for (i, r) in s.robots.iter_mut().enumerate() {
+            r.position = pos[i];
+            if let Some(v) = &vel {
+                r.velocity = v[i];
+            }
+        }
+        Ok(PyScenario { inner: Arc::new(s) })
+    }
+
+    /// The resolved scenario as JSON: the text of `scenario.json`.
+    fn to_json(&self) -> String {
+        serde_json::to_string_pretty(&self.inner.record()).expect("a scenario always serializes")
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Scenario({:?}, {} robots, {} obstacles, {} s, dt {} s)",
+            self.inner.name,
+            self.inner.robots.len(),
+            self.inner.obstacles.len(),
+            self.inner.duration,
+            self.inner.dt
+        )
+    }
+}
+
+// ---------------------------------------------------------------- arrays
+
+fn vec2_array<'py>(py: Python<'py>, v: &[Vector2<f64>]) -> Bound<'py, PyArray2<f64>> {
+    let flat: Vec<f64> = v.iter().flat_map(|p| [p.x, p.y]).collect();
+    Array2::from_shape_vec((v.len(), 2), flat)
+        .expect("n x 2 values")
+        .into_pyarray(py)
+}
+
+fn read_vec2(a: &PyReadonlyArray2<f64>, n: usize, what: &str) -> PyResult<Vec<Vector2<f64>>> {
+    let shape = a.shape();
+    if shape != [n, 2] {
+        return Err(PyValueError::new_err(format!(
+            "{what}: expected an array of shape ({n}, 2), got {shape:?}"
+        )));
+    }
+    let v = a.as_array();
+    Ok((0..n).map(|i| Vector2::new(v[[i, 0]], v[[i, 1]])).collect())
+}
+
+fn index_array<'py>(py: Python<'py>, v: &[u32]) -> Bound<'py, PyArray1<i64>> {
+    PyArray1::from_vec(py, v.iter().map(|&x| x as i64).collect())
+}
+
+// ---------------------------------------------------------------- state
+
+/// What a controller sees at one instant: a copy of the library's `Snapshot`.
+///
+/// Neighbour sets are compressed rows: robot i's neighbours are
+/// `neighbour_indices[neighbour_offsets[i]:neighbour_offsets[i + 1]]`, ascending.
+/// Obstacle hits likewise: `obstacle_offsets` rows over `obstacle_index`,
+/// `obstacle_distance` (centre to surface, m) and `obstacle_normal` ((H, 2), unit,
+/// from the surface towards the robot).
+#[pyclass(name = "State", module = "swarmfind._swarmfind", frozen)]
+struct PyState {
+    t: f64,
+    positions: Vec<Vector2<f64>>,
+    velocities: Vec<Vector2<f64>>,
+    members: Vec<bool>,
+    target: TargetState,
+    sensing: Sensing,
+}
+
+impl PyState {
+    fn from_snapshot(s: &Snapshot) -> Self {
+        PyState {
+            t: s.t,
+            positions: s.positions.to_vec(),
+            velocities: s.velocities.to_vec(),
+            members: s.members.to_vec(),
+            target: s.target,
+            sensing: s.sensing.clone(),
+        }
+    }
+
+    fn snapshot(&self) -> Snapshot<'_> {
+        Snapshot {
+            t: self.t,
+            positions: &self.positions,
+            velocities: &self.velocities,
+            target: self.target,
+            sensing: &self.sensing,
+            members: &self.members,
+        }
+    }
+}
+
+#[pymethods]
+impl PyState {
+    /// Simulated time, s.
+    #[getter]
+    fn t(&self) -> f64 {
+        self.t
+    }
+    /// Number of robots.
+    #[getter]
+    fn n_robots(&self) -> usize {
+        self.positions.len()
+    }
+    /// Robot centres, (N, 2), m.
+    #[getter]
+    fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        vec2_array(py, &self.positions)
+    }
+    /// Robot velocities, (N, 2), m/s.
+    #[getter]
+    fn velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        vec2_array(py, &self.velocities)
+    }
+    /// Membership flags (True: member), as the scenario's rule classified them.
+    #[getter]
+    fn members<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        PyArray1::from_slice(py, &self.members)
+    }
+    /// The target's position, (2,), m.
+    #[getter]
+    fn target_position<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &[self.target.position.x, self.target.position.y])
+    }
+    /// The target's velocity, (2,), m/s.
+    #[getter]
+    fn target_velocity<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &[self.target.velocity.x, self.target.velocity.y])
+    }
+    /// Row starts of the neighbour sets, (N + 1,).
+    #[getter]
+    fn neighbour_offsets<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        index_array(py, &self.sensing.neighbours.offsets)
+    }
+    /// Neighbour indices, row by row.
+    #[getter]
+    fn neighbour_indices<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        index_array(py, &self.sensing.neighbours.indices)
+    }
+    /// Row starts of the obstacle sets, (N + 1,).
+    #[getter]
+    fn obstacle_offsets<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        index_array(py, &self.sensing.obstacles.offsets)
+    }
+    /// Obstacle index of each hit.
+    #[getter]
+    fn obstacle_index<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        let v: Vec<i64> = self.sensing.obstacles.hits.iter().map(|h| h.obstacle as i64).collect();
+        PyArray1::from_vec(py, v)
+    }
+    /// Centre-to-surface distance of each hit, m (negative inside).
+    #[getter]
+    fn obstacle_distance<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.sensing.obstacles.hits.iter().map(|h| h.distance).collect())
+    }
+    /// Unit normal of each hit, from the surface towards the robot, (H, 2).
+    #[getter]
+    fn obstacle_normal<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let n: Vec<Vector2<f64>> = self.sensing.obstacles.hits.iter().map(|h| h.normal).collect();
+        vec2_array(py, &n)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "State(t={}, {} robots, {} neighbour entries, {} obstacle hits)",
+            self.t,
+            self.positions.len(),
+            self.sensing.neighbours.indices.len(),
+            self.sensing.obstacles.hits.len()
+        )
+    }
+}
+
+// ---------------------------------------------------------------- controllers
+
+/// The paper's controller (eq. 8) with a scenario's parameters.
+#[pyclass(name = "DangHorn", module = "swarmfind._swarmfind", frozen)]
+struct PyDangHorn {
+    params: Params,
+}
+
+#[pymethods]
+impl PyDangHorn {
+    #[new]
+    fn new(scenario: &PyScenario) -> Self {
+        PyDangHorn {
+            params: scenario.inner.params.clone(),
+        }
+    }
+
+    /// The force on every robot, (N, 2), N.
+    fn forces<'py>(&self, py: Python<'py>, state: &PyState) -> Bound<'py, PyArray2<f64>> {
+        let mut out = vec![Vector2::zeros(); state.positions.len()];
+        dang_horn::forces(&self.params, &state.snapshot(), &mut out);
+        vec2_array(py, &out)
+    }
+
+    /// The sensing ranges it needs, (r_alpha, r_beta), m.
+    #[getter]
+    fn ranges(&self) -> (f64, f64) {
+        let r = dang_horn::ranges(&self.params);
+        (r.robots, r.obstacles)
+    }
+
+    /// Its parameters, as the JSON of `params` in `scenario.json`.
+    fn params_json(&self) -> String {
+        serde_json::to_string(&self.params).expect("parameters always serialize")
+    }
+}
+
+/// Where a composite controller's base force comes from.
+enum Base {
+    /// A built-in controller (the scenario's).
+    Builtin(Box<dyn Controller>),
+    /// A Python callable `f(state) -> (N, 2) float64 array`.
+    Python(Py<PyAny>),
+    /// No base force (only the extra force).
+    Zero,
+}
+
+/// The controller the bindings run: a base force, plus an extra force set from
+/// Python (the PettingZoo env's actions), held until changed.
+struct Composite {
+    base: Base,
+    ranges: SensingRanges,
+    r0: Option<f64>,
+    extra: Arc<Mutex<Option<Vec<Vector2<f64>>>>>,
+    error: Arc<Mutex<Option<PyErr>>>,
+}
+
+impl Composite {
+    fn python_forces(f: &Py<PyAny>, snap: &Snapshot, out: &mut [Vector2<f64>]) -> PyResult<()> {
+        Python::attach(|py| {
+            let state = Py::new(py, PyState::from_snapshot(snap))?;
+            let r = f.bind(py).call1((state,))?;
+            let a: PyReadonlyArray2<f64> = r.extract().map_err(|e| {
+                PyValueError::new_err(format!(
+                    "the controller must return an (N, 2) float64 array of forces: {}",
+                    PyErr::from(e)
+                ))
+            })?;
+            let v = read_vec2(&a, out.len(), "the controller's forces")?;
+            out.copy_from_slice(&v);
+            Ok(())
+        })
+    }
+}
+
+impl Controller for Composite {
+    fn name(&self) -> &str {
+        match &self.base {
+            Base::Builtin(c) => c.name(),
+            Base::Python(_) => "python",
+            Base::Zero => "none",
+        }
+    }
+
+    fn ranges(&self) -> SensingRanges {
+        self.ranges
+    }
+
+    fn desired_distance(&self) -> Option<f64> {
+        self.r0
+    }
+
+    fn forces(&mut self, snap: &Snapshot, out: &mut [Vector2<f64>]) {
+        match &mut self.base {
+            Base::Builtin(c) => c.forces(snap, out),
+            Base::Zero => out.fill(Vector2::zeros()),
+            Base::Python(f) => {
+                if let Err(e) = Self::python_forces(f, snap, out) {
+                    // A non-finite force stops the run at the guard; the caller
+                    // then raises this error instead of the guard's.
+                    out.fill(Vector2::new(f64::NAN, f64::NAN));
+                    *self.error.lock().expect("not poisoned") = Some(e);
+                }
+            }
+        }
+        if let Some(extra) = self.extra.lock().expect("not poisoned").as_ref() {
+            for (u, e) in out.iter_mut().zip(extra) {
+                *u += e;
+            }
+        }
+    }
+}
+
+type Shared<T> = Arc<Mutex<Option<T>>>;
+
+/// Builds the composite controller from a Python `controller` argument: None (the
+/// scenario's built-in), the string "none" (no base force) or a callable.
+fn composite(
+    scenario: &Scenario,
+    controller: Option<&Bound<'_, PyAny>>,
+    ranges: Option<(f64, f64)>,
+) -> PyResult<(Composite, bool)> {
+    let (base, python) = match controller {
+        None => (Base::Builtin(scenario.controller()), false),
+        Some(c) if c.extract::<String>().is_ok_and(|s| s == "none") => (Base::Zero, false),
+        Some(c) if c.is_callable() => (Base::Python(c.clone().unbind()), true),
+        Some(_) => {
+            return Err(PyValueError::new_err(
+                "controller must be None (the scenario's), \"none\" or a callable f(state) -> (N, 2) forces",
+            ));
+        }
+    };
+    let ranges = match ranges {
+        None => scenario.sensing_ranges(),
+        Some((robots, obstacles)) => {
+            if !(robots.is_finite() && robots > 0.0 && obstacles.is_finite() && obstacles > 0.0) {
+                return Err(PyValueError::new_err(format!(
+                    "sensing_ranges must be two positive ranges, got ({robots}, {obstacles})"
+                )));
+            }
+            SensingRanges { robots, obstacles }
+        }
+    };
+    let r0 = match &base {
+        Base::Builtin(c) => c.desired_distance(),
+        _ => Some(scenario.params.link.desired_distance),
+    };
+    let c = Composite {
+        base,
+        ranges,
+        r0,
+        extra: Arc::new(Mutex::new(None)),
+        error: Arc::new(Mutex::new(None)),
+    };
+    Ok((c, python))
+}
+
+fn backend_kind(name: &str) -> PyResult<BackendKind> {
+    name.parse::<BackendKind>().map_err(PyValueError::new_err)
+}
+
+// ---------------------------------------------------------------- run
+
+/// Collects the trajectory and metrics rows of a run, as the CSV writers write them.
+#[derive(Default)]
+struct Collector {
+    t: Vec<f64>,
+    robot: Vec<i64>,
+    x: Vec<f64>,
+    y: Vec<f64>,
+    vx: Vec<f64>,
+    vy: Vec<f64>,
+    member: Vec<bool>,
+    m_t: Vec<f64>,
+    m_members: Vec<i64>,
+    m_spacing: Vec<f64>,
+    m_tracking: Vec<f64>,
+    m_min_robot: Vec<f64>,
+    m_min_obstacle: Vec<f64>,
+    contacts: Vec<Contact>,
+}
+
+/// metrics.csv leaves a cell empty where a value is not defined; here it is NaN.
+fn cell(x: Option<f64>) -> f64 {
+    x.filter(|v| v.is_finite()).unwrap_or(f64::NAN)
+}
+
+impl Observer for Collector {
+    fn step(&mut self, v: &View) -> swarmfind::Result<()> {
+        if let Some(m) = v.instant {
+            for (i, (p, u)) in v.positions.iter().zip(v.velocities).enumerate() {
+                self.t.push(v.t);
+                self.robot.push(i as i64);
+                self.x.push(p.x);
+                self.y.push(p.y);
+                self.vx.push(u.x);
+                self.vy.push(u.y);
+                self.member.push(v.members[i]);
+            }
+            self.m_t.push(m.t);
+            self.m_members.push(m.members as i64);
+            self.m_spacing.push(cell(m.spacing_error));
+            self.m_tracking.push(m.tracking_error);
+            self.m_min_robot.push(cell(Some(m.min_robot_distance)));
+            self.m_min_obstacle.push(cell(Some(m.min_obstacle_distance)));
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self, end: &End) -> swarmfind::Result<()> {
+        self.contacts = end.contacts.to_vec();
+        Ok(())
+    }
+}
+
+fn contacts_dict<'py>(py: Python<'py>, contacts: &[Contact]) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item(
+        "t_start",
+        PyArray1::from_vec(py, contacts.iter().map(|c| c.t_start).collect()),
+    )?;
+    d.set_item(
+        "t_end",
+        PyArray1::from_vec(py, contacts.iter().map(|c| c.t_end.unwrap_or(f64::NAN)).collect()),
+    )?;
+    d.set_item("a", contacts.iter().map(|c| c.a.to_string()).collect::<Vec<_>>())?;
+    d.set_item("b", contacts.iter().map(|c| c.b.to_string()).collect::<Vec<_>>())?;
+    d.set_item(
+        "max_depth",
+        PyArray1::from_vec(py, contacts.iter().map(|c| c.max_depth).collect()),
+    )?;
+    Ok(d)
+}
+
+/// Runs a scenario to its end, as `swarmfind run` does; returns a dict with
+/// `trajectory`, `metrics`, `contacts` (dicts of arrays), `summary_json` (the text
+/// of summary.json) and `failure` (the error message of a failed run, or None).
+#[pyfunction]
+#[pyo3(signature = (scenario, backend = "rapier", out = None, controller = None, require_no_contact = false, sensing_ranges = None))]
+fn run<'py>(
+    py: Python<'py>,
+    scenario: &PyScenario,
+    backend: &str,
+    out: Option<PathBuf>,
+    controller: Option<&Bound<'py, PyAny>>,
+    require_no_contact: bool,
+    sensing_ranges: Option<(f64, f64)>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let kind = backend_kind(backend)?;
+    let s = scenario.inner.clone();
+    let mut col = Collector::default();
+    let custom = controller.is_some() || sensing_ranges.is_some();
+    let (ctrl, python) = composite(&s, controller, sensing_ranges)?;
+    let error = ctrl.error.clone();
+    let outcome = {
+        let mut b = Run::builder(&s)
+            .backend_kind(kind)
+            .require_no_contact(require_no_contact)
+            .observer(Box::new(&mut col));
+        if let Some(dir) = &out {
+            b = b.out_dir(dir);
+        }
+        if custom {
+            b = b.controller(Box::new(ctrl));
+        }
+        if python {
+            b.start().and_then(|r| r.run_to_end())
+        } else {
+            let b = AssertSend(b);
+            py.detach(move || AssertSend(b.into_inner().start().and_then(|r| r.run_to_end())))
+                .into_inner()
+        }
+    }
+    .map_err(to_py)?;
+    if let Some(e) = error.lock().expect("not poisoned").take() {
+        return Err(e);
+    }
+    let d = PyDict::new(py);
+    let traj = PyDict::new(py);
+    traj.set_item("t", PyArray1::from_vec(py, col.t))?;
+    traj.set_item("robot", PyArray1::from_vec(py, col.robot))?;
+    traj.set_item("x", PyArray1::from_vec(py, col.x))?;
+    traj.set_item("y", PyArray1::from_vec(py, col.y))?;
+    traj.set_item("vx", PyArray1::from_vec(py, col.vx))?;
+    traj.set_item("vy", PyArray1::from_vec(py, col.vy))?;
+    traj.set_item("member", PyArray1::from_vec(py, col.member))?;
+    let met = PyDict::new(py);
+    met.set_item("t", PyArray1::from_vec(py, col.m_t))?;
+    met.set_item("members", PyArray1::from_vec(py, col.m_members))?;
+    met.set_item("spacing_error", PyArray1::from_vec(py, col.m_spacing))?;
+    met.set_item("tracking_error", PyArray1::from_vec(py, col.m_tracking))?;
+    met.set_item("min_robot_distance", PyArray1::from_vec(py, col.m_min_robot))?;
+    met.set_item("min_obstacle_distance", PyArray1::from_vec(py, col.m_min_obstacle))?;
+    d.set_item("trajectory", traj)?;
+    d.set_item("metrics", met)?;
+    d.set_item("contacts", contacts_dict(py, &col.contacts)?)?;
+    let summary = serde_json::to_string_pretty(&outcome.summary).expect("a summary always serializes");
+    d.set_item("summary_json", summary)?;
+    d.set_item("failure", outcome.failure.map(|e| e.to_string()))?;
+    Ok(d)
+}
+
+// ---------------------------------------------------------------- simulation
+
+/// One scenario on one backend, stepped from Python.
+///
+/// After construction and after every `step`, the current state has been sensed
+/// and classified, so `members` and `state()` describe the state of `positions`.
+#[pyclass(name = "Simulation", module = "swarmfind._swarmfind", unsendable, subclass)]
+struct PySimulation {
+    // Declared before `scenario`, so dropped first: it borrows the scenario.
+    sim: swarmfind::sim::Simulation<'static>,
+    metrics: Metrics,
+    scenario: Arc<Scenario>,
+    python: bool,
+    extra: Shared<Vec<Vector2<f64>>>,
+    error: Shared<PyErr>,
+    require_no_contact: bool,
+    failed: Option<String>,
+}
+
+impl PySimulation {
+    /// Senses, classifies and checks the current state; the metrics take it in.
+    fn take_in(&mut self) -> swarmfind::Result<()> {
+        self.sim.observe();
+        self.sim.check(self.require_no_contact)?;
+        let sim = &self.sim;
+        let b = sim.backend();
+        self.metrics.observe(
+            sim.time(),
+            b.positions(),
+            sim.sensing(),
+            sim.members(),
+            sim.target().position,
+            &self.scenario.obstacles,
+            false,
+        );
+        Ok(())
+    }
+
+    fn one_step(&mut self) -> swarmfind::Result<()> {
+        self.sim.advance()?;
+        self.take_in()
+    }
+}
+
+#[pymethods]
+impl PySimulation {
+    #[new]
+    #[pyo3(signature = (scenario, backend = "rapier", controller = None, require_no_contact = false, sensing_ranges = None))]
+    fn new(
+        scenario: &PyScenario,
+        backend: &str,
+        controller: Option<&Bound<'_, PyAny>>,
+        require_no_contact: bool,
+        sensing_ranges: Option<(f64, f64)>,
+    ) -> PyResult<Self> {
+        let kind = backend_kind(backend)?;
+        let arc = scenario.inner.clone();
+        // SAFETY: the scenario lives in `arc`'s allocation, which `self.scenario`
+        // keeps alive and never mutates; `sim`, the only borrower, is dropped first
+        // (field order) and never handed out with the 'static lifetime.
+        let s: &'static Scenario = unsafe { &*Arc::as_ptr(&arc) };
+        let (ctrl, python) = composite(s, controller, sensing_ranges)?;
+        let (extra, error) = (ctrl.extra.clone(), ctrl.error.clone());
+        let b = backend::create_with_ranges(kind, s, ctrl.ranges).map_err(to_py)?;
+        let rule: Box<dyn MembershipRule> = membership::rule(s.membership);
+        let r0 = ctrl.r0;
+        let sim = swarmfind::sim::Simulation::with_parts(s, b, Box::new(ctrl), rule);
+        let mut me = PySimulation {
+            sim,
+            metrics: Metrics::new(s.robots.len(), r0),
+            scenario: arc,
+            python,
+            extra,
+            error,
+            require_no_contact: require_no_contact || s.require_no_contact,
+            failed: None,
+        };
+        me.take_in().map_err(to_py)?;
+        Ok(me)
+    }
+
+    /// Advances `n` steps (the GIL is released unless a Python controller must be
+    /// called). With `extra_force` ((N, 2), N), that force is added to the
+    /// controller's on every robot during these steps. Raises `SimulationError`
+    /// (and every later call does) if the simulation fails.
+    #[pyo3(signature = (n = 1, extra_force = None))]
+    fn step(&mut self, py: Python<'_>, n: u64, extra_force: Option<PyReadonlyArray2<f64>>) -> PyResult<()> {
+        if let Some(f) = &self.failed {
+            return Err(SimulationError::new_err(format!("the simulation failed earlier: {f}")));
+        }
+        let extra = extra_force
+            .map(|a| read_vec2(&a, self.scenario.robots.len(), "extra_force"))
+            .transpose()?;
+        *self.extra.lock().expect("not poisoned") = extra;
+        let result = if self.python {
+            (0..n).try_for_each(|_| self.one_step())
+        } else {
+            let me = AssertSend(&mut *self);
+            py.detach(move || {
+                let me = me.into_inner();
+                (0..n).try_for_each(|_| me.one_step())
+            })
+        };
+        *self.extra.lock().expect("not poisoned") = None;
+        if let Err(e) = result {
+            self.failed = Some(e.to_string());
+            if let Some(pe) = self.error.lock().expect("not poisoned").take() {
+                return Err(pe);
+            }
+            return Err(to_py(e));
+        }
+        Ok(())
+    }
+
+    /// Simulated time now, s.
+    #[getter]
+    fn time(&self) -> f64 {
+        self.sim.time()
+    }
+
+    /// Steps taken.
+    #[getter]
+    fn steps_done(&self) -> u64 {
+        self.sim.steps_done()
+    }
+
+    /// The scenario.
+    #[getter]
+    fn scenario(&self) -> PyScenario {
+        PyScenario {
+            inner: self.scenario.clone(),
+        }
+    }
+
+    /// The backend's name.
+    #[getter]
+    fn backend(&self) -> String {
+        self.sim.backend().name().to_string()
+    }
+
+    /// The controller's name (`dang_horn`, `python`, `none`).
+    #[getter]
+    fn controller(&self) -> String {
+        self.sim.controller().name().to_string()
+    }
+
+    /// Robot centres now, (N, 2), m.
+    #[getter]
+    fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        vec2_array(py, self.sim.backend().positions())
+    }
+
+    /// Robot velocities now, (N, 2), m/s.
+    #[getter]
+    fn velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        vec2_array(py, self.sim.backend().velocities())
+    }
+
+    /// Membership flags of the current state.
+    #[getter]
+    fn members<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        PyArray1::from_slice(py, self.sim.members())
+    }
+
+    /// The forces of the last step, (N, 2), N (zeros before the first).
+    #[getter]
+    fn forces<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        vec2_array(py, self.sim.forces())
+    }
+
+    /// Every contact so far: a dict of t_start, t_end (NaN while touching), a, b, max_depth.
+    #[getter]
+    fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        contacts_dict(py, self.sim.backend().contacts())
+    }
+
+    /// Number of contacts so far.
+    #[getter]
+    fn n_contacts(&self) -> usize {
+        self.sim.backend().contacts().len()
+    }
+
+    /// The current sensed state, as a controller sees it.
+    fn state(&self) -> PyState {
+        let sim = &self.sim;
+        let b = sim.backend();
+        PyState::from_snapshot(&Snapshot {
+            t: sim.time(),
+            positions: b.positions(),
+            velocities: b.velocities(),
+            target: sim.target(),
+            sensing: sim.sensing(),
+            members: sim.members(),
+        })
+    }
+
+    /// Separations over the run so far: (min centre-to-centre distance, min
+    /// centre-to-surface distance), m, within the sensing ranges (inf if none).
+    #[getter]
+    fn min_distances(&self) -> (f64, f64) {
+        (self.metrics.min_robot_distance, self.metrics.min_obstacle_distance)
+    }
+
+    /// First time each robot was a member, s (None where never).
+    #[getter]
+    fn first_member_time(&self) -> Vec<Option<f64>> {
+        self.metrics.first_member_time.clone()
+    }
+}
+
+/// The extension module.
+#[pymodule]
+fn _swarmfind(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;
+    m.add("SimulationError", m.py().get_type::<SimulationError>())?;
+    m.add_class::<PyScenario>()?;
+    m.add_class::<PyState>()?;
+    m.add_class::<PyDangHorn>()?;
+    m.add_class::<PySimulation>()?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

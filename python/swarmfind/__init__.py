@@ -1,0 +1,268 @@
+"""swarmfind from Python: the Dang & Horn (2014) swarm-finding formation
+controller on rapier2d physics or the idealised integrator, with numpy arrays.
+
+- ``load(path_or_toml)`` -> :class:`Scenario` (errors: :class:`ScenarioError`,
+  with the CLI's ``file:line:column: field ...`` messages);
+- ``run(scenario_or_path, backend="rapier", duration=None, out=None)`` ->
+  :class:`Result` (trajectory, metrics, summary, contacts), the CLI's numbers;
+- ``Simulation(scenario_or_path, backend="rapier", controller=None)``: step by
+  step, with a Python controller ``f(state) -> (N, 2) forces`` if wanted;
+- ``DangHorn(scenario_or_path).forces(state)``: the paper's controller;
+- ``swarmfind.env.parallel_env(...)``: a PettingZoo ParallelEnv.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import warnings as _warnings
+from typing import Any, Callable, Dict, Optional, Union
+
+import numpy as np
+
+from . import _swarmfind
+from ._swarmfind import ScenarioError, SimulationError, Scenario, State
+
+__version__ = _swarmfind.__version__
+
+__all__ = [
+    "load",
+    "run",
+    "Result",
+    "Simulation",
+    "DangHorn",
+    "Scenario",
+    "State",
+    "ScenarioError",
+    "SimulationError",
+    "read_output",
+]
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+
+def _looks_like_toml(text: str) -> bool:
+    return "\n" in text or "=" in text
+
+
+def load(path_or_toml: Union[PathLike, Scenario], *, warn: bool = True) -> Scenario:
+    """Reads and validates a scenario.
+
+    ``path_or_toml`` is a path to a scenario file (str or ``os.PathLike``) or the
+    TOML text itself (a str that holds a newline or an ``=``). Invalid input raises
+    :class:`ScenarioError` with the CLI's message (every error of the file, one a
+    line, each ``file:line:column: field `...`: what is wrong``); a TOML string is
+    named ``<string>`` in those messages. Scenario warnings (zero gains, a step
+    above the stability bound) are issued as Python warnings unless ``warn=False``.
+    """
+    if isinstance(path_or_toml, Scenario):
+        return path_or_toml
+    if isinstance(path_or_toml, os.PathLike):
+        s = Scenario.from_file(os.fspath(path_or_toml))
+    elif isinstance(path_or_toml, str):
+        if _looks_like_toml(path_or_toml) and not os.path.isfile(path_or_toml):
+            s = Scenario.from_toml(path_or_toml, "<string>")
+        else:
+            s = Scenario.from_file(path_or_toml)
+    else:
+        raise TypeError(
+            f"expected a scenario path, TOML text or a Scenario, got {type(path_or_toml).__name__}"
+        )
+    if warn:
+        for w in s.warnings:
+            _warnings.warn(f"{s.source or '<string>'}: {w}", stacklevel=2)
+    return s
+
+
+def _scenario(x: Union[PathLike, Scenario], duration: Optional[float] = None) -> Scenario:
+    s = load(x)
+    if duration is not None:
+        s = s.with_duration(float(duration))
+    return s
+
+
+def _wrap_controller(controller: Any) -> Any:
+    """A Python controller's return value as a C-contiguous float64 array."""
+    if controller is None or isinstance(controller, str):
+        return controller
+    if not callable(controller):
+        raise TypeError("controller must be a callable f(state) -> (N, 2) forces, None or 'none'")
+
+    def call(state: State) -> np.ndarray:
+        return np.ascontiguousarray(controller(state), dtype=np.float64)
+
+    return call
+
+
+class Columns(dict):
+    """A dict of equally long numpy arrays (one entry per row of a CSV), with
+    :meth:`to_pandas`."""
+
+    def to_pandas(self):
+        """The columns as a ``pandas.DataFrame`` (needs pandas)."""
+        import pandas as pd
+
+        return pd.DataFrame({k: np.asarray(v) for k, v in self.items()})
+
+    @property
+    def rows(self) -> int:
+        """Number of rows."""
+        return len(next(iter(self.values()))) if self else 0
+
+
+class Result:
+    """What :func:`run` returns.
+
+    - ``trajectory``: columns ``t, robot, x, y, vx, vy, member`` of trajectory.csv
+      (float64, robot int64, member bool), one entry per recorded row;
+    - ``metrics``: columns of metrics.csv (``t, members, spacing_error,
+      tracking_error, min_robot_distance, min_obstacle_distance``; NaN where the
+      CSV has an empty cell);
+    - ``summary``: a dict equal to summary.json;
+    - ``contacts``: columns of contacts.csv (``t_start, t_end`` (NaN while still
+      touching), ``a, b`` (``robot:I`` / ``obstacle:J``), ``max_depth``);
+    - ``out``: the output directory written, if any; ``ok``: did the run complete
+      (``summary["status"] == "ok"``); ``failure``: the error of a failed run.
+    """
+
+    def __init__(self, raw: Dict[str, Any], out: Optional[str]):
+        self.trajectory = Columns(raw["trajectory"])
+        self.metrics = Columns(raw["metrics"])
+        c = dict(raw["contacts"])
+        c["a"] = np.array(c["a"], dtype=object)
+        c["b"] = np.array(c["b"], dtype=object)
+        self.contacts = Columns(c)
+        self.summary: Dict[str, Any] = json.loads(raw["summary_json"])
+        self.failure: Optional[str] = raw["failure"]
+        self.out = out
+
+    @property
+    def ok(self) -> bool:
+        return self.failure is None
+
+    def to_pandas(self):
+        """``(trajectory, metrics, contacts)`` as pandas DataFrames."""
+        return self.trajectory.to_pandas(), self.metrics.to_pandas(), self.contacts.to_pandas()
+
+    def __repr__(self) -> str:
+        s = self.summary
+        return (
+            f"Result({s['scenario']!r} on {s['backend']}: {s['steps']} steps, "
+            f"{self.trajectory.rows} trajectory rows, {s['contacts']} contacts, status {s['status']!r})"
+        )
+
+
+def run(
+    scenario_or_path: Union[PathLike, Scenario],
+    backend: str = "rapier",
+    duration: Optional[float] = None,
+    out: Optional[PathLike] = None,
+    *,
+    controller: Optional[Callable[[State], Any]] = None,
+    require_no_contact: bool = False,
+    sensing_ranges: Optional[tuple] = None,
+) -> Result:
+    """Runs a scenario to its end, exactly as ``swarmfind run`` does.
+
+    ``backend`` is ``"rapier"`` or ``"ideal"``; ``duration`` (s) overrides the
+    scenario's, rounded to whole steps, like ``--duration``; ``out`` writes the usual
+    output directory (trajectory.csv, metrics.csv, contacts.csv, summary.json,
+    scenario.json). A run that fails (a non-finite state, a forbidden contact) is
+    still returned, with ``ok`` False and its ``summary["status"]``; an exception
+    raised by a Python ``controller`` is re-raised. The GIL is released while Rust
+    runs, unless a Python controller must be called.
+    """
+    s = _scenario(scenario_or_path, duration)
+    out_s = os.fspath(out) if out is not None else None
+    raw = _swarmfind.run(
+        s,
+        backend,
+        out_s,
+        _wrap_controller(controller),
+        require_no_contact,
+        sensing_ranges,
+    )
+    return Result(raw, out_s)
+
+
+class Simulation(_swarmfind.Simulation):
+    """One scenario on one backend, stepped from Python.
+
+    ``Simulation(scenario_or_path, backend="rapier", controller=None)``:
+    ``controller`` is None (the scenario's built-in controller), a callable
+    ``f(state) -> (N, 2)`` array of forces (N) called every step with a
+    :class:`State`, or ``"none"`` (no force but ``extra_force``). ``step(n=1,
+    extra_force=None)`` advances n steps (the GIL is released unless a Python
+    controller is called); ``extra_force`` ((N, 2)) is added to every robot's force
+    during them. ``time``, ``positions``, ``velocities`` ((N, 2) float64),
+    ``members`` (bool, classified from the current state), ``contacts``,
+    ``state()`` (the current sensed state) and ``forces`` (of the last step).
+    """
+
+    def __new__(
+        cls,
+        scenario_or_path: Union[PathLike, Scenario],
+        backend: str = "rapier",
+        controller: Any = None,
+        require_no_contact: bool = False,
+        sensing_ranges: Optional[tuple] = None,
+    ):
+        return super().__new__(
+            cls,
+            _scenario(scenario_or_path),
+            backend,
+            _wrap_controller(controller),
+            require_no_contact,
+            sensing_ranges,
+        )
+
+    def __init__(self, *args, **kwargs):  # everything happens in __new__
+        pass
+
+    def __repr__(self) -> str:
+        return f"Simulation({self.scenario.name!r} on {self.backend}, t = {self.time} s, controller {self.controller})"
+
+
+class DangHorn:
+    """The paper's controller (eq. 8) with a scenario's parameters:
+    ``DangHorn(scenario_or_path).forces(state)`` -> (N, 2) float64 forces, the
+    built-in controller's to the bit."""
+
+    def __init__(self, scenario_or_path: Union[PathLike, Scenario]):
+        self._inner = _swarmfind.DangHorn(_scenario(scenario_or_path))
+
+    def forces(self, state: State) -> np.ndarray:
+        return self._inner.forces(state)
+
+    def __call__(self, state: State) -> np.ndarray:
+        return self._inner.forces(state)
+
+    @property
+    def ranges(self) -> tuple:
+        """(r_alpha, r_beta), m."""
+        return self._inner.ranges
+
+    @property
+    def params(self) -> Dict[str, Any]:
+        """Table I and the interpretation choices, as in scenario.json."""
+        return json.loads(self._inner.params_json())
+
+
+def read_output(directory: PathLike) -> Dict[str, Any]:
+    """Reads an output directory written by the CLI or by ``run(out=...)`` into a
+    dict of ``trajectory``, ``metrics``, ``contacts`` (pandas DataFrames) and
+    ``summary`` (dict). Needs pandas."""
+    import pandas as pd
+
+    d = os.fspath(directory)
+    traj = pd.read_csv(os.path.join(d, "trajectory.csv"))
+    traj["member"] = traj["member"].astype(bool)
+    with open(os.path.join(d, "summary.json")) as f:
+        summary = json.load(f)
+    contacts_path = os.path.join(d, "contacts.csv")
+    return {
+        "trajectory": traj,
+        "metrics": pd.read_csv(os.path.join(d, "metrics.csv")),
+        "contacts": pd.read_csv(contacts_path) if os.path.exists(contacts_path) else None,
+        "summary": summary,
+    }
