@@ -1,0 +1,97 @@
+"""swarmfind.env.parallel_env: the PettingZoo API test, seeding, observations and rewards."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pettingzoo")
+pytest.importorskip("gymnasium")
+
+from pettingzoo.test import parallel_api_test, parallel_seed_test  # noqa: E402
+
+import swarmfind  # noqa: E402
+from swarmfind.env import parallel_env  # noqa: E402
+from conftest import scenario  # noqa: E402
+
+
+@pytest.mark.parametrize("mode,backend", [("extra", "rapier"), ("force", "ideal")])
+def test_parallel_api(mode, backend):
+    env = parallel_env(scenario("paper_fig10.toml"), action_mode=mode, backend=backend)
+    parallel_api_test(env, num_cycles=30)
+
+
+def test_seeded_resets_are_reproducible():
+    parallel_seed_test(lambda: parallel_env(scenario("paper_fig8_9.toml"), max_cycles=10, reset_jitter=0.5))
+    env = parallel_env(scenario("paper_fig8_9.toml"), reset_jitter=0.5)
+    a, _ = env.reset(seed=3)
+    b, _ = env.reset(seed=3)
+    c, _ = env.reset(seed=4)
+    assert all(np.array_equal(a[k], b[k]) for k in a)
+    assert not all(np.array_equal(a[k], c[k]) for k in a)
+
+
+def test_zero_extra_actions_follow_the_builtin_controller():
+    env = parallel_env(scenario("paper_fig8_9.toml"), steps_per_action=10, backend="ideal")
+    env.reset(seed=0)
+    zero = {a: np.zeros(2, dtype=np.float32) for a in env.agents}
+    for _ in range(20):
+        env.step(zero)
+    sim = swarmfind.Simulation(scenario("paper_fig8_9.toml"), backend="ideal")
+    sim.step(200)
+    assert np.array_equal(env.sim.positions, sim.positions)
+
+
+def test_observation_and_reward_by_hand():
+    # Robots 0 and 1 are 15 m apart; robot 2 is 100 m from robot 1 (no neighbour).
+    text = """
+duration = 1.0
+[[robots]]
+position = [0.0, 0.0]
+[[robots]]
+position = [15.0, 0.0]
+[[robots]]
+position = [115.0, 0.0]
+[target]
+kind = "linear"
+p0 = [10.0, 30.0]
+velocity = [1.0, 0.0]
+"""
+    env = parallel_env(text, k_neighbours=2, backend="ideal", contact_penalty=100.0)
+    obs, infos = env.reset()
+    assert env.observation_space("robot_0").shape == (15,)
+    o = obs["robot_0"]
+    assert o.dtype == np.float32
+    # own: p - p_t, v - v_t, member (3 robots: >= 1 neighbour)
+    assert o[:5].tolist() == [-10.0, -30.0, -1.0, 0.0, 1.0]
+    # nearest neighbour: robot 1, at (+15, 0), same velocity; the second row padded
+    assert o[5:10].tolist() == [15.0, 0.0, 0.0, 0.0, 1.0]
+    assert o[10:15].tolist() == [0.0] * 5
+    assert obs["robot_2"][4:].tolist() == [0.0] * 11
+    # reward with the sim's state after a step: spacing | |p0 - p1| - r0 | and r0 for a
+    # robot without neighbours, tracking |centroid - target|
+    _, rew, term, trunc, _ = env.step({})
+    s = env.sim.state()
+    p, pt = s.positions, s.target_position
+    tracking = np.linalg.norm(p.mean(axis=0) - pt)
+    d01 = np.linalg.norm(p[0] - p[1])
+    assert rew["robot_0"] == pytest.approx(-(abs(d01 - 20.0) + tracking))
+    assert rew["robot_2"] == pytest.approx(-(20.0 + tracking))
+    assert not any(term.values()) and not any(trunc.values())
+
+
+def test_contacts_are_penalised():
+    env = parallel_env(scenario("collide.toml"), backend="rapier", contact_penalty=1000.0, spacing_weight=0.0,
+                       tracking_weight=0.0)
+    env.reset()
+    worst = 0.0
+    while env.agents:
+        _, rew, _, _, _ = env.step({})
+        worst = min(worst, min(rew.values()))
+    assert env.sim.n_contacts > 0
+    assert worst <= -1000.0
+
+
+def test_bad_options_are_rejected():
+    with pytest.raises(ValueError, match="action_mode"):
+        parallel_env(scenario("paper_fig8_9.toml"), action_mode="torque")
+    with pytest.raises(TypeError):
+        parallel_env(scenario("paper_fig8_9.toml"), no_such_option=1)
