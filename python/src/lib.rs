@@ -544,6 +544,22 @@ fn composite(
     Ok((c, python))
 }
 
+/// Steps run between two looks at Python's signals (Ctrl-C): about a million
+/// robot-steps, some milliseconds.
+fn chunk_steps(robots: usize) -> u64 {
+    (1_000_000 / robots.max(1) as u64).clamp(1, 10_000)
+}
+
+/// Ticks `run` up to `k` times; `false` once it is over.
+fn ticks(run: &mut Run<'_>, k: u64) -> swarmfind::Result<bool> {
+    for _ in 0..k {
+        if !run.tick()? {
+            return Ok(false);
+        }
+    }
+    Ok(true)
+}
+
 fn backend_kind(name: &str) -> PyResult<BackendKind> {
     name.parse::<BackendKind>().map_err(PyValueError::new_err)
 }
@@ -652,18 +668,26 @@ fn run<'py>(
         if custom {
             b = b.controller(Box::new(ctrl));
         }
-        if python {
-            b.start().and_then(|r| r.run_to_end())
-        } else {
-            let b = AssertSend(b);
-            py.detach(move || AssertSend(b.into_inner().start().and_then(|r| r.run_to_end())))
-                .into_inner()
+        let mut r = b.start().map_err(to_py)?;
+        let chunk = chunk_steps(s.robots.len());
+        loop {
+            let more = if python {
+                ticks(&mut r, chunk)
+            } else {
+                let me = AssertSend(&mut r);
+                py.detach(move || ticks(me.into_inner(), chunk))
+            };
+            if let Some(e) = error.lock().expect("not poisoned").take() {
+                return Err(e);
+            }
+            if !more.map_err(to_py)? {
+                break;
+            }
+            // Ctrl-C (KeyboardInterrupt) between chunks; the unfinished output files are removed.
+            py.check_signals()?;
         }
-    }
-    .map_err(to_py)?;
-    if let Some(e) = error.lock().expect("not poisoned").take() {
-        return Err(e);
-    }
+        r.finish().map_err(to_py)?
+    };
     let d = PyDict::new(py);
     let traj = PyDict::new(py);
     traj.set_item("t", PyArray1::from_vec(py, col.t))?;
@@ -783,15 +807,29 @@ impl PySimulation {
             .map(|a| read_vec2(&a, self.scenario.robots.len(), "extra_force"))
             .transpose()?;
         *self.extra.lock().expect("not poisoned") = extra;
-        let result = if self.python {
-            (0..n).try_for_each(|_| self.one_step())
-        } else {
-            let me = AssertSend(&mut *self);
-            py.detach(move || {
-                let me = me.into_inner();
-                (0..n).try_for_each(|_| me.one_step())
-            })
-        };
+        let chunk = chunk_steps(self.scenario.robots.len());
+        let mut left = n;
+        let mut result = Ok(());
+        while left > 0 && result.is_ok() {
+            let k = left.min(chunk);
+            left -= k;
+            result = if self.python {
+                (0..k).try_for_each(|_| self.one_step())
+            } else {
+                let me = AssertSend(&mut *self);
+                py.detach(move || {
+                    let me = me.into_inner();
+                    (0..k).try_for_each(|_| me.one_step())
+                })
+            };
+            if result.is_ok() && left > 0 {
+                // Ctrl-C between chunks: the state stays that of a whole step.
+                if let Err(e) = py.check_signals() {
+                    *self.extra.lock().expect("not poisoned") = None;
+                    return Err(e);
+                }
+            }
+        }
         *self.extra.lock().expect("not poisoned") = None;
         if let Err(e) = result {
             self.failed = Some(e.to_string());

@@ -203,3 +203,24 @@ def test_require_no_contact_stops_at_the_first_contact():
     with pytest.raises(swarmfind.SimulationError, match="requires none"):
         sim.step(6000)
     assert 0 < sim.time < 60.0
+
+
+@pytest.mark.parametrize("how", ["run", "step"])
+def test_ctrl_c_interrupts_a_long_run(tmp_path, how):
+    import _thread
+    import threading
+
+    s = swarmfind.load(scenario("stress_1k.toml")).with_duration(1e5)  # 10^6 steps
+    timer = threading.Timer(0.3, _thread.interrupt_main)
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            if how == "run":
+                swarmfind.run(s, backend="ideal", out=tmp_path / "o")
+            else:
+                swarmfind.Simulation(s, backend="ideal").step(10**6)
+    finally:
+        timer.cancel()
+    if how == "run":
+        # the streamed files were not made visible, and no temporary is left
+        assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["scenario.json"]
