@@ -271,7 +271,8 @@ fn index_array<'py>(py: Python<'py>, v: &[u32]) -> Bound<'py, PyArray1<i64>> {
 /// `neighbour_indices[neighbour_offsets[i]:neighbour_offsets[i + 1]]`, ascending.
 /// Obstacle hits likewise: `obstacle_offsets` rows over `obstacle_index`,
 /// `obstacle_distance` (centre to surface, m) and `obstacle_normal` ((H, 2), unit,
-/// from the surface towards the robot).
+/// from the surface towards the robot). Each attribute access returns a new numpy
+/// array (a copy): read it once per step.
 #[pyclass(name = "State", module = "swarmfind._swarmfind", frozen)]
 struct PyState {
     t: f64,

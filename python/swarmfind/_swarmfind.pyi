@@ -1,0 +1,95 @@
+"""Type stubs of the extension module (python/src/lib.rs)."""
+
+from typing import Any, Callable, Dict, List, Optional, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+class ScenarioError(ValueError): ...
+class SimulationError(RuntimeError): ...
+
+F64 = npt.NDArray[np.float64]
+
+class Scenario:
+    @staticmethod
+    def from_file(path: str) -> Scenario: ...
+    @staticmethod
+    def from_toml(text: str, file: str = "<string>") -> Scenario: ...
+    name: str
+    source: Optional[str]
+    duration: float
+    dt: float
+    steps: int
+    substeps: int
+    record_every: float
+    seed: int
+    n_robots: int
+    n_obstacles: int
+    desired_distance: float
+    sensing_ranges: Tuple[float, float]
+    initial_positions: F64
+    initial_velocities: F64
+    masses: F64
+    warnings: List[str]
+    def with_duration(self, duration: float) -> Scenario: ...
+    def with_initial_state(self, positions: F64, velocities: Optional[F64] = None) -> Scenario: ...
+    def to_json(self) -> str: ...
+
+class State:
+    t: float
+    n_robots: int
+    positions: F64
+    velocities: F64
+    members: npt.NDArray[np.bool_]
+    target_position: F64
+    target_velocity: F64
+    neighbour_offsets: npt.NDArray[np.int64]
+    neighbour_indices: npt.NDArray[np.int64]
+    obstacle_offsets: npt.NDArray[np.int64]
+    obstacle_index: npt.NDArray[np.int64]
+    obstacle_distance: F64
+    obstacle_normal: F64
+
+class DangHorn:
+    def __init__(self, scenario: Scenario) -> None: ...
+    def forces(self, state: State) -> F64: ...
+    ranges: Tuple[float, float]
+    def params_json(self) -> str: ...
+
+Controller = Union[None, str, Callable[[State], Any]]
+
+class Simulation:
+    def __new__(
+        cls,
+        scenario: Scenario,
+        backend: str = "rapier",
+        controller: Controller = None,
+        require_no_contact: bool = False,
+        sensing_ranges: Optional[Tuple[float, float]] = None,
+    ) -> Simulation: ...
+    def step(self, n: int = 1, extra_force: Optional[F64] = None) -> None: ...
+    time: float
+    steps_done: int
+    scenario: Scenario
+    backend: str
+    controller: str
+    positions: F64
+    velocities: F64
+    members: npt.NDArray[np.bool_]
+    forces: F64
+    contacts: Dict[str, Any]
+    n_contacts: int
+    def state(self) -> State: ...
+    min_distances: Tuple[float, float]
+    first_member_time: List[Optional[float]]
+
+def run(
+    scenario: Scenario,
+    backend: str = "rapier",
+    out: Optional[str] = None,
+    controller: Controller = None,
+    require_no_contact: bool = False,
+    sensing_ranges: Optional[Tuple[float, float]] = None,
+) -> Dict[str, Any]: ...
