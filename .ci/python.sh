@@ -12,7 +12,7 @@ trap 'rm -rf "$(dirname "$venv")"' EXIT
 python3 -m venv "$venv"
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$root/target}"
 export PIP_DISABLE_PIP_VERSION_CHECK=1
-echo "== pip install . (fresh venv: $venv)"
+echo "== .ci/python.sh: pip install . (fresh venv: $venv)"
 "$venv/bin/pip" install --quiet .
 "$venv/bin/pip" install --quiet pytest numpy pandas pettingzoo gymnasium
 # The CLI the tests compare with (already built by `cargo test --release`).
