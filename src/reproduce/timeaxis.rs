@@ -1085,6 +1085,7 @@ mod tests {
             neighbours: Neighbours::from_rows(&[vec![], vec![]]),
             obstacles,
             closest_pair_sq: 2500.0,
+            observed: Vec::new(),
         };
         let snap = Snapshot {
             t: 0.0,
