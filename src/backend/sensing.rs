@@ -3,7 +3,7 @@
 
 use nalgebra::Vector2;
 
-use crate::control::ObstacleHit;
+use crate::control::{ObstacleHit, ObstacleHits};
 use crate::scenario::Obstacle;
 
 /// Eq. 2: robot j is a neighbour of robot i when their centres are at most
@@ -23,6 +23,31 @@ pub fn obstacle_hit(obstacle: &Obstacle, k: usize, p: Vector2<f64>, r_beta: f64)
         distance: s.distance,
         normal: s.normal,
     })
+}
+
+/// Fills `out` with the obstacles each robot sees (eq. 17) among the candidate
+/// (robot, obstacle) pairs, which come sorted by robot, then obstacle.
+pub(crate) fn fill_obstacle_rows(
+    obstacles: &[Obstacle],
+    pos: &[Vector2<f64>],
+    candidates: &[(u32, u32)],
+    r_beta: f64,
+    out: &mut ObstacleHits,
+) {
+    out.clear();
+    let mut next = candidates.iter().peekable();
+    for (i, &p) in pos.iter().enumerate() {
+        while let Some(&&(r, k)) = next.peek() {
+            if r as usize != i {
+                break;
+            }
+            next.next();
+            if let Some(h) = obstacle_hit(&obstacles[k as usize], k as usize, p, r_beta) {
+                out.hits.push(h);
+            }
+        }
+        out.end_row();
+    }
 }
 
 /// Static obstacles binned on a coarse grid over their bounds grown by `r_beta`,

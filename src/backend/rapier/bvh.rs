@@ -1,0 +1,443 @@
+//! The rapier backend's default sensing: candidate lists from queries over the
+//! broad phase's BVH (DESIGN 2), kept across steps while they provably hold
+//! every pair, and filtered each step by the exact tests of `backend::sensing`.
+
+use nalgebra::Vector2;
+use rapier2d_f64::parry::bounding_volume::Aabb;
+use rapier2d_f64::prelude::*;
+
+use super::world::to_glam;
+use crate::backend::grid::CellGrid;
+use crate::backend::sensing::{fill_obstacle_rows, neighbour_distance_sq, obstacle_hit};
+use crate::control::Sensing;
+use crate::record::contacts::Body;
+use crate::scenario::Obstacle;
+
+/// Extra reach of the robot pairs filtered each step, as a fraction of `r_alpha`.
+const NEAR_MARGIN: f64 = 0.2;
+/// Extra reach of the wide robot pairs queried from the BVH, from which the near
+/// ones are refiltered, as a fraction of `r_alpha`; below `QUERY_CELLS - 1`.
+const WIDE_MARGIN: f64 = 0.35;
+/// Extra reach of the (robot, obstacle) pairs, as a fraction of `r_beta`.
+const HIT_MARGIN: f64 = 0.2;
+
+/// Side of the cells whose robots share one BVH query, in units of `r_alpha`.
+const QUERY_CELLS: f64 = 2.0;
+
+/// How often the rapier backend's BVH sensing queried its candidate lists.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct QueryCounts {
+    /// BVH queries of the wide robot pairs.
+    pub pairs: u64,
+    /// Refilterings of the near robot pairs from the wide ones.
+    pub near: u64,
+    /// Queries of the (robot, obstacle) pairs.
+    pub hits: u64,
+}
+
+/// What the lists are queried from: the world's BVH and the robots now.
+pub(super) struct View<'a> {
+    /// The BVH of the broad phase (leaf ids are collider handle indices), with
+    /// the colliders where they were when the last step began.
+    pub bvh: &'a Bvh,
+    /// Robot centres now.
+    pub pos: &'a [Vector2<f64>],
+    /// The body behind each BVH leaf; `None` for sensors.
+    pub leaf_body: &'a [Option<Body>],
+    /// The obstacles, in scenario order.
+    pub obstacles: &'a [Obstacle],
+    /// How far the BVH may lag behind the robots now, m.
+    pub slack: f64,
+}
+
+/// The candidate lists and their scratch space.
+#[derive(Debug, Default)]
+pub(super) struct BvhLists {
+    r_alpha: f64,
+    r_beta: f64,
+    /// The neighbour pairs of this step (sorted), filtered from the near pairs.
+    pairs: Vec<(u32, u32)>,
+    cursor: Vec<u32>,
+    /// Robot pairs within `r_alpha` + the wide margin, from the BVH (sorted).
+    wide_pairs: Vec<(u32, u32)>,
+    /// Those of the wide pairs within `r_alpha` + the near margin (sorted).
+    near_pairs: Vec<(u32, u32)>,
+    /// (robot, obstacle) pairs within `r_beta` + its margin, from the BVH (sorted).
+    cand_hits: Vec<(u32, u32)>,
+    /// Robot positions when the wide pairs were queried.
+    pair_anchor: Vec<Vector2<f64>>,
+    /// Robot positions when the near pairs were refiltered.
+    near_anchor: Vec<Vector2<f64>>,
+    /// Robot positions when the (robot, obstacle) pairs were queried.
+    hit_anchor: Vec<Vector2<f64>>,
+    queries: QueryCounts,
+    /// Bounding boxes of the displacements in each cell of the pairs' query grid.
+    cell_boxes: Vec<(Vector2<f64>, Vector2<f64>)>,
+    /// The robots in cells of side `QUERY_CELLS r_alpha`, as at the last query of the wide pairs.
+    grid: CellGrid,
+}
+
+/// An upper bound on how much any two robots' displacements since `anchor`
+/// differ, m: the smaller of the diagonal of the displacements' bounding box and
+/// twice the largest displacement. A pair's distance has changed by at most this.
+fn spread(pos: &[Vector2<f64>], anchor: &[Vector2<f64>]) -> f64 {
+    let (mut lo, mut hi) = (Vector2::repeat(f64::INFINITY), Vector2::repeat(f64::NEG_INFINITY));
+    let mut far: f64 = 0.0;
+    for (p, a) in pos.iter().zip(anchor) {
+        let d = p - a;
+        lo = lo.inf(&d);
+        hi = hi.sup(&d);
+        far = far.max(d.norm_squared());
+    }
+    if pos.is_empty() {
+        return 0.0;
+    }
+    (hi - lo).norm().min(2.0 * far.sqrt())
+}
+
+/// The largest squared displacement of a robot since `anchor`, m^2.
+fn farthest_sq(pos: &[Vector2<f64>], anchor: &[Vector2<f64>]) -> f64 {
+    pos.iter()
+        .zip(anchor)
+        .fold(0.0, |far: f64, (p, a)| far.max((p - a).norm_squared()))
+}
+
+/// Sorts pairs of indices below `n` by their first index, then their second:
+/// a counting sort on the first, then a sort of each (short) run. `counts` and
+/// `scratch` are reused space.
+fn sort_pairs(pairs: &mut Vec<(u32, u32)>, n: usize, counts: &mut Vec<u32>, scratch: &mut Vec<(u32, u32)>) {
+    counts.clear();
+    counts.resize(n + 1, 0);
+    for &(i, _) in pairs.iter() {
+        counts[i as usize + 1] += 1;
+    }
+    for k in 0..n {
+        counts[k + 1] += counts[k];
+    }
+    scratch.clear();
+    scratch.resize(pairs.len(), (0, 0));
+    for &(i, j) in pairs.iter() {
+        let at = &mut counts[i as usize];
+        scratch[*at as usize] = (i, j);
+        *at += 1;
+    }
+    // `counts[k]` is now where run k + 1 starts.
+    let mut start = 0;
+    for &end in &counts[..n] {
+        scratch[start..end as usize].sort_unstable();
+        start = end as usize;
+    }
+    std::mem::swap(pairs, scratch);
+}
+
+/// Whether, in every 3x3 block of cells of `grid` (as it was built, on the
+/// robots' positions at the last query of the wide pairs), the robots'
+/// displacements since `anchor` have a bounding box of diagonal at most
+/// `margin`; `false` for a hashed grid. `boxes` is reused space.
+fn blocks_hold(
+    grid: &CellGrid,
+    pos: &[Vector2<f64>],
+    anchor: &[Vector2<f64>],
+    margin: f64,
+    boxes: &mut Vec<(Vector2<f64>, Vector2<f64>)>,
+) -> bool {
+    let Some((nx, ny, cells)) = grid.dense_cells() else {
+        return false;
+    };
+    let empty = (Vector2::repeat(f64::INFINITY), Vector2::repeat(f64::NEG_INFINITY));
+    boxes.clear();
+    boxes.resize(nx * ny, empty);
+    for ((p, a), &c) in pos.iter().zip(anchor).zip(cells) {
+        let d = p - a;
+        let b = &mut boxes[c as usize];
+        *b = (b.0.inf(&d), b.1.sup(&d));
+    }
+    for cy in 0..ny {
+        for cx in 0..nx {
+            if boxes[cy * nx + cx].0.x == f64::INFINITY {
+                continue;
+            }
+            let (mut lo, mut hi) = empty;
+            for y in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
+                for b in &boxes[y * nx + cx.saturating_sub(1)..=y * nx + (cx + 1).min(nx - 1)] {
+                    lo = lo.inf(&b.0);
+                    hi = hi.sup(&b.1);
+                }
+            }
+            if (hi - lo).norm() > margin {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+impl BvhLists {
+    /// Empty lists for the ranges `r_alpha` (robots) and `r_beta` (obstacles).
+    pub fn new(r_alpha: f64, r_beta: f64) -> Self {
+        BvhLists {
+            r_alpha,
+            r_beta,
+            ..Default::default()
+        }
+    }
+
+    /// How often each list has been queried so far.
+    pub fn queries(&self) -> QueryCounts {
+        self.queries
+    }
+
+    /// The wide and near margins of the robot pairs, m.
+    pub fn pair_margins(&self) -> (f64, f64) {
+        (WIDE_MARGIN * self.r_alpha, NEAR_MARGIN * self.r_alpha)
+    }
+
+    /// The neighbour and obstacle sets from the candidate lists, filtered by the
+    /// exact tests.
+    ///
+    /// The robot pairs come in two lists: wide pairs (within `r_alpha` plus
+    /// `WIDE_MARGIN r_alpha`) queried from the BVH, and near pairs (plus
+    /// `NEAR_MARGIN r_alpha`) refiltered from the wide ones and filtered each step.
+    /// A list is rebuilt only when it may have lost a true pair: the wide pairs
+    /// when [`BvhLists::wide_pairs_hold`] cannot show that they hold, the near
+    /// pairs when [`BvhLists::near_pairs_hold`] cannot, the (robot, obstacle)
+    /// pairs once a robot has moved more than their margin since their query
+    /// ([`farthest_sq`]; obstacles stand still).
+    pub fn sense(&mut self, view: &View, out: &mut Sensing) {
+        let pos = view.pos;
+        if !self.wide_pairs_hold(pos) {
+            self.query_pairs(view);
+        } else if !self.near_pairs_hold(pos) {
+            self.refilter_near_pairs(pos);
+        }
+        let margin = HIT_MARGIN * self.r_beta;
+        if self.hit_anchor.len() != pos.len() || farthest_sq(pos, &self.hit_anchor) > margin * margin {
+            self.query_hits(view);
+        }
+        let r_alpha = self.r_alpha;
+        self.pairs.clear();
+        let mut closest = f64::INFINITY;
+        for &(i, j) in &self.near_pairs {
+            if let Some(d2) = neighbour_distance_sq(pos[i as usize], pos[j as usize], r_alpha) {
+                self.pairs.push((i, j));
+                closest = closest.min(d2);
+            }
+        }
+        out.closest_pair_sq = closest;
+        out.neighbours.fill_from_pairs(pos.len(), &self.pairs, &mut self.cursor);
+        fill_obstacle_rows(view.obstacles, pos, &self.cand_hits, self.r_beta, &mut out.obstacles);
+    }
+
+    /// Whether the wide pairs still hold every pair within `r_alpha`. A pair that
+    /// was not a wide pair was more than `r_alpha + M` apart at the query (M the
+    /// wide margin), so it cannot be in range while its robots' displacements
+    /// since then differ by at most M. That holds for all pairs when the
+    /// displacements' [`spread`] is at most M (a swarm moving as a whole keeps its
+    /// pairs however far it goes). Otherwise, with the robots in the query's grid
+    /// of cells of side `L = 2 r_alpha`: robots in cells that do not touch were at
+    /// least `L` apart and stay out of range while the spread is below
+    /// `L - r_alpha` (checked with 10% to spare), and robots in touching cells lie
+    /// in one 3x3 block of cells, so it is enough that every block's displacements
+    /// have a bounding box of diagonal at most M ([`blocks_hold`]).
+    fn wide_pairs_hold(&mut self, pos: &[Vector2<f64>]) -> bool {
+        if self.pair_anchor.len() != pos.len() {
+            return false;
+        }
+        let margin = WIDE_MARGIN * self.r_alpha;
+        let global = spread(pos, &self.pair_anchor);
+        if global <= margin {
+            return true;
+        }
+        if global > 0.9 * (QUERY_CELLS - 1.0) * self.r_alpha {
+            return false;
+        }
+        blocks_hold(&self.grid, pos, &self.pair_anchor, margin, &mut self.cell_boxes)
+    }
+
+    /// Whether the near pairs still hold every pair within `r_alpha`, given that
+    /// the wide pairs do. A wide pair that is not a near pair was more than
+    /// `r_alpha + m` apart at the refiltering (m the near margin), and is in range
+    /// only once its robots' displacements since then differ by more than m. Wide
+    /// pairs were within `r_alpha + M < L` at their query, so in touching cells of
+    /// the query's grid, in one 3x3 block: it is enough that the displacements'
+    /// [`spread`] is at most m, or every block's is ([`blocks_hold`]).
+    fn near_pairs_hold(&mut self, pos: &[Vector2<f64>]) -> bool {
+        if self.near_anchor.len() != pos.len() {
+            return false;
+        }
+        let margin = NEAR_MARGIN * self.r_alpha;
+        spread(pos, &self.near_anchor) <= margin
+            || blocks_hold(&self.grid, pos, &self.near_anchor, margin, &mut self.cell_boxes)
+    }
+
+    /// Fills the wide robot pairs (within `r_alpha` plus the wide margin) with one
+    /// BVH query (`Bvh::intersect_aabb`) per cell of a grid of side `2 r_alpha`
+    /// over the robots (the cell grown by that reach and the BVH's lag), or per
+    /// robot when the robots are too spread out for a grid; then the near pairs.
+    pub fn query_pairs(&mut self, view: &View) {
+        let ra = self.r_alpha + WIDE_MARGIN * self.r_alpha;
+        let reach = Vector::splat(ra + view.slack);
+        let (pos, leaf_body, bvh, wide) = (view.pos, view.leaf_body, view.bvh, &mut self.wide_pairs);
+        wide.clear();
+        let mut visit = |lo: Vector2<f64>, hi: Vector2<f64>, robots: &[u32]| {
+            for leaf in bvh.intersect_aabb(&Aabb::new(to_glam(lo) - reach, to_glam(hi) + reach)) {
+                if let Some(Some(Body::Robot(j))) = leaf_body.get(leaf as usize) {
+                    let j = *j;
+                    for &i in robots {
+                        // Each pair (i < j) once: from i's cell, where j's leaf always shows.
+                        if j > i && neighbour_distance_sq(pos[i as usize], pos[j as usize], ra).is_some() {
+                            wide.push((i, j));
+                        }
+                    }
+                }
+            }
+        };
+        self.grid.build(pos, QUERY_CELLS * self.r_alpha);
+        if !self.grid.for_each_cell(&mut visit) {
+            for (i, &p) in pos.iter().enumerate() {
+                visit(p, p, &[i as u32]);
+            }
+        }
+        // Sorted into a new list of the exact length; the old one, grown by doubling, goes.
+        sort_pairs(&mut self.wide_pairs, pos.len(), &mut self.cursor, &mut Vec::new());
+        self.pair_anchor.clear();
+        self.pair_anchor.extend_from_slice(pos);
+        self.queries.pairs += 1;
+        self.refilter_near_pairs(pos);
+    }
+
+    /// Fills the near robot pairs (within `r_alpha` plus the near margin) from
+    /// the wide ones, keeping their order.
+    fn refilter_near_pairs(&mut self, pos: &[Vector2<f64>]) {
+        let ra = self.r_alpha + NEAR_MARGIN * self.r_alpha;
+        self.near_pairs.clear();
+        self.near_pairs.extend(
+            self.wide_pairs
+                .iter()
+                .filter(|&&(i, j)| neighbour_distance_sq(pos[i as usize], pos[j as usize], ra).is_some()),
+        );
+        self.near_anchor.clear();
+        self.near_anchor.extend_from_slice(pos);
+        self.queries.near += 1;
+    }
+
+    /// Fills the (robot, obstacle) pairs within `r_beta + margin` with one BVH
+    /// query per obstacle, its bounds grown by that reach and the BVH's lag.
+    pub fn query_hits(&mut self, view: &View) {
+        let rb = self.r_beta + HIT_MARGIN * self.r_beta;
+        let reach = Vector::splat(rb + view.slack);
+        let (pos, leaf_body, cand_hits) = (view.pos, view.leaf_body, &mut self.cand_hits);
+        cand_hits.clear();
+        for (k, o) in view.obstacles.iter().enumerate() {
+            let (lo, hi) = o.aabb();
+            for leaf in view
+                .bvh
+                .intersect_aabb(&Aabb::new(to_glam(lo) - reach, to_glam(hi) + reach))
+            {
+                if let Some(Some(Body::Robot(i))) = leaf_body.get(leaf as usize)
+                    && obstacle_hit(o, k, pos[*i as usize], rb).is_some()
+                {
+                    cand_hits.push((*i, k as u32));
+                }
+            }
+        }
+        cand_hits.sort_unstable();
+        self.hit_anchor.clear();
+        self.hit_anchor.extend_from_slice(pos);
+        self.queries.hits += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::backend::rapier::Rapier;
+    use crate::scenario::Scenario;
+
+    fn v(x: f64, y: f64) -> Vector2<f64> {
+        Vector2::new(x, y)
+    }
+
+    #[test]
+    fn spread_is_zero_for_a_translation_and_bounds_every_pair() {
+        let anchor = [v(0.0, 0.0), v(10.0, 0.0), v(0.0, 10.0)];
+        let moved: Vec<_> = anchor.iter().map(|a| a + v(7.0, -3.0)).collect();
+        assert_eq!(spread(&moved, &anchor), 0.0);
+        // Displacements (1, 0), (-2, 0), (0, 4): bounding box 3 x 4, diagonal 5;
+        // twice the largest displacement is 8.
+        let moved = [v(1.0, 0.0), v(8.0, 0.0), v(0.0, 14.0)];
+        assert_eq!(spread(&moved, &anchor), 5.0);
+        // One robot moved by (3, 4) and the others not: diagonal 5, twice the largest 10.
+        let moved = [v(3.0, 4.0), v(10.0, 0.0), v(0.0, 10.0)];
+        assert_eq!(spread(&moved, &anchor), 5.0);
+        // Displacements (1, 0), (0, 1), (-1, 0): twice the largest (2) is below the diagonal (2.236).
+        let moved = [v(1.0, 0.0), v(10.0, 1.0), v(-1.0, 10.0)];
+        assert_eq!(spread(&moved, &anchor), 2.0);
+        assert_eq!(spread(&[], &[]), 0.0);
+    }
+
+    #[test]
+    fn farthest_sq_is_the_largest_squared_displacement() {
+        let anchor = [v(0.0, 0.0), v(10.0, 0.0)];
+        assert_eq!(farthest_sq(&[v(3.0, 4.0), v(11.0, 0.0)], &anchor), 25.0);
+        assert_eq!(farthest_sq(&anchor, &anchor), 0.0);
+    }
+
+    /// The lists of a backend on three robots at `anchor` (r_alpha = r_beta = 30 m),
+    /// made there.
+    fn lists_made_at(anchor: [Vector2<f64>; 3]) -> BvhLists {
+        let mut text = String::from("duration = 1.0\ndt = 0.1\n[target]\nkind = \"linear\"\np0 = [0.0, 500.0]\n");
+        for p in anchor {
+            text.push_str(&format!("[[robots]]\nposition = [{}, {}]\n", p.x, p.y));
+        }
+        let s = Scenario::from_toml(&text, "test.toml").unwrap_or_else(|e| panic!("{e}"));
+        let mut r = Rapier::new(&s);
+        r.query_candidates();
+        r.lists
+    }
+
+    #[test]
+    fn wide_pairs_need_the_bound_on_the_spread_as_well_as_the_blocks() {
+        // Cells of 60 m from x = 0: robots 0 and 1 share cell 0, robot 2 is in cell 2.
+        // 1 and 2 start 60.3 m apart (no wide pair: that needs 40.5 m) and close to
+        // 27.3 m, in range; each block's displacements agree, so the blocks hold,
+        // and only the spread (33 m, above 0.9 x 30 m) shows the pair may be missing.
+        let anchor = [v(0.0, 0.0), v(59.7, 0.0), v(120.0, 0.0)];
+        let pos = [v(16.5, 0.0), v(76.2, 0.0), v(103.5, 0.0)];
+        let mut l = lists_made_at(anchor);
+        assert!(l.wide_pairs.is_empty());
+        let (wide, _) = l.pair_margins();
+        assert!(blocks_hold(&l.grid, &pos, &l.pair_anchor, wide, &mut Vec::new()));
+        assert!(!l.wide_pairs_hold(&pos));
+        // Moved together, as a whole, the lists hold however far.
+        let moved = anchor.map(|a| a + v(500.0, -300.0));
+        assert!(l.wide_pairs_hold(&moved) && l.near_pairs_hold(&moved));
+    }
+
+    #[test]
+    fn near_pairs_hold_until_a_wide_pair_may_have_closed_in() {
+        // Robots 0 and 1 start 36.5 m apart: a wide pair (<= 40.5 m), not a near
+        // one (<= 36 m). Closing by 7 m (each 3.5 m) takes them into range: the
+        // displacements differ by 7 m, more than the near margin of 6 m.
+        let anchor = [v(0.0, 0.0), v(36.5, 0.0), v(300.0, 0.0)];
+        let mut l = lists_made_at(anchor);
+        assert_eq!((l.wide_pairs.clone(), l.near_pairs.clone()), (vec![(0, 1)], vec![]));
+        let closer = [v(3.5, 0.0), v(33.0, 0.0), v(300.0, 0.0)];
+        assert!(l.wide_pairs_hold(&closer));
+        assert!(!l.near_pairs_hold(&closer));
+        // Closing by 5 m keeps them out of range (31.5 m), and the near pairs hold.
+        let less = [v(2.5, 0.0), v(34.0, 0.0), v(300.0, 0.0)];
+        assert!(l.wide_pairs_hold(&less) && l.near_pairs_hold(&less));
+    }
+
+    #[test]
+    fn sort_pairs_orders_by_first_then_second() {
+        let mut pairs = vec![(3, 9), (0, 4), (3, 5), (1, 2), (0, 1), (3, 4)];
+        let (mut counts, mut scratch) = (Vec::new(), Vec::new());
+        sort_pairs(&mut pairs, 10, &mut counts, &mut scratch);
+        assert_eq!(pairs, vec![(0, 1), (0, 4), (1, 2), (3, 4), (3, 5), (3, 9)]);
+        let mut none: Vec<(u32, u32)> = Vec::new();
+        sort_pairs(&mut none, 0, &mut counts, &mut scratch);
+        assert!(none.is_empty());
+    }
+}

@@ -1,0 +1,371 @@
+//! The rapier backend's world: building it from a scenario, applying the
+//! controller's forces, stepping, reading the state and the contacts back.
+//!
+//! rapier 0.36 speaks glam (`DVec2`, `Pose2`); this module is the only place that
+//! converts between it and the nalgebra vectors of the rest of swarmfind.
+//! rapier2d-f64 is used (not the f32 build) so that, contact-free, the physics
+//! run and the ideal integrator agree to rounding (README, "Parity").
+
+use nalgebra::Vector2;
+use rapier2d_f64::prelude::*;
+
+use super::bvh::{BvhLists, QueryCounts, View};
+use super::sensors::{self, SENSOR_MARGIN, SensorScratch};
+use crate::backend::api::{Backend, BackendKind};
+use crate::control::Sensing;
+use crate::error::{Error, Result};
+use crate::record::contacts::{Body, Contact, ContactTracker};
+use crate::scenario::{Obstacle, Scenario};
+
+const OBSTACLE_TAG: u128 = 1 << 64;
+const SENSOR_TAG: u128 = 1 << 65;
+
+/// How the rapier backend finds neighbours and obstacles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RapierSensing {
+    /// Candidate lists from queries on the query pipeline over the broad phase's
+    /// BVH, rebuilt only when they may have lost a pair (module `bvh`).
+    #[default]
+    Bvh,
+    /// Sensor colliders (a ball of radius `r_alpha/2 + margin` per robot, each
+    /// obstacle grown by `r_beta + margin`) in their own collision groups; the
+    /// narrow phase's intersection pairs are the candidates. Falls back to
+    /// `Bvh` for a step in which a robot moved more than the margin.
+    Sensors,
+}
+
+/// The BVH of the broad phase, which the query pipeline searches; its leaf ids
+/// are collider handle indices. It holds the colliders where they were when the
+/// last step began.
+fn query_bvh(w: &PhysicsWorld) -> &Bvh {
+    w.broad_phase
+        .as_query_pipeline(
+            w.narrow_phase.query_dispatcher(),
+            &w.bodies,
+            &w.colliders,
+            QueryFilter::default(),
+        )
+        .bvh
+}
+
+const SOLID: Group = Group::GROUP_1;
+const OBSTACLE: Group = Group::GROUP_2;
+const NEIGHBOUR_SENSOR: Group = Group::GROUP_3;
+const OBSTACLE_SENSOR: Group = Group::GROUP_4;
+
+fn set_leaf(table: &mut Vec<Option<Body>>, h: ColliderHandle, body: Body) {
+    let k = h.into_raw_parts().0 as usize;
+    if table.len() <= k {
+        table.resize(k + 1, None);
+    }
+    table[k] = Some(body);
+}
+
+fn groups(memberships: Group, filter: Group) -> InteractionGroups {
+    InteractionGroups::new(memberships, filter, InteractionTestMode::And)
+}
+
+/// nalgebra to glam, at the backend's boundary.
+pub(super) fn to_glam(v: Vector2<f64>) -> Vector {
+    Vector::new(v.x, v.y)
+}
+
+fn from_glam(v: Vector) -> Vector2<f64> {
+    Vector2::new(v.x, v.y)
+}
+
+/// The body a collider's user data names.
+pub(super) fn body_of(user_data: u128) -> Body {
+    if user_data & OBSTACLE_TAG != 0 {
+        Body::Obstacle(user_data as u32)
+    } else {
+        Body::Robot(user_data as u32)
+    }
+}
+
+/// The rapier backend's world.
+pub struct Rapier {
+    world: PhysicsWorld,
+    handles: Vec<RigidBodyHandle>,
+    pos: Vec<Vector2<f64>>,
+    vel: Vec<Vector2<f64>>,
+    obstacles: Vec<Obstacle>,
+    r_alpha: f64,
+    r_beta: f64,
+    mode: RapierSensing,
+    /// The body behind each BVH leaf (a collider's handle index); `None` for sensors.
+    leaf_body: Vec<Option<Body>>,
+    /// The BVH candidate lists.
+    pub(super) lists: BvhLists,
+    sensor_scratch: SensorScratch,
+    /// How far any robot moved in the last step: the query BVH may lag by that much.
+    slack: f64,
+    touching: Vec<(Body, Body, f64)>,
+    contacts: ContactTracker,
+}
+
+impl Rapier {
+    /// Builds the world: one dynamic ball per robot (mass exactly the scenario's,
+    /// rotation locked, no gravity, no sleeping, no damping, restitution and
+    /// friction 0), one fixed collider per obstacle.
+    pub fn new(s: &Scenario) -> Self {
+        Self::with_sensing(s, RapierSensing::default())
+    }
+
+    /// Like [`Rapier::new`], with a choice of sensing (see [`RapierSensing`]).
+    pub fn with_sensing(s: &Scenario, mode: RapierSensing) -> Self {
+        let sensors = mode == RapierSensing::Sensors;
+        let mut world = PhysicsWorld::new();
+        // Exact capacities: the arenas would otherwise double past the swarm's size.
+        let per_robot = if sensors { 2 } else { 1 };
+        world.bodies = RigidBodySet::with_capacity(s.robots.len());
+        world.colliders = ColliderSet::with_capacity(per_robot * s.robots.len() + per_robot * s.obstacles.len());
+        world.gravity = Vector::ZERO;
+        world.integration_parameters = IntegrationParameters {
+            dt: s.dt,
+            num_solver_iterations: s.substeps as usize,
+            // The controller decides speeds; rapier's safety cap must not.
+            normalized_max_linear_velocity: Real::MAX,
+            // Recycled contact points keep a stale `dist`: a body resting on an obstacle
+            // would never be seen touching it.
+            contact_recycling: false,
+            ..IntegrationParameters::default()
+        };
+        let mut handles = Vec::with_capacity(s.robots.len());
+        let mut leaf_body = Vec::new();
+        let mut ball: Option<(f64, SharedShape)> = None;
+        for (i, r) in s.robots.iter().enumerate() {
+            let body = RigidBodyBuilder::dynamic()
+                .translation(to_glam(r.position))
+                .linvel(to_glam(r.velocity))
+                .lock_rotations()
+                .can_sleep(false)
+                .linear_damping(0.0)
+                .gravity_scale(0.0)
+                .additional_mass(r.mass)
+                .build();
+            let h = world.bodies.insert(body);
+            // Robots of one radius share one shape (one allocation, not one each).
+            let shape = match &ball {
+                Some((radius, shape)) if *radius == r.radius => shape.clone(),
+                _ => ball.insert((r.radius, SharedShape::ball(r.radius))).1.clone(),
+            };
+            let collider = ColliderBuilder::new(shape)
+                .density(0.0)
+                .restitution(0.0)
+                .friction(0.0)
+                .user_data(i as u128)
+                .collision_groups(groups(SOLID, SOLID | OBSTACLE | OBSTACLE_SENSOR))
+                .build();
+            let ch = world.colliders.insert_with_parent(collider, h, &mut world.bodies);
+            set_leaf(&mut leaf_body, ch, Body::Robot(i as u32));
+            if sensors {
+                let sensor = ColliderBuilder::ball(s.params.link.range / 2.0 + SENSOR_MARGIN)
+                    .sensor(true)
+                    .density(0.0)
+                    .user_data(SENSOR_TAG | i as u128)
+                    .collision_groups(groups(NEIGHBOUR_SENSOR, NEIGHBOUR_SENSOR))
+                    .build();
+                world.colliders.insert_with_parent(sensor, h, &mut world.bodies);
+            }
+            handles.push(h);
+        }
+        for (k, o) in s.obstacles.iter().enumerate() {
+            let collider = ColliderBuilder::new(o.parry_shape().clone())
+                .position(o.pose())
+                .restitution(0.0)
+                .friction(0.0)
+                .user_data(OBSTACLE_TAG | k as u128)
+                .collision_groups(groups(OBSTACLE, SOLID))
+                .build();
+            let ch = world.colliders.insert(collider);
+            set_leaf(&mut leaf_body, ch, Body::Obstacle(k as u32));
+            if sensors {
+                let sensor = ColliderBuilder::new(o.dilated(s.params.obstacle.range + SENSOR_MARGIN))
+                    .position(o.pose())
+                    .sensor(true)
+                    .user_data(SENSOR_TAG | OBSTACLE_TAG | k as u128)
+                    .collision_groups(groups(OBSTACLE_SENSOR, SOLID))
+                    .build();
+                world.colliders.insert(sensor);
+            }
+        }
+        debug_assert!(
+            handles
+                .iter()
+                .enumerate()
+                .all(|(k, h)| h.into_raw_parts().0 as usize == k),
+            "the arena holds the robots in robot order"
+        );
+        // The query BVH is filled inside a step: take one of length zero.
+        let dt = world.integration_parameters.dt;
+        world.integration_parameters.dt = 0.0;
+        world.step();
+        world.integration_parameters.dt = dt;
+        let mut me = Rapier {
+            world,
+            handles,
+            pos: Vec::new(),
+            vel: Vec::new(),
+            obstacles: s.obstacles.clone(),
+            r_alpha: s.params.link.range,
+            r_beta: s.params.obstacle.range,
+            mode,
+            leaf_body,
+            lists: BvhLists::new(s.params.link.range, s.params.obstacle.range),
+            sensor_scratch: SensorScratch::default(),
+            slack: 0.0,
+            touching: Vec::new(),
+            contacts: ContactTracker::default(),
+        };
+        me.pull_state();
+        me
+    }
+
+    /// The rapier world, for tests and tools.
+    pub fn world(&self) -> &PhysicsWorld {
+        &self.world
+    }
+
+    /// Rigid-body handles in robot order.
+    pub fn handles(&self) -> &[RigidBodyHandle] {
+        &self.handles
+    }
+
+    /// Copies positions and velocities out of rapier; returns the largest displacement.
+    fn pull_state(&mut self) -> f64 {
+        let mut moved: f64 = 0.0;
+        self.pos.resize(self.handles.len(), Vector2::zeros());
+        self.vel.resize(self.handles.len(), Vector2::zeros());
+        for (k, (_, rb)) in self.world.bodies.iter().enumerate() {
+            let p = from_glam(rb.translation());
+            moved = moved.max((p - self.pos[k]).norm());
+            self.pos[k] = p;
+            self.vel[k] = from_glam(rb.linvel());
+        }
+        moved
+    }
+
+    /// Pairs in real contact (distance <= 0, not merely speculative) now.
+    fn collect_contacts(&mut self, t: f64) {
+        self.touching.clear();
+        let colliders = &self.world.colliders;
+        for pair in self.world.narrow_phase.contact_pairs() {
+            let deepest = pair
+                .manifolds()
+                .iter()
+                .flat_map(|m| m.points.iter().map(|p| p.dist))
+                .fold(f64::INFINITY, f64::min);
+            if deepest <= 0.0 {
+                let (Some(a), Some(b)) = (colliders.get(pair.collider1), colliders.get(pair.collider2)) else {
+                    continue;
+                };
+                self.touching
+                    .push((body_of(a.user_data), body_of(b.user_data), -deepest));
+            }
+        }
+        self.contacts.update(t, &mut self.touching);
+    }
+}
+
+impl Backend for Rapier {
+    fn kind(&self) -> BackendKind {
+        BackendKind::Rapier
+    }
+
+    fn positions(&self) -> &[Vector2<f64>] {
+        &self.pos
+    }
+
+    fn velocities(&self) -> &[Vector2<f64>] {
+        &self.vel
+    }
+
+    fn sense(&mut self, t: f64, out: &mut Sensing) {
+        if t == 0.0 {
+            // Contacts of the initial poses, found by the zero-length step in `new`.
+            self.collect_contacts(0.0);
+        }
+        if self.mode == RapierSensing::Sensors && self.slack <= SENSOR_MARGIN {
+            let ranges = (self.r_alpha, self.r_beta);
+            sensors::sense(
+                &self.world,
+                &self.pos,
+                &self.obstacles,
+                ranges,
+                &mut self.sensor_scratch,
+                out,
+            );
+        } else {
+            let view = View {
+                bvh: query_bvh(&self.world),
+                pos: &self.pos,
+                leaf_body: &self.leaf_body,
+                obstacles: &self.obstacles,
+                slack: self.slack,
+            };
+            self.lists.sense(&view, out);
+        }
+    }
+
+    fn step(&mut self, forces: &[Vector2<f64>], t: f64) -> Result<()> {
+        // The bodies are the robots in robot order (see `with_sensing`): walking the
+        // arena is cheaper than a handle lookup per robot.
+        for ((_, rb), f) in self.world.bodies.iter_mut().zip(forces) {
+            rb.reset_forces(false);
+            rb.add_force(to_glam(*f), false);
+        }
+        self.world.step();
+        // rapier rolls back and disables a body whose state went non-finite and carries
+        // on; swarmfind stops the run instead.
+        if let Some(h) = self.world.quarantine().bodies().first() {
+            let robot = self.handles.iter().position(|x| x == h).unwrap_or(usize::MAX);
+            return Err(Error::Simulation {
+                t: t + self.world.integration_parameters.dt,
+                reason: format!("robot {robot}: non-finite position or velocity (rapier quarantined the body)"),
+            });
+        }
+        // Collision detection ran at the start of the step: these contacts are those of time t.
+        self.collect_contacts(t);
+        let moved = self.pull_state();
+        self.slack = 2.0 * moved + 1e-9;
+        Ok(())
+    }
+
+    fn contacts(&self) -> &[Contact] {
+        self.contacts.all()
+    }
+}
+
+/// Hooks for the benches and the tests, not part of the library's API: they
+/// reach into the backend's world and candidate lists.
+#[doc(hidden)]
+impl Rapier {
+    /// The rapier world, mutably: for benchmarks of bare rapier on the same world.
+    pub fn world_mut(&mut self) -> &mut PhysicsWorld {
+        &mut self.world
+    }
+
+    /// The wide and near margins of the robot pairs, m.
+    pub fn pair_margins(&self) -> (f64, f64) {
+        self.lists.pair_margins()
+    }
+
+    /// How often each candidate list has been queried so far.
+    pub fn queries(&self) -> QueryCounts {
+        self.lists.queries()
+    }
+
+    /// Fills both candidate lists now, as a rebuild of the lists does.
+    pub fn query_candidates(&mut self) {
+        let view = View {
+            bvh: query_bvh(&self.world),
+            pos: &self.pos,
+            leaf_body: &self.leaf_body,
+            obstacles: &self.obstacles,
+            slack: self.slack,
+        };
+        self.lists.query_pairs(&view);
+        self.lists.query_hits(&view);
+    }
+}
