@@ -328,3 +328,60 @@ fn rapier_candidate_lists_hold_under_random_forces() {
         "every list was rebuilt, and kept at times: {q:?}"
     );
 }
+
+/// The turbulent regime: a 20 x 20 lattice at 7 m spacing under Table I (r0 =
+/// 20 m) at dt 0.1 s, with obstacles beside it. The links' repulsion flings the
+/// robots apart in the first steps, faster than any list's margin, some of them
+/// hundreds of metres in a step; they collide, and the target pulls them back.
+/// The rapier backend queries its robot pairs without margins while its lists
+/// cannot last a step, queries the robots that moved far on their own, and its
+/// sets are a brute-force search's at every step.
+#[test]
+fn rapier_sets_hold_in_the_turbulent_regime() {
+    use swarmfind::backend::Backend;
+    use swarmfind::control::PaperRule;
+    let mut text = String::from(
+        "duration = 30.0\ndt = 0.1\n[target]\nkind = \"linear\"\np0 = [66.5, 300.0]\nvelocity = [0.0, -0.5]\n",
+    );
+    for k in 0..400 {
+        let (x, y) = ((k % 20) as f64 * 7.0, (k / 20) as f64 * 7.0);
+        text.push_str(&format!("[[robots]]\nposition = [{x}, {y}]\n"));
+    }
+    for (x, y) in [(-20.0, 66.0), (160.0, 40.0), (66.0, 170.0)] {
+        text.push_str(&format!(
+            "[[obstacles]]\nshape = \"circle\"\ncenter = [{x}, {y}]\nradius = 3.0\n"
+        ));
+    }
+    let s = scenario_text(&text);
+    let mut rapier = Rapier::new(&s);
+    let mut sensed = swarmfind::control::Sensing::default();
+    let mut rule = PaperRule::default();
+    let mut members = vec![false; s.robots.len()];
+    let mut forces = vec![Vector2::zeros(); s.robots.len()];
+    let (steps, mut seen_hits, mut fastest) = (150, 0, 0.0f64);
+    for k in 0..steps {
+        let t = k as f64 * s.dt;
+        rapier.sense(t, &mut sensed);
+        assert_eq!(
+            sensed,
+            brute_force_sets(&s, rapier.positions()),
+            "step {k}: the rapier backend's sets differ from a brute-force search's"
+        );
+        seen_hits += sensed.obstacles.hits.len();
+        fastest = rapier.velocities().iter().fold(fastest, |m, v| m.max(v.norm()));
+        controller_forces(&s, &rapier, &sensed, t, &mut rule, &mut members, &mut forces);
+        rapier.step(&forces, t).unwrap();
+    }
+    let q = rapier.queries();
+    assert!(
+        fastest * s.dt > 100.0,
+        "some robot moved {} m in a step",
+        fastest * s.dt
+    );
+    assert!(seen_hits > 0, "robots saw the obstacles");
+    assert!(!rapier.contacts().is_empty(), "robots collided");
+    assert!(
+        q.exact > 10 && q.exact < q.pairs && q.alone > 0,
+        "the pairs were queried without margins and with margins, and robots alone: {q:?}"
+    );
+}

@@ -207,25 +207,45 @@ impl CellGrid {
         }
     }
 
-    /// In a dense grid, calls `f(lo, hi, items)` for every non-empty cell with
-    /// its bounds and its points (ascending); returns `false` (calling nothing)
-    /// for a hashed grid, whose buckets mix cells.
-    pub fn for_each_cell(&self, mut f: impl FnMut(Vector2<f64>, Vector2<f64>, &[u32])) -> bool {
-        if self.hashed {
-            return false;
-        }
+    /// Calls `f(lo, hi, items)` for groups of indexed points that together cover
+    /// every point once, each group's points (ascending) inside the box `lo..hi`
+    /// of at most one cell a side: in a dense grid, every non-empty cell with its
+    /// bounds; in a hashed one, every bucket whose points lie within one cell's
+    /// extent with their bounding box, and the points of the other buckets
+    /// (which mix far-apart cells) one by one.
+    pub fn for_each_group(&self, mut f: impl FnMut(Vector2<f64>, Vector2<f64>, &[u32])) {
         let cell = 1.0 / self.inv_cell;
-        for cy in 0..self.ny {
-            for cx in 0..self.nx {
-                let c = (cy * self.nx + cx) as usize;
-                let (a, b) = (self.starts[c] as usize, self.starts[c + 1] as usize);
-                if a < b {
-                    let lo = self.origin + Vector2::new(cx as f64, cy as f64) * cell;
-                    f(lo, lo + Vector2::repeat(cell), &self.items[a..b]);
+        if !self.hashed {
+            for cy in 0..self.ny {
+                for cx in 0..self.nx {
+                    let c = (cy * self.nx + cx) as usize;
+                    let (a, b) = (self.starts[c] as usize, self.starts[c + 1] as usize);
+                    if a < b {
+                        let lo = self.origin + Vector2::new(cx as f64, cy as f64) * cell;
+                        f(lo, lo + Vector2::repeat(cell), &self.items[a..b]);
+                    }
+                }
+            }
+            return;
+        }
+        for w in self.starts.windows(2) {
+            let (a, b) = (w[0] as usize, w[1] as usize);
+            if a == b {
+                continue;
+            }
+            let pts = &self.sorted[a..b];
+            let (lo, hi) = pts.iter().fold(
+                (Vector2::repeat(f64::INFINITY), Vector2::repeat(f64::NEG_INFINITY)),
+                |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+            );
+            if (hi - lo).max() <= cell {
+                f(lo, hi, &self.items[a..b]);
+            } else {
+                for (k, p) in pts.iter().enumerate() {
+                    f(*p, *p, &self.items[a + k..a + k + 1]);
                 }
             }
         }
-        true
     }
 
     #[inline]
@@ -307,6 +327,34 @@ mod tests {
             .map(|k| Vector2::new((k % 10) as f64 * 30.0, (k / 10) as f64 * 30.0))
             .collect();
         check_pairs(&lattice);
+    }
+
+    /// Every point in exactly one group, inside the group's box, which is at most
+    /// one cell a side; groups ascending.
+    fn check_groups(pts: &[Vector2<f64>], expect_hashed: bool) {
+        let mut g = CellGrid::default();
+        g.build(pts, 30.0);
+        assert_eq!(g.hashed, expect_hashed);
+        let mut seen = vec![0; pts.len()];
+        g.for_each_group(|lo, hi, items| {
+            assert!(!items.is_empty() && items.is_sorted());
+            assert!(hi.x - lo.x <= 30.0 && hi.y - lo.y <= 30.0, "{lo} {hi}");
+            for &i in items {
+                let p = pts[i as usize];
+                let e = 1e-9;
+                assert!(p.x >= lo.x - e && p.y >= lo.y - e && p.x <= hi.x + e && p.y <= hi.y + e);
+                seen[i as usize] += 1;
+            }
+        });
+        assert!(seen.iter().all(|&k| k == 1), "each point in one group");
+    }
+
+    #[test]
+    fn groups_cover_every_point_once_dense_and_hashed() {
+        check_groups(&points(500, 400.0, 5), false);
+        let mut pts = points(300, 400.0, 6);
+        pts.push(Vector2::new(1e7, -1e7));
+        check_groups(&pts, true);
     }
 
     #[test]

@@ -21,14 +21,23 @@ const WIDE_MARGIN: f64 = 0.35;
 /// Extra reach of the (robot, obstacle) pairs, as a fraction of `r_beta`.
 const HIT_MARGIN: f64 = 0.2;
 
-/// Side of the cells whose robots share one BVH query, in units of `r_alpha`.
+/// Side of the cells of the validity tests' grid ([`blocks_hold`]), in units of `r_alpha`.
 const QUERY_CELLS: f64 = 2.0;
+/// Bounds of the lag threshold, in units of `r_alpha`: robots whose BVH leaf may
+/// lag behind them by more than the threshold are queried one by one.
+const LAG_FLOOR: f64 = 0.1;
+const LAG_CAP: f64 = 0.5;
 
 /// How often the rapier backend's BVH sensing queried its candidate lists.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct QueryCounts {
     /// BVH queries of the wide robot pairs.
     pub pairs: u64,
+    /// Those of them made without margins (the turbulent mode).
+    pub exact: u64,
+    /// Robots that queried the BVH on their own, their leaves lagging by more
+    /// than the threshold (summed over the queries of the wide pairs).
+    pub alone: u64,
     /// Refilterings of the near robot pairs from the wide ones.
     pub near: u64,
     /// Queries of the (robot, obstacle) pairs.
@@ -46,7 +55,9 @@ pub(super) struct View<'a> {
     pub leaf_body: &'a [Option<Body>],
     /// The obstacles, in scenario order.
     pub obstacles: &'a [Obstacle],
-    /// How far the BVH may lag behind the robots now, m.
+    /// How far each robot's BVH leaf may lag behind it, m.
+    pub lag: &'a [f64],
+    /// The largest of `lag`, m.
     pub slack: f64,
 }
 
@@ -75,6 +86,34 @@ pub(super) struct BvhLists {
     cell_boxes: Vec<(Vector2<f64>, Vector2<f64>)>,
     /// The robots in cells of side `QUERY_CELLS r_alpha`, as at the last query of the wide pairs.
     grid: CellGrid,
+    /// The margins the wide and near pairs were made with, m (0 in the turbulent mode).
+    wide_margin: f64,
+    near_margin: f64,
+    /// Calls of `sense` since the wide pairs were queried.
+    age: u64,
+    /// The robots in cells of side `r_alpha` + the wide margin, whose robots share one BVH query.
+    query_grid: CellGrid,
+    /// Robots whose leaves lag by more than the threshold, and their positions.
+    outliers: Vec<u32>,
+    outlier_pos: Vec<Vector2<f64>>,
+    outlier_grid: CellGrid,
+    lag_scratch: Vec<f64>,
+}
+
+/// The lag threshold of a query, m: every robot's lag when it is at most
+/// `LAG_FLOOR r_alpha` (no robot is queried alone), else the lag that 1/64 of
+/// the robots exceed, kept within `LAG_FLOOR..LAG_CAP` times `r_alpha`.
+/// A few robots flung far in a step (the turbulent regime) would otherwise grow
+/// every query box by their lag.
+fn lag_threshold(lag: &[f64], slack: f64, r_alpha: f64, scratch: &mut Vec<f64>) -> f64 {
+    if slack <= LAG_FLOOR * r_alpha || lag.is_empty() {
+        return slack;
+    }
+    scratch.clear();
+    scratch.extend_from_slice(lag);
+    let k = scratch.len() - 1 - scratch.len() / 64;
+    let (_, q, _) = scratch.select_nth_unstable_by(k, f64::total_cmp);
+    q.clamp(LAG_FLOOR * r_alpha, LAG_CAP * r_alpha)
 }
 
 /// An upper bound on how much any two robots' displacements since `anchor`
@@ -187,7 +226,8 @@ impl BvhLists {
         self.queries
     }
 
-    /// The wide and near margins of the robot pairs, m.
+    /// The wide and near margins of the robot pairs, m (the full ones, which the
+    /// lists use unless they are in the turbulent mode).
     pub fn pair_margins(&self) -> (f64, f64) {
         (WIDE_MARGIN * self.r_alpha, NEAR_MARGIN * self.r_alpha)
     }
@@ -203,8 +243,14 @@ impl BvhLists {
     /// pairs when [`BvhLists::near_pairs_hold`] cannot, the (robot, obstacle)
     /// pairs once a robot has moved more than their margin since their query
     /// ([`farthest_sq`]; obstacles stand still).
+    ///
+    /// Where the margins do not pay (a list made with them did not last one
+    /// step, as in a turbulent swarm), the robot pairs are queried without
+    /// margins (exactly the pairs within `r_alpha`) until a list with them would
+    /// have lasted a step again (see [`BvhLists::query_pairs`]).
     pub fn sense(&mut self, view: &View, out: &mut Sensing) {
         let pos = view.pos;
+        self.age += 1;
         if !self.wide_pairs_hold(pos) {
             self.query_pairs(view);
         } else if !self.near_pairs_hold(pos) {
@@ -240,10 +286,15 @@ impl BvhLists {
     /// in one 3x3 block of cells, so it is enough that every block's displacements
     /// have a bounding box of diagonal at most M ([`blocks_hold`]).
     fn wide_pairs_hold(&mut self, pos: &[Vector2<f64>]) -> bool {
+        self.pairs_hold_with(pos, self.wide_margin)
+    }
+
+    /// Whether wide pairs made at the last query with the margin `margin` would
+    /// still hold every pair within `r_alpha` (see [`BvhLists::wide_pairs_hold`]).
+    fn pairs_hold_with(&mut self, pos: &[Vector2<f64>], margin: f64) -> bool {
         if self.pair_anchor.len() != pos.len() {
             return false;
         }
-        let margin = WIDE_MARGIN * self.r_alpha;
         let global = spread(pos, &self.pair_anchor);
         if global <= margin {
             return true;
@@ -265,51 +316,109 @@ impl BvhLists {
         if self.near_anchor.len() != pos.len() {
             return false;
         }
-        let margin = NEAR_MARGIN * self.r_alpha;
+        let margin = self.near_margin;
         spread(pos, &self.near_anchor) <= margin
             || blocks_hold(&self.grid, pos, &self.near_anchor, margin, &mut self.cell_boxes)
     }
 
-    /// Fills the wide robot pairs (within `r_alpha` plus the wide margin) with one
-    /// BVH query (`Bvh::intersect_aabb`) per cell of a grid of side `2 r_alpha`
-    /// over the robots (the cell grown by that reach and the BVH's lag), or per
-    /// robot when the robots are too spread out for a grid; then the near pairs.
+    /// The wide margin of the next query: the full one, unless the wide pairs
+    /// were made at the last step and cannot last this one: then none (a list
+    /// made with the full margin did not last one step; one made without it stays
+    /// so until the full margin would have lasted the step).
+    fn next_margin(&mut self, pos: &[Vector2<f64>]) -> f64 {
+        let full = WIDE_MARGIN * self.r_alpha;
+        if self.pair_anchor.len() != pos.len() || self.age != 1 {
+            return full;
+        }
+        if self.wide_margin > 0.0 || !self.pairs_hold_with(pos, full) {
+            0.0
+        } else {
+            full
+        }
+    }
+
+    /// Fills the wide robot pairs (within `r_alpha` plus the wide margin, see
+    /// [`BvhLists::next_margin`]) from the BVH, then the near pairs.
+    ///
+    /// The robots whose leaves lag by at most the threshold `tau`
+    /// ([`lag_threshold`]) share one query (`Bvh::intersect_aabb`) per cell of
+    /// side `R` (the reach, `r_alpha` plus the margin), over the cell grown by
+    /// `R + tau`; each of the others (robots that moved far in the last step)
+    /// queries the box of `R + tau` around itself. Pairs of two such robots, whose
+    /// leaves may both lie far from them, are found among their current positions
+    /// on a cell grid of their own.
     pub fn query_pairs(&mut self, view: &View) {
-        let ra = self.r_alpha + WIDE_MARGIN * self.r_alpha;
-        let reach = Vector::splat(ra + view.slack);
-        let (pos, leaf_body, bvh, wide) = (view.pos, view.leaf_body, view.bvh, &mut self.wide_pairs);
+        let pos = view.pos;
+        let margin = self.next_margin(pos);
+        self.wide_margin = margin;
+        self.near_margin = if margin > 0.0 { NEAR_MARGIN * self.r_alpha } else { 0.0 };
+        let ra = self.r_alpha + margin;
+        let tau = lag_threshold(view.lag, view.slack, self.r_alpha, &mut self.lag_scratch);
+        let reach = Vector::splat(ra + tau);
+        let (lag, leaf_body, bvh, wide) = (view.lag, view.leaf_body, view.bvh, &mut self.wide_pairs);
         wide.clear();
-        let mut visit = |lo: Vector2<f64>, hi: Vector2<f64>, robots: &[u32]| {
+        self.outliers.clear();
+        self.outliers
+            .extend((0..pos.len() as u32).filter(|&i| lag[i as usize] > tau));
+        let near = |i: u32, j: u32| neighbour_distance_sq(pos[i as usize], pos[j as usize], ra).is_some();
+        self.query_grid.build(pos, ra);
+        self.query_grid.for_each_group(|lo, hi, robots| {
             for leaf in bvh.intersect_aabb(&Aabb::new(to_glam(lo) - reach, to_glam(hi) + reach)) {
                 if let Some(Some(Body::Robot(j))) = leaf_body.get(leaf as usize) {
                     let j = *j;
+                    if lag[j as usize] > tau {
+                        continue;
+                    }
+                    // Each pair (i < j) once: from i's cell, where j's leaf always shows.
                     for &i in robots {
-                        // Each pair (i < j) once: from i's cell, where j's leaf always shows.
-                        if j > i && neighbour_distance_sq(pos[i as usize], pos[j as usize], ra).is_some() {
+                        if i >= j {
+                            break;
+                        }
+                        if lag[i as usize] <= tau && near(i, j) {
                             wide.push((i, j));
                         }
                     }
                 }
             }
-        };
-        self.grid.build(pos, QUERY_CELLS * self.r_alpha);
-        if !self.grid.for_each_cell(&mut visit) {
-            for (i, &p) in pos.iter().enumerate() {
-                visit(p, p, &[i as u32]);
+        });
+        for &o in &self.outliers {
+            let p = to_glam(pos[o as usize]);
+            for leaf in bvh.intersect_aabb(&Aabb::new(p - reach, p + reach)) {
+                if let Some(Some(Body::Robot(k))) = leaf_body.get(leaf as usize)
+                    && lag[*k as usize] <= tau
+                    && near(o, *k)
+                {
+                    wide.push((o.min(*k), o.max(*k)));
+                }
             }
         }
+        if self.outliers.len() > 1 {
+            let (outliers, opos) = (&self.outliers, &mut self.outlier_pos);
+            opos.clear();
+            opos.extend(outliers.iter().map(|&o| pos[o as usize]));
+            self.outlier_grid.build(opos, ra);
+            self.outlier_grid.for_pairs(ra, |a, b, _| {
+                let (i, j) = (outliers[a as usize], outliers[b as usize]);
+                wide.push((i.min(j), i.max(j)));
+            });
+        }
+        // The validity tests' grid, on the positions of this query.
+        self.grid.build(pos, QUERY_CELLS * self.r_alpha);
         // Sorted into a new list of the exact length; the old one, grown by doubling, goes.
         sort_pairs(&mut self.wide_pairs, pos.len(), &mut self.cursor, &mut Vec::new());
         self.pair_anchor.clear();
         self.pair_anchor.extend_from_slice(pos);
         self.queries.pairs += 1;
+        self.queries.exact += u64::from(margin == 0.0);
+        self.queries.alone += self.outliers.len() as u64;
+        self.age = 0;
         self.refilter_near_pairs(pos);
     }
 
     /// Fills the near robot pairs (within `r_alpha` plus the near margin) from
     /// the wide ones, keeping their order.
     fn refilter_near_pairs(&mut self, pos: &[Vector2<f64>]) {
-        let ra = self.r_alpha + NEAR_MARGIN * self.r_alpha;
+        let ra = self.r_alpha + self.near_margin;
         self.near_pairs.clear();
         self.near_pairs.extend(
             self.wide_pairs
@@ -321,12 +430,16 @@ impl BvhLists {
         self.queries.near += 1;
     }
 
-    /// Fills the (robot, obstacle) pairs within `r_beta + margin` with one BVH
-    /// query per obstacle, its bounds grown by that reach and the BVH's lag.
+    /// Fills the (robot, obstacle) pairs within `r_beta + margin` from the BVH:
+    /// one query per obstacle, its bounds grown by that reach and the lag
+    /// threshold `tau` ([`lag_threshold`]), for the robots whose leaves lag by at
+    /// most `tau`; one query of the box of that reach around each of the others
+    /// (obstacles stand still, so their leaves are where they are).
     pub fn query_hits(&mut self, view: &View) {
         let rb = self.r_beta + HIT_MARGIN * self.r_beta;
-        let reach = Vector::splat(rb + view.slack);
-        let (pos, leaf_body, cand_hits) = (view.pos, view.leaf_body, &mut self.cand_hits);
+        let tau = lag_threshold(view.lag, view.slack, self.r_alpha, &mut self.lag_scratch);
+        let reach = Vector::splat(rb + tau);
+        let (pos, lag, leaf_body, cand_hits) = (view.pos, view.lag, view.leaf_body, &mut self.cand_hits);
         cand_hits.clear();
         for (k, o) in view.obstacles.iter().enumerate() {
             let (lo, hi) = o.aabb();
@@ -335,9 +448,26 @@ impl BvhLists {
                 .intersect_aabb(&Aabb::new(to_glam(lo) - reach, to_glam(hi) + reach))
             {
                 if let Some(Some(Body::Robot(i))) = leaf_body.get(leaf as usize)
+                    && lag[*i as usize] <= tau
                     && obstacle_hit(o, k, pos[*i as usize], rb).is_some()
                 {
                     cand_hits.push((*i, k as u32));
+                }
+            }
+        }
+        if !view.obstacles.is_empty() && view.slack > tau {
+            let reach = Vector::splat(rb);
+            for (i, (&p, &l)) in pos.iter().zip(lag).enumerate() {
+                if l <= tau {
+                    continue;
+                }
+                let p = to_glam(p);
+                for leaf in view.bvh.intersect_aabb(&Aabb::new(p - reach, p + reach)) {
+                    if let Some(Some(Body::Obstacle(k))) = leaf_body.get(leaf as usize)
+                        && obstacle_hit(&view.obstacles[*k as usize], *k as usize, pos[i], rb).is_some()
+                    {
+                        cand_hits.push((i as u32, *k));
+                    }
                 }
             }
         }
@@ -374,6 +504,23 @@ mod tests {
         let moved = [v(1.0, 0.0), v(10.0, 1.0), v(-1.0, 10.0)];
         assert_eq!(spread(&moved, &anchor), 2.0);
         assert_eq!(spread(&[], &[]), 0.0);
+    }
+
+    #[test]
+    fn lag_threshold_by_hand() {
+        let mut scratch = Vec::new();
+        // Every lag within 0.1 r_alpha (3 m): the largest, no robot alone.
+        assert_eq!(lag_threshold(&[0.5, 2.0, 1.0], 2.0, 30.0, &mut scratch), 2.0);
+        // 128 robots: the lag that 2 of them exceed (the 126th of 128, ascending).
+        let mut lag: Vec<f64> = (0..128).map(|k| k as f64 / 10.0).collect();
+        lag[127] = 900.0;
+        lag[126] = 800.0;
+        assert_eq!(lag_threshold(&lag, 900.0, 30.0, &mut scratch), 12.5);
+        // Kept within 3 m (0.1 r_alpha) and 15 m (0.5 r_alpha).
+        let small: Vec<f64> = (0..128).map(|k| if k == 0 { 50.0 } else { 1.0 }).collect();
+        assert_eq!(lag_threshold(&small, 50.0, 30.0, &mut scratch), 3.0);
+        let large = vec![40.0; 128];
+        assert_eq!(lag_threshold(&large, 40.0, 30.0, &mut scratch), 15.0);
     }
 
     #[test]

@@ -100,6 +100,8 @@ pub struct Rapier {
     sensor_scratch: SensorScratch,
     /// How far any robot moved in the last step: the query BVH may lag by that much.
     slack: f64,
+    /// How far each robot's BVH leaf may lag behind it (twice its last step's motion), m.
+    lag: Vec<f64>,
     touching: Vec<(Body, Body, f64)>,
     contacts: ContactTracker,
 }
@@ -215,10 +217,14 @@ impl Rapier {
             lists: BvhLists::new(s.params.link.range, s.params.obstacle.range),
             sensor_scratch: SensorScratch::default(),
             slack: 0.0,
+            lag: Vec::new(),
             touching: Vec::new(),
             contacts: ContactTracker::default(),
         };
         me.pull_state();
+        // The zero-length step put every leaf where its robot is.
+        me.lag.fill(0.0);
+        me.slack = 0.0;
         me
     }
 
@@ -232,18 +238,24 @@ impl Rapier {
         &self.handles
     }
 
-    /// Copies positions and velocities out of rapier; returns the largest displacement.
-    fn pull_state(&mut self) -> f64 {
-        let mut moved: f64 = 0.0;
-        self.pos.resize(self.handles.len(), Vector2::zeros());
-        self.vel.resize(self.handles.len(), Vector2::zeros());
+    /// Copies positions and velocities out of rapier, and notes how far each
+    /// robot moved: its BVH leaf, refreshed when the step began, may lag by that
+    /// much (taken twice, with a nanometre to spare).
+    fn pull_state(&mut self) {
+        let n = self.handles.len();
+        self.pos.resize(n, Vector2::zeros());
+        self.vel.resize(n, Vector2::zeros());
+        self.lag.resize(n, 0.0);
+        let mut slack: f64 = 0.0;
         for (k, (_, rb)) in self.world.bodies.iter().enumerate() {
             let p = from_glam(rb.translation());
-            moved = moved.max((p - self.pos[k]).norm());
+            let lag = 2.0 * (p - self.pos[k]).norm() + 1e-9;
+            slack = slack.max(lag);
+            self.lag[k] = lag;
             self.pos[k] = p;
             self.vel[k] = from_glam(rb.linvel());
         }
-        moved
+        self.slack = slack;
     }
 
     /// Pairs in real contact (distance <= 0, not merely speculative) now.
@@ -302,6 +314,7 @@ impl Backend for Rapier {
                 pos: &self.pos,
                 leaf_body: &self.leaf_body,
                 obstacles: &self.obstacles,
+                lag: &self.lag,
                 slack: self.slack,
             };
             self.lists.sense(&view, out);
@@ -327,8 +340,7 @@ impl Backend for Rapier {
         }
         // Collision detection ran at the start of the step: these contacts are those of time t.
         self.collect_contacts(t);
-        let moved = self.pull_state();
-        self.slack = 2.0 * moved + 1e-9;
+        self.pull_state();
         Ok(())
     }
 
@@ -363,6 +375,7 @@ impl Rapier {
             pos: &self.pos,
             leaf_body: &self.leaf_body,
             obstacles: &self.obstacles,
+            lag: &self.lag,
             slack: self.slack,
         };
         self.lists.query_pairs(&view);
