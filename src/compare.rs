@@ -73,20 +73,33 @@ pub fn compare(
     scenario: &Scenario,
     out: &Path,
     require_no_contact: bool,
+    progress: Option<&mut dyn FnMut(Progress)>,
+) -> Result<(CompareReport, Outcome, Outcome)> {
+    compare_threaded(scenario, out, require_no_contact, progress, 1)
+}
+
+/// [`compare`] with `threads` threads within each run (`crate::run_threaded`).
+pub fn compare_threaded(
+    scenario: &Scenario,
+    out: &Path,
+    require_no_contact: bool,
     mut progress: Option<&mut dyn FnMut(Progress)>,
+    threads: usize,
 ) -> Result<(CompareReport, Outcome, Outcome)> {
     atomic::prepare_dir(out)?;
-    let mut a = Run::start(
+    let mut a = Run::start_threaded(
         scenario,
         BackendKind::Rapier,
         Some(&out.join("rapier")),
         require_no_contact,
+        threads,
     )?;
-    let mut b = Run::start(
+    let mut b = Run::start_threaded(
         scenario,
         BackendKind::Ideal,
         Some(&out.join("ideal")),
         require_no_contact,
+        threads,
     )?;
     let n = scenario.robots.len();
     let (mut max, mut sum_sq) = (vec![0.0f64; n], vec![0.0f64; n]);

@@ -33,4 +33,4 @@ pub mod sweep;
 pub use backend::BackendKind;
 pub use error::{Error, Result};
 pub use scenario::Scenario;
-pub use sim::{Outcome, RunOptions, run};
+pub use sim::{Outcome, RunOptions, run, run_threaded};

@@ -38,6 +38,10 @@ struct SimArgs {
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
+    /// Threads within the run (sensing, controller, ideal integrator; rapier's own
+    /// step stays on one): outputs are the same to the byte for any number.
+    #[arg(long, default_value_t = std::num::NonZeroUsize::MIN)]
+    threads: std::num::NonZeroUsize,
 }
 
 #[derive(Subcommand)]
@@ -153,8 +157,8 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             replay,
         } => {
             let s = load(&sim.scenario, sim.duration)?;
-            let out = sim.out.unwrap_or_else(|| default_out(&sim.scenario, backend.name()));
-            let code = run_one(&s, backend, &out, sim.require_no_contact, sim.quiet)?;
+            let out = sim.out.clone().unwrap_or_else(|| default_out(&sim.scenario, backend.name()));
+            let code = run_one(&s, backend, &out, &sim)?;
             if plot {
                 report(swarmfind::plot::plot_dir(&out)?);
             }
@@ -173,8 +177,8 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
         }
         Command::Compare { sim } => {
             let s = load(&sim.scenario, sim.duration)?;
-            let out = sim.out.unwrap_or_else(|| default_out(&sim.scenario, "compare"));
-            compare(&s, &out, sim.require_no_contact, sim.quiet)
+            let out = sim.out.clone().unwrap_or_else(|| default_out(&sim.scenario, "compare"));
+            compare(&s, &out, &sim)
         }
         Command::Check { scenario } => {
             let s = load(&scenario, None)?;
@@ -346,28 +350,23 @@ fn progress_bar(steps: u64, quiet: bool, label: &str) -> Option<ProgressBar> {
     Some(bar)
 }
 
-fn run_one(
-    s: &Scenario,
-    backend: BackendKind,
-    out: &Path,
-    require_no_contact: bool,
-    quiet: bool,
-) -> anyhow::Result<ExitCode> {
-    let bar = progress_bar(s.steps(), quiet, backend.name());
+fn run_one(s: &Scenario, backend: BackendKind, out: &Path, sim: &SimArgs) -> anyhow::Result<ExitCode> {
+    let bar = progress_bar(s.steps(), sim.quiet, backend.name());
     let mut tick = |p: Progress| {
         if let Some(b) = &bar {
             b.set_position(p.step);
             b.set_message(format!("t = {:.0}/{:.0} s", p.t, s.duration));
         }
     };
-    let outcome = swarmfind::run(
+    let outcome = swarmfind::run_threaded(
         s,
         backend,
         RunOptions {
             out_dir: Some(out),
-            require_no_contact,
+            require_no_contact: sim.require_no_contact,
             progress: Some(&mut tick),
         },
+        sim.threads.get(),
     )?;
     if let Some(b) = bar {
         b.finish_and_clear();
@@ -398,15 +397,16 @@ fn run_one(
     }
 }
 
-fn compare(s: &Scenario, out: &Path, require_no_contact: bool, quiet: bool) -> anyhow::Result<ExitCode> {
-    let bar = progress_bar(s.steps(), quiet, "compare");
+fn compare(s: &Scenario, out: &Path, sim: &SimArgs) -> anyhow::Result<ExitCode> {
+    let bar = progress_bar(s.steps(), sim.quiet, "compare");
     let mut tick = |p: Progress| {
         if let Some(b) = &bar {
             b.set_position(p.step);
             b.set_message(format!("t = {:.0}/{:.0} s", p.t, s.duration));
         }
     };
-    let (r, rapier, ideal) = swarmfind::compare::compare(s, out, require_no_contact, Some(&mut tick))?;
+    let (r, rapier, ideal) =
+        swarmfind::compare::compare_threaded(s, out, sim.require_no_contact, Some(&mut tick), sim.threads.get())?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }

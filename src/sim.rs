@@ -27,11 +27,22 @@ pub struct Simulation<'s> {
     forces: Vec<Vector2<f64>>,
     inv_mass: Vec<f64>,
     step: u64,
+    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
 }
 
 impl<'s> Simulation<'s> {
     /// Sets up `scenario` on `backend`, at t = 0.
     pub fn new(scenario: &'s Scenario, backend: Box<dyn Backend>) -> Self {
+        Self::with_pool(scenario, backend, None)
+    }
+
+    /// Like [`Simulation::new`], the controller running on the threads of
+    /// `pool` ([`control::forces_par`]: the same forces for any number of threads).
+    pub fn with_pool(
+        scenario: &'s Scenario,
+        backend: Box<dyn Backend>,
+        pool: Option<std::sync::Arc<rayon::ThreadPool>>,
+    ) -> Self {
         let n = scenario.robots.len();
         Simulation {
             scenario,
@@ -42,6 +53,7 @@ impl<'s> Simulation<'s> {
             forces: vec![Vector2::zeros(); n],
             inv_mass: scenario.robots.iter().map(|r| 1.0 / r.mass).collect(),
             step: 0,
+            pool,
         }
     }
 
@@ -160,7 +172,10 @@ impl<'s> Simulation<'s> {
             target: self.scenario.target.state(t),
             sensing: &self.sensing,
         };
-        control::forces(&self.scenario.params, &snapshot, &self.members, &mut self.forces);
+        match &self.pool {
+            Some(pool) => control::forces_par(&self.scenario.params, &snapshot, &self.members, &mut self.forces, pool),
+            None => control::forces(&self.scenario.params, &snapshot, &self.members, &mut self.forces),
+        }
         self.overflow_guard(t)?;
         self.backend.step(&self.forces, t)?;
         self.step += 1;
@@ -222,6 +237,17 @@ impl<'s> Run<'s> {
         out_dir: Option<&Path>,
         require_no_contact: bool,
     ) -> Result<Self> {
+        Self::start_threaded(scenario, kind, out_dir, require_no_contact, 1)
+    }
+
+    /// Like [`Run::start`], on `threads` threads (see [`run_threaded`]).
+    pub fn start_threaded(
+        scenario: &'s Scenario,
+        kind: BackendKind,
+        out_dir: Option<&Path>,
+        require_no_contact: bool,
+        threads: usize,
+    ) -> Result<Self> {
         let files = match out_dir {
             Some(dir) => {
                 atomic::prepare_dir(dir)?;
@@ -243,11 +269,12 @@ impl<'s> Run<'s> {
             None => None,
         };
         let clock = std::time::Instant::now();
-        let backend = backend::create(kind, scenario)?;
+        let pool = backend::thread_pool(threads)?;
+        let backend = backend::create_with_pool(kind, scenario, pool.clone())?;
         Ok(Run {
             scenario,
             kind,
-            sim: Simulation::new(scenario, backend),
+            sim: Simulation::with_pool(scenario, backend, pool),
             metrics: Metrics::new(scenario.robots.len(), scenario.params.link.desired_distance),
             out_dir: out_dir.map(Path::to_path_buf),
             files,
@@ -357,8 +384,15 @@ impl<'s> Run<'s> {
 
 /// Runs `scenario` on `kind` to the end (or to its first failure), writing the
 /// output files into `opts.out_dir`.
-pub fn run(scenario: &Scenario, kind: BackendKind, mut opts: RunOptions) -> Result<Outcome> {
-    let mut run = Run::start(scenario, kind, opts.out_dir, opts.require_no_contact)?;
+pub fn run(scenario: &Scenario, kind: BackendKind, opts: RunOptions) -> Result<Outcome> {
+    run_threaded(scenario, kind, opts, 1)
+}
+
+/// [`run`] on `threads` threads within the run (0 or 1: none beside the
+/// caller's): the sensing, the controller and the ideal integrator split over
+/// the robots; the outputs are the same to the byte for any number.
+pub fn run_threaded(scenario: &Scenario, kind: BackendKind, mut opts: RunOptions, threads: usize) -> Result<Outcome> {
+    let mut run = Run::start_threaded(scenario, kind, opts.out_dir, opts.require_no_contact, threads)?;
     let steps = scenario.steps();
     while run.tick()? {
         let step = run.sim().steps_done();

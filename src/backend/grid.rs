@@ -158,11 +158,19 @@ impl CellGrid {
     /// Calls `f(i, j, d2)` once for every unordered pair of indexed points at
     /// most `radius` (<= `cell`) apart, with their squared distance. Each pair
     /// is examined once (a half stencil of cells), in no particular order.
-    pub fn for_pairs(&self, radius: f64, mut f: impl FnMut(u32, u32, f64)) {
+    pub fn for_pairs(&self, radius: f64, f: impl FnMut(u32, u32, f64)) {
+        self.for_pairs_part(radius, 0, 1, f);
+    }
+
+    /// Part `part` of `parts` of [`CellGrid::for_pairs`]: the parts together
+    /// make the same calls in the same order as `for_pairs` (part 0's first),
+    /// so that they can run on threads and their outputs be joined in order.
+    pub fn for_pairs_part(&self, radius: f64, part: usize, parts: usize, mut f: impl FnMut(u32, u32, f64)) {
         let r2 = radius * radius;
+        let share = |len: usize| (len * part / parts, len * (part + 1) / parts);
         if self.hashed {
-            for (k, (&i, &p)) in self.items.iter().zip(&self.sorted).enumerate() {
-                let _ = k;
+            let (a, b) = share(self.items.len());
+            for (&i, &p) in self.items[a..b].iter().zip(&self.sorted[a..b]) {
                 self.for_candidates(p, |j, q| {
                     let d2 = (p - q).norm_squared();
                     if j > i && d2 <= r2 {
@@ -173,8 +181,9 @@ impl CellGrid {
             return;
         }
         let (nx, ny) = (self.nx, self.ny);
+        let (y0, y1) = share(ny as usize);
         let span = |c0: i64, c1: i64| (self.starts[c0 as usize] as usize, self.starts[c1 as usize + 1] as usize);
-        for cy in 0..ny {
+        for cy in y0 as i64..y1 as i64 {
             for cx in 0..nx {
                 let c = cy * nx + cx;
                 let (a, b) = span(c, c);
@@ -314,6 +323,30 @@ mod tests {
             }
         }
         assert_eq!(found, expect);
+    }
+
+    /// The parts of `for_pairs`, one after the other, make its calls in its order.
+    fn check_parts(pts: &[Vector2<f64>]) {
+        let mut g = CellGrid::default();
+        g.build(pts, 30.0);
+        let mut whole = Vec::new();
+        g.for_pairs(30.0, |i, j, d2| whole.push((i, j, d2)));
+        assert!(!whole.is_empty());
+        for parts in [1, 2, 3, 7] {
+            let mut joined = Vec::new();
+            for part in 0..parts {
+                g.for_pairs_part(30.0, part, parts, |i, j, d2| joined.push((i, j, d2)));
+            }
+            assert_eq!(joined, whole, "{parts} parts");
+        }
+    }
+
+    #[test]
+    fn parts_of_the_pairs_join_into_the_whole_in_order() {
+        check_parts(&points(600, 300.0, 8));
+        let mut pts = points(300, 300.0, 9);
+        pts.push(Vector2::new(-1e7, 1e7));
+        check_parts(&pts);
     }
 
     #[test]

@@ -5,12 +5,15 @@
 //! `v += h u / m; p += h v`, the same scheme (and operation order) as rapier's
 //! substepped solver, so that the two agree to rounding when nothing touches.
 
+use std::sync::Arc;
+
 use nalgebra::Vector2;
+use rayon::prelude::*;
 
 use super::api::{Backend, BackendKind};
 use super::grid::CellGrid;
-use super::sensing::{ObstacleIndex, obstacle_hit};
-use crate::control::Sensing;
+use super::sensing::{ObstacleIndex, fill_rows_par, obstacle_hit};
+use crate::control::{ObstacleHit, Sensing};
 use crate::error::Result;
 use crate::record::contacts::{Body, Contact, ContactTracker};
 use crate::scenario::{Obstacle, Scenario};
@@ -33,11 +36,32 @@ pub struct Ideal {
     cursor: Vec<u32>,
     touching: Vec<(Body, Body, f64)>,
     contacts: ContactTracker,
+    /// Threads for the sensing and the integration (none: this thread).
+    pool: Option<Arc<rayon::ThreadPool>>,
+    parts: Vec<Part>,
+}
+
+/// What one thread's share of the sensing found, joined in order afterwards.
+#[derive(Debug, Default)]
+struct Part {
+    pairs: Vec<(u32, u32)>,
+    touching: Vec<(Body, Body, f64)>,
+    closest: f64,
+    /// Obstacle hits of the part's robots, and how many each robot has.
+    hits: Vec<ObstacleHit>,
+    row_len: Vec<u32>,
+    obstacle_touching: Vec<(Body, Body, f64)>,
 }
 
 impl Ideal {
     /// Places the scenario's robots at their initial states.
     pub fn new(s: &Scenario) -> Self {
+        Self::with_pool(s, None)
+    }
+
+    /// Like [`Ideal::new`], sensing and integrating on the threads of `pool`
+    /// (the same results to the last bit as on one thread).
+    pub fn with_pool(s: &Scenario, pool: Option<Arc<rayon::ThreadPool>>) -> Self {
         let r_beta = s.params.obstacle.range;
         Ideal {
             pos: s.robots.iter().map(|r| r.position).collect(),
@@ -56,7 +80,86 @@ impl Ideal {
             cursor: Vec::new(),
             touching: Vec::new(),
             contacts: ContactTracker::default(),
+            parts: Vec::new(),
+            pool,
         }
+    }
+
+    /// Puts the robots at `pos` with velocities `vel`: for the benches, which time
+    /// the ideal backend on another backend's states. Not part of the library's API.
+    #[doc(hidden)]
+    pub fn set_state(&mut self, pos: &[Vector2<f64>], vel: &[Vector2<f64>]) {
+        self.pos.copy_from_slice(pos);
+        self.vel.copy_from_slice(vel);
+    }
+
+    /// The sensing of [`Backend::sense`] on the threads of `pool`: each part of
+    /// the pairs' search ([`CellGrid::for_pairs_part`]) and of the robots'
+    /// obstacles runs on its own, and the parts are joined in order, so that
+    /// every list comes out as on one thread.
+    fn sense_par(&mut self, t: f64, out: &mut Sensing, pool: &rayon::ThreadPool) {
+        let (pos, radius, r_alpha, r_beta) = (&self.pos, &self.radius, self.r_alpha, self.r_beta);
+        let n = pos.len();
+        self.grid.build(pos, r_alpha);
+        let parts = 4 * pool.current_num_threads();
+        self.parts.resize_with(parts, Part::default);
+        let max_reach = 2.0 * self.max_radius;
+        let (grid, obstacles, index) = (&self.grid, &self.obstacles, &self.obstacle_index);
+        pool.install(|| {
+            self.parts.par_iter_mut().enumerate().for_each(|(k, part)| {
+                part.pairs.clear();
+                part.touching.clear();
+                part.closest = f64::INFINITY;
+                let (pairs, touching, closest) = (&mut part.pairs, &mut part.touching, &mut part.closest);
+                grid.for_pairs_part(r_alpha, k, parts, |i, j, d2| {
+                    pairs.push((i, j));
+                    *closest = closest.min(d2);
+                    if d2 < max_reach * max_reach {
+                        let reach = radius[i as usize] + radius[j as usize];
+                        if d2 < reach * reach {
+                            touching.push((Body::Robot(i), Body::Robot(j), reach - d2.sqrt()));
+                        }
+                    }
+                });
+                part.hits.clear();
+                part.row_len.clear();
+                part.obstacle_touching.clear();
+                for i in n * k / parts..n * (k + 1) / parts {
+                    let (p, before) = (pos[i], part.hits.len());
+                    for &o in index.candidates(p) {
+                        if let Some(h) = obstacle_hit(&obstacles[o as usize], o as usize, p, r_beta) {
+                            if h.distance < radius[i] {
+                                part.obstacle_touching
+                                    .push((Body::Robot(i as u32), Body::Obstacle(o), radius[i] - h.distance));
+                            }
+                            part.hits.push(h);
+                        }
+                    }
+                    part.row_len.push((part.hits.len() - before) as u32);
+                }
+            });
+        });
+        self.touching.clear();
+        self.pairs.clear();
+        let mut closest = f64::INFINITY;
+        for part in &self.parts {
+            self.pairs.extend_from_slice(&part.pairs);
+            self.touching.extend_from_slice(&part.touching);
+            closest = closest.min(part.closest);
+        }
+        out.closest_pair_sq = closest;
+        fill_rows_par(&mut out.neighbours, n, &self.pairs, &mut self.cursor, pool);
+        out.obstacles.clear();
+        for part in &self.parts {
+            let mut at = 0;
+            for &len in &part.row_len {
+                out.obstacles.hits.extend_from_slice(&part.hits[at..at + len as usize]);
+                out.obstacles.end_row();
+                at += len as usize;
+            }
+            self.touching.extend_from_slice(&part.obstacle_touching);
+        }
+        self.contacts.update(t, &mut self.touching);
     }
 }
 
@@ -74,6 +177,9 @@ impl Backend for Ideal {
     }
 
     fn sense(&mut self, t: f64, out: &mut Sensing) {
+        if let Some(pool) = self.pool.clone() {
+            return self.sense_par(t, out, &pool);
+        }
         let (pos, radius, r_alpha) = (&self.pos, &self.radius, self.r_alpha);
         let n = pos.len();
         self.grid.build(pos, r_alpha);
@@ -113,7 +219,25 @@ impl Backend for Ideal {
     }
 
     fn step(&mut self, forces: &[Vector2<f64>], _t: f64) -> Result<()> {
-        let h = self.dt / self.substeps as f64;
+        let (h, substeps) = (self.dt / self.substeps as f64, self.substeps);
+        if let Some(pool) = &self.pool {
+            // Each robot on its own, as below.
+            pool.install(|| {
+                self.pos
+                    .par_iter_mut()
+                    .zip(self.vel.par_iter_mut())
+                    .zip(forces.par_iter().zip(self.inv_mass.par_iter()))
+                    .with_min_len(4096)
+                    .for_each(|((p, v), (f, inv_m))| {
+                        let incr = f * *inv_m * h;
+                        for _ in 0..substeps {
+                            *v += incr;
+                            *p += *v * h;
+                        }
+                    });
+            });
+            return Ok(());
+        }
         for ((p, v), (f, inv_m)) in self
             .pos
             .iter_mut()
@@ -121,7 +245,7 @@ impl Backend for Ideal {
             .zip(forces.iter().zip(&self.inv_mass))
         {
             let incr = f * *inv_m * h;
-            for _ in 0..self.substeps {
+            for _ in 0..substeps {
                 *v += incr;
                 *p += *v * h;
             }

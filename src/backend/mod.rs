@@ -8,13 +8,43 @@ pub mod sensing;
 
 pub use api::{Backend, BackendKind};
 
+use std::sync::Arc;
+
 use crate::error::Result;
 use crate::scenario::Scenario;
 
 /// Builds the backend `kind` for `scenario`, at its initial state.
 pub fn create(kind: BackendKind, scenario: &Scenario) -> Result<Box<dyn Backend>> {
+    create_with_pool(kind, scenario, None)
+}
+
+/// Like [`create`], with threads for the backend's own work (the ideal
+/// backend's sensing and integration; rapier's step stays on one thread):
+/// the same results to the last bit for any number of threads.
+pub fn create_with_pool(
+    kind: BackendKind,
+    scenario: &Scenario,
+    pool: Option<Arc<rayon::ThreadPool>>,
+) -> Result<Box<dyn Backend>> {
     match kind {
-        BackendKind::Ideal => Ok(Box::new(ideal::Ideal::new(scenario))),
+        BackendKind::Ideal => Ok(Box::new(ideal::Ideal::with_pool(scenario, pool))),
         BackendKind::Rapier => Ok(Box::new(rapier::Rapier::new(scenario))),
     }
+}
+
+/// A pool of `threads` threads for one run, or none for 1 (or 0): that run's
+/// work then stays on the calling thread.
+pub fn thread_pool(threads: usize) -> Result<Option<Arc<rayon::ThreadPool>>> {
+    if threads <= 1 {
+        return Ok(None);
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|k| format!("swarmfind-{k}"))
+        .build()
+        .map(|p| Some(Arc::new(p)))
+        .map_err(|e| crate::error::Error::Backend {
+            backend: "threads".into(),
+            message: format!("cannot start {threads} threads: {e}"),
+        })
 }

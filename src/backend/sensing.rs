@@ -2,8 +2,9 @@
 //! is seen, who touches whom. Backends differ only in how they find candidates.
 
 use nalgebra::Vector2;
+use rayon::prelude::*;
 
-use crate::control::{ObstacleHit, ObstacleHits};
+use crate::control::{Neighbours, ObstacleHit, ObstacleHits};
 use crate::scenario::Obstacle;
 
 /// Eq. 2: robot j is a neighbour of robot i when their centres are at most
@@ -48,6 +49,57 @@ pub(crate) fn fill_obstacle_rows(
         }
         out.end_row();
     }
+}
+
+/// [`Neighbours::fill_from_pairs`] with the rows sorted on the threads of
+/// `pool`: the same ascending rows.
+pub(crate) fn fill_rows_par(
+    out: &mut Neighbours,
+    n: usize,
+    pairs: &[(u32, u32)],
+    cursor: &mut Vec<u32>,
+    pool: &rayon::ThreadPool,
+) {
+    out.offsets.clear();
+    out.offsets.resize(n + 1, 0);
+    for &(i, j) in pairs {
+        out.offsets[i as usize + 1] += 1;
+        out.offsets[j as usize + 1] += 1;
+    }
+    for k in 0..n {
+        out.offsets[k + 1] += out.offsets[k];
+    }
+    cursor.clear();
+    cursor.extend_from_slice(&out.offsets[..n]);
+    out.indices.clear();
+    out.indices.resize(2 * pairs.len(), 0);
+    for &(i, j) in pairs {
+        out.indices[cursor[i as usize] as usize] = j;
+        cursor[i as usize] += 1;
+        out.indices[cursor[j as usize] as usize] = i;
+        cursor[j as usize] += 1;
+    }
+    // Rows in chunks of about equal length, each chunk's rows sorted on one thread.
+    let chunks = 4 * pool.current_num_threads();
+    let (offsets, mut rest) = (&out.offsets, &mut out.indices[..]);
+    let mut jobs = Vec::with_capacity(chunks);
+    let mut row = 0;
+    for c in 1..=chunks {
+        let end_row = n * c / chunks;
+        let len = (offsets[end_row] - offsets[row]) as usize;
+        let (mine, tail) = std::mem::take(&mut rest).split_at_mut(len);
+        rest = tail;
+        jobs.push((row, end_row, mine));
+        row = end_row;
+    }
+    pool.install(|| {
+        jobs.into_par_iter().for_each(|(a, b, mine)| {
+            let base = offsets[a] as usize;
+            for k in a..b {
+                mine[offsets[k] as usize - base..offsets[k + 1] as usize - base].sort_unstable();
+            }
+        });
+    });
 }
 
 /// Static obstacles binned on a coarse grid over their bounds grown by `r_beta`,

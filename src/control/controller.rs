@@ -4,6 +4,7 @@
 //! it knows nothing of the backends.
 
 use nalgebra::Vector2;
+use rayon::prelude::*;
 
 use super::params::Params;
 use super::snapshot::Snapshot;
@@ -21,16 +22,50 @@ pub fn forces(params: &Params, snap: &Snapshot, members: &[bool], out: &mut [Vec
     let sensing = snap.sensing;
     link::accumulate(&sensing.neighbours, pos, vel, &params.link, out);
     for (i, u) in out.iter_mut().enumerate() {
-        let f_vap = if members[i] {
-            Vector2::zeros()
-        } else {
-            vap::force(pos[i], vel[i], p_vap, v_vap, &params.vap)
-        };
-        let f_link = *u;
-        let f_obstacle = obstacle::force(vel[i], sensing.obstacles.of(i), &params.obstacle);
-        let f_target = target::force(pos[i], vel[i], &snap.target, &params.target);
-        *u = f_vap + f_link + f_obstacle + f_target;
+        *u = robot_force(params, snap, members, (p_vap, v_vap), i, *u);
     }
+}
+
+/// `u_i` from robot i's link term `f_link` (eq. 8).
+#[inline]
+fn robot_force(
+    params: &Params,
+    snap: &Snapshot,
+    members: &[bool],
+    (p_vap, v_vap): (Vector2<f64>, Vector2<f64>),
+    i: usize,
+    f_link: Vector2<f64>,
+) -> Vector2<f64> {
+    let (pos, vel) = (snap.positions, snap.velocities);
+    let f_vap = if members[i] {
+        Vector2::zeros()
+    } else {
+        vap::force(pos[i], vel[i], p_vap, v_vap, &params.vap)
+    };
+    let f_obstacle = obstacle::force(vel[i], snap.sensing.obstacles.of(i), &params.obstacle);
+    let f_target = target::force(pos[i], vel[i], &snap.target, &params.target);
+    f_vap + f_link + f_obstacle + f_target
+}
+
+/// [`forces`] with the robots split over the threads of `pool`: the same forces
+/// to the last bit for any number of threads ([`link::accumulate_par`]; the VAP,
+/// a mean over all robots, is summed in robot order first, as in [`forces`]).
+pub fn forces_par(
+    params: &Params,
+    snap: &Snapshot,
+    members: &[bool],
+    out: &mut [Vector2<f64>],
+    pool: &rayon::ThreadPool,
+) {
+    let (pos, vel) = (snap.positions, snap.velocities);
+    let vap = vap::vap(pos, vel);
+    link::accumulate_par(&snap.sensing.neighbours, pos, vel, &params.link, out, pool);
+    pool.install(|| {
+        out.par_iter_mut()
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(i, u)| *u = robot_force(params, snap, members, vap, i, *u));
+    });
 }
 
 #[cfg(test)]
@@ -86,5 +121,12 @@ mod tests {
         let mut u2 = [Vector2::zeros(); 3];
         forces(&params, &snap, &[true, false, false], &mut u2);
         assert!((u[0] - u2[0] - f_vap).norm() < 1e-9);
+        // The same to the bit on threads.
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let mut u3 = [Vector2::repeat(f64::NAN); 3];
+            forces_par(&params, &snap, &members, &mut u3, &pool);
+            assert_eq!(u3, u, "{threads} threads");
+        }
     }
 }

@@ -4,6 +4,7 @@
 //! it is not the exact gradient of eq. 14 (README, interpretation note 2).
 
 use nalgebra::Vector2;
+use rayon::prelude::*;
 
 use super::params::LinkParams;
 use super::snapshot::Neighbours;
@@ -99,6 +100,65 @@ pub fn accumulate(
     }
 }
 
+/// [`accumulate`] with the robots split into contiguous chunks over the threads
+/// of `pool`, to the last bit the same for any number of threads.
+///
+/// Robot k of the chunk `start..end` first receives the terms of its
+/// neighbours below `start` (evaluated again here from its side: exactly minus
+/// the mirror term), then, as in [`accumulate`], those of its neighbours in the
+/// chunk below it, then its own of the neighbours above it, so it sums them in
+/// ascending neighbour order, as [`accumulate`] does.
+pub fn accumulate_par(
+    neighbours: &Neighbours,
+    positions: &[Vector2<f64>],
+    velocities: &[Vector2<f64>],
+    p: &LinkParams,
+    out: &mut [Vector2<f64>],
+    pool: &rayon::ThreadPool,
+) {
+    let chunk = out.len().div_ceil(4 * pool.current_num_threads()).max(1024);
+    pool.install(|| accumulate_chunks(neighbours, positions, velocities, p, out, chunk));
+}
+
+/// The chunked [`accumulate`] of [`accumulate_par`], in chunks of `chunk` robots.
+fn accumulate_chunks(
+    neighbours: &Neighbours,
+    positions: &[Vector2<f64>],
+    velocities: &[Vector2<f64>],
+    p: &LinkParams,
+    out: &mut [Vector2<f64>],
+    chunk: usize,
+) {
+    out.par_chunks_mut(chunk).enumerate().for_each(|(c, mine)| {
+        let start = c * chunk;
+        let end = start + mine.len();
+        for (k, f) in (start..end).zip(mine.iter_mut()) {
+            let (pk, vk) = (positions[k], velocities[k]);
+            *f = Vector2::zeros();
+            for &i in neighbours.of(k).iter().take_while(|&&i| (i as usize) < start) {
+                let i = i as usize;
+                let rel = pk - positions[i];
+                *f += pair_term(k, i, rel, rel.norm(), vk - velocities[i], p);
+            }
+        }
+        for i in start..end {
+            let (pi, vi) = (positions[i], velocities[i]);
+            for &j in neighbours.of(i) {
+                let j = j as usize;
+                if j <= i {
+                    continue;
+                }
+                let rel = pi - positions[j];
+                let term = pair_term(i, j, rel, rel.norm(), vi - velocities[j], p);
+                mine[i - start] += term;
+                if j < end {
+                    mine[j - start] -= term;
+                }
+            }
+        }
+    });
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -163,6 +223,41 @@ mod tests {
         accumulate(&nb, &pos, &vel, &p, &mut all);
         for (i, f) in all.iter().enumerate() {
             assert_eq!(*f, force(i, nb.of(i), &pos, &vel, &p), "robot {i}");
+        }
+    }
+
+    #[test]
+    fn chunked_accumulate_equals_the_serial_one_bit_for_bit() {
+        let p = LinkParams::default();
+        let mut s = 5u64;
+        let mut next = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = 300;
+        let mut pos: Vec<_> = (0..n).map(|_| Vector2::new(next() * 120.0, next() * 120.0)).collect();
+        pos[7] = pos[250]; // coincident robots, in different chunks
+        let vel: Vec<_> = (0..n).map(|_| Vector2::new(next() - 0.5, next() - 0.5)).collect();
+        let rows: Vec<Vec<u32>> = (0..n)
+            .map(|i| {
+                (0..n as u32)
+                    .filter(|&j| j as usize != i && (pos[i] - pos[j as usize]).norm() <= 30.0)
+                    .collect()
+            })
+            .collect();
+        let nb = Neighbours::from_rows(&rows);
+        let mut serial = vec![Vector2::zeros(); n];
+        accumulate(&nb, &pos, &vel, &p, &mut serial);
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            for chunk in [1, 7, 64, 1000] {
+                let mut par = vec![Vector2::repeat(f64::NAN); n];
+                pool.install(|| accumulate_chunks(&nb, &pos, &vel, &p, &mut par, chunk));
+                assert_eq!(par, serial, "{threads} threads, chunks of {chunk}");
+            }
+            let mut par = vec![Vector2::zeros(); n];
+            accumulate_par(&nb, &pos, &vel, &p, &mut par, &pool);
+            assert_eq!(par, serial, "{threads} threads");
         }
     }
 

@@ -10,7 +10,7 @@ pub mod stability;
 pub mod target;
 pub mod vap;
 
-pub use controller::forces;
+pub use controller::{forces, forces_par};
 pub use membership::{MembershipKind, MembershipRule, PaperRule};
 pub use params::{FarField, LinkParams, ObstacleParams, Params, TargetParams, VapParams};
 pub use snapshot::{Neighbours, ObstacleHit, ObstacleHits, Sensing, Snapshot};

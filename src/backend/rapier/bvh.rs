@@ -23,6 +23,8 @@ const HIT_MARGIN: f64 = 0.2;
 
 /// Side of the cells of the validity tests' grid ([`blocks_hold`]), in units of `r_alpha`.
 const QUERY_CELLS: f64 = 2.0;
+/// Side of the cells whose robots share one BVH query, in units of the reach.
+const QUERY_GROUP: f64 = 2.0;
 /// Bounds of the lag threshold, in units of `r_alpha`: robots whose BVH leaf may
 /// lag behind them by more than the threshold are queried one by one.
 const LAG_FLOOR: f64 = 0.1;
@@ -361,7 +363,7 @@ impl BvhLists {
         self.outliers
             .extend((0..pos.len() as u32).filter(|&i| lag[i as usize] > tau));
         let near = |i: u32, j: u32| neighbour_distance_sq(pos[i as usize], pos[j as usize], ra).is_some();
-        self.query_grid.build(pos, ra);
+        self.query_grid.build(pos, QUERY_GROUP * ra);
         self.query_grid.for_each_group(|lo, hi, robots| {
             for leaf in bvh.intersect_aabb(&Aabb::new(to_glam(lo) - reach, to_glam(hi) + reach)) {
                 if let Some(Some(Body::Robot(j))) = leaf_body.get(leaf as usize) {

@@ -102,6 +102,8 @@ pub struct Rapier {
     slack: f64,
     /// How far each robot's BVH leaf may lag behind it (twice its last step's motion), m.
     lag: Vec<f64>,
+    /// Time spent in rapier's own `step` so far (for the benches).
+    physics: std::time::Duration,
     touching: Vec<(Body, Body, f64)>,
     contacts: ContactTracker,
 }
@@ -218,6 +220,7 @@ impl Rapier {
             sensor_scratch: SensorScratch::default(),
             slack: 0.0,
             lag: Vec::new(),
+            physics: std::time::Duration::ZERO,
             touching: Vec::new(),
             contacts: ContactTracker::default(),
         };
@@ -328,7 +331,9 @@ impl Backend for Rapier {
             rb.reset_forces(false);
             rb.add_force(to_glam(*f), false);
         }
+        let clock = std::time::Instant::now();
         self.world.step();
+        self.physics += clock.elapsed();
         // rapier rolls back and disables a body whose state went non-finite and carries
         // on; swarmfind stops the run instead.
         if let Some(h) = self.world.quarantine().bodies().first() {
@@ -356,6 +361,12 @@ impl Rapier {
     /// The rapier world, mutably: for benchmarks of bare rapier on the same world.
     pub fn world_mut(&mut self) -> &mut PhysicsWorld {
         &mut self.world
+    }
+
+    /// Time spent in rapier's own `step` so far: bare rapier on the backend's
+    /// states, which a bench subtracts from the backend's step.
+    pub fn physics_time(&self) -> std::time::Duration {
+        self.physics
     }
 
     /// The wide and near margins of the robot pairs, m.
