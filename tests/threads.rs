@@ -1,0 +1,68 @@
+//! Threads within one run: the outputs are the same to the byte for 1, 2 and 3
+//! threads, on both backends.
+
+mod common;
+
+use common::{scenario_text, temp_dir};
+use swarmfind::{BackendKind, RunOptions};
+
+/// A 48 x 48 lattice at 7 m spacing (2,304 robots, more than one chunk of the
+/// controller's threads) under Table I at dt 0.1 s: the links fling the robots
+/// apart and they collide, beside three obstacles.
+fn turbulent() -> swarmfind::Scenario {
+    let mut text = String::from(
+        "duration = 8.0\ndt = 0.1\nrecord_every = 0.5\n[target]\nkind = \"linear\"\np0 = [160.0, 600.0]\nvelocity = [0.0, -0.5]\n",
+    );
+    text.push_str("[[robot_groups]]\nkind = \"grid\"\norigin = [0.0, 0.0]\nspacing = 7.0\nrows = 48\ncols = 48\n");
+    for (x, y) in [(-20.0, 160.0), (350.0, 100.0), (160.0, 350.0)] {
+        text.push_str(&format!(
+            "[[obstacles]]\nshape = \"circle\"\ncenter = [{x}, {y}]\nradius = 3.0\n"
+        ));
+    }
+    scenario_text(&text)
+}
+
+/// Every output file of a run, the summary without its wall-clock field.
+fn outputs(dir: &std::path::Path) -> Vec<(String, String)> {
+    let mut files = Vec::new();
+    for name in ["trajectory.csv", "metrics.csv", "contacts.csv", "summary.json"] {
+        let text = std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let text = if name == "summary.json" {
+            let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+            v.as_object_mut().unwrap().remove("wall_seconds");
+            v.to_string()
+        } else {
+            text
+        };
+        files.push((name.to_string(), text));
+    }
+    files
+}
+
+#[test]
+fn outputs_are_byte_identical_on_1_2_and_3_threads() {
+    let s = turbulent();
+    for kind in [BackendKind::Ideal, BackendKind::Rapier] {
+        let mut first: Option<Vec<(String, String)>> = None;
+        for threads in [1, 2, 3] {
+            let dir = temp_dir(&format!("threads-{kind}-{threads}"));
+            let opts = RunOptions {
+                out_dir: Some(&dir),
+                ..RunOptions::default()
+            };
+            let o = swarmfind::run_threaded(&s, kind, opts, threads).unwrap();
+            assert!(o.failure.is_none(), "{kind}: {:?}", o.failure);
+            assert!(o.summary.contacts > 0, "{kind}: the robots collide");
+            let files = outputs(&dir);
+            match &first {
+                None => first = Some(files),
+                Some(one) => {
+                    for ((name, a), (_, b)) in one.iter().zip(&files) {
+                        assert!(a == b, "{kind}: {name} differs between 1 and {threads} threads");
+                    }
+                }
+            }
+            let _ = std::fs::remove_dir_all(&dir);
+        }
+    }
+}
