@@ -10,6 +10,10 @@
 //!
 //! `cargo bench --bench interleaved` (1,000, 10,000 and 100,000 robots), or
 //! `cargo bench --bench interleaved -- 10000 25` (sizes, then rounds, default 15).
+//!
+//! `cargo bench --bench interleaved -- threads 100000 15`: the ideal backend's
+//! whole step (sense, classify, control, integrate) on 1 and on 2 threads, in
+//! alternating stretches, and the speed-up's median (issue 13).
 //! Not a criterion bench: criterion cannot time two routines in alternation.
 
 mod common;
@@ -57,7 +61,56 @@ fn time_bare(s: &swarmfind::Scenario, pull: rapier2d_f64::math::Vector) -> f64 {
     clock.elapsed().as_secs_f64() / STRETCH as f64
 }
 
+/// Seconds per step of the ideal backend on `threads` threads over one stretch from a fresh lattice.
+fn time_ideal(s: &swarmfind::Scenario, threads: usize) -> f64 {
+    let pool = backend::thread_pool(threads).expect("a thread pool");
+    let b = backend::create_with_pool(BackendKind::Ideal, s, pool.clone()).expect("an ideal world");
+    let mut sim = Simulation::with_pool(s, b, pool);
+    for _ in 0..WARM {
+        sim.observe();
+        sim.advance().expect("a finite step");
+    }
+    let clock = Instant::now();
+    for _ in 0..STRETCH {
+        sim.observe();
+        sim.advance().expect("a finite step");
+    }
+    clock.elapsed().as_secs_f64() / STRETCH as f64
+}
+
+/// The ideal backend on 1 and 2 threads, alternating.
+fn threads(n: usize, rounds: usize) {
+    let s = common::stress(n);
+    let (mut one, mut two, mut speedup) = (Vec::new(), Vec::new(), Vec::new());
+    for round in 0..rounds {
+        let (a, b) = if round % 2 == 0 {
+            let a = time_ideal(&s, 1);
+            (a, time_ideal(&s, 2))
+        } else {
+            let b = time_ideal(&s, 2);
+            (time_ideal(&s, 1), b)
+        };
+        one.push(a);
+        two.push(b);
+        speedup.push(a / b);
+    }
+    let (lo, hi) = speedup.iter().fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    println!("| N | ideal, 1 thread | ideal, 2 threads | speed-up, median | min - max | rounds |");
+    println!("|---|---|---|---|---|---|");
+    println!(
+        "| {n} | {:.3} ms | {:.3} ms | {:.2} | {lo:.2} - {hi:.2} | {rounds} |",
+        median(&mut one) * 1e3,
+        median(&mut two) * 1e3,
+        median(&mut speedup)
+    );
+}
+
 fn main() {
+    if std::env::args().any(|a| a == "threads") {
+        let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
+        threads(args.first().copied().unwrap_or(100_000), args.get(1).copied().unwrap_or(15).max(1));
+        return;
+    }
     let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
     let (sizes, rounds) = match args.as_slice() {
         [] => (vec![1_000, 10_000, 100_000], 15),

@@ -24,7 +24,7 @@ const HIT_MARGIN: f64 = 0.2;
 /// Side of the cells of the validity tests' grid ([`blocks_hold`]), in units of `r_alpha`.
 const QUERY_CELLS: f64 = 2.0;
 /// Side of the cells whose robots share one BVH query, in units of the reach.
-const QUERY_GROUP: f64 = 2.0;
+const QUERY_GROUP: f64 = 4.0;
 /// Bounds of the lag threshold, in units of `r_alpha`: robots whose BVH leaf may
 /// lag behind them by more than the threshold are queried one by one.
 const LAG_FLOOR: f64 = 0.1;
