@@ -94,7 +94,9 @@ fn threads(n: usize, rounds: usize) {
         two.push(b);
         speedup.push(a / b);
     }
-    let (lo, hi) = speedup.iter().fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    let (lo, hi) = speedup
+        .iter()
+        .fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
     println!("| N | ideal, 1 thread | ideal, 2 threads | speed-up, median | min - max | rounds |");
     println!("|---|---|---|---|---|---|");
     println!(
@@ -108,7 +110,10 @@ fn threads(n: usize, rounds: usize) {
 fn main() {
     if std::env::args().any(|a| a == "threads") {
         let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
-        threads(args.first().copied().unwrap_or(100_000), args.get(1).copied().unwrap_or(15).max(1));
+        threads(
+            args.first().copied().unwrap_or(100_000),
+            args.get(1).copied().unwrap_or(15).max(1),
+        );
         return;
     }
     let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();

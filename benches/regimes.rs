@@ -47,7 +47,8 @@ fn rapier_run(s: &Scenario) -> Parts {
     let (mut sensing, mut shadow_sensing) = (Sensing::default(), Sensing::default());
     let (mut members, mut shadow_members) = (vec![false; n], vec![false; n]);
     let (mut forces, mut shadow_forces) = (vec![Vector2::zeros(); n], vec![Vector2::zeros(); n]);
-    let (mut t_sense, mut t_control, mut t_step, mut t_ideal) = (Duration::ZERO, Duration::ZERO, Duration::ZERO, Duration::ZERO);
+    let (mut t_sense, mut t_control, mut t_step, mut t_ideal) =
+        (Duration::ZERO, Duration::ZERO, Duration::ZERO, Duration::ZERO);
     let steps = s.steps();
     for k in 0..steps {
         let t = swarmfind::sim::time_at(k, s.dt);

@@ -157,7 +157,10 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             replay,
         } => {
             let s = load(&sim.scenario, sim.duration)?;
-            let out = sim.out.clone().unwrap_or_else(|| default_out(&sim.scenario, backend.name()));
+            let out = sim
+                .out
+                .clone()
+                .unwrap_or_else(|| default_out(&sim.scenario, backend.name()));
             let code = run_one(&s, backend, &out, &sim)?;
             if plot {
                 report(swarmfind::plot::plot_dir(&out)?);

@@ -129,8 +129,11 @@ impl Ideal {
                     for &o in index.candidates(p) {
                         if let Some(h) = obstacle_hit(&obstacles[o as usize], o as usize, p, r_beta) {
                             if h.distance < radius[i] {
-                                part.obstacle_touching
-                                    .push((Body::Robot(i as u32), Body::Obstacle(o), radius[i] - h.distance));
+                                part.obstacle_touching.push((
+                                    Body::Robot(i as u32),
+                                    Body::Obstacle(o),
+                                    radius[i] - h.distance,
+                                ));
                             }
                             part.hits.push(h);
                         }
