@@ -134,7 +134,18 @@ pub fn compare(
     scenario: &Scenario,
     out: &Path,
     require_no_contact: bool,
+    progress: Option<&mut dyn FnMut(Progress)>,
+) -> Result<(CompareReport, Outcome, Outcome)> {
+    compare_threaded(scenario, out, require_no_contact, progress, 1)
+}
+
+/// [`compare`] with `threads` threads within each run (`crate::run_threaded`).
+pub fn compare_threaded(
+    scenario: &Scenario,
+    out: &Path,
+    require_no_contact: bool,
     mut progress: Option<&mut dyn FnMut(Progress)>,
+    threads: usize,
 ) -> Result<(CompareReport, Outcome, Outcome)> {
     atomic::prepare_dir(out)?;
     let n = scenario.robots.len();
@@ -151,25 +162,21 @@ pub fn compare(
         scenario: &'a Scenario,
         out: &Path,
         kind: BackendKind,
-        require_no_contact: bool,
+        (require_no_contact, threads): (bool, usize),
         observer: Box<dyn Observer + 'a>,
     ) -> Result<Run<'a>> {
         Run::builder(scenario)
             .backend_kind(kind)
+            .threads(threads)
             .out_dir(out.join(kind.name()))
             .require_no_contact(require_no_contact)
             .observer(observer)
             .start()
     }
+    let how = (require_no_contact, threads);
     let mirror = Box::new(Mirror(shared.clone()));
-    let mut a = start(scenario, out, BackendKind::Rapier, require_no_contact, mirror)?;
-    let mut b = start(
-        scenario,
-        out,
-        BackendKind::Ideal,
-        require_no_contact,
-        Box::new(&mut deviation),
-    )?;
+    let mut a = start(scenario, out, BackendKind::Rapier, how, mirror)?;
+    let mut b = start(scenario, out, BackendKind::Ideal, how, Box::new(&mut deviation))?;
     // Lockstep: a takes in step k, then b compares its own step k with it.
     let steps = scenario.steps();
     let mut step = 0u64;

@@ -87,4 +87,4 @@ pub mod sweep;
 pub use backend::BackendKind;
 pub use error::{Error, Result, StopReason};
 pub use scenario::Scenario;
-pub use sim::{Outcome, Run, RunOptions, run};
+pub use sim::{Outcome, Run, RunOptions, run, run_threaded};

@@ -158,11 +158,19 @@ impl CellGrid {
     /// Calls `f(i, j, d2)` once for every unordered pair of indexed points at
     /// most `radius` (<= `cell`) apart, with their squared distance. Each pair
     /// is examined once (a half stencil of cells), in no particular order.
-    pub fn for_pairs(&self, radius: f64, mut f: impl FnMut(u32, u32, f64)) {
+    pub fn for_pairs(&self, radius: f64, f: impl FnMut(u32, u32, f64)) {
+        self.for_pairs_part(radius, 0, 1, f);
+    }
+
+    /// Part `part` of `parts` of [`CellGrid::for_pairs`]: the parts together
+    /// make the same calls in the same order as `for_pairs` (part 0's first),
+    /// so that they can run on threads and their outputs be joined in order.
+    pub fn for_pairs_part(&self, radius: f64, part: usize, parts: usize, mut f: impl FnMut(u32, u32, f64)) {
         let r2 = radius * radius;
+        let share = |len: usize| (len * part / parts, len * (part + 1) / parts);
         if self.hashed {
-            for (k, (&i, &p)) in self.items.iter().zip(&self.sorted).enumerate() {
-                let _ = k;
+            let (a, b) = share(self.items.len());
+            for (&i, &p) in self.items[a..b].iter().zip(&self.sorted[a..b]) {
                 self.for_candidates(p, |j, q| {
                     let d2 = (p - q).norm_squared();
                     if j > i && d2 <= r2 {
@@ -173,8 +181,9 @@ impl CellGrid {
             return;
         }
         let (nx, ny) = (self.nx, self.ny);
+        let (y0, y1) = share(ny as usize);
         let span = |c0: i64, c1: i64| (self.starts[c0 as usize] as usize, self.starts[c1 as usize + 1] as usize);
-        for cy in 0..ny {
+        for cy in y0 as i64..y1 as i64 {
             for cx in 0..nx {
                 let c = cy * nx + cx;
                 let (a, b) = span(c, c);
@@ -207,25 +216,45 @@ impl CellGrid {
         }
     }
 
-    /// In a dense grid, calls `f(lo, hi, items)` for every non-empty cell with
-    /// its bounds and its points (ascending); returns `false` (calling nothing)
-    /// for a hashed grid, whose buckets mix cells.
-    pub fn for_each_cell(&self, mut f: impl FnMut(Vector2<f64>, Vector2<f64>, &[u32])) -> bool {
-        if self.hashed {
-            return false;
-        }
+    /// Calls `f(lo, hi, items)` for groups of indexed points that together cover
+    /// every point once, each group's points (ascending) inside the box `lo..hi`
+    /// of at most one cell a side: in a dense grid, every non-empty cell with its
+    /// bounds; in a hashed one, every bucket whose points lie within one cell's
+    /// extent with their bounding box, and the points of the other buckets
+    /// (which mix far-apart cells) one by one.
+    pub fn for_each_group(&self, mut f: impl FnMut(Vector2<f64>, Vector2<f64>, &[u32])) {
         let cell = 1.0 / self.inv_cell;
-        for cy in 0..self.ny {
-            for cx in 0..self.nx {
-                let c = (cy * self.nx + cx) as usize;
-                let (a, b) = (self.starts[c] as usize, self.starts[c + 1] as usize);
-                if a < b {
-                    let lo = self.origin + Vector2::new(cx as f64, cy as f64) * cell;
-                    f(lo, lo + Vector2::repeat(cell), &self.items[a..b]);
+        if !self.hashed {
+            for cy in 0..self.ny {
+                for cx in 0..self.nx {
+                    let c = (cy * self.nx + cx) as usize;
+                    let (a, b) = (self.starts[c] as usize, self.starts[c + 1] as usize);
+                    if a < b {
+                        let lo = self.origin + Vector2::new(cx as f64, cy as f64) * cell;
+                        f(lo, lo + Vector2::repeat(cell), &self.items[a..b]);
+                    }
+                }
+            }
+            return;
+        }
+        for w in self.starts.windows(2) {
+            let (a, b) = (w[0] as usize, w[1] as usize);
+            if a == b {
+                continue;
+            }
+            let pts = &self.sorted[a..b];
+            let (lo, hi) = pts.iter().fold(
+                (Vector2::repeat(f64::INFINITY), Vector2::repeat(f64::NEG_INFINITY)),
+                |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+            );
+            if (hi - lo).max() <= cell {
+                f(lo, hi, &self.items[a..b]);
+            } else {
+                for (k, p) in pts.iter().enumerate() {
+                    f(*p, *p, &self.items[a + k..a + k + 1]);
                 }
             }
         }
-        true
     }
 
     #[inline]
@@ -296,6 +325,30 @@ mod tests {
         assert_eq!(found, expect);
     }
 
+    /// The parts of `for_pairs`, one after the other, make its calls in its order.
+    fn check_parts(pts: &[Vector2<f64>]) {
+        let mut g = CellGrid::default();
+        g.build(pts, 30.0);
+        let mut whole = Vec::new();
+        g.for_pairs(30.0, |i, j, d2| whole.push((i, j, d2)));
+        assert!(!whole.is_empty());
+        for parts in [1, 2, 3, 7] {
+            let mut joined = Vec::new();
+            for part in 0..parts {
+                g.for_pairs_part(30.0, part, parts, |i, j, d2| joined.push((i, j, d2)));
+            }
+            assert_eq!(joined, whole, "{parts} parts");
+        }
+    }
+
+    #[test]
+    fn parts_of_the_pairs_join_into_the_whole_in_order() {
+        check_parts(&points(600, 300.0, 8));
+        let mut pts = points(300, 300.0, 9);
+        pts.push(Vector2::new(-1e7, 1e7));
+        check_parts(&pts);
+    }
+
     #[test]
     fn pairs_are_found_once_each_dense_and_hashed() {
         check_pairs(&points(600, 300.0, 3));
@@ -307,6 +360,34 @@ mod tests {
             .map(|k| Vector2::new((k % 10) as f64 * 30.0, (k / 10) as f64 * 30.0))
             .collect();
         check_pairs(&lattice);
+    }
+
+    /// Every point in exactly one group, inside the group's box, which is at most
+    /// one cell a side; groups ascending.
+    fn check_groups(pts: &[Vector2<f64>], expect_hashed: bool) {
+        let mut g = CellGrid::default();
+        g.build(pts, 30.0);
+        assert_eq!(g.hashed, expect_hashed);
+        let mut seen = vec![0; pts.len()];
+        g.for_each_group(|lo, hi, items| {
+            assert!(!items.is_empty() && items.is_sorted());
+            assert!(hi.x - lo.x <= 30.0 && hi.y - lo.y <= 30.0, "{lo} {hi}");
+            for &i in items {
+                let p = pts[i as usize];
+                let e = 1e-9;
+                assert!(p.x >= lo.x - e && p.y >= lo.y - e && p.x <= hi.x + e && p.y <= hi.y + e);
+                seen[i as usize] += 1;
+            }
+        });
+        assert!(seen.iter().all(|&k| k == 1), "each point in one group");
+    }
+
+    #[test]
+    fn groups_cover_every_point_once_dense_and_hashed() {
+        check_groups(&points(500, 400.0, 5), false);
+        let mut pts = points(300, 400.0, 6);
+        pts.push(Vector2::new(1e7, -1e7));
+        check_groups(&pts, true);
     }
 
     #[test]

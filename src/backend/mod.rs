@@ -9,6 +9,8 @@ pub mod sensing;
 
 pub use api::{Backend, BackendKind};
 
+use std::sync::Arc;
+
 use crate::control::SensingRanges;
 use crate::error::Result;
 use crate::scenario::Scenario;
@@ -23,14 +25,43 @@ pub fn create(kind: BackendKind, scenario: &Scenario) -> Result<Box<dyn Backend>
 /// the margin of the scenario's imperfect sensing, if any:
 /// [`Imperfections::widen`](crate::control::imperfect::Imperfections::widen)).
 pub fn create_with_ranges(kind: BackendKind, scenario: &Scenario, ranges: SensingRanges) -> Result<Box<dyn Backend>> {
+    create_with_pool(kind, scenario, ranges, None)
+}
+
+/// Like [`create_with_ranges`], with threads for the backend's own work (the
+/// ideal backend's sensing and integration; rapier's step stays on one thread):
+/// the same results to the last bit for any number of threads.
+pub fn create_with_pool(
+    kind: BackendKind,
+    scenario: &Scenario,
+    ranges: SensingRanges,
+    pool: Option<Arc<rayon::ThreadPool>>,
+) -> Result<Box<dyn Backend>> {
     // Imperfect sensing: a margin, so that the sensing layer can cut the sensed sets.
     let ranges = scenario.imperfect.widen(ranges, scenario.dt);
     match kind {
-        BackendKind::Ideal => Ok(Box::new(ideal::Ideal::with_ranges(scenario, ranges))),
+        BackendKind::Ideal => Ok(Box::new(ideal::Ideal::with_ranges(scenario, ranges, pool))),
         BackendKind::Rapier => Ok(Box::new(rapier::Rapier::with_ranges(
             scenario,
             ranges,
             rapier::RapierSensing::default(),
         ))),
     }
+}
+
+/// A pool of `threads` threads for one run, or none for 1 (or 0): that run's
+/// work then stays on the calling thread.
+pub fn thread_pool(threads: usize) -> Result<Option<Arc<rayon::ThreadPool>>> {
+    if threads <= 1 {
+        return Ok(None);
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|k| format!("swarmfind-{k}"))
+        .build()
+        .map(|p| Some(Arc::new(p)))
+        .map_err(|e| crate::error::Error::Backend {
+            backend: "threads".into(),
+            message: format!("cannot start {threads} threads: {e}"),
+        })
 }

@@ -52,6 +52,12 @@ pub trait Controller: Send {
         None
     }
 
+    /// Threads the controller may use for its per-robot work (none: the calling
+    /// thread); [`Run`](crate::sim::Run) hands it the run's pool (`--threads`).
+    /// The default ignores them. A controller that uses them must give the same
+    /// forces, to the bit, for any number of threads.
+    fn set_threads(&mut self, _pool: Option<std::sync::Arc<rayon::ThreadPool>>) {}
+
     /// Writes the force (N) on every robot into `out` (`out.len()` = number of robots;
     /// its previous contents are unspecified).
     fn forces(&mut self, snap: &Snapshot, out: &mut [Vector2<f64>]);

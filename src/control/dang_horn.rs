@@ -35,16 +35,49 @@ pub fn forces(params: &Params, snap: &Snapshot, out: &mut [Vector2<f64>]) {
         link::accumulate(&sensing.neighbours, pos, vel, &params.link, out);
     }
     for (i, u) in out.iter_mut().enumerate() {
-        let f_vap = if members[i] {
-            Vector2::zeros()
-        } else {
-            vap::force(pos[i], vel[i], p_vap, v_vap, &params.vap)
-        };
-        let f_link = *u;
-        let f_obstacle = obstacle::force(vel[i], sensing.obstacles.of(i), &params.obstacle);
-        let f_target = target::force(pos[i], vel[i], &snap.target, &params.target);
-        *u = f_vap + f_link + f_obstacle + f_target;
+        *u = robot_force(params, snap, members, (p_vap, v_vap), i, *u);
     }
+}
+
+/// `u_i` from robot i's link term `f_link` (eq. 8).
+#[inline]
+fn robot_force(
+    params: &Params,
+    snap: &Snapshot,
+    members: &[bool],
+    (p_vap, v_vap): (Vector2<f64>, Vector2<f64>),
+    i: usize,
+    f_link: Vector2<f64>,
+) -> Vector2<f64> {
+    let (pos, vel) = (snap.positions, snap.velocities);
+    let f_vap = if members[i] {
+        Vector2::zeros()
+    } else {
+        vap::force(pos[i], vel[i], p_vap, v_vap, &params.vap)
+    };
+    let f_obstacle = obstacle::force(vel[i], snap.sensing.obstacles.of(i), &params.obstacle);
+    let f_target = target::force(pos[i], vel[i], &snap.target, &params.target);
+    f_vap + f_link + f_obstacle + f_target
+}
+
+/// [`forces`] with the robots split over the threads of `pool`: the same forces
+/// to the last bit for any number of threads ([`link::accumulate_par`]; the VAP,
+/// a mean over all robots, is summed in robot order first, as in [`forces`]).
+/// Under imperfect sensing it is [`forces`] (on the calling thread).
+pub fn forces_par(params: &Params, snap: &Snapshot, out: &mut [Vector2<f64>], pool: &rayon::ThreadPool) {
+    use rayon::prelude::*;
+    if !snap.sensing.observed.is_empty() {
+        return forces(params, snap, out);
+    }
+    let (pos, vel, members) = (snap.positions, snap.velocities, snap.members);
+    let vap = vap::vap(pos, vel);
+    link::accumulate_par(&snap.sensing.neighbours, pos, vel, &params.link, out, pool);
+    pool.install(|| {
+        out.par_iter_mut()
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(i, u)| *u = robot_force(params, snap, members, vap, i, *u));
+    });
 }
 
 /// The sensing ranges the paper's controller needs: `r_alpha` and `r_beta`.
@@ -62,6 +95,7 @@ pub struct DangHorn {
     /// Table I and the interpretation choices.
     pub params: Params,
     terms: Vec<Box<dyn ForceTerm>>,
+    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
 }
 
 impl DangHorn {
@@ -70,6 +104,7 @@ impl DangHorn {
         DangHorn {
             params,
             terms: Vec::new(),
+            pool: None,
         }
     }
 
@@ -102,8 +137,15 @@ impl Controller for DangHorn {
         Some(self.params.link.desired_distance)
     }
 
+    fn set_threads(&mut self, pool: Option<std::sync::Arc<rayon::ThreadPool>>) {
+        self.pool = pool;
+    }
+
     fn forces(&mut self, snap: &Snapshot, out: &mut [Vector2<f64>]) {
-        forces(&self.params, snap, out);
+        match &self.pool {
+            Some(pool) => forces_par(&self.params, snap, out, pool),
+            None => forces(&self.params, snap, out),
+        }
         for term in &mut self.terms {
             term.add(snap, out);
         }

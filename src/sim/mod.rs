@@ -9,7 +9,7 @@ mod simulation;
 
 pub use crate::error::StopReason;
 pub use crate::record::observer::{End, Observer, View};
-pub use run::{Outcome, Progress, Run, RunBuilder, RunOptions, run};
+pub use run::{Outcome, Progress, Run, RunBuilder, RunOptions, run, run_threaded};
 pub use simulation::Simulation;
 
 /// Simulated time of step `k`, rounded to the nanosecond so that records read `0.3`, not `0.30000000000000004`.

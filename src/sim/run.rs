@@ -76,9 +76,18 @@ pub struct RunBuilder<'a> {
     observers: Vec<Box<dyn Observer + 'a>>,
     out_dir: Option<PathBuf>,
     require_no_contact: bool,
+    threads: usize,
 }
 
 impl<'a> RunBuilder<'a> {
+    /// Threads within the run (default 1: none beside the caller's): the
+    /// controller and the ideal backend's sensing and integration split over the
+    /// robots; the outputs are the same to the byte for any number.
+    pub fn threads(mut self, threads: usize) -> Self {
+        self.threads = threads;
+        self
+    }
+
     /// Runs on a built-in backend (default: rapier), built at [`RunBuilder::start`]
     /// to sense with the controller's ranges.
     pub fn backend_kind(mut self, kind: BackendKind) -> Self {
@@ -139,10 +148,12 @@ impl<'a> RunBuilder<'a> {
             o.start(scenario)?;
         }
         let clock = std::time::Instant::now();
-        let controller = self.controller.unwrap_or_else(|| scenario.controller());
+        let mut controller = self.controller.unwrap_or_else(|| scenario.controller());
         let rule = self.rule.unwrap_or_else(|| membership::rule(scenario.membership));
+        let pool = backend::thread_pool(self.threads)?;
+        controller.set_threads(pool.clone());
         let backend = match self.backend {
-            BackendChoice::Kind(kind) => backend::create_with_ranges(kind, scenario, controller.ranges())?,
+            BackendChoice::Kind(kind) => backend::create_with_pool(kind, scenario, controller.ranges(), pool)?,
             BackendChoice::Given(b) => b,
         };
         let metrics = Metrics::new(scenario.robots.len(), controller.desired_distance());
@@ -188,6 +199,7 @@ impl<'a> Run<'a> {
             observers: Vec::new(),
             out_dir: None,
             require_no_contact: false,
+            threads: 1,
         }
     }
 
@@ -199,9 +211,21 @@ impl<'a> Run<'a> {
         out_dir: Option<&Path>,
         require_no_contact: bool,
     ) -> Result<Self> {
+        Self::start_threaded(scenario, kind, out_dir, require_no_contact, 1)
+    }
+
+    /// Like [`Run::start`], on `threads` threads (see [`RunBuilder::threads`]).
+    pub fn start_threaded(
+        scenario: &'a Scenario,
+        kind: BackendKind,
+        out_dir: Option<&Path>,
+        require_no_contact: bool,
+        threads: usize,
+    ) -> Result<Self> {
         let mut b = Self::builder(scenario)
             .backend_kind(kind)
-            .require_no_contact(require_no_contact);
+            .require_no_contact(require_no_contact)
+            .threads(threads);
         if let Some(dir) = out_dir {
             b = b.out_dir(dir);
         }
@@ -349,8 +373,15 @@ impl<'a> Run<'a> {
 
 /// Runs `scenario` on `kind` to the end (or to its first failure), writing the
 /// output files into `opts.out_dir`.
-pub fn run(scenario: &Scenario, kind: BackendKind, mut opts: RunOptions) -> Result<Outcome> {
-    let mut run = Run::start(scenario, kind, opts.out_dir, opts.require_no_contact)?;
+pub fn run(scenario: &Scenario, kind: BackendKind, opts: RunOptions) -> Result<Outcome> {
+    run_threaded(scenario, kind, opts, 1)
+}
+
+/// [`run`] on `threads` threads within the run (0 or 1: none beside the
+/// caller's): the controller and the ideal backend's sensing and integration
+/// split over the robots; the outputs are the same to the byte for any number.
+pub fn run_threaded(scenario: &Scenario, kind: BackendKind, mut opts: RunOptions, threads: usize) -> Result<Outcome> {
+    let mut run = Run::start_threaded(scenario, kind, opts.out_dir, opts.require_no_contact, threads)?;
     let steps = scenario.steps();
     while run.tick()? {
         let step = run.sim().steps_done();
