@@ -4,6 +4,27 @@ use nalgebra::Vector2;
 
 use super::target::TargetState;
 
+/// The compressed-rows mechanics that [`Neighbours`] and [`ObstacleHits`] share:
+/// robot i's items are `items[offsets[i]..offsets[i + 1]]`.
+mod rows {
+    /// Empties the rows, keeping the memory.
+    pub fn clear<T>(offsets: &mut Vec<u32>, items: &mut Vec<T>) {
+        offsets.clear();
+        offsets.push(0);
+        items.clear();
+    }
+
+    /// Closes the row being filled.
+    pub fn end_row<T>(offsets: &mut Vec<u32>, items: &[T]) {
+        offsets.push(items.len() as u32);
+    }
+
+    /// Row `i`.
+    pub fn row<'a, T>(offsets: &[u32], items: &'a [T], i: usize) -> &'a [T] {
+        &items[offsets[i] as usize..offsets[i + 1] as usize]
+    }
+}
+
 /// Neighbour sets `N_i^alpha` (eq. 2) in compressed rows: robot i's neighbours are
 /// `indices[offsets[i]..offsets[i + 1]]`, in ascending order.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -17,14 +38,12 @@ pub struct Neighbours {
 impl Neighbours {
     /// Empties the sets, keeping the memory.
     pub fn clear(&mut self) {
-        self.offsets.clear();
-        self.offsets.push(0);
-        self.indices.clear();
+        rows::clear(&mut self.offsets, &mut self.indices);
     }
 
     /// Closes robot `offsets.len() - 1`'s row.
     pub fn end_row(&mut self) {
-        self.offsets.push(self.indices.len() as u32);
+        rows::end_row(&mut self.offsets, &self.indices);
     }
 
     /// Number of robots described.
@@ -39,7 +58,7 @@ impl Neighbours {
 
     /// Robot i's neighbours.
     pub fn of(&self, i: usize) -> &[u32] {
-        &self.indices[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+        rows::row(&self.offsets, &self.indices, i)
     }
 
     /// `N_i(t)`, the number of robot i's neighbours.
@@ -115,19 +134,17 @@ pub struct ObstacleHits {
 impl ObstacleHits {
     /// Empties the sets, keeping the memory.
     pub fn clear(&mut self) {
-        self.offsets.clear();
-        self.offsets.push(0);
-        self.hits.clear();
+        rows::clear(&mut self.offsets, &mut self.hits);
     }
 
     /// Closes the current robot's row.
     pub fn end_row(&mut self) {
-        self.offsets.push(self.hits.len() as u32);
+        rows::end_row(&mut self.offsets, &self.hits);
     }
 
     /// Robot i's obstacles.
     pub fn of(&self, i: usize) -> &[ObstacleHit] {
-        &self.hits[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+        rows::row(&self.offsets, &self.hits, i)
     }
 }
 
