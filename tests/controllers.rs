@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{bin, root, temp_dir};
+use common::{assert_committed, bin, root, temp_dir};
 
 #[test]
 fn committed_report_is_what_the_command_writes() {
@@ -21,22 +21,11 @@ fn committed_report_is_what_the_command_writes() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "exit {:?}: {stderr}", out.status.code());
     let fresh = std::fs::read_to_string(&fresh_path).expect("the report");
-    let committed =
-        std::fs::read_to_string(root().join("docs").join("CONTROLLERS.md")).expect("docs/CONTROLLERS.md is committed");
-    if fresh != committed {
-        let (n, (a, b)) = committed
-            .lines()
-            .chain(std::iter::repeat(""))
-            .zip(fresh.lines().chain(std::iter::repeat("")))
-            .enumerate()
-            .find(|(_, (a, b))| a != b)
-            .expect("the texts differ somewhere");
-        panic!(
-            "docs/CONTROLLERS.md is stale: line {} is\n  {a}\nbut the command now writes\n  {b}\n\
-             Run `cargo run --release -- controllers` and commit docs/CONTROLLERS.md.",
-            n + 1
-        );
-    }
+    assert_committed(
+        "docs/CONTROLLERS.md",
+        &fresh,
+        "Run `cargo run --release -- controllers` and commit docs/CONTROLLERS.md.",
+    );
     // Every scenario under every controller, and nothing of this machine or run.
     for name in ["paper_fig6_7", "paper_fig8_9", "paper_fig10", "olfati_saber_flock"] {
         assert!(fresh.contains(&format!("(`scenarios/{name}.toml`)")), "{name}");

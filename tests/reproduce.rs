@@ -6,7 +6,7 @@ mod common;
 use std::collections::BTreeSet;
 use std::path::Path;
 
-use common::{bin, root, temp_dir};
+use common::{assert_committed, bin, root, temp_dir};
 
 /// The figure files a report links under `reproduction/`.
 fn linked_figures(report: &str) -> BTreeSet<String> {
@@ -49,22 +49,11 @@ fn committed_report_is_what_the_command_writes() {
 
     // The report lands beside the figures' directory, and is the committed one.
     let fresh = std::fs::read_to_string(dir.join("docs").join("REPRODUCTION.md")).expect("the report");
-    let committed_path = root().join("docs").join("REPRODUCTION.md");
-    let committed = std::fs::read_to_string(&committed_path).expect("docs/REPRODUCTION.md is committed");
-    if fresh != committed {
-        let (n, (a, b)) = committed
-            .lines()
-            .chain(std::iter::repeat(""))
-            .zip(fresh.lines().chain(std::iter::repeat("")))
-            .enumerate()
-            .find(|(_, (a, b))| a != b)
-            .expect("the texts differ somewhere");
-        panic!(
-            "docs/REPRODUCTION.md is stale: line {} is\n  {a}\nbut the command now writes\n  {b}\n\
-             Run `cargo run --release -- reproduce` and commit docs/REPRODUCTION.md and docs/reproduction/.",
-            n + 1
-        );
-    }
+    assert_committed(
+        "docs/REPRODUCTION.md",
+        &fresh,
+        "Run `cargo run --release -- reproduce` and commit docs/REPRODUCTION.md and docs/reproduction/.",
+    );
 
     // Nothing of this machine or this run in it.
     let tmp = dir.to_string_lossy();

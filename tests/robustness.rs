@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{bin, root, temp_dir};
+use common::{assert_committed, bin, root, temp_dir};
 
 #[test]
 fn committed_robustness_report_is_what_the_command_writes() {
@@ -22,21 +22,11 @@ fn committed_robustness_report_is_what_the_command_writes() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "exit {:?}: {stderr}", out.status.code());
     let fresh = std::fs::read_to_string(&report).expect("the report");
-    let committed =
-        std::fs::read_to_string(root().join("docs").join("ROBUSTNESS.md")).expect("docs/ROBUSTNESS.md is committed");
-    if fresh != committed {
-        let (n, (a, b)) = committed
-            .lines()
-            .chain(std::iter::repeat(""))
-            .zip(fresh.lines().chain(std::iter::repeat("")))
-            .enumerate()
-            .find(|(_, (a, b))| a != b)
-            .expect("the texts differ somewhere");
-        panic!(
-            "docs/ROBUSTNESS.md is stale (rerun `swarmfind robustness`); line {}:\n committed: {a}\n fresh:     {b}",
-            n + 1
-        );
-    }
+    assert_committed(
+        "docs/ROBUSTNESS.md",
+        &fresh,
+        "Run `cargo run --release -- robustness` and commit docs/ROBUSTNESS.md.",
+    );
     // Every scan is there, with its table, and the paper's robots hold the claims
     // of Figs. 6-7 and 8-9 (the baseline rows).
     for title in [

@@ -138,3 +138,24 @@ pub fn check_png(path: &Path, size: (u32, u32)) -> Vec<[u8; 3]> {
     );
     px
 }
+
+/// Fails unless `fresh` (what a report command writes now) equals the committed
+/// file `doc` (relative to the repository root), naming the first line that
+/// differs and saying `refresh`: how to bring the committed file up to date.
+#[allow(dead_code)]
+pub fn assert_committed(doc: &str, fresh: &str, refresh: &str) {
+    let committed = std::fs::read_to_string(root().join(doc)).unwrap_or_else(|e| panic!("{doc} is committed: {e}"));
+    if fresh != committed {
+        let (n, (a, b)) = committed
+            .lines()
+            .chain(std::iter::repeat(""))
+            .zip(fresh.lines().chain(std::iter::repeat("")))
+            .enumerate()
+            .find(|(_, (a, b))| a != b)
+            .expect("the texts differ somewhere");
+        panic!(
+            "{doc} is stale: line {} is\n  {a}\nbut the command now writes\n  {b}\n{refresh}",
+            n + 1
+        );
+    }
+}
