@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{bin, temp_dir};
+use common::{bin, rejects, temp_dir};
 
 const GOOD: &str = r#"duration = 10.0
 dt = 0.01
@@ -15,32 +15,6 @@ position = [10.0, 0.0]
 kind = "linear"
 p0 = [0.0, 50.0]
 "#;
-
-/// Writes `text` as a scenario, runs `swarmfind run` and `check` on it, and
-/// checks exit code 2, the location `file:line:column`, the field and a phrase.
-fn rejects(name: &str, text: &str, line: usize, column: usize, field: &str, phrase: &str) {
-    let dir = temp_dir(&format!("bad-{name}"));
-    let file = dir.join(format!("{name}.toml"));
-    std::fs::write(&file, text).unwrap();
-    let out_dir = dir.join("out");
-    for cmd in ["run", "check"] {
-        let mut c = bin();
-        c.arg(cmd).arg(&file);
-        if cmd == "run" {
-            c.args(["--backend", "ideal", "--quiet", "--out"]).arg(&out_dir);
-        }
-        let out = c.output().unwrap();
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{name} ({cmd}): {stderr}");
-        let at = format!("{}:{line}:{column}: field `{field}`:", file.display());
-        assert!(stderr.contains(&at), "{name} ({cmd}): expected `{at}` in\n{stderr}");
-        assert!(
-            stderr.contains(phrase),
-            "{name} ({cmd}): expected `{phrase}` in\n{stderr}"
-        );
-    }
-    assert!(!out_dir.exists(), "{name}: nothing may be written for a bad input");
-}
 
 #[test]
 fn the_good_scenario_is_good() {

@@ -89,27 +89,14 @@ const GOOD: &str = "duration = 10.0\n[[robots]]\nposition = [0.0, 0.0]\n[[robots
 
 /// `swarmfind check` and `run` on GOOD plus `extra` exit 2 naming `file:line:column` and the field.
 fn rejects(name: &str, extra: &str, line: usize, column: usize, field: &str, phrase: &str) {
-    let dir = temp_dir(&format!("os-bad-{name}"));
-    let file = dir.join(format!("{name}.toml"));
-    std::fs::write(&file, format!("{GOOD}{extra}")).unwrap();
-    let out_dir = dir.join("out");
-    for cmd in ["check", "run"] {
-        let mut c = bin();
-        c.arg(cmd).arg(&file);
-        if cmd == "run" {
-            c.args(["--backend", "ideal", "--quiet", "--out"]).arg(&out_dir);
-        }
-        let out = c.output().unwrap();
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{name} ({cmd}): {stderr}");
-        let at = format!("{}:{line}:{column}: field `{field}`:", file.display());
-        assert!(stderr.contains(&at), "{name} ({cmd}): expected `{at}` in\n{stderr}");
-        assert!(
-            stderr.contains(phrase),
-            "{name} ({cmd}): expected `{phrase}` in\n{stderr}"
-        );
-    }
-    assert!(!out_dir.exists(), "{name}: nothing may be written for a bad input");
+    common::rejects(
+        &format!("os-{name}"),
+        &format!("{GOOD}{extra}"),
+        line,
+        column,
+        field,
+        phrase,
+    );
 }
 
 #[test]
