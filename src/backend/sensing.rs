@@ -60,25 +60,7 @@ pub(crate) fn fill_rows_par(
     cursor: &mut Vec<u32>,
     pool: &rayon::ThreadPool,
 ) {
-    out.offsets.clear();
-    out.offsets.resize(n + 1, 0);
-    for &(i, j) in pairs {
-        out.offsets[i as usize + 1] += 1;
-        out.offsets[j as usize + 1] += 1;
-    }
-    for k in 0..n {
-        out.offsets[k + 1] += out.offsets[k];
-    }
-    cursor.clear();
-    cursor.extend_from_slice(&out.offsets[..n]);
-    out.indices.clear();
-    out.indices.resize(2 * pairs.len(), 0);
-    for &(i, j) in pairs {
-        out.indices[cursor[i as usize] as usize] = j;
-        cursor[i as usize] += 1;
-        out.indices[cursor[j as usize] as usize] = i;
-        cursor[j as usize] += 1;
-    }
+    out.scatter_pairs(n, pairs, cursor);
     // Rows in chunks of about equal length, each chunk's rows sorted on one thread.
     let chunks = 4 * pool.current_num_threads();
     let (offsets, mut rest) = (&out.offsets, &mut out.indices[..]);

@@ -71,6 +71,20 @@ impl Neighbours {
     /// sorted with `i < j` in each, which skips sorting the rows). `cursor` is
     /// scratch space.
     pub fn fill_from_pairs(&mut self, n: usize, pairs: &[(u32, u32)], cursor: &mut Vec<u32>) {
+        self.scatter_pairs(n, pairs, cursor);
+        // Sorted pairs with i < j fill row k with its i < k in ascending order, then
+        // its j > k. (The ideal backend's pairs come in either orientation.)
+        if !(pairs.iter().all(|&(i, j)| i < j) && pairs.is_sorted()) {
+            for k in 0..n {
+                self.indices[self.offsets[k] as usize..self.offsets[k + 1] as usize].sort_unstable();
+            }
+        }
+    }
+
+    /// Builds the (symmetric) sets of `n` robots from unordered pairs, each given
+    /// once, in the order the pairs give them: rows are not sorted (see
+    /// [`Neighbours::fill_from_pairs`]). `cursor` is scratch space.
+    pub fn scatter_pairs(&mut self, n: usize, pairs: &[(u32, u32)], cursor: &mut Vec<u32>) {
         self.offsets.clear();
         self.offsets.resize(n + 1, 0);
         for &(i, j) in pairs {
@@ -89,13 +103,6 @@ impl Neighbours {
             cursor[i as usize] += 1;
             self.indices[cursor[j as usize] as usize] = i;
             cursor[j as usize] += 1;
-        }
-        // Sorted pairs with i < j fill row k with its i < k in ascending order, then
-        // its j > k. (The ideal backend's pairs come in either orientation.)
-        if !(pairs.iter().all(|&(i, j)| i < j) && pairs.is_sorted()) {
-            for k in 0..n {
-                self.indices[self.offsets[k] as usize..self.offsets[k + 1] as usize].sort_unstable();
-            }
         }
     }
 
