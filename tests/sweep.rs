@@ -446,6 +446,16 @@ fn bad_sweep_files_and_shards_exit_2() {
         e.contains("bad.toml:5:12: field `grid.duration`: must be an array"),
         "{e}"
     );
+    // A seed or a grid value listed twice, each located at its second entry.
+    let e = run_bad("base = \"base.toml\"\nseeds = [3, 4, 3]\n[grid]\nduration = [5.0, 6.0, 5.0]\n");
+    assert!(
+        e.contains("bad.toml:2:16: field `seeds[2]`: seed 3 is listed twice"),
+        "{e}"
+    );
+    assert!(
+        e.contains("bad.toml:4:23: field `grid.duration[2]`: the value 5.0 is listed twice"),
+        "{e}"
+    );
     assert!(!out.exists(), "nothing is written for a bad sweep file");
 
     // Bad shard specs.

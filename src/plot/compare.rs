@@ -103,7 +103,7 @@ pub struct Compare<'a> {
 }
 
 impl<'a> Compare<'a> {
-    /// At most [`MAX_ROBOTS`] curves, spread over the index range, plus the maximum over all.
+    /// At most `MAX_ROBOTS` (50) curves, spread over the index range, plus the maximum over all.
     pub fn new(dev: &'a Deviation) -> Self {
         Compare {
             dev,

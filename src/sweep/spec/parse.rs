@@ -1,6 +1,7 @@
 //! Reading and checking a sweep file: the base scenario, the seeds, the backend and the
 //! grid keys (each a scenario key, each swept once), with located errors.
 
+use std::collections::HashSet;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
@@ -114,6 +115,7 @@ impl Sweep {
 
         // Seeds.
         let mut seeds = Vec::new();
+        let mut seen_seeds = HashSet::new();
         match &raw.seeds {
             Some(list) if list.is_empty() => errors.push(src.error_at(
                 "seeds",
@@ -124,7 +126,7 @@ impl Sweep {
                     let at = format!("seeds[{i}]");
                     if s < 0 {
                         errors.push(src.error_at(&at, format!("a seed is a whole number >= 0, got {s}")));
-                    } else if seeds.contains(&(s as u64)) {
+                    } else if !seen_seeds.insert(s) {
                         errors.push(src.error_at(&at, format!("seed {s} is listed twice")));
                     } else {
                         seeds.push(s as u64);
@@ -201,17 +203,16 @@ impl Sweep {
             }
             let values = lookup(&values_table, &leaf.name).cloned().unwrap_or_default();
             let mut cells: Vec<String> = Vec::new();
-            let mut keyed: Vec<String> = Vec::new();
+            let mut keyed: HashSet<String> = HashSet::with_capacity(values.len());
             for (i, v) in values.iter().enumerate() {
                 let canonical = v.to_string();
-                if keyed.contains(&canonical) {
+                if !keyed.insert(canonical.clone()) {
                     errors.push(src.error_span(
                         leaf.values[i].span(),
                         &format!("{field}[{i}]"),
                         format!("the value {canonical} is listed twice"),
                     ));
                 }
-                keyed.push(canonical);
                 cells.push(cell_of(v));
             }
             if let Some(t) = &base_table {
