@@ -221,3 +221,21 @@ fn missing_or_malformed_outputs_are_named() {
     assert!(err.contains("trajectory.csv") && err.contains("cut short"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn an_olfati_saber_run_is_drawn_with_its_own_ranges() {
+    let dir = common::temp_dir("plot-olfati");
+    let out = dir.join("run");
+    run(&scenario("olfati_saber_flock.toml"), &out, "20", &["--plot"]);
+    let fig = out.join("figures");
+    // [params.olfati_saber] defaults: d = 7 m, r = 1.2 d = 8.4 m, r' = 1.2 * 0.6 d = 5.04 m;
+    // not Table I's r0 = 20 m, r_alpha = 30 m, r_beta = 30 m.
+    let traj = std::fs::read_to_string(fig.join("trajectories.svg")).unwrap();
+    assert!(traj.contains("final links (d &lt;= r)"), "{traj:.0}");
+    assert!(traj.contains("r&apos; = 5.04 m range") && traj.contains("d = 7 m"));
+    assert!(!traj.contains("r_beta") && !traj.contains("r0 ="));
+    let dist = std::fs::read_to_string(fig.join("distances.svg")).unwrap();
+    assert!(dist.contains("d = 7 m") && dist.contains("r = 8.4 m"));
+    assert!(!dist.contains("r_alpha") && !dist.contains("r0 ="));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

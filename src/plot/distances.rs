@@ -124,6 +124,7 @@ impl Figure for Distances<'_> {
     {
         let tr = &self.run.trajectory;
         let (r0, ra) = (self.run.r0(), self.run.r_alpha());
+        let (ra_name, _, r0_name) = self.run.range_names();
         let (t0, t1) = (tr.times[0], tr.times[tr.frames() - 1]);
         let t1 = if t1 > t0 { t1 } else { t0 + 1.0 };
         let mut y_max = ra;
@@ -151,8 +152,8 @@ impl Figure for Distances<'_> {
         }
         use plotters::style::text_anchor::{HPos, Pos, VPos};
         let lines = [
-            (r0, "r0", BLACK, VPos::Top, -1.0),
-            (ra, "r_alpha", RGBColor(120, 120, 120), VPos::Bottom, 1.0),
+            (r0, r0_name, BLACK, VPos::Top, -1.0),
+            (ra, ra_name, RGBColor(120, 120, 120), VPos::Bottom, 1.0),
         ];
         for (r, label, c, v, side) in lines {
             chart.draw_series(DashedLineSeries::new(vec![(t0, r), (t1, r)], 10, 6, c.stroke_width(2)))?;
@@ -180,8 +181,8 @@ impl Figure for Distances<'_> {
                 Swatch::Line(RGBColor(200, 200, 200), 3),
             ));
         }
-        entries.push((format!("r0 = {r0} m"), Swatch::Dashed(BLACK)));
-        entries.push((format!("r_alpha = {ra} m"), Swatch::Dashed(RGBColor(120, 120, 120))));
+        entries.push((format!("{r0_name} = {r0} m"), Swatch::Dashed(BLACK)));
+        entries.push((format!("{ra_name} = {ra} m"), Swatch::Dashed(RGBColor(120, 120, 120))));
         let extra: Vec<&str> = self.thinned.iter().map(String::as_str).collect();
         draw_legend(&legend, &entries, &run_notes(self.run, &extra))?;
         Ok(())

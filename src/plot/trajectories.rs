@@ -221,10 +221,16 @@ impl Figure for Trajectories<'_> {
                 Swatch::Dot(RGBColor(200, 200, 200)),
             ),
             ("became a member".to_string(), Swatch::Triangle(RGBColor(200, 200, 200))),
-            ("final links (d <= r_alpha)".to_string(), Swatch::Line(LINK, 1)),
+            (
+                format!("final links (d <= {})", self.run.range_names().0),
+                Swatch::Line(LINK, 1),
+            ),
             ("target path".to_string(), Swatch::Dashed(TARGET)),
             ("obstacle".to_string(), Swatch::Square(OBSTACLE)),
-            (format!("r_beta = {rb} m range"), Swatch::Dashed(RING)),
+            (
+                format!("{} = {rb} m range", self.run.range_names().1),
+                Swatch::Dashed(RING),
+            ),
         ]);
         let mut extra = Vec::new();
         if self.robots.len() < n {
@@ -295,7 +301,8 @@ impl Trajectories<'_> {
             BLACK.stroke_width(2),
         )))?;
         chart.draw_series(std::iter::once(
-            EmptyElement::at((x0, y0)) + Text::new(format!("r0 = {r0} m"), (0, -18), font(12)),
+            EmptyElement::at((x0, y0))
+                + Text::new(format!("{} = {r0} m", self.run.range_names().2), (0, -18), font(12)),
         ))?;
         Ok(())
     }

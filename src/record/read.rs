@@ -232,19 +232,28 @@ impl RunOutput {
         })
     }
 
-    /// The neighbour range `r_alpha`, m.
+    /// The neighbour range, m: `r_alpha` (or Olfati-Saber's `r`, for such a run).
     pub fn r_alpha(&self) -> f64 {
-        self.scenario.params.link.range
+        self.scenario.sensing_ranges().robots
     }
 
-    /// The desired spacing `r0`, m.
+    /// The desired spacing, m: `r0` (or Olfati-Saber's `d`).
     pub fn r0(&self) -> f64 {
-        self.scenario.params.link.desired_distance
+        self.scenario.desired_distance()
     }
 
-    /// The obstacle range `r_beta`, m.
+    /// The obstacle range, m: `r_beta` (or Olfati-Saber's `r'`).
     pub fn r_beta(&self) -> f64 {
-        self.scenario.params.obstacle.range
+        self.scenario.sensing_ranges().obstacles
+    }
+
+    /// The names of [`RunOutput::r_alpha`], [`RunOutput::r_beta`] and
+    /// [`RunOutput::r0`] in the run's controller, for figure labels.
+    pub fn range_names(&self) -> (&'static str, &'static str, &'static str) {
+        match self.scenario.controller {
+            crate::control::ControllerKind::DangHorn => ("r_alpha", "r_beta", "r0"),
+            crate::control::ControllerKind::OlfatiSaber => ("r", "r'", "d"),
+        }
     }
 }
 

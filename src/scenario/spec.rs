@@ -164,6 +164,31 @@ impl ScenarioRecord {
     pub fn read(path: &std::path::Path) -> crate::Result<Self> {
         crate::record::json::read(path, None)
     }
+
+    /// The ranges the run's controller sensed with: Table I's `r_alpha` and
+    /// `r_beta` for `dang_horn`, `r` and `r'` of `[params.olfati_saber]` for
+    /// `olfati_saber`.
+    pub fn sensing_ranges(&self) -> SensingRanges {
+        match self.controller {
+            ControllerKind::DangHorn => crate::control::dang_horn::ranges(&self.params),
+            ControllerKind::OlfatiSaber => {
+                let p = self.olfati_saber.unwrap_or_default();
+                SensingRanges {
+                    robots: p.r,
+                    obstacles: p.r_obstacle,
+                }
+            }
+        }
+    }
+
+    /// The spacing the run's controller aims for, m: `r0` for `dang_horn`, `d`
+    /// for `olfati_saber`.
+    pub fn desired_distance(&self) -> f64 {
+        match self.controller {
+            ControllerKind::DangHorn => self.params.link.desired_distance,
+            ControllerKind::OlfatiSaber => self.olfati_saber.unwrap_or_default().d,
+        }
+    }
 }
 
 impl Scenario {
@@ -188,5 +213,32 @@ impl Scenario {
             .then_some(self.olfati_saber),
             imperfect: self.imperfect.clone(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PAPER: &str = include_str!("../../scenarios/paper_fig8_9.toml");
+    const FLOCK: &str = include_str!("../../scenarios/olfati_saber_flock.toml");
+
+    #[test]
+    fn the_record_gives_the_ranges_of_the_controller_that_ran() {
+        // Table I: r_alpha = 30 m, r0 = 20 m, r_beta = 30 m.
+        let paper = Scenario::from_toml(PAPER, "paper_fig8_9.toml").unwrap().record();
+        assert_eq!(paper.sensing_ranges().robots, 30.0);
+        assert_eq!(paper.sensing_ranges().obstacles, 30.0);
+        assert_eq!(paper.desired_distance(), 20.0);
+        // [params.olfati_saber] defaults: d = 7 m, r = 1.2 d = 8.4 m, r' = 1.2 d' = 1.2 * 0.6 d = 5.04 m.
+        let flock = Scenario::from_toml(FLOCK, "olfati_saber_flock.toml").unwrap();
+        let record = flock.record();
+        assert_eq!(record.desired_distance(), 7.0);
+        assert_eq!(record.sensing_ranges(), flock.sensing_ranges());
+        assert_eq!(record.sensing_ranges().robots, 8.4);
+        assert!((record.sensing_ranges().obstacles - 5.04).abs() < 1e-12);
+        // Read back from JSON, the record still knows its controller.
+        let back: ScenarioRecord = serde_json::from_str(&serde_json::to_string(&record).unwrap()).unwrap();
+        assert_eq!(back.sensing_ranges(), record.sensing_ranges());
     }
 }
