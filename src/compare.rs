@@ -148,7 +148,7 @@ pub fn compare_threaded(
     threads: usize,
 ) -> Result<(CompareReport, Outcome, Outcome)> {
     atomic::prepare_dir(out)?;
-    let n = scenario.robots.len();
+    let n = scenario.total_robots();
     let shared = Rc::new(RefCell::new(Shared::default()));
     let mut deviation = Deviation {
         other: shared.clone(),

@@ -740,6 +740,9 @@ impl PySimulation {
         self.sim.check(self.require_no_contact)?;
         let sim = &self.sim;
         let b = sim.backend();
+        if let Some(present) = sim.present() {
+            self.metrics.set_present(present);
+        }
         self.metrics.observe(
             sim.time(),
             b.positions(),
@@ -783,7 +786,7 @@ impl PySimulation {
         let sim = swarmfind::sim::Simulation::with_parts(s, b, Box::new(ctrl), rule);
         let mut me = PySimulation {
             sim,
-            metrics: Metrics::new(s.robots.len(), r0),
+            metrics: Metrics::new(s.total_robots(), r0),
             scenario: arc,
             python,
             extra,

@@ -7,7 +7,8 @@ use nalgebra::Vector2;
 
 use super::contacts::Contact;
 use crate::control::Sensing;
-use crate::error::Result;
+use crate::error::{Error, Result};
+use crate::scenario::RobotInit;
 
 /// Which backend runs a scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -65,4 +66,27 @@ pub trait Backend: Send {
     fn step(&mut self, forces: &[Vector2<f64>], t: f64) -> Result<()>;
     /// Every contact so far, in the order they began.
     fn contacts(&self) -> &[Contact];
+
+    /// Appends a robot (the next index) that is not in the world yet
+    /// (`add` events, DESIGN.md section 8): it has no body, is not sensed, does
+    /// not move and is in no contact until [`Backend::set_present`] puts it in.
+    /// [`create`](super::create) appends the scenario's added robots before the
+    /// first step. The default refuses: a backend of your own runs scenarios
+    /// without `add`/`remove` events only, unless it implements both.
+    fn add_absent(&mut self, _robot: &RobotInit) -> Result<()> {
+        Err(Error::Backend {
+            backend: self.name().to_string(),
+            message: "cannot add robots during a run (`add` events)".into(),
+        })
+    }
+
+    /// Puts robot `robot` into the world (`true`, at its position and velocity
+    /// now) or takes it out (`false`: no body, not sensed by anyone, in no contact,
+    /// not moved, from the next [`Backend::sense`] on). The default refuses.
+    fn set_present(&mut self, _robot: usize, _present: bool) -> Result<()> {
+        Err(Error::Backend {
+            backend: self.name().to_string(),
+            message: "cannot take robots out of the world or put them in (`remove`/`add` events)".into(),
+        })
+    }
 }

@@ -16,7 +16,7 @@ use super::grid::CellGrid;
 use super::sensing::{ObstacleIndex, fill_rows_par, obstacle_hit};
 use crate::control::{ObstacleHit, Sensing, SensingRanges};
 use crate::error::Result;
-use crate::scenario::{Obstacle, Scenario};
+use crate::scenario::{Obstacle, RobotInit, Scenario};
 
 /// The ideal backend's world.
 pub struct Ideal {
@@ -39,6 +39,8 @@ pub struct Ideal {
     /// Threads for the sensing and the integration (none: this thread).
     pool: Option<Arc<rayon::ThreadPool>>,
     parts: Vec<Part>,
+    /// Which robots are in the world, under `remove`/`add` events (none: all of them).
+    present: Option<Vec<bool>>,
 }
 
 /// What one thread's share of the sensing found, joined in order afterwards.
@@ -84,6 +86,7 @@ impl Ideal {
             contacts: ContactTracker::default(),
             parts: Vec::new(),
             pool,
+            present: None,
         }
     }
 
@@ -168,6 +171,49 @@ impl Ideal {
     }
 }
 
+impl Ideal {
+    /// [`Backend::sense`] when some robots are out of the world (`present`), on
+    /// this thread: an absent robot has no neighbours, is in no one's set, has
+    /// no obstacle hits and touches nothing.
+    fn sense_present(&mut self, t: f64, out: &mut Sensing, present: &[bool]) {
+        let (pos, radius, r_alpha) = (&self.pos, &self.radius, self.r_alpha);
+        self.grid.build(pos, r_alpha);
+        self.touching.clear();
+        let (pairs, touching) = (&mut self.pairs, &mut self.touching);
+        pairs.clear();
+        let mut closest = f64::INFINITY;
+        self.grid.for_pairs(r_alpha, |i, j, d2| {
+            if !(present[i as usize] && present[j as usize]) {
+                return;
+            }
+            pairs.push((i, j));
+            closest = closest.min(d2);
+            let reach = radius[i as usize] + radius[j as usize];
+            if d2 < reach * reach {
+                touching.push((Body::Robot(i), Body::Robot(j), reach - d2.sqrt()));
+            }
+        });
+        out.closest_pair_sq = closest;
+        out.neighbours.fill_from_pairs(pos.len(), pairs, &mut self.cursor);
+        out.obstacles.clear();
+        for (i, &p) in pos.iter().enumerate() {
+            if present[i] {
+                for &k in self.obstacle_index.candidates(p) {
+                    if let Some(h) = obstacle_hit(&self.obstacles[k as usize], k as usize, p, self.r_beta) {
+                        if h.distance < radius[i] {
+                            self.touching
+                                .push((Body::Robot(i as u32), Body::Obstacle(k), radius[i] - h.distance));
+                        }
+                        out.obstacles.hits.push(h);
+                    }
+                }
+            }
+            out.obstacles.end_row();
+        }
+        self.contacts.update(t, &mut self.touching);
+    }
+}
+
 impl Backend for Ideal {
     fn name(&self) -> &str {
         "ideal"
@@ -182,6 +228,11 @@ impl Backend for Ideal {
     }
 
     fn sense(&mut self, t: f64, out: &mut Sensing) {
+        if let Some(present) = self.present.take() {
+            self.sense_present(t, out, &present);
+            self.present = Some(present);
+            return;
+        }
         if let Some(pool) = self.pool.clone() {
             return self.sense_par(t, out, &pool);
         }
@@ -225,6 +276,20 @@ impl Backend for Ideal {
 
     fn step(&mut self, forces: &[Vector2<f64>], _t: f64) -> Result<()> {
         let (h, substeps) = (self.dt / self.substeps as f64, self.substeps);
+        if let Some(present) = &self.present {
+            // As below, on this thread; absent robots stay where they are.
+            for (i, (p, v)) in self.pos.iter_mut().zip(&mut self.vel).enumerate() {
+                if !present[i] {
+                    continue;
+                }
+                let incr = forces[i] * self.inv_mass[i] * h;
+                for _ in 0..substeps {
+                    *v += incr;
+                    *p += *v * h;
+                }
+            }
+            return Ok(());
+        }
         if let Some(pool) = &self.pool {
             // Each robot on its own, as below.
             pool.install(|| {
@@ -260,5 +325,31 @@ impl Backend for Ideal {
 
     fn contacts(&self) -> &[Contact] {
         self.contacts.all()
+    }
+
+    fn add_absent(&mut self, robot: &RobotInit) -> Result<()> {
+        let n = self.pos.len();
+        self.present.get_or_insert_with(|| vec![true; n]).push(false);
+        self.pos.push(robot.position);
+        self.vel.push(robot.velocity);
+        self.inv_mass.push(1.0 / robot.mass);
+        self.radius.push(robot.radius);
+        self.max_radius = self.max_radius.max(robot.radius);
+        Ok(())
+    }
+
+    fn set_present(&mut self, robot: usize, present: bool) -> Result<()> {
+        let n = self.pos.len();
+        let mask = self.present.get_or_insert_with(|| vec![true; n]);
+        match mask.get_mut(robot) {
+            Some(m) => *m = present,
+            None => {
+                return Err(crate::error::Error::Backend {
+                    backend: "ideal".into(),
+                    message: format!("no robot {robot}: the world has {n}"),
+                });
+            }
+        }
+        Ok(())
     }
 }

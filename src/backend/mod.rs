@@ -39,14 +39,34 @@ pub fn create_with_pool(
 ) -> Result<Box<dyn Backend>> {
     // Imperfect sensing: a margin, so that the sensing layer can cut the sensed sets.
     let ranges = scenario.imperfect.widen(ranges, scenario.dt);
-    match kind {
-        BackendKind::Ideal => Ok(Box::new(ideal::Ideal::with_ranges(scenario, ranges, pool))),
-        BackendKind::Rapier => Ok(Box::new(rapier::Rapier::with_ranges(
+    let mut backend: Box<dyn Backend> = match kind {
+        BackendKind::Ideal => Box::new(ideal::Ideal::with_ranges(scenario, ranges, pool)),
+        BackendKind::Rapier => Box::new(rapier::Rapier::with_ranges(
             scenario,
             ranges,
             rapier::RapierSensing::default(),
-        ))),
+        )),
+    };
+    add_absent_robots(backend.as_mut(), scenario)?;
+    Ok(backend)
+}
+
+/// Appends the robots of the scenario's `add` events to `backend`, absent until
+/// their events ([`Backend::add_absent`]), unless it has them already.
+pub fn add_absent_robots(backend: &mut dyn Backend, scenario: &Scenario) -> Result<()> {
+    let have = backend.positions().len();
+    for (k, (_, body)) in scenario.imperfect.added().enumerate() {
+        if scenario.robots.len() + k < have {
+            continue;
+        }
+        backend.add_absent(&crate::scenario::RobotInit {
+            position: body.position,
+            velocity: body.velocity,
+            mass: body.mass,
+            radius: body.radius,
+        })?;
     }
+    Ok(())
 }
 
 /// A pool of `threads` threads for one run, or none for 1 (or 0): that run's

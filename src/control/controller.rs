@@ -58,6 +58,14 @@ pub trait Controller: Send {
     /// forces, to the bit, for any number of threads.
     fn set_threads(&mut self, _pool: Option<std::sync::Arc<rayon::ThreadPool>>) {}
 
+    /// Which robots are in the world, called whenever that changes (`remove` and
+    /// `add` events; never for a scenario without them). The snapshot still has
+    /// every robot index, and the absent ones have no neighbours and are in no
+    /// one's set; a controller with a swarm-wide term (the paper's VAP, a mean
+    /// over the robots) must take only the present ones into it. The forces it
+    /// writes for absent robots are ignored. The default ignores the call.
+    fn set_present(&mut self, _present: &[bool]) {}
+
     /// Writes the force (N) on every robot into `out` (`out.len()` = number of robots;
     /// its previous contents are unspecified).
     fn forces(&mut self, snap: &Snapshot, out: &mut [Vector2<f64>]);

@@ -20,8 +20,18 @@ use super::{link, obstacle, target, vap};
 /// empty) the link term of robot i is the sum over its own observations of its
 /// neighbours, in ascending neighbour order ([`link::observed_force`]).
 pub fn forces(params: &Params, snap: &Snapshot, out: &mut [Vector2<f64>]) {
+    forces_with_vap(params, snap, vap::vap(snap.positions, snap.velocities), out)
+}
+
+/// [`forces`] with the VAP and its velocity given (under `remove`/`add` events,
+/// that of the present robots: [`vap::vap_present`]).
+fn forces_with_vap(
+    params: &Params,
+    snap: &Snapshot,
+    (p_vap, v_vap): (Vector2<f64>, Vector2<f64>),
+    out: &mut [Vector2<f64>],
+) {
     let (pos, vel, members) = (snap.positions, snap.velocities, snap.members);
-    let (p_vap, v_vap) = vap::vap(pos, vel);
     let sensing = snap.sensing;
     let observed = !sensing.observed.is_empty();
     if observed {
@@ -65,12 +75,22 @@ fn robot_force(
 /// a mean over all robots, is summed in robot order first, as in [`forces`]).
 /// Under imperfect sensing it is [`forces`] (on the calling thread).
 pub fn forces_par(params: &Params, snap: &Snapshot, out: &mut [Vector2<f64>], pool: &rayon::ThreadPool) {
+    forces_par_with_vap(params, snap, vap::vap(snap.positions, snap.velocities), out, pool)
+}
+
+/// [`forces_par`] with the VAP and its velocity given.
+fn forces_par_with_vap(
+    params: &Params,
+    snap: &Snapshot,
+    vap: (Vector2<f64>, Vector2<f64>),
+    out: &mut [Vector2<f64>],
+    pool: &rayon::ThreadPool,
+) {
     use rayon::prelude::*;
     if !snap.sensing.observed.is_empty() {
-        return forces(params, snap, out);
+        return forces_with_vap(params, snap, vap, out);
     }
     let (pos, vel, members) = (snap.positions, snap.velocities, snap.members);
-    let vap = vap::vap(pos, vel);
     link::accumulate_par(&snap.sensing.neighbours, pos, vel, &params.link, out, pool);
     pool.install(|| {
         out.par_iter_mut()
@@ -96,6 +116,8 @@ pub struct DangHorn {
     pub params: Params,
     terms: Vec<Box<dyn ForceTerm>>,
     pool: Option<std::sync::Arc<rayon::ThreadPool>>,
+    /// Which robots are in the world, once a `remove`/`add` event has said so.
+    present: Option<Vec<bool>>,
 }
 
 impl DangHorn {
@@ -105,6 +127,7 @@ impl DangHorn {
             params,
             terms: Vec::new(),
             pool: None,
+            present: None,
         }
     }
 
@@ -141,10 +164,20 @@ impl Controller for DangHorn {
         self.pool = pool;
     }
 
+    fn set_present(&mut self, present: &[bool]) {
+        let mask = self.present.get_or_insert_with(Vec::new);
+        mask.clear();
+        mask.extend_from_slice(present);
+    }
+
     fn forces(&mut self, snap: &Snapshot, out: &mut [Vector2<f64>]) {
+        let vap = match &self.present {
+            Some(present) => vap::vap_present(snap.positions, snap.velocities, present),
+            None => vap::vap(snap.positions, snap.velocities),
+        };
         match &self.pool {
-            Some(pool) => forces_par(&self.params, snap, out, pool),
-            None => forces(&self.params, snap, out),
+            Some(pool) => forces_par_with_vap(&self.params, snap, vap, out, pool),
+            None => forces_with_vap(&self.params, snap, vap, out),
         }
         for term in &mut self.terms {
             term.add(snap, out);

@@ -120,6 +120,11 @@ pub enum EventKind {
     /// The robot applies no more force: a passive body that others still sense
     /// (and, on rapier, collide with and push).
     Fail,
+    /// The robot leaves the world: no body, not sensed by anyone, no force, no
+    /// trajectory rows and no part in the metrics or membership from then on.
+    Remove,
+    /// A new robot (the next index) appears at the event's position and velocity.
+    Add,
 }
 
 impl EventKind {
@@ -127,6 +132,8 @@ impl EventKind {
     pub fn name(self) -> &'static str {
         match self {
             EventKind::Fail => "fail",
+            EventKind::Remove => "remove",
+            EventKind::Add => "add",
         }
     }
 }
@@ -141,8 +148,24 @@ pub struct Event {
     pub t: f64,
     /// What happens.
     pub kind: EventKind,
-    /// Which robot.
+    /// Which robot (for `add`, the new robot's index: the next one).
     pub robot: u32,
+    /// For `add`: the new robot's state and body.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body: Option<AddedRobot>,
+}
+
+/// The robot an `add` event puts into the world.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct AddedRobot {
+    /// Its centre when it appears, m.
+    pub position: Vector2<f64>,
+    /// Its velocity when it appears, m/s.
+    pub velocity: Vector2<f64>,
+    /// kg (the scenario's `[robot] mass`).
+    pub mass: f64,
+    /// m (the scenario's `[robot] radius`).
+    pub radius: f64,
 }
 
 /// Every imperfection of a scenario; the default is the paper's perfect robots.
@@ -169,6 +192,18 @@ impl Imperfections {
             robots: ranges.robots + self.sensing.margin(dt, self.actuation.max_speed),
             obstacles: ranges.obstacles + SensingErrors::NOISE_SIGMAS * self.sensing.position_noise,
         }
+    }
+
+    /// The robots the `add` events put into the world, in index order (the
+    /// first is robot `n`, `n` the number of robots at t = 0), with their events.
+    pub fn added(&self) -> impl Iterator<Item = (&Event, &AddedRobot)> {
+        self.events.iter().filter_map(|e| e.body.as_ref().map(|b| (e, b)))
+    }
+
+    /// Whether robots leave or join the world during the run (`remove` or `add`
+    /// events); without them every robot is present throughout.
+    pub fn changes_presence(&self) -> bool {
+        self.events.iter().any(|e| e.kind != EventKind::Fail)
     }
 
     /// True when the robots are the paper's (no table given, or only defaults).

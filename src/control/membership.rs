@@ -23,6 +23,19 @@ pub enum MembershipKind {
 pub trait MembershipRule: Send {
     /// Writes one flag per robot into `members` (`members.len()` = number of robots).
     fn classify(&mut self, neighbours: &Neighbours, members: &mut [bool]);
+
+    /// Like [`MembershipRule::classify`] when only the robots with `present[i]`
+    /// are in the world (`remove`/`add` events): the others have no neighbours
+    /// and are never members, and a rule that depends on the swarm's size N
+    /// must use the present robots' number. The default classifies every robot
+    /// with [`MembershipRule::classify`] and then clears the absent ones; the
+    /// paper's rule overrides it with N = the present robots.
+    fn classify_present(&mut self, neighbours: &Neighbours, present: &[bool], members: &mut [bool]) {
+        self.classify(neighbours, members);
+        for (m, &p) in members.iter_mut().zip(present) {
+            *m &= p;
+        }
+    }
 }
 
 /// Makes the rule a scenario asks for.
@@ -73,6 +86,22 @@ impl PaperRule {
 impl MembershipRule for PaperRule {
     fn classify(&mut self, nb: &Neighbours, members: &mut [bool]) {
         let n = members.len();
+        self.classify_n(nb, n, members);
+    }
+
+    fn classify_present(&mut self, nb: &Neighbours, present: &[bool], members: &mut [bool]) {
+        let n = present.iter().filter(|&&p| p).count();
+        self.classify_n(nb, n, members);
+        for (m, &p) in members.iter_mut().zip(present) {
+            *m &= p;
+        }
+    }
+}
+
+impl PaperRule {
+    /// The rule for a swarm of `n` robots (those in the world); `members` has
+    /// one flag per robot index, present or not.
+    fn classify_n(&mut self, nb: &Neighbours, n: usize, members: &mut [bool]) {
         match n {
             0..=3 => {
                 for (i, m) in members.iter_mut().enumerate() {
@@ -85,7 +114,7 @@ impl MembershipRule for PaperRule {
                 }
             }
             _ => {
-                self.components(nb, n);
+                self.components(nb, members.len());
                 for (i, m) in members.iter_mut().enumerate() {
                     *m = nb.count(i) >= 2 && 2 * self.size[self.label[i] as usize] as usize > n;
                 }

@@ -16,6 +16,25 @@ pub fn vap(positions: &[Vector2<f64>], velocities: &[Vector2<f64>]) -> (Vector2<
     (p / n, v / n)
 }
 
+/// [`vap`] over the robots with `present[i]` only (those in the world, under
+/// `remove`/`add` events), summed in robot order.
+pub fn vap_present(
+    positions: &[Vector2<f64>],
+    velocities: &[Vector2<f64>],
+    present: &[bool],
+) -> (Vector2<f64>, Vector2<f64>) {
+    let mut n = 0usize;
+    let mut p = Vector2::zeros();
+    let mut v = Vector2::zeros();
+    for ((pi, vi), _) in positions.iter().zip(velocities).zip(present).filter(|(_, on)| **on) {
+        p += pi;
+        v += vi;
+        n += 1;
+    }
+    let n = n.max(1) as f64;
+    (p / n, v / n)
+}
+
 /// The gradient field `F_i^vap` of eq. 10 at the offset `rel = p_i - p_vap`.
 ///
 /// Inside `r_delta`: `-2 k / r_delta * rel`. Outside: `-2 k rel / d` (continuous,

@@ -91,12 +91,14 @@ mod tests {
                 t: 0.2,
                 kind: EventKind::Fail,
                 robot: 3,
+                body: None,
             },
             Event {
                 step: 150,
                 t: 1.5,
                 kind: EventKind::Fail,
                 robot: 0,
+                body: None,
             },
         ];
         write_csv(&path, &events).unwrap();

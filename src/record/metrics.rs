@@ -46,6 +46,8 @@ pub struct Metrics {
     pub min_obstacle_distance: f64,
     /// The latest instant.
     pub last: Option<Instant>,
+    /// Under `remove`/`add` events, the robots in the world ([`Metrics::set_present`]).
+    present: Option<Vec<bool>>,
 }
 
 impl Metrics {
@@ -58,7 +60,18 @@ impl Metrics {
             min_robot_distance: f64::INFINITY,
             min_obstacle_distance: f64::INFINITY,
             last: None,
+            present: None,
         }
+    }
+
+    /// Under `remove`/`add` events: only the robots with `present[i]` count from
+    /// the next [`Metrics::observe`] on (members, "every robot a member", the
+    /// separations and the centroid); absent robots are never members and have
+    /// no neighbours or obstacle hits in the sensing.
+    pub fn set_present(&mut self, present: &[bool]) {
+        let mask = self.present.get_or_insert_with(Vec::new);
+        mask.clear();
+        mask.extend_from_slice(present);
     }
 
     /// Takes in the state at time `t`. Join times and separations are updated
@@ -83,7 +96,12 @@ impl Metrics {
                 self.first_member_time[i].get_or_insert(t);
             }
         }
-        if count == members.len() {
+        let here = |i: usize| self.present.as_ref().is_none_or(|p| p[i]);
+        let n = match &self.present {
+            Some(p) => p.iter().filter(|&&x| x).count(),
+            None => members.len(),
+        };
+        if count == n {
             self.all_members_time.get_or_insert(t);
         }
         let mut min_r = sensing.closest_pair_sq.sqrt();
@@ -96,15 +114,19 @@ impl Metrics {
         if record {
             if min_r.is_infinite() && positions.len() <= BRUTE_FORCE_ROBOTS {
                 for (i, a) in positions.iter().enumerate() {
-                    for b in &positions[i + 1..] {
-                        min_r = min_r.min((a - b).norm());
+                    for (j, b) in positions.iter().enumerate().skip(i + 1) {
+                        if here(i) && here(j) {
+                            min_r = min_r.min((a - b).norm());
+                        }
                     }
                 }
             }
             if min_o.is_infinite() && positions.len() * obstacles.len() <= BRUTE_FORCE_PAIRS {
                 for o in obstacles {
-                    for p in positions {
-                        min_o = min_o.min(o.surface(*p).distance);
+                    for (i, p) in positions.iter().enumerate() {
+                        if here(i) {
+                            min_o = min_o.min(o.surface(*p).distance);
+                        }
                     }
                 }
             }
@@ -125,7 +147,13 @@ impl Metrics {
                 }
             }
         }
-        let centroid = positions.iter().sum::<Vector2<f64>>() / positions.len().max(1) as f64;
+        let centroid = match &self.present {
+            Some(p) => {
+                let here = positions.iter().zip(p).filter(|(_, on)| **on);
+                here.map(|(x, _)| x).sum::<Vector2<f64>>() / n.max(1) as f64
+            }
+            None => positions.iter().sum::<Vector2<f64>>() / positions.len().max(1) as f64,
+        };
         let instant = Instant {
             t,
             members: count,

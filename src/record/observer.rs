@@ -44,6 +44,10 @@ pub struct View<'a> {
     pub instant: Option<&'a Instant>,
     /// Every contact so far.
     pub contacts: &'a [Contact],
+    /// Under `remove`/`add` events, which robots are in the world at this state
+    /// (`None` without them: every robot). An absent robot's entries in the
+    /// arrays above are kept (indices stay fixed) but mean nothing.
+    pub present: Option<&'a [bool]>,
 }
 
 /// The end of a run.

@@ -49,7 +49,10 @@ impl Observer for OutputFiles {
 
     fn step(&mut self, v: &View) -> Result<()> {
         if let (Some(instant), Some((traj, met))) = (v.instant, self.files.as_mut()) {
-            traj.record(v.t, v.positions, v.velocities, v.members)?;
+            match v.present {
+                Some(present) => traj.record_present(v.t, v.positions, v.velocities, v.members, present)?,
+                None => traj.record(v.t, v.positions, v.velocities, v.members)?,
+            }
             met.record(instant)?;
         }
         Ok(())

@@ -40,6 +40,26 @@ impl TrajectoryWriter {
         Ok(())
     }
 
+    /// One row per robot in the world (`present[i]`) at time `t`: under
+    /// `remove`/`add` events, a robot has rows only while it is in the world.
+    pub fn record_present(
+        &mut self,
+        t: f64,
+        pos: &[Vector2<f64>],
+        vel: &[Vector2<f64>],
+        members: &[bool],
+        present: &[bool],
+    ) -> Result<()> {
+        let path = self.file.path().to_path_buf();
+        let w = self.file.writer();
+        for (i, (p, v)) in pos.iter().zip(vel).enumerate() {
+            if present[i] {
+                writeln!(w, "{t},{i},{},{},{},{},{}", p.x, p.y, v.x, v.y, members[i] as u8).map_err(io(&path))?;
+            }
+        }
+        Ok(())
+    }
+
     /// Makes the file visible.
     pub fn finish(self) -> Result<()> {
         self.file.commit()

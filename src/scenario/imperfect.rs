@@ -6,9 +6,12 @@
 
 use serde::Deserialize;
 
+use nalgebra::Vector2;
+
+use super::obstacle::Obstacle;
 use super::source::SourceMap;
 use super::spec::RobotInit;
-use crate::control::imperfect::{Actuation, Event, EventKind, Imperfections, SensingErrors};
+use crate::control::imperfect::{Actuation, AddedRobot, Event, EventKind, Imperfections, SensingErrors};
 use crate::error::InputError;
 
 /// `[actuation]` as written.
@@ -39,7 +42,9 @@ pub(super) struct RawSensing {
 pub(super) struct RawEvent {
     t: f64,
     kind: String,
-    robot: i64,
+    robot: Option<i64>,
+    position: Option<[f64; 2]>,
+    velocity: Option<[f64; 2]>,
 }
 
 /// The tables as written (absent tables are their defaults).
@@ -47,6 +52,11 @@ pub(super) struct Raw<'r> {
     pub actuation: &'r Option<RawActuation>,
     pub sensing: &'r Option<RawSensing>,
     pub events: &'r [RawEvent],
+    /// `[robot] mass` and `radius`: the body of an added robot.
+    pub mass: f64,
+    pub radius: f64,
+    /// The obstacles, which an added robot must not overlap.
+    pub obstacles: &'r [Obstacle],
 }
 
 /// Is `x / dt` a whole number (to the tolerance the scenario's own step checks use)?
@@ -56,7 +66,9 @@ fn whole_steps(x: f64, dt: f64) -> Option<u64> {
 }
 
 /// Validates the tables against the rest of the scenario (step `dt`, `duration`,
-/// the robots after generation) and builds them; errors go to `errors`.
+/// the robots after generation) and builds them; errors go to `errors`. Also
+/// gives, for each event in time order, the location of its `position` field
+/// (for the errors only the run can find: an added robot overlapping another).
 pub(super) fn build(
     raw: Raw,
     dt: f64,
@@ -64,7 +76,7 @@ pub(super) fn build(
     robots: &[RobotInit],
     src: &SourceMap,
     errors: &mut Vec<InputError>,
-) -> Imperfections {
+) -> (Imperfections, Vec<InputError>) {
     let mut err = |path: &str, msg: String| errors.push(src.error_at(path, msg));
     let mut out = Imperfections::default();
     let step_ok = dt.is_finite() && dt > 0.0 && duration.is_finite();
@@ -141,23 +153,49 @@ pub(super) fn build(
         };
     }
 
-    let mut failed_at: Vec<Option<usize>> = vec![None; robots.len()];
+    let sites = events(raw, dt, duration, robots, src, errors, &mut out);
+    (out, sites)
+}
+
+/// Where each robot stands in the run's time order of events.
+#[derive(Clone, Copy)]
+enum Presence {
+    /// In the world; `Some(k)` once it has failed at `events[k]`.
+    Here(Option<usize>),
+    /// Removed at `events[k]`.
+    Removed(usize),
+}
+
+/// One `[[events]]` entry after the checks that do not need the others.
+struct Parsed {
+    k: usize,
+    step: u64,
+    kind: EventKind,
+}
+
+/// Validates `[[events]]` (each entry, then all of them in time order: who is in
+/// the world when) and pushes the events, in time order, onto `out.events`.
+fn events(
+    raw: Raw,
+    dt: f64,
+    duration: f64,
+    robots: &[RobotInit],
+    src: &SourceMap,
+    errors: &mut Vec<InputError>,
+    out: &mut Imperfections,
+) -> Vec<InputError> {
+    let mut err = |path: &str, msg: String| errors.push(src.error_at(path, msg));
+    let step_ok = dt.is_finite() && dt > 0.0 && duration.is_finite();
+    const KINDS: &str = "allowed: fail, remove, add";
+    let mut parsed = Vec::new();
     for (k, e) in raw.events.iter().enumerate() {
         let path = format!("events[{k}]");
         let kind = match e.kind.as_str() {
             "fail" => Some(EventKind::Fail),
-            "remove" | "add" => {
-                err(
-                    &format!("{path}.kind"),
-                    format!("event kind `{}` is not implemented yet; allowed: fail", e.kind),
-                );
-                None
-            }
+            "remove" => Some(EventKind::Remove),
+            "add" => Some(EventKind::Add),
             other => {
-                err(
-                    &format!("{path}.kind"),
-                    format!("unknown event kind `{other}`; allowed: fail"),
-                );
+                err(&format!("{path}.kind"), format!("unknown event kind `{other}`; {KINDS}"));
                 None
             }
         };
@@ -185,41 +223,206 @@ pub(super) fn build(
         } else {
             None
         };
-        let robot = if e.robot < 0 || e.robot as u128 >= robots.len() as u128 {
-            err(
-                &format!("{path}.robot"),
-                format!(
-                    "no robot {}: the scenario has robots 0 to {}",
-                    e.robot,
-                    robots.len().saturating_sub(1)
-                ),
-            );
-            None
-        } else {
-            Some(e.robot as usize)
-        };
-        if let (Some(EventKind::Fail), Some(r)) = (kind, robot) {
-            if let Some(first) = failed_at[r] {
-                err(
-                    &format!("{path}.robot"),
-                    format!("robot {r} already fails at events[{first}]; a robot fails once"),
-                );
-            } else {
-                failed_at[r] = Some(k);
+        let mut ok = kind.is_some() && step.is_some();
+        match kind {
+            Some(EventKind::Add) => {
+                if step == Some(0) {
+                    err(
+                        &format!("{path}.t"),
+                        "a robot added at t = 0 is a robot of the scenario: list it in [[robots]]".into(),
+                    );
+                    ok = false;
+                }
+                match e.position {
+                    None => {
+                        err(&path, "an `add` event needs the new robot's `position` = [x, y]".into());
+                        ok = false;
+                    }
+                    Some(p) if !p.iter().all(|x| x.is_finite()) => {
+                        err(&format!("{path}.position"), format!("must be finite, got {p:?}"));
+                        ok = false;
+                    }
+                    Some(_) => {}
+                }
+                if let Some(v) = e.velocity
+                    && !v.iter().all(|x| x.is_finite())
+                {
+                    err(&format!("{path}.velocity"), format!("must be finite, got {v:?}"));
+                    ok = false;
+                }
             }
+            Some(other) => {
+                for (key, given) in [("position", e.position.is_some()), ("velocity", e.velocity.is_some())] {
+                    if given {
+                        err(
+                            &format!("{path}.{key}"),
+                            format!("only an `add` event has a {key}; this one is `{}`", other.name()),
+                        );
+                        ok = false;
+                    }
+                }
+                if e.robot.is_none() {
+                    err(&path, format!("a `{}` event needs `robot`, the robot's index", other.name()));
+                    ok = false;
+                }
+                if other == EventKind::Remove && step == Some(0) {
+                    err(
+                        &format!("{path}.t"),
+                        "a robot removed at t = 0 was never in the world: leave it out of [[robots]]".into(),
+                    );
+                    ok = false;
+                }
+            }
+            None => {}
         }
-        if let (Some(kind), Some(step), Some(robot)) = (kind, step, robot) {
-            out.events.push(Event {
-                step,
-                t: (step as f64 * dt * 1e9).round() / 1e9, // as crate::sim::time_at
-                kind,
-                robot: robot as u32,
-            });
+        if let Some(r) = e.robot
+            && r < 0
+        {
+            err(&format!("{path}.robot"), format!("must be a robot index (0 or more), got {r}"));
+            ok = false;
+        }
+        if let (true, Some(step), Some(kind)) = (ok, step, kind) {
+            parsed.push(Parsed { k, step, kind });
         }
     }
     // Time order; the sort is stable, so file order among events of one step.
-    out.events.sort_by_key(|e| e.step);
-    out
+    parsed.sort_by_key(|p| p.step);
+    let n0 = robots.len();
+    let total = n0 + parsed.iter().filter(|p| p.kind == EventKind::Add).count();
+    // The `add` event (index into `parsed`) of each robot added, by its index - n0.
+    let added_by: Vec<usize> = (0..parsed.len()).filter(|&q| parsed[q].kind == EventKind::Add).collect();
+    let mut state: Vec<Presence> = vec![Presence::Here(None); n0];
+    let mut sites = Vec::new();
+    for (q, p) in parsed.iter().enumerate() {
+        let (k, e) = (p.k, &raw.events[p.k]);
+        let path = format!("events[{k}]");
+        let at = |step: u64| (step as f64 * dt * 1e9).round() / 1e9; // as crate::sim::time_at
+        let robot = if p.kind == EventKind::Add {
+            let next = state.len();
+            if let Some(r) = e.robot
+                && r as u128 != next as u128
+            {
+                err(
+                    &format!("{path}.robot"),
+                    format!("the robot this event adds is robot {next} (the next index in time order), not {r}"),
+                );
+                continue;
+            }
+            state.push(Presence::Here(None));
+            next
+        } else {
+            let Some(r) = e.robot else { continue };
+            let r = r as u128;
+            if r >= total as u128 {
+                err(
+                    &format!("{path}.robot"),
+                    format!(
+                        "no robot {r}: the scenario has robots 0 to {}",
+                        total.saturating_sub(1)
+                    ),
+                );
+                continue;
+            }
+            let r = r as usize;
+            if r >= state.len() {
+                let add = &parsed[added_by[r - n0]];
+                err(
+                    &format!("{path}.robot"),
+                    format!(
+                        "robot {r} is not in the world yet at t = {} s: it is added at events[{}] (t = {} s)",
+                        at(p.step),
+                        add.k,
+                        at(add.step)
+                    ),
+                );
+                continue;
+            }
+            match (state[r], p.kind) {
+                (Presence::Removed(first), _) => {
+                    err(
+                        &format!("{path}.robot"),
+                        format!("robot {r} was removed at events[{first}]; an event on a removed robot is not allowed"),
+                    );
+                    continue;
+                }
+                (Presence::Here(Some(first)), EventKind::Fail) => {
+                    err(
+                        &format!("{path}.robot"),
+                        format!("robot {r} already fails at events[{first}]; a robot fails once"),
+                    );
+                    continue;
+                }
+                (Presence::Here(_), EventKind::Fail) => state[r] = Presence::Here(Some(k)),
+                (Presence::Here(_), _) => state[r] = Presence::Removed(k),
+            }
+            r
+        };
+        let body = (p.kind == EventKind::Add).then(|| {
+            let pos = e.position.unwrap_or_default();
+            AddedRobot {
+                position: Vector2::new(pos[0], pos[1]),
+                velocity: e.velocity.map(|v| Vector2::new(v[0], v[1])).unwrap_or_else(Vector2::zeros),
+                mass: raw.mass,
+                radius: raw.radius,
+            }
+        });
+        if let Some(b) = &body {
+            added_overlaps(robot, b, k, q, &parsed, &out.events, raw.obstacles, &mut err);
+        }
+        out.events.push(Event {
+            step: p.step,
+            t: at(p.step),
+            kind: p.kind,
+            robot: robot as u32,
+            body,
+        });
+        sites.push(src.error_at(&format!("{path}.position"), String::new()));
+    }
+    sites
+}
+
+/// The overlaps of the robot `robot` that `events[k]` adds which can be decided
+/// before the run: with an obstacle (they stand still), or with a robot added
+/// at the same step before it.
+#[allow(clippy::too_many_arguments)]
+fn added_overlaps(
+    robot: usize,
+    b: &AddedRobot,
+    k: usize,
+    q: usize,
+    parsed: &[Parsed],
+    before: &[Event],
+    obstacles: &[Obstacle],
+    err: &mut impl FnMut(&str, String),
+) {
+    let path = format!("events[{k}].position");
+    let p = b.position;
+    for (o, ob) in obstacles.iter().enumerate() {
+        let d = ob.surface(p).distance;
+        if d < b.radius {
+            err(
+                &path,
+                format!(
+                    "robot {robot} added at ({}, {}) would overlap obstacles[{o}] (surface distance {d:.3} m, radius {})",
+                    p.x, p.y, b.radius
+                ),
+            );
+        }
+    }
+    for e in before.iter().rev().take_while(|e| e.step == parsed[q].step) {
+        if let Some(other) = &e.body {
+            let d = (other.position - p).norm();
+            if d < other.radius + b.radius {
+                err(
+                    &path,
+                    format!(
+                        "robot {robot} added at ({}, {}) would overlap robot {}, added at the same time at ({}, {}): centres {d:.3} m apart, radii sum {}",
+                        p.x, p.y, e.robot, other.position.x, other.position.y, other.radius + b.radius
+                    ),
+                );
+            }
+        }
+    }
 }
 
 #[cfg(test)]

@@ -64,6 +64,10 @@ pub struct Scenario {
     pub olfati_saber: OlfatiSaberParams,
     /// Imperfect robots: actuation limits, sensing errors, fault events (DESIGN.md section 8).
     pub imperfect: Imperfections,
+    /// For each of `imperfect.events`, where its `position` field is in the file
+    /// (an error with an empty message): the run locates with it the errors only
+    /// it can find, an added robot overlapping another robot.
+    pub event_sites: Vec<crate::error::InputError>,
     /// Things that are allowed but probably not meant (zero gains, ...).
     pub warnings: Vec<String>,
 }
@@ -72,6 +76,12 @@ impl Scenario {
     /// Number of steps of the whole run.
     pub fn steps(&self) -> u64 {
         (self.duration / self.dt).round() as u64
+    }
+
+    /// Robots in all: those at t = 0 and those `add` events put into the world
+    /// later (robots `robots.len()` on, in time order).
+    pub fn total_robots(&self) -> usize {
+        self.robots.len() + self.imperfect.added().count()
     }
 
     /// Steps between two trajectory records.

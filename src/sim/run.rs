@@ -154,9 +154,12 @@ impl<'a> RunBuilder<'a> {
         controller.set_threads(pool.clone());
         let backend = match self.backend {
             BackendChoice::Kind(kind) => backend::create_with_pool(kind, scenario, controller.ranges(), pool)?,
-            BackendChoice::Given(b) => b,
+            BackendChoice::Given(mut b) => {
+                backend::add_absent_robots(b.as_mut(), scenario)?;
+                b
+            }
         };
-        let metrics = Metrics::new(scenario.robots.len(), controller.desired_distance());
+        let metrics = Metrics::new(scenario.total_robots(), controller.desired_distance());
         // The bound is that of the paper's force laws: it watches the paper's controller only.
         let monitor = (controller.name() == "dang_horn").then(|| crate::scenario::stability::monitor(scenario));
         Ok(Run {
@@ -261,6 +264,13 @@ impl<'a> Run<'a> {
         if last {
             self.stop = Some(StopReason::Completed);
         } else if let Err(e) = self.sim.advance() {
+            if let Error::Input(_) = e {
+                // An event the run found bad (an added robot overlapping another):
+                // a scenario error, like those of `check`. The run is over, and none
+                // of its streamed outputs is finished (they are atomic).
+                self.stop = Some(StopReason::Completed);
+                return Err(e);
+            }
             self.fail(e);
         }
         self.wall += clock.elapsed();
@@ -286,6 +296,9 @@ impl<'a> Run<'a> {
         let step = self.sim.steps_done();
         let record = last || step.is_multiple_of(self.scenario.record_stride());
         let (sim, b) = (&self.sim, self.sim.backend());
+        if let Some(present) = sim.present() {
+            self.metrics.set_present(present);
+        }
         if let Some(monitor) = self.monitor.as_mut() {
             monitor.observe(sim.time(), b.positions(), sim.sensing());
         }
@@ -310,6 +323,7 @@ impl<'a> Run<'a> {
             metrics: &self.metrics,
             instant: instant.as_ref(),
             contacts: b.contacts(),
+            present: sim.present(),
         };
         for o in &mut self.observers {
             o.step(&view)?;
@@ -331,7 +345,7 @@ impl<'a> Run<'a> {
             steps: sim.steps_done(),
             dt: scenario.dt,
             substeps: scenario.substeps,
-            robots: scenario.robots.len(),
+            robots: scenario.total_robots(),
             obstacles: scenario.obstacles.len(),
             seed: scenario.seed,
             simulated_seconds: sim.time(),

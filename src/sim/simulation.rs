@@ -27,6 +27,11 @@ pub struct Simulation<'s> {
     perceived: Sensing,
     failed: Vec<bool>,
     next_event: usize,
+    // `remove`/`add` events: which robots are in the world (none without such
+    // events), the next of those events, and every robot's radius.
+    present: Option<Vec<bool>>,
+    next_presence: usize,
+    radius: Vec<f64>,
 }
 
 impl<'s> Simulation<'s> {
@@ -50,7 +55,7 @@ impl<'s> Simulation<'s> {
         controller: Box<dyn Controller>,
         rule: Box<dyn MembershipRule>,
     ) -> Self {
-        let n = scenario.robots.len();
+        let n = scenario.total_robots();
         let errors = scenario.imperfect.sensing;
         let layer = (!errors.is_perfect()).then(|| SensingLayer::new(errors, controller.ranges(), scenario.seed, n));
         Simulation {
@@ -62,13 +67,42 @@ impl<'s> Simulation<'s> {
             members: vec![false; n],
             target: scenario.target.state(0.0),
             forces: vec![Vector2::zeros(); n],
-            inv_mass: scenario.robots.iter().map(|r| 1.0 / r.mass).collect(),
+            inv_mass: scenario
+                .robots
+                .iter()
+                .map(|r| 1.0 / r.mass)
+                .chain(scenario.imperfect.added().map(|(_, b)| 1.0 / b.mass))
+                .collect(),
             step: 0,
             layer,
             perceived: Sensing::default(),
             failed: vec![false; n],
             next_event: 0,
+            present: None,
+            next_presence: 0,
+            radius: Vec::new(),
         }
+        .with_presence()
+    }
+
+    /// Under `remove`/`add` events: the robots at t = 0 are in the world, the
+    /// added ones not yet; the controller is told.
+    fn with_presence(mut self) -> Self {
+        let s = self.scenario;
+        if s.imperfect.changes_presence() {
+            let n0 = s.robots.len();
+            let mut present = vec![true; n0];
+            present.resize(s.total_robots(), false);
+            self.controller.set_present(&present);
+            self.present = Some(present);
+            self.radius = s
+                .robots
+                .iter()
+                .map(|r| r.radius)
+                .chain(s.imperfect.added().map(|(_, b)| b.radius))
+                .collect();
+        }
+        self
     }
 
     /// The scenario.
@@ -119,6 +153,15 @@ impl<'s> Simulation<'s> {
         &self.failed
     }
 
+    /// Which robots are in the world now, under `remove`/`add` events (`None`
+    /// without them: every robot, throughout). An absent robot (not added yet,
+    /// or removed) has no neighbours, is in no one's set, is never a member and
+    /// applies no force; its entries in [`Backend::positions`] are where it will
+    /// appear or where it left, and mean nothing.
+    pub fn present(&self) -> Option<&[bool]> {
+        self.present.as_deref()
+    }
+
     /// Membership flags from the last [`Simulation::classify`].
     pub fn members(&self) -> &[bool] {
         &self.members
@@ -157,7 +200,10 @@ impl<'s> Simulation<'s> {
         } else {
             &self.sensing
         };
-        self.rule.classify(&sensing.neighbours, &mut self.members);
+        match &self.present {
+            Some(present) => self.rule.classify_present(&sensing.neighbours, present, &mut self.members),
+            None => self.rule.classify(&sensing.neighbours, &mut self.members),
+        }
     }
 
     /// Senses and classifies ([`Simulation::sense`], then [`Simulation::classify`]).
@@ -229,19 +275,20 @@ impl<'s> Simulation<'s> {
         while let Some(e) = imp.events.get(self.next_event)
             && e.step <= self.step
         {
-            match e.kind {
-                EventKind::Fail => self.failed[e.robot as usize] = true,
+            if e.kind == EventKind::Fail {
+                self.failed[e.robot as usize] = true;
             }
             self.next_event += 1;
         }
         let (limited, any_failed) = (!imp.actuation.is_unlimited(), self.next_event > 0);
-        if !limited && !any_failed {
+        if !limited && !any_failed && self.present.is_none() {
             return;
         }
         let dt = self.scenario.dt;
         let vel = self.backend.velocities();
+        let present = self.present.as_deref();
         for (i, f) in self.forces.iter_mut().enumerate() {
-            if self.failed[i] {
+            if self.failed[i] || present.is_some_and(|p| !p[i]) {
                 *f = Vector2::zeros();
             } else if limited {
                 *f = imp.actuation.apply(*f, vel[i], self.inv_mass[i], dt);
@@ -294,10 +341,72 @@ impl<'s> Simulation<'s> {
         Ok(())
     }
 
-    /// Stage 6: one step of the backend under the last forces.
+    /// Stage 6: one step of the backend under the last forces; then the `remove`
+    /// and `add` events of the new step happen, so that the state of that step
+    /// is the first without the removed robot and the first with the added one.
+    ///
+    /// An added robot that would overlap a robot in the world (or one added at
+    /// the same step before it) stops the run with a located error at the
+    /// event's `position` ([`Error::Input`], exit code 2); its overlaps with
+    /// obstacles are refused when the scenario is loaded.
     pub fn step(&mut self) -> Result<()> {
         self.backend.step(&self.forces, self.time())?;
         self.step += 1;
+        if self.present.is_some() {
+            self.presence_events()?;
+        }
+        Ok(())
+    }
+
+    /// The `remove` and `add` events due by now.
+    fn presence_events(&mut self) -> Result<()> {
+        let s = self.scenario;
+        let mut changed = false;
+        while let Some(e) = s.imperfect.events.get(self.next_presence)
+            && e.step <= self.step
+        {
+            let k = self.next_presence;
+            self.next_presence += 1;
+            let r = e.robot as usize;
+            let Some(present) = self.present.as_mut() else { break };
+            match e.kind {
+                EventKind::Fail => continue,
+                EventKind::Remove => present[r] = false,
+                EventKind::Add => {
+                    let pos = self.backend.positions();
+                    let p = pos[r];
+                    let hit = (0..present.len()).find(|&j| {
+                        present[j] && (pos[j] - p).norm() < self.radius[j] + self.radius[r]
+                    });
+                    if let Some(j) = hit {
+                        let d = (pos[j] - p).norm();
+                        let mut site = s.event_sites.get(k).cloned().unwrap_or_else(|| crate::error::InputError {
+                            file: "(scenario)".into(),
+                            line: 0,
+                            column: 0,
+                            field: format!("events[{k}].position"),
+                            message: String::new(),
+                        });
+                        site.message = format!(
+                            "robot {r} added at t = {} s at ({}, {}) would overlap robot {j}, at ({}, {}) then: centres {d:.3} m apart, radii sum {}",
+                            e.t,
+                            p.x,
+                            p.y,
+                            pos[j].x,
+                            pos[j].y,
+                            self.radius[j] + self.radius[r]
+                        );
+                        return Err(Error::input(site));
+                    }
+                    present[r] = true;
+                }
+            }
+            self.backend.set_present(r, e.kind == EventKind::Add)?;
+            changed = true;
+        }
+        if changed && let Some(present) = &self.present {
+            self.controller.set_present(present);
+        }
         Ok(())
     }
 

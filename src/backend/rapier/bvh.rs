@@ -61,6 +61,9 @@ pub(super) struct View<'a> {
     pub lag: &'a [f64],
     /// The largest of `lag`, m.
     pub slack: f64,
+    /// Under `remove`/`add` events, which robots are in the world: the others
+    /// are in no pair and have no obstacle hits (none: all of them are).
+    pub present: Option<&'a [bool]>,
 }
 
 /// The candidate lists and their scratch space.
@@ -223,6 +226,14 @@ impl BvhLists {
         }
     }
 
+    /// Makes every list be queried anew at the next [`BvhLists::sense`] (a robot
+    /// left or joined the world).
+    pub fn invalidate(&mut self) {
+        self.pair_anchor.clear();
+        self.near_anchor.clear();
+        self.hit_anchor.clear();
+    }
+
     /// How often each list has been queried so far.
     pub fn queries(&self) -> QueryCounts {
         self.queries
@@ -265,7 +276,13 @@ impl BvhLists {
         let r_alpha = self.r_alpha;
         self.pairs.clear();
         let mut closest = f64::INFINITY;
+        let present = view.present;
         for &(i, j) in &self.near_pairs {
+            if let Some(p) = present
+                && !(p[i as usize] && p[j as usize])
+            {
+                continue;
+            }
             if let Some(d2) = neighbour_distance_sq(pos[i as usize], pos[j as usize], r_alpha) {
                 self.pairs.push((i, j));
                 closest = closest.min(d2);
@@ -472,6 +489,9 @@ impl BvhLists {
                     }
                 }
             }
+        }
+        if let Some(p) = view.present {
+            cand_hits.retain(|&(i, _)| p[i as usize]);
         }
         cand_hits.sort_unstable();
         self.hit_anchor.clear();

@@ -15,7 +15,7 @@ use crate::backend::api::Backend;
 use crate::backend::contacts::{Body, Contact, ContactTracker};
 use crate::control::{Sensing, SensingRanges};
 use crate::error::{Error, Result};
-use crate::scenario::{Obstacle, Scenario};
+use crate::scenario::{Obstacle, RobotInit, Scenario};
 
 const OBSTACLE_TAG: u128 = 1 << 64;
 const SENSOR_TAG: u128 = 1 << 65;
@@ -106,6 +106,16 @@ pub struct Rapier {
     physics: std::time::Duration,
     touching: Vec<(Body, Body, f64)>,
     contacts: ContactTracker,
+    /// Under `remove`/`add` events, which robots are in the world (their bodies
+    /// enabled) and the sensor radius for the bodies added; none: all of them.
+    presence: Option<Presence>,
+}
+
+/// The robots in and out of the world, under `remove`/`add` events.
+struct Presence {
+    present: Vec<bool>,
+    /// The neighbour sensor's radius (`RapierSensing::Sensors`), m.
+    sensor_radius: Option<f64>,
 }
 
 impl Rapier {
@@ -228,7 +238,14 @@ impl Rapier {
             physics: std::time::Duration::ZERO,
             touching: Vec::new(),
             contacts: ContactTracker::default(),
+            presence: None,
         };
+        if sensors {
+            me.presence = Some(Presence {
+                present: Vec::new(),
+                sensor_radius: Some(ranges.robots / 2.0 + SENSOR_MARGIN),
+            });
+        }
         me.pull_state();
         // The zero-length step put every leaf where its robot is.
         me.lag.fill(0.0);
@@ -306,7 +323,8 @@ impl Backend for Rapier {
             // Contacts of the initial poses, found by the zero-length step in `new`.
             self.collect_contacts(0.0);
         }
-        if self.mode == RapierSensing::Sensors && self.slack <= SENSOR_MARGIN {
+        let present = self.presence.as_ref().map(|p| &p.present[..]).filter(|p| !p.is_empty());
+        if self.mode == RapierSensing::Sensors && self.slack <= SENSOR_MARGIN && present.is_none() {
             let ranges = (self.r_alpha, self.r_beta);
             sensors::sense(
                 &self.world,
@@ -324,6 +342,7 @@ impl Backend for Rapier {
                 obstacles: &self.obstacles,
                 lag: &self.lag,
                 slack: self.slack,
+                present,
             };
             self.lists.sense(&view, out);
         }
@@ -357,6 +376,96 @@ impl Backend for Rapier {
 
     fn contacts(&self) -> &[Contact] {
         self.contacts.all()
+    }
+
+    /// A body and collider (and sensor) as in [`Rapier::with_ranges`], appended
+    /// after the others (the arena keeps robot order: nothing is ever taken out
+    /// of it), then disabled: rapier treats a disabled body as removed (out of
+    /// the broad phase, the contacts and the queries) until it is enabled.
+    fn add_absent(&mut self, r: &RobotInit) -> Result<()> {
+        let i = self.handles.len();
+        let w = &mut self.world;
+        let body = RigidBodyBuilder::dynamic()
+            .translation(to_glam(r.position))
+            .linvel(to_glam(r.velocity))
+            .lock_rotations()
+            .can_sleep(false)
+            .linear_damping(0.0)
+            .gravity_scale(0.0)
+            .additional_mass(r.mass)
+            .build();
+        let h = w.bodies.insert(body);
+        if h.into_raw_parts().0 as usize != i {
+            return Err(Error::Backend {
+                backend: "rapier".into(),
+                message: format!("robot {i} would not be body {i} of the arena"),
+            });
+        }
+        let collider = ColliderBuilder::ball(r.radius)
+            .density(0.0)
+            .restitution(0.0)
+            .friction(0.0)
+            .user_data(i as u128)
+            .collision_groups(groups(SOLID, SOLID | OBSTACLE | OBSTACLE_SENSOR))
+            .build();
+        let ch = w.colliders.insert_with_parent(collider, h, &mut w.bodies);
+        set_leaf(&mut self.leaf_body, ch, Body::Robot(i as u32));
+        let presence = self.presence.get_or_insert_with(|| Presence {
+            present: Vec::new(),
+            sensor_radius: None,
+        });
+        if let Some(radius) = presence.sensor_radius {
+            let sensor = ColliderBuilder::ball(radius)
+                .sensor(true)
+                .density(0.0)
+                .user_data(SENSOR_TAG | i as u128)
+                .collision_groups(groups(NEIGHBOUR_SENSOR, NEIGHBOUR_SENSOR))
+                .build();
+            w.colliders.insert_with_parent(sensor, h, &mut w.bodies);
+        }
+        w.bodies[h].set_enabled(false);
+        if presence.present.is_empty() {
+            presence.present = vec![true; i];
+        }
+        presence.present.push(false);
+        self.handles.push(h);
+        self.pos.push(r.position);
+        self.vel.push(r.velocity);
+        self.lag.push(0.0);
+        Ok(())
+    }
+
+    /// Enables or disables the robot's body. The candidate lists are queried
+    /// anew at the next sensing; a body put in is not in the broad phase's BVH
+    /// until the next step, so it queries the BVH on its own then (its leaf
+    /// counts as lagging without bound) and the sensor sensing waits a step.
+    fn set_present(&mut self, robot: usize, present: bool) -> Result<()> {
+        let n = self.handles.len();
+        let presence = self.presence.get_or_insert_with(|| Presence {
+            present: Vec::new(),
+            sensor_radius: None,
+        });
+        if presence.present.is_empty() {
+            presence.present = vec![true; n];
+        }
+        let (Some(flag), Some(&h)) = (presence.present.get_mut(robot), self.handles.get(robot)) else {
+            return Err(Error::Backend {
+                backend: "rapier".into(),
+                message: format!("no robot {robot}: the world has {n}"),
+            });
+        };
+        *flag = present;
+        let rb = &mut self.world.bodies[h];
+        rb.set_enabled(present);
+        if present {
+            // Where and how fast the backend says it is (rapier did not move it while disabled).
+            rb.set_translation(to_glam(self.pos[robot]), true);
+            rb.set_linvel(to_glam(self.vel[robot]), true);
+            self.lag[robot] = f64::MAX;
+            self.slack = f64::MAX;
+        }
+        self.lists.invalidate();
+        Ok(())
     }
 }
 
@@ -394,6 +503,7 @@ impl Rapier {
             obstacles: &self.obstacles,
             lag: &self.lag,
             slack: self.slack,
+            present: None,
         };
         self.lists.query_pairs(&view);
         self.lists.query_hits(&view);

@@ -172,8 +172,11 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
         actuation: &raw.actuation,
         sensing: &raw.sensing,
         events: &raw.events[..],
+        mass: raw.robot.mass,
+        radius: raw.robot.radius,
+        obstacles: &obstacles,
     };
-    let imperfect = super::imperfect::build(imperfect_raw, raw.dt, raw.duration, &robots, c.src, &mut c.errors);
+    let (imperfect, event_sites) = super::imperfect::build(imperfect_raw, raw.dt, raw.duration, &robots, c.src, &mut c.errors);
 
     if !c.errors.is_empty() || !c.fatal.is_empty() || !mass_ok || !radius_ok {
         return None;
@@ -201,6 +204,7 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
         controller: kind,
         olfati_saber,
         imperfect,
+        event_sites,
         warnings,
     };
     // The step-size bound is that of the paper's force laws.
