@@ -167,6 +167,39 @@ mod tests {
     }
 
     #[test]
+    fn the_rule_counts_the_present_robots_only() {
+        // A triangle 0-1-2 and three lone robots: with N = 6 the triangle (3 of 6)
+        // is no majority; with 4 and 5 absent, N = 4 and two neighbours suffice.
+        let g = graph(6, &[(0, 1), (1, 2), (0, 2)]);
+        let mut m = vec![false; 6];
+        let mut rule = PaperRule::default();
+        rule.classify(&g, &mut m);
+        assert_eq!(m, [false; 6]);
+        let present = [true, true, true, true, false, false];
+        rule.classify_present(&g, &present, &mut m);
+        assert_eq!(m, [true, true, true, false, false, false]);
+        // 8 robots, 0 and 7 absent (so without links): N = 6, and the square 1-2-3-4
+        // (4 of 6) is a majority; counting all 8 it would not be (4 of 8).
+        let square = graph(8, &[(1, 2), (2, 3), (3, 4), (4, 1)]);
+        let mut m = vec![false; 8];
+        rule.classify(&square, &mut m);
+        assert_eq!(m, [false; 8]);
+        let present = [false, true, true, true, true, true, true, false];
+        rule.classify_present(&square, &present, &mut m);
+        assert_eq!(m, [false, true, true, true, true, false, false, false]);
+        // The default of the trait: classify, then clear the absent.
+        struct Everyone;
+        impl MembershipRule for Everyone {
+            fn classify(&mut self, _: &Neighbours, members: &mut [bool]) {
+                members.fill(true);
+            }
+        }
+        let mut m = vec![false; 3];
+        Everyone.classify_present(&graph(3, &[]), &[true, false, true], &mut m);
+        assert_eq!(m, [true, false, true]);
+    }
+
+    #[test]
     fn seven_robots_majority_component() {
         // the paper's Fig. 10: R1-R5 a basic swarm, R6 and R7 outside
         let basic = [(0, 1), (1, 2), (2, 3), (3, 4), (4, 0), (0, 2)];

@@ -74,6 +74,19 @@ mod tests {
     }
 
     #[test]
+    fn vap_of_the_present_robots_by_hand() {
+        let pos = [Vector2::new(0.0, 0.0), Vector2::new(100.0, 0.0), Vector2::new(4.0, 6.0)];
+        let vel = [Vector2::new(1.0, 0.0), Vector2::new(9.0, 9.0), Vector2::new(0.0, 2.0)];
+        // Robot 1 absent: the mean of robots 0 and 2.
+        let (p, v) = vap_present(&pos, &vel, &[true, false, true]);
+        assert_eq!((p, v), (Vector2::new(2.0, 3.0), Vector2::new(0.5, 1.0)));
+        // All present: the VAP of eq. 12, to the bit.
+        assert_eq!(vap_present(&pos, &vel, &[true; 3]), vap(&pos, &vel));
+        // Nobody present: the origin, not NaN.
+        assert_eq!(vap_present(&pos, &vel, &[false; 3]).0, Vector2::zeros());
+    }
+
+    #[test]
     fn near_field_by_hand() {
         // d = 5 < r_delta = 10: -2 * 2.4 / 10 * (3, 4) = (-1.44, -1.92)
         let f = field(Vector2::new(3.0, 4.0), &params(FarField::Continuous));

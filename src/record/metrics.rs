@@ -166,3 +166,54 @@ impl Metrics {
         Some(instant)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::Neighbours;
+
+    #[test]
+    fn absent_robots_do_not_count() {
+        // Robots 0 and 2 present, 10 m apart, both members; robot 1 absent at (1000, 0).
+        let pos = [
+            Vector2::new(0.0, 0.0),
+            Vector2::new(1000.0, 0.0),
+            Vector2::new(10.0, 0.0),
+        ];
+        let mut sensing = Sensing {
+            neighbours: Neighbours::from_rows(&[vec![2], vec![], vec![0]]),
+            closest_pair_sq: 100.0,
+            ..Sensing::default()
+        };
+        sensing.obstacles.clear();
+        for _ in 0..3 {
+            sensing.obstacles.end_row();
+        }
+        let members = [true, false, true];
+        let target = Vector2::new(5.0, 20.0);
+        let mut m = Metrics::new(3, Some(20.0));
+        // Without the mask: robot 1 is a free robot and in the centroid.
+        let i = m.observe(0.0, &pos, &sensing, &members, target, &[], true).unwrap();
+        assert_eq!((i.members, m.all_members_time), (2, None));
+        assert!((i.tracking_error - (Vector2::new(1010.0 / 3.0, 0.0) - target).norm()).abs() < 1e-9);
+        m.set_present(&[true, false, true]);
+        let i = m.observe(1.0, &pos, &sensing, &members, target, &[], true).unwrap();
+        // Every present robot a member; centroid (5, 0), 20 m below the target;
+        // one pair at 10 m, |10 - 20| = 10 m of spacing error.
+        assert_eq!((i.members, m.all_members_time), (2, Some(1.0)));
+        assert_eq!(i.tracking_error, 20.0);
+        assert_eq!(i.spacing_error, Some(10.0));
+        assert_eq!(i.min_robot_distance, 10.0);
+        // Out of sensing range, the brute-force separation skips robot 1 too: robots
+        // 0 and 2 are 100 m apart; absent robot 1 between them (40 m from 0) does not count.
+        sensing.closest_pair_sq = f64::INFINITY;
+        sensing.neighbours = Neighbours::from_rows(&[vec![], vec![], vec![]]);
+        let far = [
+            Vector2::new(0.0, 0.0),
+            Vector2::new(40.0, 0.0),
+            Vector2::new(100.0, 0.0),
+        ];
+        let i = m.observe(2.0, &far, &sensing, &members, target, &[], true).unwrap();
+        assert_eq!(i.min_robot_distance, 100.0);
+    }
+}

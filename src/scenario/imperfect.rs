@@ -195,7 +195,10 @@ fn events(
             "remove" => Some(EventKind::Remove),
             "add" => Some(EventKind::Add),
             other => {
-                err(&format!("{path}.kind"), format!("unknown event kind `{other}`; {KINDS}"));
+                err(
+                    &format!("{path}.kind"),
+                    format!("unknown event kind `{other}`; {KINDS}"),
+                );
                 None
             }
         };
@@ -262,7 +265,10 @@ fn events(
                     }
                 }
                 if e.robot.is_none() {
-                    err(&path, format!("a `{}` event needs `robot`, the robot's index", other.name()));
+                    err(
+                        &path,
+                        format!("a `{}` event needs `robot`, the robot's index", other.name()),
+                    );
                     ok = false;
                 }
                 if other == EventKind::Remove && step == Some(0) {
@@ -278,7 +284,10 @@ fn events(
         if let Some(r) = e.robot
             && r < 0
         {
-            err(&format!("{path}.robot"), format!("must be a robot index (0 or more), got {r}"));
+            err(
+                &format!("{path}.robot"),
+                format!("must be a robot index (0 or more), got {r}"),
+            );
             ok = false;
         }
         if let (true, Some(step), Some(kind)) = (ok, step, kind) {
@@ -290,7 +299,9 @@ fn events(
     let n0 = robots.len();
     let total = n0 + parsed.iter().filter(|p| p.kind == EventKind::Add).count();
     // The `add` event (index into `parsed`) of each robot added, by its index - n0.
-    let added_by: Vec<usize> = (0..parsed.len()).filter(|&q| parsed[q].kind == EventKind::Add).collect();
+    let added_by: Vec<usize> = (0..parsed.len())
+        .filter(|&q| parsed[q].kind == EventKind::Add)
+        .collect();
     let mut state: Vec<Presence> = vec![Presence::Here(None); n0];
     let mut sites = Vec::new();
     for (q, p) in parsed.iter().enumerate() {
@@ -316,10 +327,7 @@ fn events(
             if r >= total as u128 {
                 err(
                     &format!("{path}.robot"),
-                    format!(
-                        "no robot {r}: the scenario has robots 0 to {}",
-                        total.saturating_sub(1)
-                    ),
+                    format!("no robot {r}: the scenario has robots 0 to {}", total.saturating_sub(1)),
                 );
                 continue;
             }
@@ -361,7 +369,10 @@ fn events(
             let pos = e.position.unwrap_or_default();
             AddedRobot {
                 position: Vector2::new(pos[0], pos[1]),
-                velocity: e.velocity.map(|v| Vector2::new(v[0], v[1])).unwrap_or_else(Vector2::zeros),
+                velocity: e
+                    .velocity
+                    .map(|v| Vector2::new(v[0], v[1]))
+                    .unwrap_or_else(Vector2::zeros),
                 mass: raw.mass,
                 radius: raw.radius,
             }
@@ -417,7 +428,12 @@ fn added_overlaps(
                     &path,
                     format!(
                         "robot {robot} added at ({}, {}) would overlap robot {}, added at the same time at ({}, {}): centres {d:.3} m apart, radii sum {}",
-                        p.x, p.y, e.robot, other.position.x, other.position.y, other.radius + b.radius
+                        p.x,
+                        p.y,
+                        e.robot,
+                        other.position.x,
+                        other.position.y,
+                        other.radius + b.radius
                     ),
                 );
             }
@@ -427,6 +443,8 @@ fn added_overlaps(
 
 #[cfg(test)]
 mod tests {
+    use nalgebra::Vector2;
+
     use crate::Scenario;
     use crate::control::imperfect::{EventKind, SensingErrors};
 
@@ -530,10 +548,165 @@ p0 = [0.0, 100.0]
             e.contains("t.toml:19:9") && e.contains("events[1].robot") && e.contains("already fails at events[0]"),
             "{e}"
         );
-        // unknown kind, and the kinds not built yet
+        // unknown kind
         let e = error("[[events]]\nt = 1.0\nkind = \"explode\"\nrobot = 1\n");
-        assert!(e.contains("events[0].kind") && e.contains("allowed: fail"), "{e}");
-        let e = error("[[events]]\nt = 1.0\nkind = \"remove\"\nrobot = 1\n");
-        assert!(e.contains("events[0].kind") && e.contains("not implemented"), "{e}");
+        assert!(
+            e.contains("events[0].kind") && e.contains("allowed: fail, remove, add"),
+            "{e}"
+        );
+    }
+
+    /// `[[events]]` tables from (t, kind, extra lines).
+    fn events(list: &[(f64, &str, &str)]) -> String {
+        list.iter()
+            .map(|(t, kind, extra)| format!("[[events]]\nt = {t:?}\nkind = \"{kind}\"\n{extra}"))
+            .collect()
+    }
+
+    #[test]
+    fn remove_and_add_parse_in_time_order_with_the_next_index() {
+        // Two robots at t = 0: the adds are robots 2 (t = 1) and 3 (t = 3), numbered in
+        // time order, not file order; robot 3 is removed at t = 4, robot 0 at t = 2.
+        let s = parse(&events(&[
+            (3.0, "add", "position = [50.0, 50.0]\nvelocity = [1.0, -1.0]\n"),
+            (4.0, "remove", "robot = 3\n"),
+            (1.0, "add", "position = [-50.0, 0.0]\nrobot = 2\n"),
+            (2.0, "remove", "robot = 0\n"),
+        ]))
+        .unwrap();
+        let ev = &s.imperfect.events;
+        let got: Vec<(u64, EventKind, u32)> = ev.iter().map(|e| (e.step, e.kind, e.robot)).collect();
+        assert_eq!(
+            got,
+            [
+                (100, EventKind::Add, 2),
+                (200, EventKind::Remove, 0),
+                (300, EventKind::Add, 3),
+                (400, EventKind::Remove, 3)
+            ]
+        );
+        let b = ev[2].body.unwrap();
+        assert_eq!(
+            (b.position, b.velocity),
+            (Vector2::new(50.0, 50.0), Vector2::new(1.0, -1.0))
+        );
+        assert_eq!((b.mass, b.radius), (1.0, 1.0));
+        assert_eq!(ev[0].body.unwrap().velocity, Vector2::zeros());
+        assert!(ev[1].body.is_none());
+        assert_eq!(s.total_robots(), 4);
+        assert!(s.imperfect.changes_presence());
+        // Each event's `position` field, located for the run's own errors (the add at
+        // t = 3 is events[0], its `position` on line 15 of the file).
+        assert_eq!(s.event_sites.len(), 4);
+        assert_eq!(
+            (s.event_sites[2].line, s.event_sites[2].field.as_str()),
+            (15, "events[0].position")
+        );
+    }
+
+    #[test]
+    fn bad_remove_and_add_events_are_located() {
+        let bad = |list: &[(f64, &str, &str)]| error(&events(list));
+        // add without a position: the event's table
+        let e = bad(&[(1.0, "add", "")]);
+        assert!(
+            e.contains("t.toml:12:1")
+                && e.contains("field `events[0]`")
+                && e.contains("needs the new robot's `position`"),
+            "{e}"
+        );
+        // a position on a remove
+        let e = bad(&[(1.0, "remove", "robot = 0\nposition = [1.0, 1.0]\n")]);
+        assert!(
+            e.contains("events[0].position") && e.contains("only an `add` event"),
+            "{e}"
+        );
+        // remove without a robot
+        let e = bad(&[(1.0, "remove", "")]);
+        assert!(e.contains("field `events[0]`") && e.contains("needs `robot`"), "{e}");
+        // at t = 0
+        let e = bad(&[(0.0, "add", "position = [100.0, 0.0]\n")]);
+        assert!(e.contains("events[0].t") && e.contains("list it in [[robots]]"), "{e}");
+        let e = bad(&[(0.0, "remove", "robot = 1\n")]);
+        assert!(e.contains("events[0].t") && e.contains("never in the world"), "{e}");
+        // off the step grid
+        let e = bad(&[(1.005, "add", "position = [100.0, 0.0]\n")]);
+        assert!(e.contains("events[0].t") && e.contains("whole number"), "{e}");
+        // removed twice: the second (in time order) is located
+        let e = bad(&[(2.0, "remove", "robot = 1\n"), (1.0, "remove", "robot = 1\n")]);
+        assert!(
+            e.contains("t.toml:15:9") && e.contains("events[0].robot") && e.contains("removed at events[1]"),
+            "{e}"
+        );
+        // an event on a removed robot
+        let e = bad(&[(1.0, "remove", "robot = 1\n"), (2.0, "fail", "robot = 1\n")]);
+        assert!(
+            e.contains("events[1].robot") && e.contains("event on a removed robot"),
+            "{e}"
+        );
+        // removed (or failed) before it was added
+        let e = bad(&[
+            (1.0, "remove", "robot = 2\n"),
+            (2.0, "add", "position = [100.0, 0.0]\n"),
+        ]);
+        assert!(
+            e.contains("events[0].robot")
+                && e.contains("not in the world yet at t = 1 s: it is added at events[1] (t = 2 s)"),
+            "{e}"
+        );
+        let e = bad(&[(2.0, "fail", "robot = 2\n"), (2.0, "add", "position = [100.0, 0.0]\n")]);
+        assert!(
+            e.contains("events[0].robot") && e.contains("not in the world yet"),
+            "{e}"
+        );
+        // an unknown robot: 2 robots and one add make robots 0 to 2
+        let e = bad(&[
+            (1.0, "add", "position = [100.0, 0.0]\n"),
+            (2.0, "remove", "robot = 3\n"),
+        ]);
+        assert!(
+            e.contains("events[1].robot") && e.contains("no robot 3: the scenario has robots 0 to 2"),
+            "{e}"
+        );
+        // an add that names another index than the next
+        let e = bad(&[(1.0, "add", "position = [100.0, 0.0]\nrobot = 5\n")]);
+        assert!(
+            e.contains("events[0].robot") && e.contains("is robot 2 (the next index"),
+            "{e}"
+        );
+        // two adds of one step that overlap each other
+        let e = bad(&[
+            (1.0, "add", "position = [100.0, 0.0]\n"),
+            (1.0, "add", "position = [101.5, 0.0]\n"),
+        ]);
+        assert!(
+            e.contains("events[1].position") && e.contains("robot 3 added at (101.5, 0) would overlap robot 2"),
+            "{e}"
+        );
+        // a non-finite position
+        let e = bad(&[(1.0, "add", "position = [nan, 0.0]\n")]);
+        assert!(e.contains("events[0].position") && e.contains("finite"), "{e}");
+    }
+
+    #[test]
+    fn an_added_robot_overlapping_an_obstacle_is_refused_before_the_run() {
+        let obstacle = "[[obstacles]]\nshape = \"circle\"\ncenter = [100.0, 0.0]\nradius = 2.0\n";
+        let e = error(&format!(
+            "{obstacle}{}",
+            events(&[(1.0, "add", "position = [102.5, 0.0]\n")])
+        ));
+        assert!(
+            e.contains("events[0].position")
+                && e.contains(
+                    "robot 2 added at (102.5, 0) would overlap obstacles[0] (surface distance 0.500 m, radius 1)"
+                ),
+            "{e}"
+        );
+        // 3.5 m from the centre: clear
+        parse(&format!(
+            "{obstacle}{}",
+            events(&[(1.0, "add", "position = [103.5, 0.0]\n")])
+        ))
+        .unwrap();
     }
 }

@@ -201,7 +201,9 @@ impl<'s> Simulation<'s> {
             &self.sensing
         };
         match &self.present {
-            Some(present) => self.rule.classify_present(&sensing.neighbours, present, &mut self.members),
+            Some(present) => self
+                .rule
+                .classify_present(&sensing.neighbours, present, &mut self.members),
             None => self.rule.classify(&sensing.neighbours, &mut self.members),
         }
     }
@@ -375,18 +377,21 @@ impl<'s> Simulation<'s> {
                 EventKind::Add => {
                     let pos = self.backend.positions();
                     let p = pos[r];
-                    let hit = (0..present.len()).find(|&j| {
-                        present[j] && (pos[j] - p).norm() < self.radius[j] + self.radius[r]
-                    });
+                    let hit = (0..present.len())
+                        .find(|&j| present[j] && (pos[j] - p).norm() < self.radius[j] + self.radius[r]);
                     if let Some(j) = hit {
                         let d = (pos[j] - p).norm();
-                        let mut site = s.event_sites.get(k).cloned().unwrap_or_else(|| crate::error::InputError {
-                            file: "(scenario)".into(),
-                            line: 0,
-                            column: 0,
-                            field: format!("events[{k}].position"),
-                            message: String::new(),
-                        });
+                        let mut site = s
+                            .event_sites
+                            .get(k)
+                            .cloned()
+                            .unwrap_or_else(|| crate::error::InputError {
+                                file: "(scenario)".into(),
+                                line: 0,
+                                column: 0,
+                                field: format!("events[{k}].position"),
+                                message: String::new(),
+                            });
                         site.message = format!(
                             "robot {r} added at t = {} s at ({}, {}) would overlap robot {j}, at ({}, {}) then: centres {d:.3} m apart, radii sum {}",
                             e.t,

@@ -176,7 +176,8 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
         radius: raw.robot.radius,
         obstacles: &obstacles,
     };
-    let (imperfect, event_sites) = super::imperfect::build(imperfect_raw, raw.dt, raw.duration, &robots, c.src, &mut c.errors);
+    let (imperfect, event_sites) =
+        super::imperfect::build(imperfect_raw, raw.dt, raw.duration, &robots, c.src, &mut c.errors);
 
     if !c.errors.is_empty() || !c.fatal.is_empty() || !mass_ok || !radius_ok {
         return None;
