@@ -19,6 +19,8 @@ use crate::record::atomic;
 use crate::scenario::Scenario;
 use crate::sim::Run;
 
+mod events;
+
 /// The paper's three runs, by file stem.
 pub const SCENARIOS: [&str; 3] = ["paper_fig6_7", "paper_fig8_9", "paper_fig10"];
 
@@ -239,7 +241,8 @@ pub fn write(opts: &Options) -> Result<String> {
         "paper_fig8_9.toml + late failures",
     )?)?;
     let stems: Vec<&str> = texts.iter().map(|t| t.0).collect();
-    let md = markdown(&scans, &stems, &jobs, &claims, (mid, late));
+    let mut md = markdown(&scans, &stems, &jobs, &claims, (mid, late));
+    md.push_str(&events::section(&texts)?);
     if let Some(dir) = opts.report.parent().filter(|d| !d.as_os_str().is_empty()) {
         atomic::prepare_dir(dir)?;
     }
@@ -276,8 +279,8 @@ fn markdown(scans: &[Scan], stems: &[&str], jobs: &[Job], claims: &[Claims], lat
          failed robot then drifts off at the velocity it had, and the tracking error (the centroid of all \
          robots, failed ones included) follows it; the VAP, the centroid of all N robots, keeps pulling the \
          free robots after it too.\n\n\
-         Not measured yet: the 1000-seed no-contact regime, a failed robot left in the swarm's path, a \
-         robot added late (`kind = \"add\"` is not implemented), the Olfati-Saber controller, figures, \
+         A free robot added late and a failed robot left in the swarm's path: the last two sections. \
+         Not measured yet: the 1000-seed no-contact regime, the Olfati-Saber controller, figures, \
          and a stability bound for the delay (none is derived; the delay scan is what was measured).\n",
         late.0,
         late.1.tracking_error,

@@ -36,6 +36,8 @@ fn committed_robustness_report_is_what_the_command_writes() {
         "## Force limit",
         "## Speed limit",
         "## Robots failing while the swarm forms",
+        "## A free robot added late: swarm-finding on demand",
+        "## A failed robot left in the swarm's path",
     ] {
         assert!(fresh.contains(title), "{title}");
     }
@@ -43,4 +45,10 @@ fn committed_robustness_report_is_what_the_command_writes() {
         fresh.contains("| 0 m | paper_fig8_9 | 3/3 | 3/3 | 3/3 | 3/3 |"),
         "{fresh}"
     );
+    // The robot added late joins on both backends, and nothing touches.
+    for backend in ["ideal", "rapier"] {
+        let row = format!("| paper_fig8_9.toml + a robot added at t = 750 s | {backend} |");
+        let line = fresh.lines().find(|l| l.starts_with(&row)).expect("the late robot's row");
+        assert!(line.contains("| 5/5 | yes |"), "{line}");
+    }
 }
