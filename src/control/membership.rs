@@ -23,6 +23,19 @@ pub enum MembershipKind {
 pub trait MembershipRule: Send {
     /// Writes one flag per robot into `members` (`members.len()` = number of robots).
     fn classify(&mut self, neighbours: &Neighbours, members: &mut [bool]);
+
+    /// Like [`MembershipRule::classify`] when only the robots with `present[i]`
+    /// are in the world (`remove`/`add` events): the others have no neighbours
+    /// and are never members, and a rule that depends on the swarm's size N
+    /// must use the present robots' number. The default classifies every robot
+    /// with [`MembershipRule::classify`] and then clears the absent ones; the
+    /// paper's rule overrides it with N = the present robots.
+    fn classify_present(&mut self, neighbours: &Neighbours, present: &[bool], members: &mut [bool]) {
+        self.classify(neighbours, members);
+        for (m, &p) in members.iter_mut().zip(present) {
+            *m &= p;
+        }
+    }
 }
 
 /// Makes the rule a scenario asks for.
@@ -73,6 +86,22 @@ impl PaperRule {
 impl MembershipRule for PaperRule {
     fn classify(&mut self, nb: &Neighbours, members: &mut [bool]) {
         let n = members.len();
+        self.classify_n(nb, n, members);
+    }
+
+    fn classify_present(&mut self, nb: &Neighbours, present: &[bool], members: &mut [bool]) {
+        let n = present.iter().filter(|&&p| p).count();
+        self.classify_n(nb, n, members);
+        for (m, &p) in members.iter_mut().zip(present) {
+            *m &= p;
+        }
+    }
+}
+
+impl PaperRule {
+    /// The rule for a swarm of `n` robots (those in the world); `members` has
+    /// one flag per robot index, present or not.
+    fn classify_n(&mut self, nb: &Neighbours, n: usize, members: &mut [bool]) {
         match n {
             0..=3 => {
                 for (i, m) in members.iter_mut().enumerate() {
@@ -85,7 +114,7 @@ impl MembershipRule for PaperRule {
                 }
             }
             _ => {
-                self.components(nb, n);
+                self.components(nb, members.len());
                 for (i, m) in members.iter_mut().enumerate() {
                     *m = nb.count(i) >= 2 && 2 * self.size[self.label[i] as usize] as usize > n;
                 }
@@ -135,6 +164,39 @@ mod tests {
             classify(5, &[(0, 1), (1, 2), (0, 2), (3, 4)]),
             [true, true, true, false, false]
         );
+    }
+
+    #[test]
+    fn the_rule_counts_the_present_robots_only() {
+        // A triangle 0-1-2 and three lone robots: with N = 6 the triangle (3 of 6)
+        // is no majority; with 4 and 5 absent, N = 4 and two neighbours suffice.
+        let g = graph(6, &[(0, 1), (1, 2), (0, 2)]);
+        let mut m = vec![false; 6];
+        let mut rule = PaperRule::default();
+        rule.classify(&g, &mut m);
+        assert_eq!(m, [false; 6]);
+        let present = [true, true, true, true, false, false];
+        rule.classify_present(&g, &present, &mut m);
+        assert_eq!(m, [true, true, true, false, false, false]);
+        // 8 robots, 0 and 7 absent (so without links): N = 6, and the square 1-2-3-4
+        // (4 of 6) is a majority; counting all 8 it would not be (4 of 8).
+        let square = graph(8, &[(1, 2), (2, 3), (3, 4), (4, 1)]);
+        let mut m = vec![false; 8];
+        rule.classify(&square, &mut m);
+        assert_eq!(m, [false; 8]);
+        let present = [false, true, true, true, true, true, true, false];
+        rule.classify_present(&square, &present, &mut m);
+        assert_eq!(m, [false, true, true, true, true, false, false, false]);
+        // The default of the trait: classify, then clear the absent.
+        struct Everyone;
+        impl MembershipRule for Everyone {
+            fn classify(&mut self, _: &Neighbours, members: &mut [bool]) {
+                members.fill(true);
+            }
+        }
+        let mut m = vec![false; 3];
+        Everyone.classify_present(&graph(3, &[]), &[true, false, true], &mut m);
+        assert_eq!(m, [true, false, true]);
     }
 
     #[test]

@@ -16,6 +16,25 @@ pub fn vap(positions: &[Vector2<f64>], velocities: &[Vector2<f64>]) -> (Vector2<
     (p / n, v / n)
 }
 
+/// [`vap`] over the robots with `present[i]` only (those in the world, under
+/// `remove`/`add` events), summed in robot order.
+pub fn vap_present(
+    positions: &[Vector2<f64>],
+    velocities: &[Vector2<f64>],
+    present: &[bool],
+) -> (Vector2<f64>, Vector2<f64>) {
+    let mut n = 0usize;
+    let mut p = Vector2::zeros();
+    let mut v = Vector2::zeros();
+    for ((pi, vi), _) in positions.iter().zip(velocities).zip(present).filter(|(_, on)| **on) {
+        p += pi;
+        v += vi;
+        n += 1;
+    }
+    let n = n.max(1) as f64;
+    (p / n, v / n)
+}
+
 /// The gradient field `F_i^vap` of eq. 10 at the offset `rel = p_i - p_vap`.
 ///
 /// Inside `r_delta`: `-2 k / r_delta * rel`. Outside: `-2 k rel / d` (continuous,
@@ -52,6 +71,19 @@ mod tests {
             far_field,
             ..VapParams::default()
         }
+    }
+
+    #[test]
+    fn vap_of_the_present_robots_by_hand() {
+        let pos = [Vector2::new(0.0, 0.0), Vector2::new(100.0, 0.0), Vector2::new(4.0, 6.0)];
+        let vel = [Vector2::new(1.0, 0.0), Vector2::new(9.0, 9.0), Vector2::new(0.0, 2.0)];
+        // Robot 1 absent: the mean of robots 0 and 2.
+        let (p, v) = vap_present(&pos, &vel, &[true, false, true]);
+        assert_eq!((p, v), (Vector2::new(2.0, 3.0), Vector2::new(0.5, 1.0)));
+        // All present: the VAP of eq. 12, to the bit.
+        assert_eq!(vap_present(&pos, &vel, &[true; 3]), vap(&pos, &vel));
+        // Nobody present: the origin, not NaN.
+        assert_eq!(vap_present(&pos, &vel, &[false; 3]).0, Vector2::zeros());
     }
 
     #[test]

@@ -46,6 +46,8 @@ pub struct Metrics {
     pub min_obstacle_distance: f64,
     /// The latest instant.
     pub last: Option<Instant>,
+    /// Under `remove`/`add` events, the robots in the world ([`Metrics::set_present`]).
+    present: Option<Vec<bool>>,
 }
 
 impl Metrics {
@@ -58,7 +60,18 @@ impl Metrics {
             min_robot_distance: f64::INFINITY,
             min_obstacle_distance: f64::INFINITY,
             last: None,
+            present: None,
         }
+    }
+
+    /// Under `remove`/`add` events: only the robots with `present[i]` count from
+    /// the next [`Metrics::observe`] on (members, "every robot a member", the
+    /// separations and the centroid); absent robots are never members and have
+    /// no neighbours or obstacle hits in the sensing.
+    pub fn set_present(&mut self, present: &[bool]) {
+        let mask = self.present.get_or_insert_with(Vec::new);
+        mask.clear();
+        mask.extend_from_slice(present);
     }
 
     /// Takes in the state at time `t`. Join times and separations are updated
@@ -83,7 +96,12 @@ impl Metrics {
                 self.first_member_time[i].get_or_insert(t);
             }
         }
-        if count == members.len() {
+        let here = |i: usize| self.present.as_ref().is_none_or(|p| p[i]);
+        let n = match &self.present {
+            Some(p) => p.iter().filter(|&&x| x).count(),
+            None => members.len(),
+        };
+        if count == n {
             self.all_members_time.get_or_insert(t);
         }
         let mut min_r = sensing.closest_pair_sq.sqrt();
@@ -96,15 +114,19 @@ impl Metrics {
         if record {
             if min_r.is_infinite() && positions.len() <= BRUTE_FORCE_ROBOTS {
                 for (i, a) in positions.iter().enumerate() {
-                    for b in &positions[i + 1..] {
-                        min_r = min_r.min((a - b).norm());
+                    for (j, b) in positions.iter().enumerate().skip(i + 1) {
+                        if here(i) && here(j) {
+                            min_r = min_r.min((a - b).norm());
+                        }
                     }
                 }
             }
             if min_o.is_infinite() && positions.len() * obstacles.len() <= BRUTE_FORCE_PAIRS {
                 for o in obstacles {
-                    for p in positions {
-                        min_o = min_o.min(o.surface(*p).distance);
+                    for (i, p) in positions.iter().enumerate() {
+                        if here(i) {
+                            min_o = min_o.min(o.surface(*p).distance);
+                        }
                     }
                 }
             }
@@ -125,7 +147,13 @@ impl Metrics {
                 }
             }
         }
-        let centroid = positions.iter().sum::<Vector2<f64>>() / positions.len().max(1) as f64;
+        let centroid = match &self.present {
+            Some(p) => {
+                let here = positions.iter().zip(p).filter(|(_, on)| **on);
+                here.map(|(x, _)| x).sum::<Vector2<f64>>() / n.max(1) as f64
+            }
+            None => positions.iter().sum::<Vector2<f64>>() / positions.len().max(1) as f64,
+        };
         let instant = Instant {
             t,
             members: count,
@@ -136,5 +164,56 @@ impl Metrics {
         };
         self.last = Some(instant);
         Some(instant)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::Neighbours;
+
+    #[test]
+    fn absent_robots_do_not_count() {
+        // Robots 0 and 2 present, 10 m apart, both members; robot 1 absent at (1000, 0).
+        let pos = [
+            Vector2::new(0.0, 0.0),
+            Vector2::new(1000.0, 0.0),
+            Vector2::new(10.0, 0.0),
+        ];
+        let mut sensing = Sensing {
+            neighbours: Neighbours::from_rows(&[vec![2], vec![], vec![0]]),
+            closest_pair_sq: 100.0,
+            ..Sensing::default()
+        };
+        sensing.obstacles.clear();
+        for _ in 0..3 {
+            sensing.obstacles.end_row();
+        }
+        let members = [true, false, true];
+        let target = Vector2::new(5.0, 20.0);
+        let mut m = Metrics::new(3, Some(20.0));
+        // Without the mask: robot 1 is a free robot and in the centroid.
+        let i = m.observe(0.0, &pos, &sensing, &members, target, &[], true).unwrap();
+        assert_eq!((i.members, m.all_members_time), (2, None));
+        assert!((i.tracking_error - (Vector2::new(1010.0 / 3.0, 0.0) - target).norm()).abs() < 1e-9);
+        m.set_present(&[true, false, true]);
+        let i = m.observe(1.0, &pos, &sensing, &members, target, &[], true).unwrap();
+        // Every present robot a member; centroid (5, 0), 20 m below the target;
+        // one pair at 10 m, |10 - 20| = 10 m of spacing error.
+        assert_eq!((i.members, m.all_members_time), (2, Some(1.0)));
+        assert_eq!(i.tracking_error, 20.0);
+        assert_eq!(i.spacing_error, Some(10.0));
+        assert_eq!(i.min_robot_distance, 10.0);
+        // Out of sensing range, the brute-force separation skips robot 1 too: robots
+        // 0 and 2 are 100 m apart; absent robot 1 between them (40 m from 0) does not count.
+        sensing.closest_pair_sq = f64::INFINITY;
+        sensing.neighbours = Neighbours::from_rows(&[vec![], vec![], vec![]]);
+        let far = [
+            Vector2::new(0.0, 0.0),
+            Vector2::new(40.0, 0.0),
+            Vector2::new(100.0, 0.0),
+        ];
+        let i = m.observe(2.0, &far, &sensing, &members, target, &[], true).unwrap();
+        assert_eq!(i.min_robot_distance, 100.0);
     }
 }
