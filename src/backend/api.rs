@@ -65,4 +65,30 @@ pub trait Backend: Send {
     fn step(&mut self, forces: &[Vector2<f64>], t: f64) -> Result<()>;
     /// Every contact so far, in the order they began.
     fn contacts(&self) -> &[Contact];
+
+    /// Unit heading vectors `(cos θ, sin θ)` of the robots now (point masses:
+    /// `(1, 0)`); empty for a backend that simulates no unicycle robots.
+    fn headings(&self) -> &[Vector2<f64>] {
+        &[]
+    }
+
+    /// Turn rates ω of the robots now, rad/s (point masses: 0); empty for a
+    /// backend that simulates no unicycle robots.
+    fn turn_rates(&self) -> &[f64] {
+        &[]
+    }
+
+    /// Like [`Backend::step`] for a scenario with unicycle robots: `forces` are
+    /// world-frame forces (for a unicycle, its forward force along its heading
+    /// at the start of the step) and `torques` the torques (N m; 0 for point
+    /// masses), both held over the step. After the step, a unicycle's velocity
+    /// is projected onto its new heading (no lateral slip). The default refuses:
+    /// a backend must say that it simulates unicycles.
+    fn step_wheeled(&mut self, forces: &[Vector2<f64>], torques: &[f64], t: f64) -> Result<()> {
+        let _ = (forces, torques, t);
+        Err(crate::error::Error::Backend {
+            backend: self.name().to_string(),
+            message: "this backend does not simulate unicycle robots".to_string(),
+        })
+    }
 }

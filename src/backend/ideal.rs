@@ -14,6 +14,7 @@ use super::api::Backend;
 use super::contacts::{Body, Contact, ContactTracker};
 use super::grid::CellGrid;
 use super::sensing::{ObstacleIndex, fill_rows_par, obstacle_hit};
+use crate::control::unicycle;
 use crate::control::{ObstacleHit, Sensing, SensingRanges};
 use crate::error::Result;
 use crate::scenario::{Obstacle, Scenario};
@@ -39,6 +40,21 @@ pub struct Ideal {
     /// Threads for the sensing and the integration (none: this thread).
     pool: Option<Arc<rayon::ThreadPool>>,
     parts: Vec<Part>,
+    /// Unicycle robots (all empty in a scenario of point masses only).
+    wheels: Wheels,
+}
+
+/// The unicycle state of every robot, for a scenario that has unicycles.
+#[derive(Debug, Default)]
+struct Wheels {
+    /// Which robots are unicycles.
+    wheeled: Vec<bool>,
+    /// Unit heading vectors, as rapier's unit complex numbers.
+    dir: Vec<Vector2<f64>>,
+    /// Turn rates, rad/s.
+    omega: Vec<f64>,
+    /// 1 / inertia (0 for point masses).
+    inv_inertia: Vec<f64>,
 }
 
 /// What one thread's share of the sensing found, joined in order afterwards.
@@ -84,6 +100,24 @@ impl Ideal {
             contacts: ContactTracker::default(),
             parts: Vec::new(),
             pool,
+            wheels: if s.has_unicycles() {
+                Wheels {
+                    wheeled: s.robots.iter().map(|r| r.unicycle.is_some()).collect(),
+                    dir: s
+                        .robots
+                        .iter()
+                        .map(|r| r.unicycle.map_or(Vector2::new(1.0, 0.0), |u| u.initial_direction()))
+                        .collect(),
+                    omega: vec![0.0; s.robots.len()],
+                    inv_inertia: s
+                        .robots
+                        .iter()
+                        .map(|r| r.unicycle.map_or(0.0, |u| 1.0 / u.inertia))
+                        .collect(),
+                }
+            } else {
+                Wheels::default()
+            },
         }
     }
 
@@ -260,5 +294,47 @@ impl Backend for Ideal {
 
     fn contacts(&self) -> &[Contact] {
         self.contacts.all()
+    }
+
+    fn headings(&self) -> &[Vector2<f64>] {
+        &self.wheels.dir
+    }
+
+    fn turn_rates(&self) -> &[f64] {
+        &self.wheels.omega
+    }
+
+    /// The unicycles by rapier's substepped scheme, operation for operation: in
+    /// each of the K substeps of h, `v += h F/m`, `ω += h τ/I`, the heading turned
+    /// by `ω h` ([`unicycle::turn`]), `p += h v`; after the step the velocity is
+    /// projected onto the heading ([`unicycle::no_slip`]). Point masses as in
+    /// [`Backend::step`]. On one thread.
+    fn step_wheeled(&mut self, forces: &[Vector2<f64>], torques: &[f64], _t: f64) -> Result<()> {
+        let (h, substeps) = (self.dt / self.substeps as f64, self.substeps);
+        let w = &mut self.wheels;
+        if w.wheeled.is_empty() {
+            return self.step(forces, _t);
+        }
+        for i in 0..self.pos.len() {
+            let (p, v) = (&mut self.pos[i], &mut self.vel[i]);
+            let incr = forces[i] * self.inv_mass[i] * h;
+            if !w.wheeled[i] {
+                for _ in 0..substeps {
+                    *v += incr;
+                    *p += *v * h;
+                }
+                continue;
+            }
+            let incr_omega = w.inv_inertia[i] * torques[i] * h;
+            let (e, omega) = (&mut w.dir[i], &mut w.omega[i]);
+            for _ in 0..substeps {
+                *v += incr;
+                *omega += incr_omega;
+                *e = unicycle::turn(*e, *omega * h);
+                *p += *v * h;
+            }
+            *v = unicycle::no_slip(*v, *e);
+        }
+        Ok(())
     }
 }

@@ -39,6 +39,8 @@ pub fn create_with_pool(
 ) -> Result<Box<dyn Backend>> {
     // Imperfect sensing: a margin, so that the sensing layer can cut the sensed sets.
     let ranges = scenario.imperfect.widen(ranges, scenario.dt);
+    // Unicycles: a margin, so that the hand points' sets can be cut (`sim::wheeled`).
+    let ranges = scenario.widen_for_hands(ranges);
     match kind {
         BackendKind::Ideal => Ok(Box::new(ideal::Ideal::with_ranges(scenario, ranges, pool))),
         BackendKind::Rapier => Ok(Box::new(rapier::Rapier::with_ranges(

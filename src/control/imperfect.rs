@@ -19,12 +19,32 @@ pub struct Actuation {
     /// m/s: the force is projected so that the velocity it leads to at the end of
     /// the step stays within this speed (see [`limit_speed`]).
     pub max_speed: Option<f64>,
+    /// rad/s: a unicycle's turn rate stays within this at the end of every step
+    /// (see [`crate::control::unicycle::command`]); point robots have none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_angular_speed: Option<f64>,
+    /// N m: a unicycle's torque is clipped to this; point robots have none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_torque: Option<f64>,
 }
 
 impl Actuation {
     /// True when nothing is limited (the paper's robots).
     pub fn is_unlimited(&self) -> bool {
-        self.max_force.is_none() && self.max_speed.is_none()
+        self.max_force.is_none()
+            && self.max_speed.is_none()
+            && self.max_angular_speed.is_none()
+            && self.max_torque.is_none()
+    }
+
+    /// The limits of a unicycle robot.
+    pub fn wheels(&self) -> crate::control::unicycle::WheelLimits {
+        crate::control::unicycle::WheelLimits {
+            max_force: self.max_force,
+            max_speed: self.max_speed,
+            max_angular_speed: self.max_angular_speed,
+            max_torque: self.max_torque,
+        }
     }
 
     /// The force a limited actuator applies when asked for `f`, on a robot of
@@ -211,6 +231,7 @@ mod tests {
         let a = Actuation {
             max_force: Some(5.0),
             max_speed: Some(1.0),
+            ..Default::default()
         };
         // At rest, f = (100, 0), m = 1, dt = 0.1: saturated to (5, 0); w = (0.5, 0): within.
         assert_eq!(

@@ -13,6 +13,7 @@ pub mod params;
 pub mod snapshot;
 pub mod stability;
 pub mod target;
+pub mod unicycle;
 pub mod vap;
 
 pub use controller::{Controller, ControllerKind, ForceTerm, SensingRanges};

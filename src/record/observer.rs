@@ -44,6 +44,11 @@ pub struct View<'a> {
     pub instant: Option<&'a Instant>,
     /// Every contact so far.
     pub contacts: &'a [Contact],
+    /// Unit heading vectors `(cos θ, sin θ)` of the robots, in a scenario with
+    /// unicycle robots (point masses: `(1, 0)`); empty otherwise.
+    pub headings: &'a [Vector2<f64>],
+    /// Turn rates ω, rad/s, in a scenario with unicycle robots; empty otherwise.
+    pub turn_rates: &'a [f64],
 }
 
 /// The end of a run.

@@ -41,7 +41,7 @@ impl Observer for OutputFiles {
         json.push('\n');
         atomic::write(&dir.join("scenario.json"), json.as_bytes())?;
         self.files = Some((
-            TrajectoryWriter::create(&dir.join("trajectory.csv"))?,
+            TrajectoryWriter::create_with(&dir.join("trajectory.csv"), scenario.has_unicycles())?,
             MetricsWriter::create(&dir.join("metrics.csv"))?,
         ));
         Ok(())
@@ -49,7 +49,7 @@ impl Observer for OutputFiles {
 
     fn step(&mut self, v: &View) -> Result<()> {
         if let (Some(instant), Some((traj, met))) = (v.instant, self.files.as_mut()) {
-            traj.record(v.t, v.positions, v.velocities, v.members)?;
+            traj.record_with(v.t, v.positions, v.velocities, v.members, v.headings, v.turn_rates)?;
             met.record(instant)?;
         }
         Ok(())

@@ -10,9 +10,11 @@ use super::atomic::AtomicFile;
 use super::metrics::Instant;
 use crate::error::{Error, Result};
 
-/// Streams `trajectory.csv`: `t,robot,x,y,vx,vy,member`.
+/// Streams `trajectory.csv`: `t,robot,x,y,vx,vy,member`, and `heading,omega`
+/// after `member` in a scenario with unicycle robots.
 pub struct TrajectoryWriter {
     file: AtomicFile,
+    wheeled: bool,
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
@@ -27,7 +29,47 @@ impl TrajectoryWriter {
     pub fn create(path: &Path) -> Result<Self> {
         let mut file = AtomicFile::create(path)?;
         writeln!(file.writer(), "t,robot,x,y,vx,vy,member").map_err(io(path))?;
-        Ok(TrajectoryWriter { file })
+        Ok(TrajectoryWriter { file, wheeled: false })
+    }
+
+    /// Like [`TrajectoryWriter::create`]; with `wheeled` (a scenario with unicycle
+    /// robots) the header and the rows gain `heading` (rad, in (−π, π]) and
+    /// `omega` (rad/s) after `member`.
+    pub fn create_with(path: &Path, wheeled: bool) -> Result<Self> {
+        if !wheeled {
+            return Self::create(path);
+        }
+        let mut file = AtomicFile::create(path)?;
+        writeln!(file.writer(), "t,robot,x,y,vx,vy,member,heading,omega").map_err(io(path))?;
+        Ok(TrajectoryWriter { file, wheeled })
+    }
+
+    /// One row per robot at time `t`, with the headings (unit vectors) and turn
+    /// rates of a wheeled file (ignored otherwise).
+    pub fn record_with(
+        &mut self,
+        t: f64,
+        pos: &[Vector2<f64>],
+        vel: &[Vector2<f64>],
+        members: &[bool],
+        headings: &[Vector2<f64>],
+        omega: &[f64],
+    ) -> Result<()> {
+        if !self.wheeled {
+            return self.record(t, pos, vel, members);
+        }
+        let path = self.file.path().to_path_buf();
+        let w = self.file.writer();
+        for (i, (p, v)) in pos.iter().zip(vel).enumerate() {
+            let (th, om) = (crate::control::unicycle::angle(headings[i]), omega[i]);
+            writeln!(
+                w,
+                "{t},{i},{},{},{},{},{},{th},{om}",
+                p.x, p.y, v.x, v.y, members[i] as u8
+            )
+            .map_err(io(&path))?;
+        }
+        Ok(())
     }
 
     /// One row per robot at time `t`.

@@ -17,6 +17,8 @@ use crate::error::InputError;
 pub(super) struct RawActuation {
     max_force: Option<f64>,
     max_speed: Option<f64>,
+    max_angular_speed: Option<f64>,
+    max_torque: Option<f64>,
 }
 
 /// `[sensing]` as written.
@@ -70,7 +72,12 @@ pub(super) fn build(
     let step_ok = dt.is_finite() && dt > 0.0 && duration.is_finite();
 
     if let Some(a) = raw.actuation {
-        for (key, x) in [("max_force", a.max_force), ("max_speed", a.max_speed)] {
+        for (key, x) in [
+            ("max_force", a.max_force),
+            ("max_speed", a.max_speed),
+            ("max_angular_speed", a.max_angular_speed),
+            ("max_torque", a.max_torque),
+        ] {
             if let Some(x) = x
                 && !(x.is_finite() && x > 0.0)
             {
@@ -83,6 +90,8 @@ pub(super) fn build(
         out.actuation = Actuation {
             max_force: a.max_force,
             max_speed: a.max_speed,
+            max_angular_speed: a.max_angular_speed,
+            max_torque: a.max_torque,
         };
         if let Some(cap) = a.max_speed.filter(|c| c.is_finite() && *c > 0.0) {
             for (i, r) in robots.iter().enumerate().take(10) {

@@ -10,6 +10,7 @@ use super::obstacle::ObstacleShape;
 use super::target::Target;
 use crate::control::imperfect::Imperfections;
 use crate::control::membership::MembershipKind;
+use crate::control::unicycle::Unicycle;
 use crate::control::{
     BetaObstacle, Controller, ControllerKind, DangHorn, OlfatiSaber, OlfatiSaberParams, Params, SensingRanges,
 };
@@ -25,6 +26,9 @@ pub struct RobotInit {
     pub mass: f64,
     /// Collision radius, m (only the physics and the contact checks use it).
     pub radius: f64,
+    /// A wheeled robot's model (`model = "unicycle"`); `None` for a point mass.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unicycle: Option<Unicycle>,
 }
 
 /// A scenario after parsing, generation and validation.
@@ -109,6 +113,61 @@ impl Scenario {
                 robots: self.olfati_saber.r,
                 obstacles: self.olfati_saber.r_obstacle,
             },
+        }
+    }
+
+    /// Whether any robot is a unicycle (`model = "unicycle"`).
+    pub fn has_unicycles(&self) -> bool {
+        self.robots.iter().any(|r| r.unicycle.is_some())
+    }
+
+    /// The largest hand distance of its unicycles, m (0 without any): the
+    /// backends sense this much farther, so that the hand points' sets can be cut
+    /// from the centres'.
+    pub fn max_handle(&self) -> f64 {
+        self.robots
+            .iter()
+            .filter_map(|r| r.unicycle.map(|u| u.handle))
+            .fold(0.0, f64::max)
+    }
+
+    /// The same scenario with every robot a unicycle (as `[robot] model =
+    /// "unicycle"` makes them): heading along its initial velocity (0 at rest),
+    /// the inertia of a uniform disc `m r²/2`, and the hand at `handle` m
+    /// ahead (`None`: at its radius).
+    pub fn with_unicycles(mut self, handle: Option<f64>) -> Self {
+        for r in &mut self.robots {
+            let heading = if r.velocity == Vector2::zeros() {
+                0.0
+            } else {
+                r.velocity.y.atan2(r.velocity.x)
+            };
+            r.unicycle = Some(Unicycle {
+                heading,
+                inertia: r.mass * r.radius * r.radius / 2.0,
+                handle: handle.unwrap_or(r.radius),
+            });
+            // Along the heading, to the bit.
+            r.velocity = crate::control::unicycle::no_slip(
+                r.velocity,
+                Unicycle::initial_direction(r.unicycle.as_ref().expect("just set")),
+            );
+        }
+        self
+    }
+
+    /// `ranges` widened for the hand points of its unicycles: by `2 L_max` for
+    /// robots and `L_max` for obstacles (unchanged without unicycles). Two hand
+    /// points within `r` have centres within `r + 2 L_max`; an obstacle within
+    /// `r'` of a hand point is within `r' + L_max` of its centre.
+    pub fn widen_for_hands(&self, ranges: SensingRanges) -> SensingRanges {
+        if !self.has_unicycles() {
+            return ranges;
+        }
+        let l = self.max_handle();
+        SensingRanges {
+            robots: ranges.robots + 2.0 * l,
+            obstacles: ranges.obstacles + l,
         }
     }
 

@@ -6,6 +6,7 @@
 pub mod imperfect;
 mod run;
 mod simulation;
+pub mod wheeled;
 
 pub use crate::error::StopReason;
 pub use crate::record::observer::{End, Observer, View};

@@ -310,6 +310,8 @@ impl<'a> Run<'a> {
             metrics: &self.metrics,
             instant: instant.as_ref(),
             contacts: b.contacts(),
+            headings: b.headings(),
+            turn_rates: b.turn_rates(),
         };
         for o in &mut self.observers {
             o.step(&view)?;

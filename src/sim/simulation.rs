@@ -4,6 +4,7 @@ use nalgebra::Vector2;
 
 use super::imperfect::SensingLayer;
 use super::time_at;
+use super::wheeled::HandLayer;
 use crate::backend::Backend;
 use crate::control::imperfect::EventKind;
 use crate::control::{Controller, MembershipRule, Sensing, Snapshot, TargetState, membership};
@@ -27,6 +28,9 @@ pub struct Simulation<'s> {
     perceived: Sensing,
     failed: Vec<bool>,
     next_event: usize,
+    // Unicycle robots (docs/WHEELED.md); unused for point masses.
+    hand: Option<HandLayer>,
+    scratch: Sensing,
 }
 
 impl<'s> Simulation<'s> {
@@ -53,6 +57,7 @@ impl<'s> Simulation<'s> {
         let n = scenario.robots.len();
         let errors = scenario.imperfect.sensing;
         let layer = (!errors.is_perfect()).then(|| SensingLayer::new(errors, controller.ranges(), scenario.seed, n));
+        let hand = HandLayer::new(scenario, controller.ranges());
         Simulation {
             scenario,
             backend,
@@ -68,6 +73,8 @@ impl<'s> Simulation<'s> {
             perceived: Sensing::default(),
             failed: vec![false; n],
             next_event: 0,
+            hand,
+            scratch: Sensing::default(),
         }
     }
 
@@ -106,7 +113,7 @@ impl<'s> Simulation<'s> {
     /// and the controller act on: under imperfect sensing (`[sensing]`) the
     /// sensed sets with their observations, otherwise [`Simulation::sensing`].
     pub fn perceived(&self) -> &Sensing {
-        if self.layer.is_some() {
+        if self.layer.is_some() || self.hand.is_some() {
             &self.perceived
         } else {
             &self.sensing
@@ -139,7 +146,18 @@ impl<'s> Simulation<'s> {
     /// ([`crate::sim::imperfect`]) makes what the robots perceive of it.
     pub fn sense(&mut self) {
         let t = self.time();
-        if let Some(layer) = &mut self.layer {
+        if let Some(hand) = &mut self.hand {
+            self.backend.sense(t, &mut hand.raw);
+            let into = match &mut self.layer {
+                Some(layer) => &mut layer.raw,
+                None => &mut self.perceived,
+            };
+            hand.perceive(self.backend.as_ref(), &self.scenario.obstacles, &mut self.sensing, into);
+            if let Some(layer) = &mut self.layer {
+                // Its own true sets are the hand points': the metrics keep the centres'.
+                layer.perceive(self.step, &hand.pos, &hand.vel, &mut self.scratch, &mut self.perceived);
+            }
+        } else if let Some(layer) = &mut self.layer {
             self.backend.sense(t, &mut layer.raw);
             let (pos, vel) = (self.backend.positions(), self.backend.velocities());
             layer.perceive(self.step, pos, vel, &mut self.sensing, &mut self.perceived);
@@ -152,7 +170,7 @@ impl<'s> Simulation<'s> {
     /// Stage 2: classifies every robot as member or free from what was sensed
     /// ([`Simulation::perceived`]).
     pub fn classify(&mut self) {
-        let sensing = if self.layer.is_some() {
+        let sensing = if self.layer.is_some() || self.hand.is_some() {
             &self.perceived
         } else {
             &self.sensing
@@ -202,12 +220,16 @@ impl<'s> Simulation<'s> {
 
     /// Stage 4: the controller's force on every robot, from the sensed state.
     pub fn control(&mut self) {
+        let (positions, velocities) = match &self.hand {
+            Some(hand) => (&hand.pos[..], &hand.vel[..]),
+            None => (self.backend.positions(), self.backend.velocities()),
+        };
         let snapshot = Snapshot {
             t: self.time(),
-            positions: self.backend.positions(),
-            velocities: self.backend.velocities(),
+            positions,
+            velocities,
             target: self.target,
-            sensing: if self.layer.is_some() {
+            sensing: if self.layer.is_some() || self.hand.is_some() {
                 &self.perceived
             } else {
                 &self.sensing
@@ -234,13 +256,21 @@ impl<'s> Simulation<'s> {
             }
             self.next_event += 1;
         }
+        let dt = self.scenario.dt;
+        if let Some(hand) = &mut self.hand {
+            let b = self.backend.as_ref();
+            hand.command(&mut self.forces, b, &self.failed, &imp.actuation, dt);
+        }
         let (limited, any_failed) = (!imp.actuation.is_unlimited(), self.next_event > 0);
         if !limited && !any_failed {
             return;
         }
-        let dt = self.scenario.dt;
         let vel = self.backend.velocities();
         for (i, f) in self.forces.iter_mut().enumerate() {
+            if self.hand.as_ref().is_some_and(|h| h.is_unicycle(i)) {
+                // Limited above, in its own terms.
+                continue;
+            }
             if self.failed[i] {
                 *f = Vector2::zeros();
             } else if limited {
@@ -296,7 +326,10 @@ impl<'s> Simulation<'s> {
 
     /// Stage 6: one step of the backend under the last forces.
     pub fn step(&mut self) -> Result<()> {
-        self.backend.step(&self.forces, self.time())?;
+        match &self.hand {
+            Some(hand) => self.backend.step_wheeled(&self.forces, &hand.torques, self.time())?,
+            None => self.backend.step(&self.forces, self.time())?,
+        }
         self.step += 1;
         Ok(())
     }

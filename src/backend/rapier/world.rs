@@ -13,6 +13,7 @@ use super::bvh::{BvhLists, QueryCounts, View};
 use super::sensors::{self, SENSOR_MARGIN, SensorScratch};
 use crate::backend::api::Backend;
 use crate::backend::contacts::{Body, Contact, ContactTracker};
+use crate::control::unicycle::{self, Unicycle};
 use crate::control::{Sensing, SensingRanges};
 use crate::error::{Error, Result};
 use crate::scenario::{Obstacle, Scenario};
@@ -83,6 +84,28 @@ pub(super) fn body_of(user_data: u128) -> Body {
     }
 }
 
+/// A unicycle robot's body: rotation free, its mass and moment of inertia
+/// exactly the scenario's (the collider has density 0, the body's additional
+/// mass properties are `(m, I)` about its centre), no angular damping, its
+/// heading the unit complex number the ideal backend starts from, and no cap on
+/// its turn rate (rapier otherwise clamps ω to 45° a step, which the ideal
+/// backend would have to copy).
+fn unicycle_body(position: Vector2<f64>, velocity: Vector2<f64>, mass: f64, u: &Unicycle) -> RigidBody {
+    let mut body = RigidBodyBuilder::dynamic()
+        .translation(to_glam(position))
+        .linvel(to_glam(velocity))
+        .can_sleep(false)
+        .linear_damping(0.0)
+        .angular_damping(0.0)
+        .gravity_scale(0.0)
+        .additional_mass_properties(MassProperties::new(Vector::ZERO, mass, u.inertia))
+        .build();
+    let e = u.initial_direction();
+    body.set_rotation(Rotation::from_cos_sin_unchecked(e.x, e.y), false);
+    body.set_allow_fast_rotation(true);
+    body
+}
+
 /// The rapier backend's world.
 pub struct Rapier {
     world: PhysicsWorld,
@@ -106,6 +129,11 @@ pub struct Rapier {
     physics: std::time::Duration,
     touching: Vec<(Body, Body, f64)>,
     contacts: ContactTracker,
+    /// Unicycle robots (all empty in a scenario of point masses only): which
+    /// robots are, and every robot's heading and turn rate.
+    wheeled: Vec<bool>,
+    dir: Vec<Vector2<f64>>,
+    omega: Vec<f64>,
 }
 
 impl Rapier {
@@ -144,15 +172,18 @@ impl Rapier {
         let mut leaf_body = Vec::new();
         let mut ball: Option<(f64, SharedShape)> = None;
         for (i, r) in s.robots.iter().enumerate() {
-            let body = RigidBodyBuilder::dynamic()
-                .translation(to_glam(r.position))
-                .linvel(to_glam(r.velocity))
-                .lock_rotations()
-                .can_sleep(false)
-                .linear_damping(0.0)
-                .gravity_scale(0.0)
-                .additional_mass(r.mass)
-                .build();
+            let body = match r.unicycle {
+                None => RigidBodyBuilder::dynamic()
+                    .translation(to_glam(r.position))
+                    .linvel(to_glam(r.velocity))
+                    .lock_rotations()
+                    .can_sleep(false)
+                    .linear_damping(0.0)
+                    .gravity_scale(0.0)
+                    .additional_mass(r.mass)
+                    .build(),
+                Some(u) => unicycle_body(r.position, r.velocity, r.mass, &u),
+            };
             let h = world.bodies.insert(body);
             // Robots of one radius share one shape (one allocation, not one each).
             let shape = match &ball {
@@ -228,6 +259,13 @@ impl Rapier {
             physics: std::time::Duration::ZERO,
             touching: Vec::new(),
             contacts: ContactTracker::default(),
+            wheeled: if s.has_unicycles() {
+                s.robots.iter().map(|r| r.unicycle.is_some()).collect()
+            } else {
+                Vec::new()
+            },
+            dir: Vec::new(),
+            omega: Vec::new(),
         };
         me.pull_state();
         // The zero-length step put every leaf where its robot is.
@@ -264,6 +302,33 @@ impl Rapier {
             self.vel[k] = from_glam(rb.linvel());
         }
         self.slack = slack;
+        if !self.wheeled.is_empty() {
+            self.dir.resize(n, Vector2::zeros());
+            self.omega.resize(n, 0.0);
+            for (k, (_, rb)) in self.world.bodies.iter().enumerate() {
+                let r = rb.rotation();
+                self.dir[k] = Vector2::new(r.re, r.im);
+                self.omega[k] = rb.angvel();
+            }
+        }
+    }
+
+    /// After rapier's step: a quarantined body ends the run; the contacts and the state are read.
+    fn after_step(&mut self, t: f64) -> Result<()> {
+        // rapier rolls back and disables a body whose state went non-finite and carries
+        // on; swarmfind stops the run instead.
+        if let Some(h) = self.world.quarantine().bodies().first() {
+            let robot = self.handles.iter().position(|x| x == h).unwrap_or(usize::MAX);
+            return Err(Error::Simulation {
+                stop: crate::error::StopReason::QuarantinedBody,
+                t: t + self.world.integration_parameters.dt,
+                reason: format!("robot {robot}: non-finite position or velocity (rapier quarantined the body)"),
+            });
+        }
+        // Collision detection ran at the start of the step: these contacts are those of time t.
+        self.collect_contacts(t);
+        self.pull_state();
+        Ok(())
     }
 
     /// Pairs in real contact (distance <= 0, not merely speculative) now.
@@ -339,24 +404,45 @@ impl Backend for Rapier {
         let clock = std::time::Instant::now();
         self.world.step();
         self.physics += clock.elapsed();
-        // rapier rolls back and disables a body whose state went non-finite and carries
-        // on; swarmfind stops the run instead.
-        if let Some(h) = self.world.quarantine().bodies().first() {
-            let robot = self.handles.iter().position(|x| x == h).unwrap_or(usize::MAX);
-            return Err(Error::Simulation {
-                stop: crate::error::StopReason::QuarantinedBody,
-                t: t + self.world.integration_parameters.dt,
-                reason: format!("robot {robot}: non-finite position or velocity (rapier quarantined the body)"),
-            });
-        }
-        // Collision detection ran at the start of the step: these contacts are those of time t.
-        self.collect_contacts(t);
-        self.pull_state();
-        Ok(())
+        self.after_step(t)
     }
 
     fn contacts(&self) -> &[Contact] {
         self.contacts.all()
+    }
+
+    fn headings(&self) -> &[Vector2<f64>] {
+        &self.dir
+    }
+
+    fn turn_rates(&self) -> &[f64] {
+        &self.omega
+    }
+
+    /// The forces and torques as external forces held over rapier's step; then
+    /// each unicycle's velocity projected onto its new heading
+    /// ([`unicycle::no_slip`], the same operations as the ideal backend's).
+    fn step_wheeled(&mut self, forces: &[Vector2<f64>], torques: &[f64], t: f64) -> Result<()> {
+        if self.wheeled.is_empty() {
+            return self.step(forces, t);
+        }
+        for (((_, rb), f), tau) in self.world.bodies.iter_mut().zip(forces).zip(torques) {
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+            rb.add_force(to_glam(*f), false);
+            rb.add_torque(*tau, false);
+        }
+        let clock = std::time::Instant::now();
+        self.world.step();
+        self.physics += clock.elapsed();
+        for ((_, rb), &w) in self.world.bodies.iter_mut().zip(&self.wheeled) {
+            if w {
+                let r = rb.rotation();
+                let v = unicycle::no_slip(from_glam(rb.linvel()), Vector2::new(r.re, r.im));
+                rb.set_linvel(to_glam(v), false);
+            }
+        }
+        self.after_step(t)
     }
 }
 

@@ -75,6 +75,11 @@ pub(super) struct RawRobotDefaults {
     pub mass: f64,
     #[serde(default = "one")]
     pub radius: f64,
+    /// `"point"` (default) or `"unicycle"`.
+    pub model: Option<String>,
+    pub heading: Option<f64>,
+    pub inertia: Option<f64>,
+    pub handle: Option<f64>,
 }
 
 fn one() -> f64 {
@@ -83,7 +88,14 @@ fn one() -> f64 {
 
 impl Default for RawRobotDefaults {
     fn default() -> Self {
-        RawRobotDefaults { mass: 1.0, radius: 1.0 }
+        RawRobotDefaults {
+            mass: 1.0,
+            radius: 1.0,
+            model: None,
+            heading: None,
+            inertia: None,
+            handle: None,
+        }
     }
 }
 
@@ -94,6 +106,10 @@ pub(super) struct RawRobot {
     pub velocity: Option<P2>,
     pub mass: Option<f64>,
     pub radius: Option<f64>,
+    pub model: Option<String>,
+    pub heading: Option<f64>,
+    pub inertia: Option<f64>,
+    pub handle: Option<f64>,
 }
 
 /// `[params]`: Table I's four tables for the paper's controller, and Olfati-Saber's.

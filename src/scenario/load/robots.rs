@@ -9,6 +9,7 @@ use serde::Deserialize;
 use super::MAX_ROBOTS;
 use super::check::Check;
 use super::raw::{P2, RawScenario, v};
+use crate::control::unicycle::{self, Unicycle};
 use crate::scenario::generators::{self, Region};
 use crate::scenario::spec::RobotInit;
 
@@ -94,12 +95,21 @@ pub(super) fn robots(raw: &RawScenario, c: &mut Check) -> (Vec<RobotInit>, Vec<S
         if let Some(rad) = r.radius {
             c.positive(&format!("{path}.radius"), rad);
         }
-        robots.push(RobotInit {
+        let keys = ModelKeys {
+            model: r.model.as_deref(),
+            heading: r.heading,
+            inertia: r.inertia,
+            handle: r.handle,
+        };
+        let mut robot = RobotInit {
             position: v(r.position),
             velocity: r.velocity.map(v).unwrap_or_else(Vector2::zeros),
             mass: r.mass.unwrap_or(raw.robot.mass),
             radius: r.radius.unwrap_or(raw.robot.radius),
-        });
+            unicycle: None,
+        };
+        robot.unicycle = model(&path, &keys, raw, &robot, c);
+        robots.push(robot);
         origin_of.push(format!("{path}.position"));
     }
     for g in 0..raw.robot_groups.len() {
@@ -111,17 +121,134 @@ pub(super) fn robots(raw: &RawScenario, c: &mut Check) -> (Vec<RobotInit>, Vec<S
         if let Some(gv) = velocity {
             c.point(&format!("{path}.velocity"), gv);
         }
+        let mut first = true;
         for p in points {
-            robots.push(RobotInit {
+            let mut robot = RobotInit {
                 position: p,
                 velocity: vel,
                 mass: raw.robot.mass,
                 radius: raw.robot.radius,
-            });
+                unicycle: None,
+            };
+            // The group's robots share the defaults: check them once.
+            robot.unicycle = if first {
+                model(&path, &ModelKeys::default(), raw, &robot, c)
+            } else {
+                robots.last().and_then(|r: &RobotInit| r.unicycle)
+            };
+            first = false;
+            robots.push(robot);
             origin_of.push(path.clone());
         }
     }
+    unused_defaults(raw, &robots, c);
     (robots, origin_of)
+}
+
+/// A robot's own model keys (none for a group's robots).
+#[derive(Default)]
+struct ModelKeys<'r> {
+    model: Option<&'r str>,
+    heading: Option<f64>,
+    inertia: Option<f64>,
+    handle: Option<f64>,
+}
+
+/// The model of the robot at `path`: its own keys, then `[robot]`'s, then the
+/// defaults (a point mass; a unicycle's heading 0, the inertia of a uniform
+/// disc m r²/2, the hand at its radius). `None` for a point mass.
+fn model(path: &str, own: &ModelKeys, raw: &RawScenario, robot: &RobotInit, c: &mut Check) -> Option<Unicycle> {
+    let d = &raw.robot;
+    let (name, name_path) = match (own.model, d.model.as_deref()) {
+        (Some(m), _) => (m, format!("{path}.model")),
+        (None, Some(m)) => (m, "robot.model".to_string()),
+        (None, None) => ("point", String::new()),
+    };
+    let unicycle = match name {
+        "point" => false,
+        "unicycle" => true,
+        other => {
+            c.err(
+                &name_path,
+                format!("unknown robot model `{other}`; allowed: point, unicycle"),
+            );
+            return None;
+        }
+    };
+    if !unicycle {
+        for (key, set) in [
+            ("heading", own.heading.is_some()),
+            ("inertia", own.inertia.is_some()),
+            ("handle", own.handle.is_some()),
+        ] {
+            if set {
+                c.err(
+                    &format!("{path}.{key}"),
+                    format!(
+                        "`{key}` is a key of a unicycle robot, and this robot is a point mass; set model = \"unicycle\""
+                    ),
+                );
+            }
+        }
+        return None;
+    }
+    let pick = |own: Option<f64>, default: Option<f64>, key: &str| match (own, default) {
+        (Some(x), _) => Some((x, format!("{path}.{key}"))),
+        (None, Some(x)) => Some((x, format!("robot.{key}"))),
+        (None, None) => None,
+    };
+    let heading = match pick(own.heading, d.heading, "heading") {
+        Some((x, at)) => c.finite(&at, x).then_some(x)?,
+        None => 0.0,
+    };
+    let inertia = match pick(own.inertia, d.inertia, "inertia") {
+        Some((x, at)) => c.positive(&at, x).then_some(x)?,
+        None => robot.mass * robot.radius * robot.radius / 2.0,
+    };
+    let handle = match pick(own.handle, d.handle, "handle") {
+        Some((x, at)) => c.positive(&at, x).then_some(x)?,
+        None => robot.radius,
+    };
+    let u = Unicycle {
+        heading,
+        inertia,
+        handle,
+    };
+    // No lateral velocity: a unicycle starts moving along its heading, if at all.
+    let (vel, e) = (robot.velocity, u.initial_direction());
+    let lateral = (vel - unicycle::no_slip(vel, e)).norm();
+    if lateral > 1e-9 * (1.0 + vel.norm()) {
+        c.err(
+            &format!("{path}.velocity"),
+            format!(
+                "a unicycle cannot move sideways: velocity ({}, {}) is not along its heading {heading} rad (lateral part {lateral:.3e} m/s)",
+                vel.x, vel.y
+            ),
+        );
+    }
+    Some(u)
+}
+
+/// `[robot]`'s unicycle keys when no robot is a unicycle.
+fn unused_defaults(raw: &RawScenario, robots: &[RobotInit], c: &mut Check) {
+    if robots.iter().any(|r| r.unicycle.is_some()) || raw.robot.model.as_deref() == Some("unicycle") {
+        return;
+    }
+    let d = &raw.robot;
+    for (key, set) in [
+        ("heading", d.heading.is_some()),
+        ("inertia", d.inertia.is_some()),
+        ("handle", d.handle.is_some()),
+    ] {
+        if set {
+            c.err(
+                &format!("robot.{key}"),
+                format!(
+                    "`{key}` is a key of unicycle robots, and every robot is a point mass; set model = \"unicycle\""
+                ),
+            );
+        }
+    }
 }
 
 /// The robots' positions of the group at `path`, and the group's velocity.
