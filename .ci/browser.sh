@@ -39,6 +39,10 @@ trap 'rm -rf "$WORK"' EXIT
 # a paper run (7 robots, two obstacles)
 "$BIN" run scenarios/paper_fig10.toml --backend ideal --duration 600 --out "$WORK/fig10" --quiet --replay
 
+# the same run on unicycle robots: a heading mark on each
+sed 's/^\[robot\]$/[robot]\nmodel = "unicycle"/' scenarios/paper_fig10.toml > "$WORK/fig10_unicycle.toml"
+"$BIN" run "$WORK/fig10_unicycle.toml" --backend ideal --duration 600 --out "$WORK/fig10u" --quiet --replay
+
 # ten thousand robots: the page must still play smoothly
 cat > "$WORK/big.toml" <<'TOML'
 name = "Ten thousand robots on a grid"
@@ -71,5 +75,5 @@ TOML
 "$BIN" run "$WORK/big.toml" --backend ideal --out "$WORK/big" --quiet --replay
 
 cd tests/browser
-REPLAY_DIRS="$WORK/fig10:$WORK/big" CHROMIUM="$CHROMIUM" node --test replay.test.mjs
+REPLAY_DIRS="$WORK/fig10:$WORK/fig10u:$WORK/big" CHROMIUM="$CHROMIUM" node --test replay.test.mjs
 echo "browser.sh: replay page tested in $("$CHROMIUM" --version 2>/dev/null)"

@@ -67,6 +67,12 @@ struct Data {
     radius: f64,
     trail_robots: Vec<usize>,
     bounds: [f64; 4],
+    /// The unicycle robots (drawn with a heading mark); left out without any.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    unicycles: Vec<usize>,
+    /// Frame-major headings (rad) as little-endian f32, base64; left out without unicycles.
+    #[serde(skip_serializing_if = "String::is_empty")]
+    heading: String,
 }
 
 /// Standard base64 (RFC 4648, with padding).
@@ -103,6 +109,21 @@ fn data(run: &RunOutput) -> Data {
             pos.extend_from_slice(&(p[0] as f32).to_le_bytes());
             pos.extend_from_slice(&(p[1] as f32).to_le_bytes());
             member.push(m as u8);
+        }
+    }
+    let unicycles: Vec<usize> = if tr.headings.is_empty() {
+        Vec::new()
+    } else {
+        (0..n)
+            .filter(|&i| run.scenario.robots.get(i).is_some_and(|r| r.unicycle.is_some()))
+            .collect()
+    };
+    let mut heading = Vec::new();
+    if !unicycles.is_empty() {
+        for &k in &frames {
+            for h in &tr.headings[k * n..(k + 1) * n] {
+                heading.extend_from_slice(&(*h as f32).to_le_bytes());
+            }
         }
     }
     let times: Vec<f64> = frames.iter().map(|&k| tr.times[k]).collect();
@@ -159,6 +180,12 @@ fn data(run: &RunOutput) -> Data {
         radius,
         trail_robots: spread(n, MAX_TRAILS),
         bounds: [lo[0], lo[1], hi[0], hi[1]],
+        unicycles,
+        heading: if heading.is_empty() {
+            String::new()
+        } else {
+            base64(&heading)
+        },
     }
 }
 

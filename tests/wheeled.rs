@@ -269,3 +269,105 @@ fn bad_unicycle_keys_are_located() {
         "positive finite",
     );
 }
+
+/// The sets the controller acts on are those of the hand points (brute force
+/// over the hand points `p + L e`), the true sets those of the centres, at every
+/// step of a run that turns, on both backends; and with imperfect sensing on
+/// top, the backends still agree to the bit.
+#[test]
+fn controller_senses_hand_points_and_metrics_centres() {
+    use nalgebra::Vector2;
+    use swarmfind::control::unicycle::hand_point;
+    let s = wheeled("paper_fig10", "handle = 3.0\n", "").with_duration(100.0);
+    let (r_alpha, r_beta) = (s.params.link.range, s.params.obstacle.range);
+    for kind in [BackendKind::Rapier, BackendKind::Ideal] {
+        let mut sim = swarmfind::sim::Simulation::new(&s, swarmfind::backend::create(kind, &s).unwrap());
+        let handles: Vec<f64> = s.robots.iter().map(|r| r.unicycle.unwrap().handle).collect();
+        let mut differ = 0;
+        for _ in 0..10_000 {
+            sim.observe();
+            let b = sim.backend();
+            let (pos, dir) = (b.positions(), b.headings());
+            let hand: Vec<Vector2<f64>> = (0..pos.len()).map(|i| hand_point(pos[i], dir[i], handles[i])).collect();
+            for i in 0..pos.len() {
+                let near = |p: &[Vector2<f64>]| -> Vec<u32> {
+                    (0..p.len())
+                        .filter(|&j| j != i && (p[i] - p[j]).norm_squared() <= r_alpha * r_alpha)
+                        .map(|j| j as u32)
+                        .collect()
+                };
+                assert_eq!(sim.perceived().neighbours.of(i), &near(&hand)[..]);
+                assert_eq!(sim.sensing().neighbours.of(i), &near(pos)[..]);
+                differ += (near(&hand) != near(pos)) as usize;
+                let seen = |p: Vector2<f64>| -> Vec<(u32, f64)> {
+                    s.obstacles
+                        .iter()
+                        .enumerate()
+                        .map(|(k, o)| (k as u32, o.surface(p).distance))
+                        .filter(|&(_, d)| d <= r_beta)
+                        .collect()
+                };
+                let got: Vec<(u32, f64)> = sim
+                    .perceived()
+                    .obstacles
+                    .of(i)
+                    .iter()
+                    .map(|h| (h.obstacle, h.distance))
+                    .collect();
+                assert_eq!(got, seen(hand[i]));
+                let got: Vec<(u32, f64)> = sim
+                    .sensing()
+                    .obstacles
+                    .of(i)
+                    .iter()
+                    .map(|h| (h.obstacle, h.distance))
+                    .collect();
+                assert_eq!(got, seen(pos[i]));
+            }
+            sim.advance().unwrap();
+        }
+        // The hand points' sets are not the centres' at some steps (else this tests nothing).
+        assert!(differ > 0, "{kind}: the hand and centre sets never differ");
+    }
+    let mut s = wheeled("paper_fig8_9", "", "").with_duration(200.0);
+    s.imperfect.sensing.position_noise = 0.2;
+    s.imperfect.sensing.delay_steps = 10;
+    s.imperfect.sensing.drop_probability = 0.1;
+    let dir = temp_dir("wheeled-imperfect");
+    let (r, _, _) = swarmfind::compare::compare(&s, &dir, false, None).unwrap();
+    assert_eq!(r.max_deviation, 0.0);
+}
+
+/// The output readers take the wheeled trajectory (figures and replay), and
+/// the replay embeds the headings of the unicycles only for a wheeled run.
+#[test]
+fn figures_and_replay_read_a_wheeled_run() {
+    let s = wheeled("paper_fig6_7", "", "").with_duration(50.0);
+    let dir = temp_dir("wheeled-replay");
+    assert!(common::run_into(&s, BackendKind::Ideal, &dir).failure.is_none());
+    let run = swarmfind::record::RunOutput::read(&dir).unwrap();
+    assert_eq!(run.trajectory.headings.len(), run.trajectory.positions.len());
+    let want = rows(&dir).iter().map(|r| r[7]).collect::<Vec<_>>();
+    assert_eq!(run.trajectory.headings, want);
+    let page = std::fs::read_to_string(swarmfind::replay::write_replay(&dir).unwrap()).unwrap();
+    assert!(page.contains("\"unicycles\":[0,1,2,3]") && page.contains("\"heading\":\""));
+    let point = temp_dir("wheeled-replay-point");
+    assert!(
+        common::run_into(
+            &scenario("paper_fig6_7").with_duration(50.0),
+            BackendKind::Ideal,
+            &point
+        )
+        .failure
+        .is_none()
+    );
+    let page = std::fs::read_to_string(swarmfind::replay::write_replay(&point).unwrap()).unwrap();
+    assert!(!page.contains("\"unicycles\"") && !page.contains("\"heading\""));
+    assert!(
+        swarmfind::record::RunOutput::read(&point)
+            .unwrap()
+            .trajectory
+            .headings
+            .is_empty()
+    );
+}

@@ -22,6 +22,9 @@ pub struct Trajectory {
     pub positions: Vec<[f64; 2]>,
     /// Member flags, laid out as `positions`.
     pub members: Vec<bool>,
+    /// Headings, rad, laid out as `positions`, from the `heading` column of a
+    /// scenario with unicycle robots; empty for a file without it.
+    pub headings: Vec<f64>,
 }
 
 impl Trajectory {
@@ -56,7 +59,10 @@ impl Trajectory {
             robots: 0,
             positions: Vec::new(),
             members: Vec::new(),
+            headings: Vec::new(),
         };
+        // `heading,omega` after `member` (scenarios with unicycle robots).
+        let wheeled = names.get(7) == Some(&&b"heading"[..]);
         let mut in_frame = 0usize; // rows of the current frame so far
         let mut row = csv::ByteRecord::new();
         while rdr.read_byte_record(&mut row).map_err(csv_err)? {
@@ -142,6 +148,23 @@ impl Trajectory {
             }
             t.positions.push([x, y]);
             t.members.push(member == 1.0);
+            if wheeled {
+                let raw = row.get(7).unwrap_or_default();
+                let heading = std::str::from_utf8(raw)
+                    .ok()
+                    .and_then(|s| s.trim().parse::<f64>().ok())
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| {
+                        Error::bad_output(
+                            path,
+                            format!(
+                                "line {line}: column `heading` is `{}`, not a finite number",
+                                String::from_utf8_lossy(raw)
+                            ),
+                        )
+                    })?;
+                t.headings.push(heading);
+            }
             in_frame += 1;
         }
         if t.times.is_empty() {

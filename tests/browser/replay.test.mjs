@@ -90,6 +90,14 @@ for (const dir of DIRS) {
         assert.equal(r.drawn, robots);
       });
 
+      await t.test('draws a heading mark on each unicycle robot, and none without', async () => {
+        const header = fs.readFileSync(path.resolve(dir, 'trajectory.csv'), 'utf8').split('\n')[0];
+        const scenario = JSON.parse(fs.readFileSync(path.resolve(dir, 'scenario.json'), 'utf8'));
+        const unicycles = header.endsWith(',heading,omega') ? scenario.robots.filter((r) => r.unicycle).length : 0;
+        const drawn = await page.evaluate(() => swarmfindReplay.drawnHeadings);
+        assert.equal(drawn, unicycles);
+      });
+
       await t.test('scrubbing to the end shows the final positions', async () => {
         const end = await page.evaluate(() => swarmfindReplay.end);
         assert.equal(end, expected.t);
