@@ -20,6 +20,7 @@
 //! - [`replay`]: one self-contained HTML page that animates a run.
 //! - [`reproduce`]: the paper's section V claim by claim, as `docs/REPRODUCTION.md`.
 //! - [`controllers_report`]: both built-in controllers side by side, as `docs/CONTROLLERS.md`.
+//! - [`wheeled_report`]: the paper's runs on unicycle robots, as `docs/WHEELED.md`.
 //!
 //! ## As a library
 //!
@@ -83,6 +84,7 @@ pub mod robustness;
 pub mod scenario;
 pub mod sim;
 pub mod sweep;
+pub mod wheeled_report;
 
 pub use backend::BackendKind;
 pub use error::{Error, Result, StopReason};

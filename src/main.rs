@@ -146,6 +146,23 @@ enum Command {
         #[arg(long, short)]
         quiet: bool,
     },
+    /// Run the paper's three scenarios on unicycle robots (both controllers, hand
+    /// distances 0.5, 1 and 2 m) beside point masses, on the ideal backend, and
+    /// rewrite the generated section of docs/WHEELED.md.
+    Wheeled {
+        /// The document.
+        #[arg(long, value_name = "FILE", default_value = "docs/WHEELED.md")]
+        doc: PathBuf,
+        /// Where the scenario files are.
+        #[arg(long, value_name = "DIR", default_value = "scenarios")]
+        scenarios: PathBuf,
+        /// Runs at once [default: the number of cores].
+        #[arg(long, value_name = "J")]
+        jobs: Option<std::num::NonZeroUsize>,
+        /// Do not list the runs on stderr as they finish.
+        #[arg(long, short)]
+        quiet: bool,
+    },
     /// Run the paper's three scenarios under each imperfection (README, "Imperfect
     /// robots") and write the robustness report (docs/ROBUSTNESS.md).
     Robustness {
@@ -300,6 +317,27 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
                 progress: if quiet { None } else { Some(&tell) },
             })?;
             report(vec![written]);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Wheeled {
+            doc,
+            scenarios,
+            jobs,
+            quiet,
+        } => {
+            let jobs = jobs
+                .map(|j| j.get())
+                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            let tell = |m: &swarmfind::wheeled_report::Measured| {
+                eprintln!("ran {} under {:?} with {}", m.stem, m.controller, m.model.label())
+            };
+            swarmfind::wheeled_report::write(&swarmfind::wheeled_report::Options {
+                scenarios: &scenarios,
+                doc: &doc,
+                jobs,
+                progress: if quiet { None } else { Some(&tell) },
+            })?;
+            report(vec![doc]);
             Ok(ExitCode::SUCCESS)
         }
         Command::Robustness {

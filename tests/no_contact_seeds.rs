@@ -438,3 +438,116 @@ fn where_the_guarantee_stops() {
         );
     }
 }
+
+/// One seed of the regime with every robot a unicycle (`Scenario::with_unicycles`:
+/// heading along the initial velocity, hand `handle` m ahead, `None`: the radius),
+/// under `controller`, on `backend`.
+fn run_unicycle_seed(
+    seed: u64,
+    handle: Option<f64>,
+    controller: swarmfind::control::ControllerKind,
+    backend: BackendKind,
+) -> Outcome {
+    let text = scenario_toml(seed, &PAPER);
+    let mut s = Scenario::from_toml(&text, &format!("seed-{seed}.toml"))
+        .unwrap_or_else(|e| panic!("{e}\n{text}"))
+        .with_unicycles(handle);
+    s.controller = controller;
+    let o = swarmfind::run(&s, backend, swarmfind::RunOptions::default()).unwrap();
+    Outcome {
+        seed,
+        robots: s.robots.len(),
+        obstacles: s.obstacles.len(),
+        contacts: o.summary.contacts,
+        all_members: o.summary.all_members_time,
+        min_robot: o.summary.min_robot_distance.unwrap_or(f64::NAN),
+        min_obstacle: o.summary.min_obstacle_distance,
+        status: o.summary.status,
+        warned: false,
+        unstable_since: o.summary.unstable_since,
+        first_contact: None,
+        spacing_error: o.summary.spacing_error,
+    }
+}
+
+/// The regime on unicycles (docs/WHEELED.md): the first 100 seeds, every robot
+/// a unicycle with its hand at its radius, the paper's controller, rapier:
+/// measured 0 contacts, as for point masses (the larger sweep of
+/// docs/WHEELED.md, by `unicycle_regime_sweep`, gives the numbers by handle
+/// and controller).
+#[test]
+fn unicycles_in_the_regime_never_touch() {
+    let next = AtomicU64::new(0);
+    let out = Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..2 {
+            scope.spawn(|| {
+                loop {
+                    let seed = next.fetch_add(1, Ordering::Relaxed);
+                    if seed >= 100 {
+                        break;
+                    }
+                    let kind = swarmfind::control::ControllerKind::DangHorn;
+                    let o = run_unicycle_seed(seed, None, kind, BackendKind::Rapier);
+                    out.lock().unwrap().push(o);
+                }
+            });
+        }
+    });
+    let all = out.into_inner().unwrap();
+    assert_eq!(all.len(), 100);
+    let touched: Vec<&Outcome> = all.iter().filter(|o| o.contacts > 0 || o.status != "ok").collect();
+    assert!(touched.is_empty(), "contacts: {touched:#?}");
+    let min_robot = all.iter().map(|o| o.min_robot).fold(f64::INFINITY, f64::min);
+    assert!(min_robot > 2.0, "closest centres {min_robot} m");
+}
+
+/// The harness of docs/WHEELED.md: `SEEDS=N` (default 200), `HANDLES=a,b,...`
+/// (m, default `radius`, i.e. 1), `CONTROLLER=dang_horn|olfati_saber`,
+/// `BACKEND=ideal|rapier` (default ideal); one line per handle.
+#[test]
+#[ignore]
+fn unicycle_regime_sweep() {
+    let seeds: u64 = std::env::var("SEEDS").ok().and_then(|s| s.parse().ok()).unwrap_or(200);
+    let handles = std::env::var("HANDLES").unwrap_or_else(|_| "radius".into());
+    let controller = match std::env::var("CONTROLLER").as_deref() {
+        Ok("olfati_saber") => swarmfind::control::ControllerKind::OlfatiSaber,
+        _ => swarmfind::control::ControllerKind::DangHorn,
+    };
+    let backend = match std::env::var("BACKEND").as_deref() {
+        Ok("rapier") => BackendKind::Rapier,
+        _ => BackendKind::Ideal,
+    };
+    for h in handles.split(',') {
+        let handle = h.parse::<f64>().ok();
+        let next = AtomicU64::new(0);
+        let out = Mutex::new(Vec::new());
+        std::thread::scope(|scope| {
+            for _ in 0..2 {
+                scope.spawn(|| {
+                    loop {
+                        let seed = next.fetch_add(1, Ordering::Relaxed);
+                        if seed >= seeds {
+                            break;
+                        }
+                        let o = run_unicycle_seed(seed, handle, controller, backend);
+                        out.lock().unwrap().push(o);
+                    }
+                });
+            }
+        });
+        let all = out.into_inner().unwrap();
+        let touched = all.iter().filter(|o| o.contacts > 0).count();
+        let failed = all.iter().filter(|o| o.status != "ok").count();
+        let formed = all.iter().filter(|o| o.all_members.is_some()).count();
+        let min_robot = all.iter().map(|o| o.min_robot).fold(f64::INFINITY, f64::min);
+        let min_obstacle = all.iter().filter_map(|o| o.min_obstacle).fold(f64::INFINITY, f64::min);
+        let mut spacing: Vec<f64> = all.iter().filter_map(|o| o.spacing_error).collect();
+        spacing.sort_by(f64::total_cmp);
+        let median = spacing.get(spacing.len() / 2).copied().unwrap_or(f64::NAN);
+        println!(
+            "handle {h} {controller:?} {backend}: {seeds} seeds, {touched} with contacts, {failed} failed, all members in {formed}, \
+             closest centres {min_robot:.3} m, closest centre-surface {min_obstacle:.3} m, median final spacing error {median:.3} m"
+        );
+    }
+}
