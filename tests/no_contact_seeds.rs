@@ -545,6 +545,11 @@ fn unicycle_regime_sweep() {
         let mut spacing: Vec<f64> = all.iter().filter_map(|o| o.spacing_error).collect();
         spacing.sort_by(f64::total_cmp);
         let median = spacing.get(spacing.len() / 2).copied().unwrap_or(f64::NAN);
+        if let Some(o) = all.iter().filter(|o| o.status != "ok").min_by_key(|o| o.seed) {
+            println!("first failure, seed {}: {}", o.seed, o.status);
+        }
+        let flagged = all.iter().filter(|o| o.unstable_since.is_some()).count();
+        println!("flagged unstable by the monitor: {flagged}");
         println!(
             "handle {h} {controller:?} {backend}: {seeds} seeds, {touched} with contacts, {failed} failed, all members in {formed}, \
              closest centres {min_robot:.3} m, closest centre-surface {min_obstacle:.3} m, median final spacing error {median:.3} m"
