@@ -371,3 +371,21 @@ fn figures_and_replay_read_a_wheeled_run() {
             .is_empty()
     );
 }
+
+/// `--threads`: a wheeled run writes the same trajectory on 1 and 2 threads.
+#[test]
+fn wheeled_runs_are_the_same_on_two_threads() {
+    let s = wheeled("paper_fig10", "", "").with_duration(100.0);
+    let mut files = Vec::new();
+    for threads in [1, 2] {
+        let dir = temp_dir(&format!("wheeled-threads-{threads}"));
+        let opts = swarmfind::RunOptions {
+            out_dir: Some(&dir),
+            ..Default::default()
+        };
+        let o = swarmfind::run_threaded(&s, BackendKind::Ideal, opts, threads).unwrap();
+        assert!(o.failure.is_none());
+        files.push(std::fs::read(dir.join("trajectory.csv")).unwrap());
+    }
+    assert!(files[0] == files[1], "the trajectories differ on 2 threads");
+}

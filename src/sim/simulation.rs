@@ -136,7 +136,8 @@ impl<'s> Simulation<'s> {
         self.target
     }
 
-    /// The forces of the last [`Simulation::control`], N.
+    /// The forces of the last [`Simulation::control`], N (after [`Simulation::limit`]:
+    /// for a unicycle, its forward force along its heading, in the world frame).
     pub fn forces(&self) -> &[Vector2<f64>] {
         &self.forces
     }
