@@ -39,6 +39,8 @@ pub fn create_with_pool(
 ) -> Result<Box<dyn Backend>> {
     // Imperfect sensing: a margin, so that the sensing layer can cut the sensed sets.
     let ranges = scenario.imperfect.widen(ranges, scenario.dt);
+    // Unicycles: a margin, so that the hand points' sets can be cut (`sim::wheeled`).
+    let ranges = scenario.widen_for_hands(ranges);
     let mut backend: Box<dyn Backend> = match kind {
         BackendKind::Ideal => Box::new(ideal::Ideal::with_ranges(scenario, ranges, pool)),
         BackendKind::Rapier => Box::new(rapier::Rapier::with_ranges(
@@ -64,6 +66,7 @@ pub fn add_absent_robots(backend: &mut dyn Backend, scenario: &Scenario) -> Resu
             velocity: body.velocity,
             mass: body.mass,
             radius: body.radius,
+            unicycle: None,
         })?;
     }
     Ok(())

@@ -48,6 +48,11 @@ pub struct View<'a> {
     /// (`None` without them: every robot). An absent robot's entries in the
     /// arrays above are kept (indices stay fixed) but mean nothing.
     pub present: Option<&'a [bool]>,
+    /// Unit heading vectors `(cos θ, sin θ)` of the robots, in a scenario with
+    /// unicycle robots (point masses: `(1, 0)`); empty otherwise.
+    pub headings: &'a [Vector2<f64>],
+    /// Turn rates ω, rad/s, in a scenario with unicycle robots; empty otherwise.
+    pub turn_rates: &'a [f64],
 }
 
 /// The end of a run.

@@ -20,6 +20,8 @@ use crate::error::InputError;
 pub(super) struct RawActuation {
     max_force: Option<f64>,
     max_speed: Option<f64>,
+    max_angular_speed: Option<f64>,
+    max_torque: Option<f64>,
 }
 
 /// `[sensing]` as written.
@@ -45,6 +47,13 @@ pub(super) struct RawEvent {
     robot: Option<i64>,
     position: Option<[f64; 2]>,
     velocity: Option<[f64; 2]>,
+}
+
+impl RawEvent {
+    /// A `remove` or an `add` event (it changes which robots are in the world).
+    pub(super) fn changes_presence(&self) -> bool {
+        matches!(self.kind.as_str(), "remove" | "add")
+    }
 }
 
 /// The tables as written (absent tables are their defaults).
@@ -82,7 +91,12 @@ pub(super) fn build(
     let step_ok = dt.is_finite() && dt > 0.0 && duration.is_finite();
 
     if let Some(a) = raw.actuation {
-        for (key, x) in [("max_force", a.max_force), ("max_speed", a.max_speed)] {
+        for (key, x) in [
+            ("max_force", a.max_force),
+            ("max_speed", a.max_speed),
+            ("max_angular_speed", a.max_angular_speed),
+            ("max_torque", a.max_torque),
+        ] {
             if let Some(x) = x
                 && !(x.is_finite() && x > 0.0)
             {
@@ -95,6 +109,8 @@ pub(super) fn build(
         out.actuation = Actuation {
             max_force: a.max_force,
             max_speed: a.max_speed,
+            max_angular_speed: a.max_angular_speed,
+            max_torque: a.max_torque,
         };
         if let Some(cap) = a.max_speed.filter(|c| c.is_finite() && *c > 0.0) {
             for (i, r) in robots.iter().enumerate().take(10) {

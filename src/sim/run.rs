@@ -324,6 +324,8 @@ impl<'a> Run<'a> {
             instant: instant.as_ref(),
             contacts: b.contacts(),
             present: sim.present(),
+            headings: b.headings(),
+            turn_rates: b.turn_rates(),
         };
         for o in &mut self.observers {
             o.step(&view)?;

@@ -4,6 +4,7 @@ use nalgebra::Vector2;
 
 use super::imperfect::SensingLayer;
 use super::time_at;
+use super::wheeled::HandLayer;
 use crate::backend::Backend;
 use crate::control::imperfect::EventKind;
 use crate::control::{Controller, MembershipRule, Sensing, Snapshot, TargetState, membership};
@@ -32,6 +33,9 @@ pub struct Simulation<'s> {
     present: Option<Vec<bool>>,
     next_presence: usize,
     radius: Vec<f64>,
+    // Unicycle robots (docs/WHEELED.md); unused for point masses.
+    hand: Option<HandLayer>,
+    scratch: Sensing,
 }
 
 impl<'s> Simulation<'s> {
@@ -58,6 +62,7 @@ impl<'s> Simulation<'s> {
         let n = scenario.total_robots();
         let errors = scenario.imperfect.sensing;
         let layer = (!errors.is_perfect()).then(|| SensingLayer::new(errors, controller.ranges(), scenario.seed, n));
+        let hand = HandLayer::new(scenario, controller.ranges());
         Simulation {
             scenario,
             backend,
@@ -81,6 +86,8 @@ impl<'s> Simulation<'s> {
             present: None,
             next_presence: 0,
             radius: Vec::new(),
+            hand,
+            scratch: Sensing::default(),
         }
         .with_presence()
     }
@@ -140,7 +147,7 @@ impl<'s> Simulation<'s> {
     /// and the controller act on: under imperfect sensing (`[sensing]`) the
     /// sensed sets with their observations, otherwise [`Simulation::sensing`].
     pub fn perceived(&self) -> &Sensing {
-        if self.layer.is_some() {
+        if self.layer.is_some() || self.hand.is_some() {
             &self.perceived
         } else {
             &self.sensing
@@ -172,7 +179,8 @@ impl<'s> Simulation<'s> {
         self.target
     }
 
-    /// The forces of the last [`Simulation::control`], N.
+    /// The forces of the last [`Simulation::control`], N (after [`Simulation::limit`]:
+    /// for a unicycle, its forward force along its heading, in the world frame).
     pub fn forces(&self) -> &[Vector2<f64>] {
         &self.forces
     }
@@ -182,7 +190,18 @@ impl<'s> Simulation<'s> {
     /// ([`crate::sim::imperfect`]) makes what the robots perceive of it.
     pub fn sense(&mut self) {
         let t = self.time();
-        if let Some(layer) = &mut self.layer {
+        if let Some(hand) = &mut self.hand {
+            self.backend.sense(t, &mut hand.raw);
+            let into = match &mut self.layer {
+                Some(layer) => &mut layer.raw,
+                None => &mut self.perceived,
+            };
+            hand.perceive(self.backend.as_ref(), &self.scenario.obstacles, &mut self.sensing, into);
+            if let Some(layer) = &mut self.layer {
+                // Its own true sets are the hand points': the metrics keep the centres'.
+                layer.perceive(self.step, &hand.pos, &hand.vel, &mut self.scratch, &mut self.perceived);
+            }
+        } else if let Some(layer) = &mut self.layer {
             self.backend.sense(t, &mut layer.raw);
             let (pos, vel) = (self.backend.positions(), self.backend.velocities());
             layer.perceive(self.step, pos, vel, &mut self.sensing, &mut self.perceived);
@@ -195,7 +214,7 @@ impl<'s> Simulation<'s> {
     /// Stage 2: classifies every robot as member or free from what was sensed
     /// ([`Simulation::perceived`]).
     pub fn classify(&mut self) {
-        let sensing = if self.layer.is_some() {
+        let sensing = if self.layer.is_some() || self.hand.is_some() {
             &self.perceived
         } else {
             &self.sensing
@@ -250,12 +269,16 @@ impl<'s> Simulation<'s> {
 
     /// Stage 4: the controller's force on every robot, from the sensed state.
     pub fn control(&mut self) {
+        let (positions, velocities) = match &self.hand {
+            Some(hand) => (&hand.pos[..], &hand.vel[..]),
+            None => (self.backend.positions(), self.backend.velocities()),
+        };
         let snapshot = Snapshot {
             t: self.time(),
-            positions: self.backend.positions(),
-            velocities: self.backend.velocities(),
+            positions,
+            velocities,
             target: self.target,
-            sensing: if self.layer.is_some() {
+            sensing: if self.layer.is_some() || self.hand.is_some() {
                 &self.perceived
             } else {
                 &self.sensing
@@ -282,14 +305,22 @@ impl<'s> Simulation<'s> {
             }
             self.next_event += 1;
         }
+        let dt = self.scenario.dt;
+        if let Some(hand) = &mut self.hand {
+            let b = self.backend.as_ref();
+            hand.command(&mut self.forces, b, &self.failed, &imp.actuation, dt);
+        }
         let (limited, any_failed) = (!imp.actuation.is_unlimited(), self.next_event > 0);
         if !limited && !any_failed && self.present.is_none() {
             return;
         }
-        let dt = self.scenario.dt;
         let vel = self.backend.velocities();
         let present = self.present.as_deref();
         for (i, f) in self.forces.iter_mut().enumerate() {
+            if self.hand.as_ref().is_some_and(|h| h.is_unicycle(i)) {
+                // Limited above, in its own terms.
+                continue;
+            }
             if self.failed[i] || present.is_some_and(|p| !p[i]) {
                 *f = Vector2::zeros();
             } else if limited {
@@ -352,7 +383,10 @@ impl<'s> Simulation<'s> {
     /// event's `position` ([`Error::Input`], exit code 2); its overlaps with
     /// obstacles are refused when the scenario is loaded.
     pub fn step(&mut self) -> Result<()> {
-        self.backend.step(&self.forces, self.time())?;
+        match &self.hand {
+            Some(hand) => self.backend.step_wheeled(&self.forces, &hand.torques, self.time())?,
+            None => self.backend.step(&self.forces, self.time())?,
+        }
         self.step += 1;
         if self.present.is_some() {
             self.presence_events()?;

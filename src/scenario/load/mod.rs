@@ -178,6 +178,19 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
     };
     let (imperfect, event_sites) =
         super::imperfect::build(imperfect_raw, raw.dt, raw.duration, &robots, c.src, &mut c.errors);
+    // The unicycle model and `remove`/`add` events are not combined (yet): both
+    // backends would need a wheeled body that comes and goes.
+    if robots.iter().any(|r| r.unicycle.is_some()) {
+        for (k, e) in raw.events.iter().enumerate() {
+            if e.changes_presence() {
+                c.errors.push(c.src.error_at(
+                    &format!("events[{k}].kind"),
+                    "`remove` and `add` events are not supported in a scenario with unicycle robots \
+                     (`model = \"unicycle\"`); use `fail`, or point-mass robots",
+                ));
+            }
+        }
+    }
 
     if !c.errors.is_empty() || !c.fatal.is_empty() || !mass_ok || !radius_ok {
         return None;
