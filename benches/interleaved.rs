@@ -14,6 +14,9 @@
 //! `cargo bench --bench interleaved -- threads 100000 15`: the ideal backend's
 //! whole step (sense, classify, control, integrate) on 1 and on 2 threads, in
 //! alternating stretches, and the speed-up's median (issue 13).
+//! `cargo bench --bench interleaved -- stretch 100000 1`: one stretch of the
+//! ideal backend on 1 thread (the last number: threads), to run under
+//! callgrind for instruction counts (see the README's Performance section).
 //! Not a criterion bench: criterion cannot time two routines in alternation.
 
 mod common;
@@ -66,9 +69,11 @@ fn time_ideal(s: &swarmfind::Scenario, threads: usize) -> f64 {
     let pool = backend::thread_pool(threads).expect("a thread pool");
     let b = backend::create_with_pool(BackendKind::Ideal, s, s.sensing_ranges(), pool.clone()).expect("an ideal world");
     let mut controller = s.controller();
-    controller.set_threads(pool);
-    let rule = swarmfind::control::membership::rule(s.membership);
+    controller.set_threads(pool.clone());
+    let mut rule = swarmfind::control::membership::rule(s.membership);
+    rule.set_threads(pool.clone());
     let mut sim = Simulation::with_parts(s, b, controller, rule);
+    sim.set_threads(pool);
     for _ in 0..WARM {
         sim.observe();
         sim.advance().expect("a finite step");
@@ -111,6 +116,21 @@ fn threads(n: usize, rounds: usize) {
 }
 
 fn main() {
+    if std::env::args().any(|a| a == "stretch") {
+        // One stretch of the ideal backend on `threads` threads, for instruction
+        // counts (valgrind --tool=callgrind --toggle-collect='*time_ideal*').
+        let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
+        let (n, threads) = (
+            args.first().copied().unwrap_or(100_000),
+            args.get(1).copied().unwrap_or(1),
+        );
+        let s = common::stress(n);
+        println!(
+            "{n} robots, {threads} threads: {:.3} ms per step",
+            time_ideal(&s, threads) * 1e3
+        );
+        return;
+    }
     if std::env::args().any(|a| a == "threads") {
         let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
         threads(

@@ -6,15 +6,17 @@ mod common;
 use common::{scenario_text, temp_dir};
 use swarmfind::{BackendKind, RunOptions};
 
-/// A 48 x 48 lattice at 7 m spacing (2,304 robots, more than one chunk of the
-/// controller's threads) under Table I at dt 0.1 s: the links fling the robots
-/// apart and they collide, beside three obstacles.
-fn turbulent() -> swarmfind::Scenario {
-    let mut text = String::from(
-        "duration = 8.0\ndt = 0.1\nrecord_every = 0.5\n[target]\nkind = \"linear\"\np0 = [160.0, 600.0]\nvelocity = [0.0, -0.5]\n",
+/// A `side` x `side` lattice at 7 m spacing under Table I at dt 0.1 s for
+/// `duration` s: the links fling the robots apart and they collide, beside
+/// circles at `obstacles`.
+fn turbulent_lattice(side: usize, duration: f64, obstacles: &[(f64, f64)]) -> swarmfind::Scenario {
+    let mut text = format!(
+        "duration = {duration:?}\ndt = 0.1\nrecord_every = 0.5\n[target]\nkind = \"linear\"\np0 = [160.0, 600.0]\nvelocity = [0.0, -0.5]\n",
     );
-    text.push_str("[[robot_groups]]\nkind = \"grid\"\norigin = [0.0, 0.0]\nspacing = 7.0\nrows = 48\ncols = 48\n");
-    for (x, y) in [(-20.0, 160.0), (350.0, 100.0), (160.0, 350.0)] {
+    text.push_str(&format!(
+        "[[robot_groups]]\nkind = \"grid\"\norigin = [0.0, 0.0]\nspacing = 7.0\nrows = {side}\ncols = {side}\n"
+    ));
+    for (x, y) in obstacles {
         text.push_str(&format!(
             "[[obstacles]]\nshape = \"circle\"\ncenter = [{x}, {y}]\nradius = 3.0\n"
         ));
@@ -39,9 +41,28 @@ fn outputs(dir: &std::path::Path) -> Vec<(String, String)> {
     files
 }
 
+/// A 48 x 48 lattice (2,304 robots, more than one chunk of the controller's
+/// threads) for 8 s.
+fn turbulent() -> swarmfind::Scenario {
+    turbulent_lattice(48, 8.0, &[(-20.0, 160.0), (350.0, 100.0), (160.0, 350.0)])
+}
+
 #[test]
 fn outputs_are_byte_identical_on_1_2_and_3_threads() {
-    let s = turbulent();
+    same_outputs_on_1_2_and_3_threads(&turbulent());
+}
+
+/// A 72 x 72 lattice (5,184 robots: enough for the threaded cell grid, the
+/// threaded membership components and checks) for 3 s, in which the lattice
+/// breaks up (membership changes) and robots collide.
+#[test]
+fn outputs_of_a_large_swarm_are_byte_identical_on_1_2_and_3_threads() {
+    let s = turbulent_lattice(72, 3.0, &[(-20.0, 250.0), (530.0, 150.0), (250.0, 530.0)]);
+    same_outputs_on_1_2_and_3_threads(&s);
+}
+
+fn same_outputs_on_1_2_and_3_threads(s: &swarmfind::Scenario) {
+    let s = s.clone();
     for kind in [BackendKind::Ideal, BackendKind::Rapier] {
         let mut first: Option<Vec<(String, String)>> = None;
         for threads in [1, 2, 3] {

@@ -6,6 +6,7 @@
 //! hashed grid.
 
 use nalgebra::Vector2;
+use rayon::prelude::*;
 
 /// Largest number of dense cells per indexed point before hashing instead.
 const DENSE_CELLS_PER_POINT: usize = 4;
@@ -26,6 +27,65 @@ pub struct CellGrid {
     keys: Vec<u32>,
     /// Scratch space of `build`.
     fill: Vec<u32>,
+    /// Scratch space of `build_par`: each chunk's (bucket, point) entries, by band of buckets.
+    bins: Vec<Vec<Vec<(u32, u32)>>>,
+}
+
+/// Fewest points for which [`CellGrid::build_par`] uses threads.
+const PAR_POINTS: usize = 4096;
+
+/// The fixed arguments of [`CellGrid::build_par`]'s fill of the bands.
+struct BandJob<'a> {
+    buckets: usize,
+    shift: u32,
+    bins: &'a [Vec<Vec<(u32, u32)>>],
+    points: &'a [Vector2<f64>],
+}
+
+impl BandJob<'_> {
+    /// Bands `b0..b1`: `ends` are their buckets' ends, `items` and `sorted`
+    /// their points, which start at `base` in the whole; halves on two threads.
+    fn fill(&self, ends: &mut [u32], items: &mut [u32], sorted: &mut [Vector2<f64>], b0: usize, b1: usize, base: u32) {
+        if b1 - b0 > 1 {
+            let mid = (b0 + b1) / 2;
+            let cells = (mid << self.shift).min(self.buckets) - (b0 << self.shift);
+            let len: usize = self
+                .bins
+                .iter()
+                .map(|b| b[b0..mid].iter().map(Vec::len).sum::<usize>())
+                .sum();
+            let (e0, e1) = ends.split_at_mut(cells);
+            let (i0, i1) = items.split_at_mut(len);
+            let (s0, s1) = sorted.split_at_mut(len);
+            rayon::join(
+                || self.fill(e0, i0, s0, b0, mid, base),
+                || self.fill(e1, i1, s1, mid, b1, base + len as u32),
+            );
+            return;
+        }
+        let a = b0 << self.shift;
+        ends.fill(0);
+        for source in self.bins {
+            for &(k, _) in &source[b0] {
+                ends[k as usize - a] += 1;
+            }
+        }
+        let mut at = base;
+        for e in ends.iter_mut() {
+            let count = *e;
+            *e = at;
+            at += count;
+        }
+        for source in self.bins {
+            for &(k, i) in &source[b0] {
+                let e = &mut ends[k as usize - a];
+                let slot = (*e - base) as usize;
+                items[slot] = i;
+                sorted[slot] = self.points[i as usize];
+                *e += 1;
+            }
+        }
+    }
 }
 
 /// `floor(x)` as an integer, without a libm call.
@@ -45,31 +105,12 @@ impl CellGrid {
     /// Indexes `points` in cells of side `cell`; queries may use any radius up to `cell`.
     pub fn build(&mut self, points: &[Vector2<f64>], cell: f64) {
         let n = points.len();
-        self.inv_cell = 1.0 / cell;
         let (mut lo, mut hi) = (Vector2::repeat(f64::INFINITY), Vector2::repeat(f64::NEG_INFINITY));
         for p in points {
             lo = lo.inf(p);
             hi = hi.sup(p);
         }
-        if n == 0 {
-            lo = Vector2::zeros();
-            hi = Vector2::zeros();
-        }
-        self.origin = lo;
-        let span = (hi - lo) * self.inv_cell;
-        let (nx, ny) = (span.x.min(1e9) as i64 + 1, span.y.min(1e9) as i64 + 1);
-        let dense = (nx as u128 * ny as u128) <= (DENSE_CELLS_PER_POINT * n.max(16)) as u128;
-        let buckets = if dense {
-            self.hashed = false;
-            self.nx = nx;
-            self.ny = ny;
-            (nx * ny) as usize
-        } else {
-            self.hashed = true;
-            let b = (2 * n).next_power_of_two().max(16);
-            self.mask = b - 1;
-            b
-        };
+        let buckets = self.layout(n, lo, hi, cell);
         self.starts.clear();
         self.starts.resize(buckets + 1, 0);
         self.keys.clear();
@@ -94,6 +135,89 @@ impl CellGrid {
             self.items[self.fill[k] as usize] = i as u32;
             self.sorted[self.fill[k] as usize] = points[i];
         }
+    }
+
+    /// Sets the cell size, the origin `lo` and the grid's kind for `n` points
+    /// within `lo..hi`; returns the number of buckets.
+    fn layout(&mut self, n: usize, mut lo: Vector2<f64>, mut hi: Vector2<f64>, cell: f64) -> usize {
+        self.inv_cell = 1.0 / cell;
+        if n == 0 {
+            lo = Vector2::zeros();
+            hi = Vector2::zeros();
+        }
+        self.origin = lo;
+        let span = (hi - lo) * self.inv_cell;
+        let (nx, ny) = (span.x.min(1e9) as i64 + 1, span.y.min(1e9) as i64 + 1);
+        let dense = (nx as u128 * ny as u128) <= (DENSE_CELLS_PER_POINT * n.max(16)) as u128;
+        if dense {
+            self.hashed = false;
+            self.nx = nx;
+            self.ny = ny;
+            (nx * ny) as usize
+        } else {
+            self.hashed = true;
+            let b = (2 * n).next_power_of_two().max(16);
+            self.mask = b - 1;
+            b
+        }
+    }
+
+    /// [`CellGrid::build`] on the threads of the current rayon pool, to the same
+    /// grid: the bounds are a min/max reduction; each chunk of points (in index
+    /// order) computes its cells and bins its points by band of buckets; each band
+    /// then counts, sums and fills its own buckets, taking the chunks in order, so
+    /// that each cell lists its points in ascending order as `build` does.
+    pub fn build_par(&mut self, points: &[Vector2<f64>], cell: f64) {
+        let n = points.len();
+        let threads = rayon::current_num_threads();
+        if threads <= 1 || n < PAR_POINTS {
+            return self.build(points, cell);
+        }
+        let size = n.div_ceil(4 * threads);
+        let far = (Vector2::repeat(f64::INFINITY), Vector2::repeat(f64::NEG_INFINITY));
+        let (lo, hi) = points
+            .par_chunks(size)
+            .map(|c| c.iter().fold(far, |(lo, hi), p| (lo.inf(p), hi.sup(p))))
+            .reduce(|| far, |a, b| (a.0.inf(&b.0), a.1.sup(&b.1)));
+        let buckets = self.layout(n, lo, hi, cell);
+        let bshift = (buckets.div_ceil(4 * threads)).next_power_of_two().trailing_zeros();
+        let bands = buckets.div_ceil(1 << bshift);
+        let sources = n.div_ceil(size);
+        self.bins.resize_with(sources, Vec::new);
+        for b in &mut self.bins {
+            b.resize_with(bands, Vec::new);
+        }
+        // Every slot is written below: no clearing.
+        self.keys.resize(n, 0);
+        self.items.resize(n, 0);
+        self.sorted.resize(n, Vector2::zeros());
+        self.starts.resize(buckets + 1, 0);
+        self.starts[0] = 0;
+        let mut bins = std::mem::take(&mut self.bins);
+        let mut keys = std::mem::take(&mut self.keys);
+        let me = &*self;
+        keys.par_chunks_mut(size)
+            .zip(points.par_chunks(size))
+            .zip(bins.par_iter_mut())
+            .enumerate()
+            .for_each(|(s, ((keys, pts), bins))| {
+                for b in bins.iter_mut() {
+                    b.clear();
+                }
+                for (k, (key, p)) in keys.iter_mut().zip(pts).enumerate() {
+                    *key = me.bucket(p) as u32;
+                    bins[(*key >> bshift) as usize].push((*key, (s * size + k) as u32));
+                }
+            });
+        let job = BandJob {
+            buckets,
+            shift: bshift,
+            bins: &bins,
+            points,
+        };
+        job.fill(&mut self.starts[1..], &mut self.items, &mut self.sorted, 0, bands, 0);
+        self.bins = bins;
+        self.keys = keys;
     }
 
     /// In a dense grid, its size in cells `(nx, ny)` and the cell (`cy * nx + cx`)
@@ -200,17 +324,15 @@ impl CellGrid {
                 };
                 for k in a..b {
                     let (i, p) = (self.items[k], self.sorted[k]);
-                    let mut visit = |lo: usize, hi: usize| {
+                    // One call site of `f`, which may then be inlined once.
+                    for (lo, hi) in [(k + 1, b), right, above] {
                         for (j, q) in self.items[lo..hi].iter().zip(&self.sorted[lo..hi]) {
                             let d2 = (p - q).norm_squared();
                             if d2 <= r2 {
                                 f(i, *j, d2);
                             }
                         }
-                    };
-                    visit(k + 1, b);
-                    visit(right.0, right.1);
-                    visit(above.0, above.1);
+                    }
                 }
             }
         }
@@ -338,6 +460,34 @@ mod tests {
                 g.for_pairs_part(30.0, part, parts, |i, j, d2| joined.push((i, j, d2)));
             }
             assert_eq!(joined, whole, "{parts} parts");
+        }
+    }
+
+    /// `build_par` on 2 and 3 threads builds `build`'s grid, dense and hashed.
+    #[test]
+    fn threaded_build_is_the_serial_one() {
+        let mut sparse = points(6000, 3000.0, 10);
+        sparse.push(Vector2::new(-1e7, 1e7));
+        for (pts, hashed) in [(points(9000, 3000.0, 11), false), (sparse, true)] {
+            let mut serial = CellGrid::default();
+            serial.build(&pts, 30.0);
+            assert_eq!(serial.hashed, hashed);
+            for threads in [2, 3] {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                let mut par = CellGrid::default();
+                // twice: the second build reuses the first one's memory
+                for _ in 0..2 {
+                    pool.install(|| par.build_par(&pts, 30.0));
+                    assert_eq!(par.starts, serial.starts, "{threads} threads");
+                    assert_eq!(par.items, serial.items);
+                    assert_eq!(par.sorted, serial.sorted);
+                    assert_eq!(par.keys, serial.keys);
+                    assert_eq!(
+                        (par.origin, par.hashed, par.nx, par.ny),
+                        (serial.origin, hashed, serial.nx, serial.ny)
+                    );
+                }
+            }
         }
     }
 

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use super::api::Backend;
 use super::contacts::{Body, Contact, ContactTracker};
 use super::grid::CellGrid;
-use super::sensing::{ObstacleIndex, fill_rows_par, obstacle_hit};
+use super::sensing::{ObstacleIndex, chunk_shift, fill_rows_binned, obstacle_hit};
 use crate::control::{ObstacleHit, Sensing, SensingRanges};
 use crate::error::Result;
 use crate::scenario::{Obstacle, Scenario};
@@ -39,12 +39,13 @@ pub struct Ideal {
     /// Threads for the sensing and the integration (none: this thread).
     pool: Option<Arc<rayon::ThreadPool>>,
     parts: Vec<Part>,
+    /// Each part's neighbour entries, binned by the chunk of robots whose rows they go in.
+    bins: Vec<Vec<Vec<(u32, u32)>>>,
 }
 
 /// What one thread's share of the sensing found, joined in order afterwards.
 #[derive(Debug, Default)]
 struct Part {
-    pairs: Vec<(u32, u32)>,
     touching: Vec<(Body, Body, f64)>,
     closest: f64,
     /// Obstacle hits of the part's robots, and how many each robot has.
@@ -83,6 +84,7 @@ impl Ideal {
             touching: Vec::new(),
             contacts: ContactTracker::default(),
             parts: Vec::new(),
+            bins: Vec::new(),
             pool,
         }
     }
@@ -98,69 +100,87 @@ impl Ideal {
     /// The sensing of [`Backend::sense`] on the threads of `pool`: each part of
     /// the pairs' search ([`CellGrid::for_pairs_part`]) and of the robots'
     /// obstacles runs on its own, and the parts are joined in order, so that
-    /// every list comes out as on one thread.
+    /// every list comes out as on one thread. Each part bins its pairs by the
+    /// chunk of robots whose rows they go in, and each chunk of rows is then
+    /// filled and sorted on its own ([`fill_rows_binned`]): the serial code's
+    /// rows, with no serial scatter.
     fn sense_par(&mut self, t: f64, out: &mut Sensing, pool: &rayon::ThreadPool) {
         let (pos, radius, r_alpha, r_beta) = (&self.pos, &self.radius, self.r_alpha, self.r_beta);
         let n = pos.len();
-        self.grid.build(pos, r_alpha);
         let parts = 4 * pool.current_num_threads();
+        let shift = chunk_shift(n, parts);
+        let chunks = n.div_ceil(1 << shift);
         self.parts.resize_with(parts, Part::default);
+        self.bins.resize_with(parts, Vec::new);
+        for b in &mut self.bins {
+            b.resize_with(chunks, Vec::new);
+        }
         let max_reach = 2.0 * self.max_radius;
-        let (grid, obstacles, index) = (&self.grid, &self.obstacles, &self.obstacle_index);
+        let (grid, obstacles, index) = (&mut self.grid, &self.obstacles, &self.obstacle_index);
         pool.install(|| {
-            self.parts.par_iter_mut().enumerate().for_each(|(k, part)| {
-                part.pairs.clear();
-                part.touching.clear();
-                part.closest = f64::INFINITY;
-                let (pairs, touching, closest) = (&mut part.pairs, &mut part.touching, &mut part.closest);
-                grid.for_pairs_part(r_alpha, k, parts, |i, j, d2| {
-                    pairs.push((i, j));
-                    *closest = closest.min(d2);
-                    if d2 < max_reach * max_reach {
-                        let reach = radius[i as usize] + radius[j as usize];
-                        if d2 < reach * reach {
-                            touching.push((Body::Robot(i), Body::Robot(j), reach - d2.sqrt()));
+            grid.build_par(pos, r_alpha);
+            let grid = &*grid;
+            self.parts
+                .par_iter_mut()
+                .zip(self.bins.par_iter_mut())
+                .enumerate()
+                .for_each(|(k, (part, bins))| {
+                    part.touching.clear();
+                    part.closest = f64::INFINITY;
+                    for b in bins.iter_mut() {
+                        b.clear();
+                    }
+                    let (touching, closest) = (&mut part.touching, &mut part.closest);
+                    grid.for_pairs_part(r_alpha, k, parts, |i, j, d2| {
+                        let (ci, cj) = ((i >> shift) as usize, (j >> shift) as usize);
+                        bins[ci].push((i, j));
+                        if cj != ci {
+                            bins[cj].push((i, j));
                         }
+                        *closest = closest.min(d2);
+                        if d2 < max_reach * max_reach {
+                            let reach = radius[i as usize] + radius[j as usize];
+                            if d2 < reach * reach {
+                                touching.push((Body::Robot(i), Body::Robot(j), reach - d2.sqrt()));
+                            }
+                        }
+                    });
+                    part.hits.clear();
+                    part.row_len.clear();
+                    part.obstacle_touching.clear();
+                    for i in (k << shift).min(n)..((k + 1) << shift).min(n) {
+                        let (p, before) = (pos[i], part.hits.len());
+                        for &o in index.candidates(p) {
+                            if let Some(h) = obstacle_hit(&obstacles[o as usize], o as usize, p, r_beta) {
+                                if h.distance < radius[i] {
+                                    part.obstacle_touching.push((
+                                        Body::Robot(i as u32),
+                                        Body::Obstacle(o),
+                                        radius[i] - h.distance,
+                                    ));
+                                }
+                                part.hits.push(h);
+                            }
+                        }
+                        part.row_len.push((part.hits.len() - before) as u32);
                     }
                 });
-                part.hits.clear();
-                part.row_len.clear();
-                part.obstacle_touching.clear();
-                for i in n * k / parts..n * (k + 1) / parts {
-                    let (p, before) = (pos[i], part.hits.len());
-                    for &o in index.candidates(p) {
-                        if let Some(h) = obstacle_hit(&obstacles[o as usize], o as usize, p, r_beta) {
-                            if h.distance < radius[i] {
-                                part.obstacle_touching.push((
-                                    Body::Robot(i as u32),
-                                    Body::Obstacle(o),
-                                    radius[i] - h.distance,
-                                ));
-                            }
-                            part.hits.push(h);
-                        }
-                    }
-                    part.row_len.push((part.hits.len() - before) as u32);
-                }
-            });
+            fill_rows_binned(&mut out.neighbours, n, shift, &self.bins, true);
         });
         self.touching.clear();
-        self.pairs.clear();
         let mut closest = f64::INFINITY;
         for part in &self.parts {
-            self.pairs.extend_from_slice(&part.pairs);
             self.touching.extend_from_slice(&part.touching);
             closest = closest.min(part.closest);
         }
         out.closest_pair_sq = closest;
-        fill_rows_par(&mut out.neighbours, n, &self.pairs, &mut self.cursor, pool);
         out.obstacles.clear();
         for part in &self.parts {
-            let mut at = 0;
+            out.obstacles.hits.extend_from_slice(&part.hits);
+            let mut end = *out.obstacles.offsets.last().unwrap_or(&0);
             for &len in &part.row_len {
-                out.obstacles.hits.extend_from_slice(&part.hits[at..at + len as usize]);
-                out.obstacles.end_row();
-                at += len as usize;
+                end += len;
+                out.obstacles.offsets.push(end);
             }
             self.touching.extend_from_slice(&part.obstacle_touching);
         }

@@ -2,7 +2,6 @@
 //! is seen, who touches whom. Backends differ only in how they find candidates.
 
 use nalgebra::Vector2;
-use rayon::prelude::*;
 
 use crate::control::{Neighbours, ObstacleHit, ObstacleHits};
 use crate::scenario::Obstacle;
@@ -51,37 +50,115 @@ pub(crate) fn fill_obstacle_rows(
     }
 }
 
-/// [`Neighbours::fill_from_pairs`] with the rows sorted on the threads of
-/// `pool`: the same ascending rows.
-pub(crate) fn fill_rows_par(
-    out: &mut Neighbours,
-    n: usize,
-    pairs: &[(u32, u32)],
-    cursor: &mut Vec<u32>,
-    pool: &rayon::ThreadPool,
-) {
-    out.scatter_pairs(n, pairs, cursor);
-    // Rows in chunks of about equal length, each chunk's rows sorted on one thread.
-    let chunks = 4 * pool.current_num_threads();
-    let (offsets, mut rest) = (&out.offsets, &mut out.indices[..]);
-    let mut jobs = Vec::with_capacity(chunks);
-    let mut row = 0;
-    for c in 1..=chunks {
-        let end_row = n * c / chunks;
-        let len = (offsets[end_row] - offsets[row]) as usize;
-        let (mine, tail) = std::mem::take(&mut rest).split_at_mut(len);
-        rest = tail;
-        jobs.push((row, end_row, mine));
-        row = end_row;
+/// The robot chunks of [`fill_rows_binned`] for `n` robots in about `chunks`
+/// chunks: chunk c holds robots `c << shift..(c + 1) << shift`; returns `shift`.
+pub(crate) fn chunk_shift(n: usize, chunks: usize) -> u32 {
+    n.div_ceil(chunks.max(1)).max(1).next_power_of_two().trailing_zeros()
+}
+
+/// Fills the rows of `out` for `n` robots on the threads of the current rayon
+/// pool, without a serial scatter: `bins[k][c]` holds the pairs `(i, j)` (j goes
+/// in row i, i in row j) of source part k with i or j in chunk c of
+/// [`chunk_shift`]'s `shift` (a pair across two chunks is in both chunks' bins).
+/// Each chunk counts, scatters (parts in order) and, if `sort`, sorts its own
+/// rows. The rows are those of [`Neighbours::fill_from_pairs`] on the same
+/// pairs: each ascending when sorted; unsorted, in the pairs' order, which is
+/// ascending when they are sorted with `i < j`.
+pub(crate) fn fill_rows_binned(out: &mut Neighbours, n: usize, shift: u32, bins: &[Vec<Vec<(u32, u32)>>], sort: bool) {
+    let chunks = n.div_ceil(1 << shift);
+    // Every slot is written below: no clearing.
+    out.offsets.resize(n + 1, 0);
+    out.offsets[0] = 0;
+    if chunks > 0 {
+        let job = RowJob { n, shift, bins, sort };
+        job.count(&mut out.offsets[1..], 0, chunks);
+        let total = out.offsets[1..].iter().map(|&c| c as usize).sum();
+        out.indices.resize(total, 0);
+        job.fill(&mut out.offsets[1..], &mut out.indices, 0, chunks, 0);
+    } else {
+        out.indices.clear();
     }
-    pool.install(|| {
-        jobs.into_par_iter().for_each(|(a, b, mine)| {
-            let base = offsets[a] as usize;
-            for k in a..b {
-                mine[offsets[k] as usize - base..offsets[k + 1] as usize - base].sort_unstable();
+}
+
+/// The fixed arguments of [`fill_rows_binned`]'s recursion.
+struct RowJob<'a> {
+    n: usize,
+    shift: u32,
+    bins: &'a [Vec<Vec<(u32, u32)>>],
+    sort: bool,
+}
+
+impl RowJob<'_> {
+    /// Counts the entries of the rows of chunks `c0..c1` into `counts`; halves
+    /// on two threads.
+    fn count(&self, counts: &mut [u32], c0: usize, c1: usize) {
+        if c1 - c0 > 1 {
+            let mid = (c0 + c1) / 2;
+            let rows = (mid << self.shift).min(self.n) - (c0 << self.shift);
+            let (k0, k1) = counts.split_at_mut(rows);
+            rayon::join(|| self.count(k0, c0, mid), || self.count(k1, mid, c1));
+            return;
+        }
+        let (a, len) = (c0 << self.shift, counts.len());
+        counts.fill(0);
+        for part in self.bins {
+            for &(i, j) in &part[c0] {
+                let (ri, rj) = ((i as usize).wrapping_sub(a), (j as usize).wrapping_sub(a));
+                if ri < len {
+                    counts[ri] += 1;
+                }
+                if rj < len {
+                    counts[rj] += 1;
+                }
             }
-        });
-    });
+        }
+    }
+
+    /// Chunks `c0..c1`: `ends` hold their rows' counts and become the rows'
+    /// ends; `indices` are their entries, which start at `base` in the whole;
+    /// halves on two threads.
+    fn fill(&self, ends: &mut [u32], indices: &mut [u32], c0: usize, c1: usize, base: u32) {
+        if c1 - c0 > 1 {
+            let mid = (c0 + c1) / 2;
+            let rows = (mid << self.shift).min(self.n) - (c0 << self.shift);
+            let (e0, e1) = ends.split_at_mut(rows);
+            let len: u32 = e0.iter().sum();
+            let (i0, i1) = indices.split_at_mut(len as usize);
+            rayon::join(
+                || self.fill(e0, i0, c0, mid, base),
+                || self.fill(e1, i1, mid, c1, base + len),
+            );
+            return;
+        }
+        let (a, len) = (c0 << self.shift, ends.len());
+        let mut at = base;
+        for e in ends.iter_mut() {
+            let count = *e;
+            *e = at;
+            at += count;
+        }
+        for part in self.bins {
+            for &(i, j) in &part[c0] {
+                let (ri, rj) = ((i as usize).wrapping_sub(a), (j as usize).wrapping_sub(a));
+                if ri < len {
+                    indices[(ends[ri] - base) as usize] = j;
+                    ends[ri] += 1;
+                }
+                if rj < len {
+                    indices[(ends[rj] - base) as usize] = i;
+                    ends[rj] += 1;
+                }
+            }
+        }
+        if self.sort {
+            let mut start = 0;
+            for &e in ends.iter() {
+                let end = (e - base) as usize;
+                indices[start..end].sort_unstable();
+                start = end;
+            }
+        }
+    }
 }
 
 /// Static obstacles binned on a coarse grid over their bounds grown by `r_beta`,
@@ -172,6 +249,55 @@ impl ObstacleIndex {
 mod tests {
     use super::*;
     use crate::scenario::ObstacleShape;
+
+    /// Binned entries make `fill_from_pairs`'s rows, sorted or (from sorted
+    /// pairs) as they come, on 1 to 4 threads.
+    #[test]
+    fn binned_rows_are_those_of_the_pairs() {
+        let n = 1000;
+        let mut pairs = Vec::new();
+        for i in 0..n as u32 {
+            for d in [1, 7, 31, 500] {
+                if i + d < n as u32 && (i * d) % 3 != 0 {
+                    pairs.push((i, i + d));
+                }
+            }
+        }
+        let mut expect = Neighbours::default();
+        expect.fill_from_pairs(n, &pairs, &mut Vec::new());
+        for (parts, threads) in [(1, 1), (3, 2), (8, 4), (5, 3)] {
+            let shift = chunk_shift(n, parts);
+            let chunks = n.div_ceil(1 << shift);
+            for sort in [true, false] {
+                // part k takes every parts-th pair, some turned round, when sorting;
+                // else a run of them in order
+                let mut bins = vec![vec![Vec::new(); chunks]; parts];
+                for (q, &(i, j)) in pairs.iter().enumerate() {
+                    let (bin, pair) = if sort {
+                        (
+                            &mut bins[parts - 1 - q % parts],
+                            if q % 3 == 0 { (j, i) } else { (i, j) },
+                        )
+                    } else {
+                        (&mut bins[q * parts / pairs.len()], (i, j))
+                    };
+                    let (ci, cj) = ((i >> shift) as usize, (j >> shift) as usize);
+                    bin[ci].push(pair);
+                    if cj != ci {
+                        bin[cj].push(pair);
+                    }
+                }
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                // stale contents from an earlier step are overwritten
+                let mut out = Neighbours {
+                    offsets: vec![5; 2000],
+                    indices: vec![9; 3],
+                };
+                pool.install(|| fill_rows_binned(&mut out, n, shift, &bins, sort));
+                assert_eq!(out, expect, "{parts} parts, sort {sort}");
+            }
+        }
+    }
 
     #[test]
     fn obstacle_index_never_misses_an_obstacle_in_range() {

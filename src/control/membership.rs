@@ -4,8 +4,12 @@
 //! Fig. 4 is not legible; swarmfind's reconstruction, `majority`, makes robot i a
 //! member iff `N_i >= 2` and i lies in a connected component of the neighbour
 //! graph holding more than half of all N robots (the paper's "basic swarm"),
-//! found by a depth-first labelling in O(N + E).
+//! found by a depth-first labelling in O(N + E) (on threads: a union-find,
+//! the same components).
 
+use std::sync::Arc;
+
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::snapshot::Neighbours;
@@ -23,6 +27,11 @@ pub enum MembershipKind {
 pub trait MembershipRule: Send {
     /// Writes one flag per robot into `members` (`members.len()` = number of robots).
     fn classify(&mut self, neighbours: &Neighbours, members: &mut [bool]);
+
+    /// Threads the rule may use (none: the calling thread); [`Run`](crate::sim::Run)
+    /// hands it the run's pool (`--threads`). The default ignores them. A rule
+    /// that uses them must give the same flags for any number of threads.
+    fn set_threads(&mut self, _pool: Option<Arc<rayon::ThreadPool>>) {}
 }
 
 /// Makes the rule a scenario asks for.
@@ -38,6 +47,51 @@ pub struct PaperRule {
     label: Vec<u32>,
     size: Vec<u32>,
     stack: Vec<u32>,
+    /// Threads for the components of large swarms (none: the depth-first labelling).
+    pool: Option<Arc<rayon::ThreadPool>>,
+    /// On threads: the union-find's parents, each chunk's links to later
+    /// chunks, and its depth-first stack.
+    parent: Vec<u32>,
+    cross: Vec<Vec<(u32, u32)>>,
+    stacks: Vec<Vec<u32>>,
+}
+
+/// Fewest robots whose components are found on threads.
+const PAR_ROBOTS: usize = 4096;
+
+/// The root of `x`'s tree in `parent`, halving the path on the way.
+#[inline]
+fn find(parent: &mut [u32], mut x: u32) -> u32 {
+    while parent[x as usize] != x {
+        let up = parent[parent[x as usize] as usize];
+        parent[x as usize] = up;
+        x = up;
+    }
+    x
+}
+
+/// The root of `x`'s tree in `parent`, reading only.
+#[inline]
+fn root(parent: &[u32], mut x: u32) -> u32 {
+    while parent[x as usize] != x {
+        x = parent[x as usize];
+    }
+    x
+}
+
+/// Joins the trees of `a` and `b`, the smaller under the larger (`size` holds
+/// each root's tree size).
+#[inline]
+fn union(parent: &mut [u32], size: &mut [u32], a: u32, b: u32) {
+    let (mut ra, mut rb) = (find(parent, a), find(parent, b));
+    if ra == rb {
+        return;
+    }
+    if size[ra as usize] < size[rb as usize] {
+        std::mem::swap(&mut ra, &mut rb);
+    }
+    parent[rb as usize] = ra;
+    size[ra as usize] += size[rb as usize];
 }
 
 impl PaperRule {
@@ -70,7 +124,87 @@ impl PaperRule {
     }
 }
 
+impl PaperRule {
+    /// The majority rule for `n` robots on the threads of `pool`: the same
+    /// components (a partition of the robots), so the same sizes and flags, as
+    /// the depth-first labelling of the whole graph. Each chunk of robots labels
+    /// the components of its own links depth-first on its own thread (each
+    /// labelled by its first robot, which holds its size) and keeps its links to
+    /// later chunks; a union-find of those labels over the kept links, on this
+    /// thread, joins them; then each chunk reads its robots' sizes.
+    fn classify_par(&mut self, nb: &Neighbours, members: &mut [bool], pool: &rayon::ThreadPool) {
+        const UNSEEN: u32 = u32::MAX;
+        let n = members.len();
+        let size = n.div_ceil(2 * pool.current_num_threads());
+        let chunks = n.div_ceil(size);
+        self.label.resize(n, 0);
+        self.parent.resize(n, 0);
+        self.size.resize(n, 0);
+        self.cross.resize_with(chunks, Vec::new);
+        self.stacks.resize_with(chunks, Vec::new);
+        let (label, parent, sizes) = (&mut self.label, &mut self.parent, &mut self.size);
+        let (cross, stacks) = (&mut self.cross, &mut self.stacks);
+        pool.install(|| {
+            label
+                .par_chunks_mut(size)
+                .zip(parent.par_chunks_mut(size))
+                .zip(sizes.par_chunks_mut(size))
+                .zip(cross.par_iter_mut().zip(stacks.par_iter_mut()))
+                .enumerate()
+                .for_each(|(c, (((label, parent), sizes), (cross, stack)))| {
+                    let a = c * size;
+                    let b = a + label.len();
+                    label.fill(UNSEEN);
+                    cross.clear();
+                    for start in a..b {
+                        // Every robot its own root; the first of a component holds its size.
+                        parent[start - a] = start as u32;
+                        if label[start - a] != UNSEEN {
+                            continue;
+                        }
+                        label[start - a] = start as u32;
+                        stack.push(start as u32);
+                        let mut count = 0u32;
+                        while let Some(i) = stack.pop() {
+                            count += 1;
+                            for &j in nb.of(i as usize) {
+                                let k = (j as usize).wrapping_sub(a);
+                                if k < b - a {
+                                    if label[k] == UNSEEN {
+                                        label[k] = start as u32;
+                                        stack.push(j);
+                                    }
+                                } else if j > i {
+                                    cross.push((i, j));
+                                }
+                            }
+                        }
+                        sizes[start - a] = count;
+                    }
+                });
+        });
+        for cross in cross.iter() {
+            for &(i, j) in cross {
+                union(parent, sizes, label[i as usize], label[j as usize]);
+            }
+        }
+        let (label, parent, sizes) = (&*label, &*parent, &*sizes);
+        pool.install(|| {
+            members.par_chunks_mut(size).enumerate().for_each(|(c, members)| {
+                for (r, m) in members.iter_mut().enumerate() {
+                    let i = c * size + r;
+                    *m = nb.count(i) >= 2 && 2 * sizes[root(parent, label[i]) as usize] as usize > n;
+                }
+            });
+        });
+    }
+}
+
 impl MembershipRule for PaperRule {
+    fn set_threads(&mut self, pool: Option<Arc<rayon::ThreadPool>>) {
+        self.pool = pool;
+    }
+
     fn classify(&mut self, nb: &Neighbours, members: &mut [bool]) {
         let n = members.len();
         match n {
@@ -85,6 +219,11 @@ impl MembershipRule for PaperRule {
                 }
             }
             _ => {
+                if n >= PAR_ROBOTS
+                    && let Some(pool) = self.pool.clone()
+                {
+                    return self.classify_par(nb, members, &pool);
+                }
                 self.components(nb, n);
                 for (i, m) in members.iter_mut().enumerate() {
                     *m = nb.count(i) >= 2 && 2 * self.size[self.label[i] as usize] as usize > n;
@@ -115,6 +254,67 @@ mod tests {
         let mut m = vec![false; n];
         PaperRule::default().classify(&graph(n, edges), &mut m);
         m
+    }
+
+    /// The union-find on 1 to 5 threads gives the depth-first labelling's flags.
+    #[test]
+    fn threaded_components_are_the_depth_first_ones() {
+        let mut seed = 7u64;
+        let mut next = |m: u64| {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 33) % m
+        };
+        let n = 5000;
+        // A chain 0-1-...-2699 across chunks with random links between its inner
+        // robots: a component of 2,700 (a majority of 5,000) whose ends have one
+        // link; then pieces of 10 robots; robots 4990-4999 have no link.
+        let mut edges = Vec::new();
+        for i in 0..2699u32 {
+            edges.push((i, i + 1));
+        }
+        for _ in 0..300 {
+            let (a, b) = (1 + next(2698) as u32, 1 + next(2698) as u32);
+            if a != b {
+                edges.push((a, b));
+            }
+        }
+        for i in (2700..4990u32).step_by(10) {
+            for k in 0..9 {
+                edges.push((i + k, i + k + 1));
+            }
+            edges.push((i, i + 5));
+        }
+        edges.sort_unstable();
+        edges.dedup();
+        let nb = graph(n, &edges);
+        let mut serial = vec![false; n];
+        PaperRule::default().classify(&nb, &mut serial);
+        assert_eq!(
+            serial.iter().filter(|&&m| m).count(),
+            2698,
+            "the chain's ends have one link"
+        );
+        assert!(serial[1..2699].iter().all(|&m| m));
+        for threads in 1..=5 {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let mut rule = PaperRule::default();
+            rule.set_threads(Some(Arc::new(pool)));
+            let mut par = vec![true; n];
+            rule.classify(&nb, &mut par);
+            assert_eq!(par, serial, "{threads} threads");
+            // no majority once the big component is cut in two halves
+            let cut: Vec<_> = edges
+                .iter()
+                .copied()
+                .filter(|&(a, b)| (a < 1350) == (b < 1350))
+                .collect();
+            let cut_nb = graph(n, &cut);
+            let (mut p, mut s) = (vec![true; n], vec![true; n]);
+            rule.classify(&cut_nb, &mut p);
+            PaperRule::default().classify(&cut_nb, &mut s);
+            assert_eq!(p, s);
+            assert!(!s.iter().any(|&m| m), "{threads} threads");
+        }
     }
 
     #[test]

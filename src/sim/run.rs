@@ -149,11 +149,12 @@ impl<'a> RunBuilder<'a> {
         }
         let clock = std::time::Instant::now();
         let mut controller = self.controller.unwrap_or_else(|| scenario.controller());
-        let rule = self.rule.unwrap_or_else(|| membership::rule(scenario.membership));
+        let mut rule = self.rule.unwrap_or_else(|| membership::rule(scenario.membership));
         let pool = backend::thread_pool(self.threads)?;
         controller.set_threads(pool.clone());
+        rule.set_threads(pool.clone());
         let backend = match self.backend {
-            BackendChoice::Kind(kind) => backend::create_with_pool(kind, scenario, controller.ranges(), pool)?,
+            BackendChoice::Kind(kind) => backend::create_with_pool(kind, scenario, controller.ranges(), pool.clone())?,
             BackendChoice::Given(b) => b,
         };
         let metrics = Metrics::new(scenario.robots.len(), controller.desired_distance());
@@ -161,7 +162,11 @@ impl<'a> RunBuilder<'a> {
         let monitor = (controller.name() == "dang_horn").then(|| crate::scenario::stability::monitor(scenario));
         Ok(Run {
             scenario,
-            sim: Simulation::with_parts(scenario, backend, controller, rule),
+            sim: {
+                let mut sim = Simulation::with_parts(scenario, backend, controller, rule);
+                sim.set_threads(pool);
+                sim
+            },
             metrics,
             monitor,
             observers,

@@ -1,6 +1,9 @@
 //! One scenario on one backend, under one controller and membership rule.
 
+use std::sync::Arc;
+
 use nalgebra::Vector2;
+use rayon::prelude::*;
 
 use super::imperfect::SensingLayer;
 use super::time_at;
@@ -27,6 +30,32 @@ pub struct Simulation<'s> {
     perceived: Sensing,
     failed: Vec<bool>,
     next_event: usize,
+    /// Threads for the checks (none: this thread).
+    pool: Option<Arc<rayon::ThreadPool>>,
+}
+
+/// Fewest robots whose checks run on threads, and robots per chunk there.
+const PAR_ROBOTS: usize = 4096;
+
+/// The first error of `check(a..b)` over the chunks of `0..n`: on the threads
+/// of `pool` for a large swarm, that of the lowest robot as on one thread.
+fn first_error(
+    n: usize,
+    pool: Option<&rayon::ThreadPool>,
+    check: impl Fn(usize, usize) -> Result<()> + Sync,
+) -> Result<()> {
+    match pool {
+        Some(pool) if n >= PAR_ROBOTS => {
+            let size = n.div_ceil(4 * pool.current_num_threads());
+            let failure = pool.install(|| {
+                (0..n.div_ceil(size))
+                    .into_par_iter()
+                    .find_map_first(|c| check(c * size, ((c + 1) * size).min(n)).err())
+            });
+            failure.map_or(Ok(()), Err)
+        }
+        _ => check(0, n),
+    }
 }
 
 impl<'s> Simulation<'s> {
@@ -68,7 +97,14 @@ impl<'s> Simulation<'s> {
             perceived: Sensing::default(),
             failed: vec![false; n],
             next_event: 0,
+            pool: None,
         }
+    }
+
+    /// Threads for the per-robot checks ([`Simulation::check`],
+    /// [`Simulation::guard`]); the same results for any number.
+    pub fn set_threads(&mut self, pool: Option<Arc<rayon::ThreadPool>>) {
+        self.pool = pool;
     }
 
     /// The scenario.
@@ -170,23 +206,21 @@ impl<'s> Simulation<'s> {
     /// contact if `require_no_contact`.
     pub fn check(&self, require_no_contact: bool) -> Result<()> {
         let t = self.time();
-        for (i, (p, v)) in self
-            .backend
-            .positions()
-            .iter()
-            .zip(self.backend.velocities())
-            .enumerate()
-        {
-            for (what, x) in [("position", p), ("velocity", v)] {
-                if !x.iter().all(|c| c.is_finite()) {
-                    return Err(Error::Simulation {
-                        t,
-                        stop: StopReason::NonFiniteState,
-                        reason: format!("robot {i}: non-finite {what} ({}, {})", x.x, x.y),
-                    });
+        let (pos, vel) = (self.backend.positions(), self.backend.velocities());
+        first_error(pos.len(), self.pool.as_deref(), |a, b| {
+            for (i, (p, v)) in pos[a..b].iter().zip(&vel[a..b]).enumerate() {
+                for (what, x) in [("position", p), ("velocity", v)] {
+                    if !x.iter().all(|c| c.is_finite()) {
+                        return Err(Error::Simulation {
+                            t,
+                            stop: StopReason::NonFiniteState,
+                            reason: format!("robot {}: non-finite {what} ({}, {})", a + i, x.x, x.y),
+                        });
+                    }
                 }
             }
-        }
+            Ok(())
+        })?;
         if require_no_contact && let Some(c) = self.backend.contacts().first() {
             return Err(Error::Simulation {
                 t: c.t_start,
@@ -265,33 +299,42 @@ impl<'s> Simulation<'s> {
         let k = self.scenario.substeps.max(1) as f64;
         let c = (k + 1.0) / (2.0 * k) * dt * dt;
         let fits = |x: &Vector2<f64>| x.iter().all(|c| c.abs() < LIMIT);
-        let (pos, vel) = (self.backend.positions(), self.backend.velocities());
-        for (i, (((p, v), f), inv_m)) in pos.iter().zip(vel).zip(&self.forces).zip(&self.inv_mass).enumerate() {
-            if !f.iter().all(|c| c.is_finite()) {
-                return Err(Error::Simulation {
-                    t,
-                    stop: StopReason::NonFiniteState,
-                    reason: format!("robot {i}: non-finite force ({}, {})", f.x, f.y),
-                });
-            }
-            let a = f * *inv_m;
-            let v1 = v + a * dt;
-            let p1 = p + v * dt + a * c;
-            for (what, now, next) in [("velocity", v, v1), ("position", p, p1)] {
-                if !fits(&next) {
+        let (pos, vel, forces, inv_mass) = (
+            self.backend.positions(),
+            self.backend.velocities(),
+            &self.forces[..],
+            &self.inv_mass[..],
+        );
+        first_error(pos.len(), self.pool.as_deref(), |a, b| {
+            let robots = pos[a..b].iter().zip(&vel[a..b]).zip(&forces[a..b]).zip(&inv_mass[a..b]);
+            for (i, (((p, v), f), inv_m)) in robots.enumerate() {
+                let i = a + i;
+                if !f.iter().all(|c| c.is_finite()) {
                     return Err(Error::Simulation {
                         t,
-                        stop: StopReason::OverflowAhead,
-                        reason: format!(
-                            "robot {i}: non-finite {what} ahead: from ({}, {}) under the force ({}, {}) \
-                             the next step takes it to ({}, {}), beyond f64::MAX / 4, where the integration overflows",
-                            now.x, now.y, f.x, f.y, next.x, next.y
-                        ),
+                        stop: StopReason::NonFiniteState,
+                        reason: format!("robot {i}: non-finite force ({}, {})", f.x, f.y),
                     });
                 }
+                let acc = f * *inv_m;
+                let v1 = v + acc * dt;
+                let p1 = p + v * dt + acc * c;
+                for (what, now, next) in [("velocity", v, v1), ("position", p, p1)] {
+                    if !fits(&next) {
+                        return Err(Error::Simulation {
+                            t,
+                            stop: StopReason::OverflowAhead,
+                            reason: format!(
+                                "robot {i}: non-finite {what} ahead: from ({}, {}) under the force ({}, {}) \
+                                 the next step takes it to ({}, {}), beyond f64::MAX / 4, where the integration overflows",
+                                now.x, now.y, f.x, f.y, next.x, next.y
+                            ),
+                        });
+                    }
+                }
             }
-        }
-        Ok(())
+            Ok(())
+        })
     }
 
     /// Stage 6: one step of the backend under the last forces.
