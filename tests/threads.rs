@@ -49,7 +49,7 @@ fn turbulent() -> swarmfind::Scenario {
 
 #[test]
 fn outputs_are_byte_identical_on_1_2_and_3_threads() {
-    same_outputs_on_1_2_and_3_threads(&turbulent());
+    same_outputs_on_1_2_and_3_threads(&turbulent(), "small");
 }
 
 /// A 72 x 72 lattice (5,184 robots: enough for the threaded cell grid, the
@@ -58,15 +58,15 @@ fn outputs_are_byte_identical_on_1_2_and_3_threads() {
 #[test]
 fn outputs_of_a_large_swarm_are_byte_identical_on_1_2_and_3_threads() {
     let s = turbulent_lattice(72, 3.0, &[(-20.0, 250.0), (530.0, 150.0), (250.0, 530.0)]);
-    same_outputs_on_1_2_and_3_threads(&s);
+    same_outputs_on_1_2_and_3_threads(&s, "large");
 }
 
-fn same_outputs_on_1_2_and_3_threads(s: &swarmfind::Scenario) {
+fn same_outputs_on_1_2_and_3_threads(s: &swarmfind::Scenario, tag: &str) {
     let s = s.clone();
     for kind in [BackendKind::Ideal, BackendKind::Rapier] {
         let mut first: Option<Vec<(String, String)>> = None;
         for threads in [1, 2, 3] {
-            let dir = temp_dir(&format!("threads-{kind}-{threads}"));
+            let dir = temp_dir(&format!("threads-{tag}-{kind}-{threads}"));
             let opts = RunOptions {
                 out_dir: Some(&dir),
                 ..RunOptions::default()
@@ -85,5 +85,44 @@ fn same_outputs_on_1_2_and_3_threads(s: &swarmfind::Scenario) {
             }
             let _ = std::fs::remove_dir_all(&dir);
         }
+    }
+}
+
+/// Step by step, the sensed sets (neighbours, obstacles, closest pair) and the
+/// membership flags of both backends are the same on 1 and 2 threads, on the
+/// large swarm of the test above.
+#[test]
+fn sensed_sets_are_the_same_on_1_and_2_threads_step_by_step() {
+    use swarmfind::backend;
+    use swarmfind::sim::Simulation;
+    let s = turbulent_lattice(72, 2.0, &[(-20.0, 250.0), (530.0, 150.0), (250.0, 530.0)]);
+    let make = |kind, threads| {
+        let pool = backend::thread_pool(threads).unwrap();
+        let b = backend::create_with_pool(kind, &s, s.sensing_ranges(), pool.clone()).unwrap();
+        let (mut controller, mut rule) = (s.controller(), swarmfind::control::membership::rule(s.membership));
+        controller.set_threads(pool.clone());
+        rule.set_threads(pool.clone());
+        let mut sim = Simulation::with_parts(&s, b, controller, rule);
+        sim.set_threads(pool);
+        sim
+    };
+    for kind in [BackendKind::Ideal, BackendKind::Rapier] {
+        let (mut one, mut two) = (make(kind, 1), make(kind, 2));
+        let (mut members, mut free) = (0, 0);
+        for step in 0..s.steps() {
+            one.observe();
+            two.observe();
+            assert!(
+                one.sensing() == two.sensing(),
+                "{kind}: step {step}: the sensed sets differ"
+            );
+            assert_eq!(one.members(), two.members(), "{kind}: step {step}");
+            members += one.members().iter().filter(|&&m| m).count();
+            free += one.members().iter().filter(|&&m| !m).count();
+            one.advance().unwrap();
+            two.advance().unwrap();
+        }
+        assert!(members > 0 && free > 0, "{kind}: membership changes");
+        assert!(!one.backend().contacts().is_empty(), "{kind}: robots collide");
     }
 }

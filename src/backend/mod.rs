@@ -29,7 +29,8 @@ pub fn create_with_ranges(kind: BackendKind, scenario: &Scenario, ranges: Sensin
 }
 
 /// Like [`create_with_ranges`], with threads for the backend's own work (the
-/// ideal backend's sensing and integration; rapier's step stays on one thread):
+/// ideal backend's sensing and integration, the rapier backend's filtering of
+/// its candidate lists; rapier's step stays on one thread):
 /// the same results to the last bit for any number of threads.
 pub fn create_with_pool(
     kind: BackendKind,
@@ -41,11 +42,11 @@ pub fn create_with_pool(
     let ranges = scenario.imperfect.widen(ranges, scenario.dt);
     match kind {
         BackendKind::Ideal => Ok(Box::new(ideal::Ideal::with_ranges(scenario, ranges, pool))),
-        BackendKind::Rapier => Ok(Box::new(rapier::Rapier::with_ranges(
-            scenario,
-            ranges,
-            rapier::RapierSensing::default(),
-        ))),
+        BackendKind::Rapier => {
+            let mut r = rapier::Rapier::with_ranges(scenario, ranges, rapier::RapierSensing::default());
+            r.set_threads(pool);
+            Ok(Box::new(r))
+        }
     }
 }
 

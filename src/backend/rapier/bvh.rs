@@ -2,15 +2,18 @@
 //! broad phase's BVH (DESIGN 2), kept across steps while they provably hold
 //! every pair, and filtered each step by the exact tests of `backend::sensing`.
 
+use std::sync::Arc;
+
 use nalgebra::Vector2;
 use rapier2d_f64::parry::bounding_volume::Aabb;
 use rapier2d_f64::prelude::*;
+use rayon::prelude::*;
 
 use super::world::to_glam;
 use crate::backend::contacts::Body;
 use crate::backend::grid::CellGrid;
-use crate::backend::sensing::{fill_obstacle_rows, neighbour_distance_sq, obstacle_hit};
-use crate::control::Sensing;
+use crate::backend::sensing::{chunk_shift, fill_obstacle_rows, fill_rows_binned, neighbour_distance_sq, obstacle_hit};
+use crate::control::{ObstacleHit, Sensing};
 use crate::scenario::Obstacle;
 
 /// Extra reach of the robot pairs filtered each step, as a fraction of `r_alpha`.
@@ -100,7 +103,24 @@ pub(super) struct BvhLists {
     outlier_pos: Vec<Vector2<f64>>,
     outlier_grid: CellGrid,
     lag_scratch: Vec<f64>,
+    /// Threads for the filtering of each step (none: this thread).
+    pool: Option<Arc<rayon::ThreadPool>>,
+    /// On threads: each part's neighbour pairs binned by chunk of robots, its
+    /// closest pair, and its chunk's obstacle hits with their rows' lengths.
+    bins: Vec<Vec<Vec<(u32, u32)>>>,
+    parts: Vec<FilterPart>,
 }
+
+/// What one thread's share of the filtering found (see [`BvhLists::filter_par`]).
+#[derive(Debug, Default)]
+struct FilterPart {
+    closest: f64,
+    hits: Vec<ObstacleHit>,
+    row_len: Vec<u32>,
+}
+
+/// Fewest robots whose lists are filtered on threads.
+const PAR_ROBOTS: usize = 4096;
 
 /// The lag threshold of a query, m: every robot's lag when it is at most
 /// `LAG_FLOOR r_alpha` (no robot is queried alone), else the lag that 1/64 of
@@ -262,6 +282,11 @@ impl BvhLists {
         if self.hit_anchor.len() != pos.len() || farthest_sq(pos, &self.hit_anchor) > margin * margin {
             self.query_hits(view);
         }
+        if pos.len() >= PAR_ROBOTS
+            && let Some(pool) = self.pool.clone()
+        {
+            return self.filter_par(view, out, &pool);
+        }
         let r_alpha = self.r_alpha;
         self.pairs.clear();
         let mut closest = f64::INFINITY;
@@ -274,6 +299,85 @@ impl BvhLists {
         out.closest_pair_sq = closest;
         out.neighbours.fill_from_pairs(pos.len(), &self.pairs, &mut self.cursor);
         fill_obstacle_rows(view.obstacles, pos, &self.cand_hits, self.r_beta, &mut out.obstacles);
+    }
+
+    /// Threads for the filtering of each step (none: this thread); the same sets
+    /// for any number.
+    pub fn set_pool(&mut self, pool: Option<Arc<rayon::ThreadPool>>) {
+        self.pool = pool;
+    }
+
+    /// The filtering of [`BvhLists::sense`] on the threads of `pool`: each part of
+    /// the near pairs (in order) keeps those within `r_alpha`, binned by the chunk
+    /// of robots whose rows they go in, and each chunk fills its rows from them in
+    /// order ([`fill_rows_binned`], unsorted: the pairs are sorted) and its
+    /// robots' obstacle rows; the parts are joined in order. The same sets as on
+    /// one thread.
+    fn filter_par(&mut self, view: &View, out: &mut Sensing, pool: &rayon::ThreadPool) {
+        let (pos, n, r_alpha, r_beta) = (view.pos, view.pos.len(), self.r_alpha, self.r_beta);
+        let parts = 4 * pool.current_num_threads();
+        let shift = chunk_shift(n, parts);
+        let chunks = n.div_ceil(1 << shift);
+        self.parts.resize_with(parts, FilterPart::default);
+        self.bins.resize_with(parts, Vec::new);
+        for b in &mut self.bins {
+            b.resize_with(chunks, Vec::new);
+        }
+        let (near, cand, obstacles) = (&self.near_pairs[..], &self.cand_hits[..], view.obstacles);
+        pool.install(|| {
+            self.parts
+                .par_iter_mut()
+                .zip(self.bins.par_iter_mut())
+                .enumerate()
+                .for_each(|(k, (part, bins))| {
+                    for b in bins.iter_mut() {
+                        b.clear();
+                    }
+                    let mut closest = f64::INFINITY;
+                    for &(i, j) in &near[near.len() * k / parts..near.len() * (k + 1) / parts] {
+                        if let Some(d2) = neighbour_distance_sq(pos[i as usize], pos[j as usize], r_alpha) {
+                            let (ci, cj) = ((i >> shift) as usize, (j >> shift) as usize);
+                            bins[ci].push((i, j));
+                            if cj != ci {
+                                bins[cj].push((i, j));
+                            }
+                            closest = closest.min(d2);
+                        }
+                    }
+                    part.closest = closest;
+                    // The obstacle rows of chunk k's robots, from its run of the
+                    // (robot, obstacle) candidates (sorted by robot).
+                    part.hits.clear();
+                    part.row_len.clear();
+                    let (a, b) = ((k << shift).min(n), ((k + 1) << shift).min(n));
+                    let from = cand.partition_point(|&(r, _)| (r as usize) < a);
+                    let mut next = cand[from..].iter().peekable();
+                    for (i, &p) in pos.iter().enumerate().take(b).skip(a) {
+                        let before = part.hits.len();
+                        while let Some(&&(r, o)) = next.peek() {
+                            if r as usize != i {
+                                break;
+                            }
+                            next.next();
+                            if let Some(h) = obstacle_hit(&obstacles[o as usize], o as usize, p, r_beta) {
+                                part.hits.push(h);
+                            }
+                        }
+                        part.row_len.push((part.hits.len() - before) as u32);
+                    }
+                });
+            fill_rows_binned(&mut out.neighbours, n, shift, &self.bins, false);
+        });
+        out.closest_pair_sq = self.parts.iter().fold(f64::INFINITY, |c, p| c.min(p.closest));
+        out.obstacles.clear();
+        for part in &self.parts {
+            out.obstacles.hits.extend_from_slice(&part.hits);
+            let mut end = *out.obstacles.offsets.last().unwrap_or(&0);
+            for &len in &part.row_len {
+                end += len;
+                out.obstacles.offsets.push(end);
+            }
+        }
     }
 
     /// Whether the wide pairs still hold every pair within `r_alpha`. A pair that

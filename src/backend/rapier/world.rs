@@ -121,6 +121,12 @@ impl Rapier {
         Self::with_ranges(s, s.sensing_ranges(), mode)
     }
 
+    /// Threads for the backend's own per-step filtering of its candidate lists
+    /// (none: this thread; rapier's step stays on one): the same sets for any number.
+    pub fn set_threads(&mut self, pool: Option<std::sync::Arc<rayon::ThreadPool>>) {
+        self.lists.set_pool(pool);
+    }
+
     /// Like [`Rapier::with_sensing`], sensing with `ranges` (those of the controller that runs).
     pub fn with_ranges(s: &Scenario, ranges: SensingRanges, mode: RapierSensing) -> Self {
         let sensors = mode == RapierSensing::Sensors;
