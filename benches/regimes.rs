@@ -11,6 +11,10 @@
 //! whole run of the ideal backend on its own, for the wall-time ratio of the two
 //! runs. Rounds alternate which run goes first; medians over the rounds.
 //!
+//! "bare rapier's run / ideal run" is rapier's own `step` summed over the rapier
+//! run against the ideal backend's whole run: the floor under "rapier run /
+//! ideal run" that no sensing can lower.
+//!
 //! `cargo bench --bench regimes` (every regime at 1k, then 10k; long), or
 //! `cargo bench --bench regimes -- e_turbulent 10k 3` (regime filter, size, rounds).
 
@@ -132,9 +136,9 @@ fn main() {
     };
     let rounds: usize = args.iter().filter_map(|a| a.parse().ok()).next().unwrap_or(3);
     println!(
-        "| regime | N | steps | rapier backend | bare rapier | backend - bare | ideal, same states | (backend - bare) / ideal | sensing | controller | rapier run / ideal run | contacts |"
+        "| regime | N | steps | rapier backend | bare rapier | backend - bare | ideal, same states | (backend - bare) / ideal | sensing | controller | rapier run / ideal run | bare rapier's run / ideal run | contacts |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for size in &sizes {
         for regime in &regimes {
             let path = format!("{}/scenarios/bench_{regime}_{size}.toml", env!("CARGO_MANIFEST_DIR"));
@@ -160,7 +164,7 @@ fn main() {
                 m(|p| p.ideal_same),
             );
             println!(
-                "| {regime} | {} | {} | {} | {} | {} | {} | {:.2} (rounds: {}) | {} | {} | {:.2} (rounds: {}) | {} |",
+                "| {regime} | {} | {} | {} | {} | {} | {} | {:.2} (rounds: {}) | {} | {} | {:.2} (rounds: {}) | {:.2} | {} |",
                 s.robots.len(),
                 s.steps(),
                 rate(step),
@@ -179,6 +183,8 @@ fn main() {
                     .map(|p| format!("{:.2}", p.rapier_run / p.ideal_run))
                     .collect::<Vec<_>>()
                     .join(", "),
+                // rapier's own steps over the whole run against the ideal backend's whole run
+                median(all.iter().map(|p| p.bare * s.steps() as f64 / p.ideal_run).collect()),
                 all[0].contacts,
             );
         }
