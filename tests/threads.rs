@@ -6,15 +6,17 @@ mod common;
 use common::{scenario_text, temp_dir};
 use swarmfind::{BackendKind, RunOptions};
 
-/// A 48 x 48 lattice at 7 m spacing (2,304 robots, more than one chunk of the
-/// controller's threads) under Table I at dt 0.1 s: the links fling the robots
-/// apart and they collide, beside three obstacles.
-fn turbulent() -> swarmfind::Scenario {
-    let mut text = String::from(
-        "duration = 8.0\ndt = 0.1\nrecord_every = 0.5\n[target]\nkind = \"linear\"\np0 = [160.0, 600.0]\nvelocity = [0.0, -0.5]\n",
+/// A `side` x `side` lattice at 7 m spacing under Table I at dt 0.1 s for
+/// `duration` s: the links fling the robots apart and they collide, beside
+/// circles at `obstacles`.
+fn turbulent_lattice(side: usize, duration: f64, obstacles: &[(f64, f64)]) -> swarmfind::Scenario {
+    let mut text = format!(
+        "duration = {duration:?}\ndt = 0.1\nrecord_every = 0.5\n[target]\nkind = \"linear\"\np0 = [160.0, 600.0]\nvelocity = [0.0, -0.5]\n",
     );
-    text.push_str("[[robot_groups]]\nkind = \"grid\"\norigin = [0.0, 0.0]\nspacing = 7.0\nrows = 48\ncols = 48\n");
-    for (x, y) in [(-20.0, 160.0), (350.0, 100.0), (160.0, 350.0)] {
+    text.push_str(&format!(
+        "[[robot_groups]]\nkind = \"grid\"\norigin = [0.0, 0.0]\nspacing = 7.0\nrows = {side}\ncols = {side}\n"
+    ));
+    for (x, y) in obstacles {
         text.push_str(&format!(
             "[[obstacles]]\nshape = \"circle\"\ncenter = [{x}, {y}]\nradius = 3.0\n"
         ));
@@ -39,13 +41,32 @@ fn outputs(dir: &std::path::Path) -> Vec<(String, String)> {
     files
 }
 
+/// A 48 x 48 lattice (2,304 robots, more than one chunk of the controller's
+/// threads) for 8 s.
+fn turbulent() -> swarmfind::Scenario {
+    turbulent_lattice(48, 8.0, &[(-20.0, 160.0), (350.0, 100.0), (160.0, 350.0)])
+}
+
 #[test]
 fn outputs_are_byte_identical_on_1_2_and_3_threads() {
-    let s = turbulent();
+    same_outputs_on_1_2_and_3_threads(&turbulent(), "small");
+}
+
+/// A 72 x 72 lattice (5,184 robots: enough for the threaded cell grid, the
+/// threaded membership components and checks) for 3 s, in which the lattice
+/// breaks up (membership changes) and robots collide.
+#[test]
+fn outputs_of_a_large_swarm_are_byte_identical_on_1_2_and_3_threads() {
+    let s = turbulent_lattice(72, 3.0, &[(-20.0, 250.0), (530.0, 150.0), (250.0, 530.0)]);
+    same_outputs_on_1_2_and_3_threads(&s, "large");
+}
+
+fn same_outputs_on_1_2_and_3_threads(s: &swarmfind::Scenario, tag: &str) {
+    let s = s.clone();
     for kind in [BackendKind::Ideal, BackendKind::Rapier] {
         let mut first: Option<Vec<(String, String)>> = None;
         for threads in [1, 2, 3] {
-            let dir = temp_dir(&format!("threads-{kind}-{threads}"));
+            let dir = temp_dir(&format!("threads-{tag}-{kind}-{threads}"));
             let opts = RunOptions {
                 out_dir: Some(&dir),
                 ..RunOptions::default()
@@ -64,5 +85,44 @@ fn outputs_are_byte_identical_on_1_2_and_3_threads() {
             }
             let _ = std::fs::remove_dir_all(&dir);
         }
+    }
+}
+
+/// Step by step, the sensed sets (neighbours, obstacles, closest pair) and the
+/// membership flags of both backends are the same on 1 and 2 threads, on the
+/// large swarm of the test above.
+#[test]
+fn sensed_sets_are_the_same_on_1_and_2_threads_step_by_step() {
+    use swarmfind::backend;
+    use swarmfind::sim::Simulation;
+    let s = turbulent_lattice(72, 2.0, &[(-20.0, 250.0), (530.0, 150.0), (250.0, 530.0)]);
+    let make = |kind, threads| {
+        let pool = backend::thread_pool(threads).unwrap();
+        let b = backend::create_with_pool(kind, &s, s.sensing_ranges(), pool.clone()).unwrap();
+        let (mut controller, mut rule) = (s.controller(), swarmfind::control::membership::rule(s.membership));
+        controller.set_threads(pool.clone());
+        rule.set_threads(pool.clone());
+        let mut sim = Simulation::with_parts(&s, b, controller, rule);
+        sim.set_threads(pool);
+        sim
+    };
+    for kind in [BackendKind::Ideal, BackendKind::Rapier] {
+        let (mut one, mut two) = (make(kind, 1), make(kind, 2));
+        let (mut members, mut free) = (0, 0);
+        for step in 0..s.steps() {
+            one.observe();
+            two.observe();
+            assert!(
+                one.sensing() == two.sensing(),
+                "{kind}: step {step}: the sensed sets differ"
+            );
+            assert_eq!(one.members(), two.members(), "{kind}: step {step}");
+            members += one.members().iter().filter(|&&m| m).count();
+            free += one.members().iter().filter(|&&m| !m).count();
+            one.advance().unwrap();
+            two.advance().unwrap();
+        }
+        assert!(members > 0 && free > 0, "{kind}: membership changes");
+        assert!(!one.backend().contacts().is_empty(), "{kind}: robots collide");
     }
 }
