@@ -138,8 +138,9 @@ pub struct Rapier {
 
 impl Rapier {
     /// Builds the world: one dynamic ball per robot (mass exactly the scenario's,
-    /// rotation locked, no gravity, no sleeping, no damping, restitution and
-    /// friction 0), one fixed collider per obstacle.
+    /// rotation locked (a unicycle's is free: see `unicycle_body`), no gravity,
+    /// no sleeping, no damping, restitution and friction 0), one fixed collider
+    /// per obstacle.
     pub fn new(s: &Scenario) -> Self {
         Self::with_sensing(s, RapierSensing::default())
     }
