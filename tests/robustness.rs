@@ -48,7 +48,10 @@ fn committed_robustness_report_is_what_the_command_writes() {
     // The robot added late joins on both backends, and nothing touches.
     for backend in ["ideal", "rapier"] {
         let row = format!("| paper_fig8_9.toml + a robot added at t = 750 s | {backend} |");
-        let line = fresh.lines().find(|l| l.starts_with(&row)).expect("the late robot's row");
+        let line = fresh
+            .lines()
+            .find(|l| l.starts_with(&row))
+            .expect("the late robot's row");
         assert!(line.contains("| 5/5 | yes |"), "{line}");
     }
 }

@@ -156,7 +156,10 @@ fn late_job(stem: &str, text: &str, base: &Scenario) -> Job {
     let p = base.target.state(t).position - Vector2::new(LATE_OFFSET, 0.0);
     Job {
         label: format!("{stem}.toml + a robot added at t = {t} s"),
-        text: format!("{text}\n[[events]]\nt = {t:?}\nkind = \"add\"\nposition = [{:?}, {:?}]\n", p.x, p.y),
+        text: format!(
+            "{text}\n[[events]]\nt = {t:?}\nkind = \"add\"\nposition = [{:?}, {:?}]\n",
+            p.x, p.y
+        ),
         robot: base.robots.len(),
         added_at: Some(t),
     }

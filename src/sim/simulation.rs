@@ -49,6 +49,9 @@ impl<'s> Simulation<'s> {
     /// Sets up `scenario` on `backend` at t = 0 under `controller` and `rule`.
     /// The backend should sense with the controller's
     /// [`ranges`](Controller::ranges) (see [`crate::backend::create_with_ranges`]).
+    /// Under `add` events it must hold the robots to be added, absent (the
+    /// built-in backends from [`crate::backend::create`] do; see
+    /// [`crate::backend::add_absent_robots`]).
     pub fn with_parts(
         scenario: &'s Scenario,
         backend: Box<dyn Backend>,

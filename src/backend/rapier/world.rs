@@ -30,7 +30,8 @@ pub enum RapierSensing {
     /// Sensor colliders (a ball of radius `r_alpha/2 + margin` per robot, each
     /// obstacle grown by `r_beta + margin`) in their own collision groups; the
     /// narrow phase's intersection pairs are the candidates. Falls back to
-    /// `Bvh` for a step in which a robot moved more than the margin.
+    /// `Bvh` for a step in which a robot moved more than the margin, and for
+    /// good once a robot has left or joined the world (`remove`/`add` events).
     Sensors,
 }
 
@@ -438,7 +439,9 @@ impl Backend for Rapier {
     /// Enables or disables the robot's body. The candidate lists are queried
     /// anew at the next sensing; a body put in is not in the broad phase's BVH
     /// until the next step, so it queries the BVH on its own then (its leaf
-    /// counts as lagging without bound) and the sensor sensing waits a step.
+    /// counts as lagging without bound). Once robots come and go, the BVH
+    /// lists sense, also under `RapierSensing::Sensors` (whose intersection
+    /// pairs would lag a step behind an event).
     fn set_present(&mut self, robot: usize, present: bool) -> Result<()> {
         let n = self.handles.len();
         let presence = self.presence.get_or_insert_with(|| Presence {
