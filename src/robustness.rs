@@ -19,6 +19,8 @@ use crate::record::atomic;
 use crate::scenario::Scenario;
 use crate::sim::Run;
 
+pub mod regime;
+
 /// The paper's three runs, by file stem.
 pub const SCENARIOS: [&str; 3] = ["paper_fig6_7", "paper_fig8_9", "paper_fig10"];
 
