@@ -146,15 +146,25 @@ enum Command {
         #[arg(long, short)]
         quiet: bool,
     },
-    /// Run the paper's three scenarios under each imperfection (README, "Imperfect
-    /// robots") and write the robustness report (docs/ROBUSTNESS.md).
+    /// Run the paper's three scenarios and the no-contact test's random scenarios
+    /// under each imperfection (README, "Imperfect robots"), under the paper's
+    /// controller and Olfati-Saber's, and write the robustness report
+    /// (docs/ROBUSTNESS.md) and its figures (docs/robustness/).
     Robustness {
-        /// The report.
+        /// The report; the figures go to `robustness/` beside it.
         #[arg(long, value_name = "FILE", default_value = "docs/ROBUSTNESS.md")]
         report: PathBuf,
         /// Where the paper's scenario files are.
         #[arg(long, value_name = "DIR", default_value = "scenarios")]
         scenarios: PathBuf,
+        /// Random scenarios per setting (the committed report's number by default).
+        #[arg(long, value_name = "N", default_value_t = swarmfind::robustness::REGIME_SEEDS,
+              value_parser = clap::value_parser!(u64).range(1..))]
+        seeds: u64,
+        /// Recompute only the rows of one scan (tests/robustness.rs compares them with
+        /// the committed report); no figures.
+        #[arg(long)]
+        subset: bool,
         /// Do not list the runs on stderr as they finish.
         #[arg(long, short)]
         quiet: bool,
@@ -305,12 +315,16 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
         Command::Robustness {
             report: file,
             scenarios,
+            seeds,
+            subset,
             quiet,
         } => {
             let tell = |line: &str| eprintln!("ran {line}");
             swarmfind::robustness::write(&swarmfind::robustness::Options {
                 scenarios: &scenarios,
                 report: &file,
+                regime_seeds: seeds,
+                subset,
                 progress: if quiet { None } else { Some(&tell) },
             })?;
             report(vec![file]);

@@ -8,7 +8,10 @@
 //! - `compare` (for a `swarmfind compare` directory): per-robot deviation between backends;
 //! - `sweep-<key>` (for a whole sweep, unsharded or merged): every metric against each grid
 //!   key, the mean over seeds with its min-to-max spread, one panel per metric (`sweep`
-//!   for a sweep without grid keys).
+//!   for a sweep without grid keys);
+//! - the robustness report's figures (`swarmfind robustness`, docs/robustness/): the
+//!   fraction of runs holding each claim and the closest approach against the level of
+//!   one imperfection.
 //!
 //! Large swarms are thinned (at most 50 robot paths, 45 pair curves, 2000 points per
 //! curve); each figure says so in its legend notes. In the SVG files the series of
@@ -21,6 +24,7 @@ mod compare;
 mod distances;
 pub(crate) mod geometry;
 mod membership;
+mod robustness;
 mod style;
 mod sweep;
 mod trajectories;
@@ -28,6 +32,7 @@ mod trajectories;
 pub use compare::{Compare, Deviation};
 pub use distances::Distances;
 pub use membership::Membership;
+pub use robustness::{RobustnessFigure, RobustnessSeries};
 pub use style::{Figure, TAGS, render};
 pub use sweep::{PANELS, SweepFigure, file_stem, is_sweep_dir};
 pub use trajectories::Trajectories;

@@ -381,9 +381,9 @@ impl SweepFigure {
 }
 
 /// An `f64` axis with its ticks (and grid lines) at chosen values: the sweep's values.
-struct Ticked {
-    range: RangedCoordf64,
-    ticks: Vec<f64>,
+pub(crate) struct Ticked {
+    pub(crate) range: RangedCoordf64,
+    pub(crate) ticks: Vec<f64>,
 }
 
 impl Ranged for Ticked {
@@ -415,7 +415,7 @@ fn distinct(xs: &[f64]) -> bool {
 }
 
 /// A y tick label: as [`tick`], but small numbers (wall seconds) in exponent form, `2.35e-4`.
-fn y_tick(v: &f64) -> String {
+pub(crate) fn y_tick(v: &f64) -> String {
     if *v == 0.0 || v.abs() >= 0.01 {
         return tick(v);
     }
@@ -427,7 +427,7 @@ fn y_tick(v: &f64) -> String {
 }
 
 /// At most `n` characters of `s`, an ellipsis marking a cut.
-fn shorten(s: &str, n: usize) -> String {
+pub(crate) fn shorten(s: &str, n: usize) -> String {
     if s.chars().count() <= n {
         return s.to_string();
     }
