@@ -42,11 +42,15 @@ struct SimArgs {
     /// step stays on one): outputs are the same to the byte for any number.
     #[arg(long, default_value_t = std::num::NonZeroUsize::MIN)]
     threads: std::num::NonZeroUsize,
+    /// Write trajectory and metrics as `csv` or `parquet`, overriding the scenario's
+    /// `record_format` [default: the scenario's, else csv].
+    #[arg(long, value_name = "csv|parquet")]
+    record_format: Option<swarmfind::scenario::RecordFormat>,
 }
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scenario and write trajectory.csv, metrics.csv, contacts.csv and summary.json.
+    /// Run a scenario and write trajectory.csv, metrics.csv (or .parquet), contacts.csv and summary.json.
     Run {
         #[command(flatten)]
         sim: SimArgs,
@@ -189,7 +193,7 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             plot,
             replay,
         } => {
-            let s = load(&sim.scenario, sim.duration)?;
+            let s = load_sim(&sim)?;
             let out = sim
                 .out
                 .clone()
@@ -212,7 +216,7 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Compare { sim } => {
-            let s = load(&sim.scenario, sim.duration)?;
+            let s = load_sim(&sim)?;
             let out = sim.out.clone().unwrap_or_else(|| default_out(&sim.scenario, "compare"));
             compare(&s, &out, &sim)
         }
@@ -417,6 +421,15 @@ fn load(path: &Path, duration: Option<f64>) -> anyhow::Result<Scenario> {
         s = s.with_duration(d);
     }
     Ok(s)
+}
+
+/// The scenario of `run` and `compare`, with `--duration` and `--record-format` applied.
+fn load_sim(sim: &SimArgs) -> anyhow::Result<Scenario> {
+    let s = load(&sim.scenario, sim.duration)?;
+    Ok(match sim.record_format {
+        Some(f) => s.with_record_format(f),
+        None => s,
+    })
 }
 
 fn default_out(scenario: &Path, backend: &str) -> PathBuf {

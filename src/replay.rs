@@ -182,7 +182,7 @@ pub fn page(run: &RunOutput) -> String {
 
 /// Writes `dir/replay.html` for the run output in `dir` and returns its path.
 pub fn write_replay(dir: &Path) -> Result<PathBuf> {
-    if is_compare_dir(dir) && !dir.join("trajectory.csv").exists() {
+    if is_compare_dir(dir) && !dir.join("trajectory.csv").exists() && !dir.join("trajectory.parquet").exists() {
         return Err(Error::bad_output(
             dir,
             "a `compare` directory holds two runs: replay one of them, e.g. DIR/rapier or DIR/ideal",

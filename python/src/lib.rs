@@ -20,11 +20,12 @@ use pyo3::types::PyDict;
 use swarmfind::backend::{self, BackendKind};
 use swarmfind::control::params::Params;
 use swarmfind::control::{
-    Controller, MembershipRule, Sensing, SensingRanges, Snapshot, TargetState, dang_horn, membership,
+    Controller, MembershipRule, OlfatiSaber, Sensing, SensingRanges, Snapshot, TargetState, dang_horn, membership,
 };
 use swarmfind::record::Metrics;
 use swarmfind::record::contacts::Contact;
 use swarmfind::sim::{End, Observer, Run, View};
+use swarmfind::scenario::RecordFormat;
 use swarmfind::{Error, Scenario};
 
 create_exception!(
@@ -189,6 +190,20 @@ impl PyScenario {
         self.inner.warnings.clone()
     }
 
+    /// The format of trajectory and metrics in an output directory: "csv" or "parquet".
+    #[getter]
+    fn record_format(&self) -> &'static str {
+        self.inner.record_format.name()
+    }
+
+    /// The same scenario writing its trajectory and metrics as `format` ("csv" or "parquet").
+    fn with_record_format(&self, format: &str) -> PyResult<Self> {
+        let f: RecordFormat = format.parse().map_err(PyValueError::new_err)?;
+        Ok(PyScenario {
+            inner: Arc::new((*self.inner).clone().with_record_format(f)),
+        })
+    }
+
     /// The same scenario cut (or stretched) to `duration` s, rounded to whole steps.
     fn with_duration(&self, duration: f64) -> PyResult<Self> {
         if !(duration.is_finite() && duration > 0.0) {
@@ -269,10 +284,15 @@ fn index_array<'py>(py: Python<'py>, v: &[u32]) -> Bound<'py, PyArray1<i64>> {
 ///
 /// Neighbour sets are compressed rows: robot i's neighbours are
 /// `neighbour_indices[neighbour_offsets[i]:neighbour_offsets[i + 1]]`, ascending.
-/// Obstacle hits likewise: `obstacle_offsets` rows over `obstacle_index`,
-/// `obstacle_distance` (centre to surface, m) and `obstacle_normal` ((H, 2), unit,
-/// from the surface towards the robot). Each attribute access returns a new numpy
-/// array (a copy): read it once per step.
+/// `neighbour_positions` and `neighbour_velocities` ((E, 2)) are what robot i
+/// senses of each of those neighbours, row for row. Obstacle hits likewise:
+/// `obstacle_offsets` rows over `obstacle_index`, `obstacle_distance` (centre to
+/// surface, m) and `obstacle_normal` ((H, 2), unit, from the surface towards the
+/// robot). Under imperfect sensing (a `[sensing]` table; `sensed` is True) all of
+/// these are the sensed sets and observations (noise, delay, loss) that the
+/// built-in controllers see; otherwise the true ones. `positions` and
+/// `velocities` are the robots' own true states (a robot knows its own state).
+/// Each attribute access returns a new numpy array (a copy): read it once per step.
 #[pyclass(name = "State", module = "swarmfind._swarmfind", frozen)]
 struct PyState {
     t: f64,
@@ -281,10 +301,12 @@ struct PyState {
     members: Vec<bool>,
     target: TargetState,
     sensing: Sensing,
+    /// The scenario has imperfect sensing (the sensed sets may hold no neighbour at all).
+    imperfect: bool,
 }
 
 impl PyState {
-    fn from_snapshot(s: &Snapshot) -> Self {
+    fn from_snapshot(s: &Snapshot, imperfect: bool) -> Self {
         PyState {
             t: s.t,
             positions: s.positions.to_vec(),
@@ -292,6 +314,20 @@ impl PyState {
             members: s.members.to_vec(),
             target: s.target,
             sensing: s.sensing.clone(),
+            imperfect,
+        }
+    }
+
+    /// What was sensed of neighbour entry `k` (position, velocity): the observation
+    /// under imperfect sensing, else the neighbour's true state (as the built-in
+    /// controllers read it).
+    fn observed(&self, k: usize) -> (Vector2<f64>, Vector2<f64>) {
+        match self.sensing.observed.get(k) {
+            Some(o) => (o.position, o.velocity),
+            None => {
+                let j = self.sensing.neighbours.indices[k] as usize;
+                (self.positions[j], self.velocities[j])
+            }
         }
     }
 
@@ -353,6 +389,31 @@ impl PyState {
     #[getter]
     fn neighbour_indices<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
         index_array(py, &self.sensing.neighbours.indices)
+    }
+    /// What each robot senses of each of its neighbours' centres, (E, 2), m,
+    /// parallel to `neighbour_indices`: noisy and delayed under imperfect sensing,
+    /// the true centres otherwise.
+    #[getter]
+    fn neighbour_positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let v: Vec<Vector2<f64>> = (0..self.sensing.neighbours.indices.len())
+            .map(|k| self.observed(k).0)
+            .collect();
+        vec2_array(py, &v)
+    }
+    /// What each robot senses of each of its neighbours' velocities, (E, 2), m/s,
+    /// parallel to `neighbour_indices` (see `neighbour_positions`).
+    #[getter]
+    fn neighbour_velocities<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let v: Vec<Vector2<f64>> = (0..self.sensing.neighbours.indices.len())
+            .map(|k| self.observed(k).1)
+            .collect();
+        vec2_array(py, &v)
+    }
+    /// True under imperfect sensing: the sets and `neighbour_positions` /
+    /// `neighbour_velocities` are the sensed observations, not the truth.
+    #[getter]
+    fn sensed(&self) -> bool {
+        self.imperfect
     }
     /// Row starts of the obstacle sets, (N + 1,).
     #[getter]
@@ -425,6 +486,48 @@ impl PyDangHorn {
     }
 }
 
+/// Olfati-Saber's (2006) flocking Algorithm 3 with a scenario's `[params.olfati_saber]`
+/// and obstacle shapes (whatever the scenario's own `[controller]`).
+#[pyclass(name = "OlfatiSaber", module = "swarmfind._swarmfind", frozen)]
+struct PyOlfatiSaber {
+    inner: OlfatiSaber,
+}
+
+#[pymethods]
+impl PyOlfatiSaber {
+    #[new]
+    fn new(scenario: &PyScenario) -> Self {
+        PyOlfatiSaber {
+            inner: scenario.inner.olfati_saber_with(scenario.inner.olfati_saber),
+        }
+    }
+
+    /// The force on every robot, (N, 2), N.
+    fn forces<'py>(&self, py: Python<'py>, state: &PyState) -> Bound<'py, PyArray2<f64>> {
+        let snap = state.snapshot();
+        let out: Vec<Vector2<f64>> = (0..state.positions.len()).map(|i| self.inner.force(&snap, i)).collect();
+        vec2_array(py, &out)
+    }
+
+    /// The sensing ranges it needs, (r, r_obstacle), m.
+    #[getter]
+    fn ranges(&self) -> (f64, f64) {
+        let r = self.inner.ranges();
+        (r.robots, r.obstacles)
+    }
+
+    /// The desired distance d, m.
+    #[getter]
+    fn desired_distance(&self) -> f64 {
+        self.inner.params().d
+    }
+
+    /// Its parameters, as the JSON of `olfati_saber` in `scenario.json`.
+    fn params_json(&self) -> String {
+        serde_json::to_string(self.inner.params()).expect("parameters always serialize")
+    }
+}
+
 /// Where a composite controller's base force comes from.
 enum Base {
     /// A built-in controller (the scenario's).
@@ -439,6 +542,8 @@ enum Base {
 /// Python (the PettingZoo env's actions), held until changed.
 struct Composite {
     base: Base,
+    /// The scenario has imperfect sensing (`State.sensed`).
+    imperfect: bool,
     ranges: SensingRanges,
     r0: Option<f64>,
     extra: Arc<Mutex<Option<Vec<Vector2<f64>>>>>,
@@ -446,9 +551,9 @@ struct Composite {
 }
 
 impl Composite {
-    fn python_forces(f: &Py<PyAny>, snap: &Snapshot, out: &mut [Vector2<f64>]) -> PyResult<()> {
+    fn python_forces(f: &Py<PyAny>, snap: &Snapshot, imperfect: bool, out: &mut [Vector2<f64>]) -> PyResult<()> {
         Python::attach(|py| {
-            let state = Py::new(py, PyState::from_snapshot(snap))?;
+            let state = Py::new(py, PyState::from_snapshot(snap, imperfect))?;
             let r = f.bind(py).call1((state,))?;
             let a: PyReadonlyArray2<f64> = r.extract().map_err(|e| {
                 PyValueError::new_err(format!(
@@ -485,7 +590,7 @@ impl Controller for Composite {
             Base::Builtin(c) => c.forces(snap, out),
             Base::Zero => out.fill(Vector2::zeros()),
             Base::Python(f) => {
-                if let Err(e) = Self::python_forces(f, snap, out) {
+                if let Err(e) = Self::python_forces(f, snap, self.imperfect, out) {
                     // A non-finite force stops the run at the guard; the caller
                     // then raises this error instead of the guard's.
                     out.fill(Vector2::new(f64::NAN, f64::NAN));
@@ -537,6 +642,7 @@ fn composite(
     };
     let c = Composite {
         base,
+        imperfect: !scenario.imperfect.sensing.is_perfect(),
         ranges,
         r0,
         extra: Arc::new(Mutex::new(None)),
@@ -910,18 +1016,23 @@ impl PySimulation {
         self.sim.backend().contacts().len()
     }
 
-    /// The current sensed state, as a controller sees it.
+    /// The current sensed state, as a controller sees it: under imperfect sensing
+    /// (`[sensing]`) the sensed sets and observations, as the built-in controller
+    /// gets them (`state().sensed` is then True).
     fn state(&self) -> PyState {
         let sim = &self.sim;
         let b = sim.backend();
-        PyState::from_snapshot(&Snapshot {
-            t: sim.time(),
-            positions: b.positions(),
-            velocities: b.velocities(),
-            target: sim.target(),
-            sensing: sim.sensing(),
-            members: sim.members(),
-        })
+        PyState::from_snapshot(
+            &Snapshot {
+                t: sim.time(),
+                positions: b.positions(),
+                velocities: b.velocities(),
+                target: sim.target(),
+                sensing: sim.perceived(),
+                members: sim.members(),
+            },
+            !self.scenario.imperfect.sensing.is_perfect(),
+        )
     }
 
     /// Separations over the run so far: (min centre-to-centre distance, min
@@ -946,6 +1057,7 @@ fn _swarmfind(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyScenario>()?;
     m.add_class::<PyState>()?;
     m.add_class::<PyDangHorn>()?;
+    m.add_class::<PyOlfatiSaber>()?;
     m.add_class::<PySimulation>()?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

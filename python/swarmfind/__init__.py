@@ -8,6 +8,7 @@ controller on rapier2d physics or the idealised integrator, with numpy arrays.
 - ``Simulation(scenario_or_path, backend="rapier", controller=None)``: step by
   step, with a Python controller ``f(state) -> (N, 2) forces`` if wanted;
 - ``DangHorn(scenario_or_path).forces(state)``: the paper's controller;
+  ``OlfatiSaber(scenario_or_path).forces(state)``: Olfati-Saber's flocking;
 - ``swarmfind.env.parallel_env(...)``: a PettingZoo ParallelEnv.
 """
 
@@ -31,6 +32,7 @@ __all__ = [
     "Result",
     "Simulation",
     "DangHorn",
+    "OlfatiSaber",
     "Scenario",
     "State",
     "ScenarioError",
@@ -161,18 +163,24 @@ def run(
     controller: Optional[Callable[[State], Any]] = None,
     require_no_contact: bool = False,
     sensing_ranges: Optional[tuple] = None,
+    record_format: Optional[str] = None,
 ) -> Result:
     """Runs a scenario to its end, exactly as ``swarmfind run`` does.
 
     ``backend`` is ``"rapier"`` or ``"ideal"``; ``duration`` (s) overrides the
     scenario's, rounded to whole steps, like ``--duration``; ``out`` writes the usual
     output directory (trajectory.csv, metrics.csv, contacts.csv, summary.json,
-    scenario.json). A run that fails (a non-finite state, a forbidden contact) is
+    scenario.json), with trajectory.parquet and metrics.parquet instead of the two
+    CSVs when the scenario's ``record_format`` is ``"parquet"`` or
+    ``record_format="parquet"`` is given (like ``--record-format``); the Result is
+    the same either way (:func:`read_output` reads the files back). A run that fails (a non-finite state, a forbidden contact) is
     still returned, with ``ok`` False and its ``summary["status"]``; an exception
     raised by a Python ``controller`` is re-raised. The GIL is released while Rust
     runs, unless a Python controller must be called.
     """
     s = _scenario(scenario_or_path, duration)
+    if record_format is not None:
+        s = s.with_record_format(record_format)
     out_s = os.fspath(out) if out is not None else None
     raw = _swarmfind.run(
         s,
@@ -248,21 +256,71 @@ class DangHorn:
         return json.loads(self._inner.params_json())
 
 
+class OlfatiSaber:
+    """Olfati-Saber's (2006) flocking Algorithm 3 with a scenario's
+    ``[params.olfati_saber]`` and obstacle shapes (whatever its ``[controller]``):
+    ``OlfatiSaber(scenario_or_path).forces(state)`` -> (N, 2) float64 forces, the
+    built-in ``olfati_saber`` controller's to the bit. Give it the state of a
+    simulation that senses with its ranges (a scenario with ``[controller] kind =
+    "olfati_saber"``, or ``sensing_ranges=OlfatiSaber(...).ranges``)."""
+
+    def __init__(self, scenario_or_path: Union[PathLike, Scenario]):
+        self._inner = _swarmfind.OlfatiSaber(_scenario(scenario_or_path))
+
+    def forces(self, state: State) -> np.ndarray:
+        return self._inner.forces(state)
+
+    def __call__(self, state: State) -> np.ndarray:
+        return self._inner.forces(state)
+
+    @property
+    def ranges(self) -> tuple:
+        """(r, r_obstacle), m: the robot and obstacle sensing ranges it needs."""
+        return self._inner.ranges
+
+    @property
+    def desired_distance(self) -> float:
+        """d, m."""
+        return self._inner.desired_distance
+
+    @property
+    def params(self) -> Dict[str, Any]:
+        """``[params.olfati_saber]``, as in scenario.json."""
+        return json.loads(self._inner.params_json())
+
+
+def _record_format(d: str) -> str:
+    """The record_format of the run in ``d``, from its scenario.json (csv when left out)."""
+    try:
+        with open(os.path.join(d, "scenario.json")) as f:
+            return json.load(f).get("record_format", "csv")
+    except FileNotFoundError:
+        return "parquet" if os.path.exists(os.path.join(d, "trajectory.parquet")) else "csv"
+
+
 def read_output(directory: PathLike) -> Dict[str, Any]:
     """Reads an output directory written by the CLI or by ``run(out=...)`` into a
     dict of ``trajectory``, ``metrics``, ``contacts`` (pandas DataFrames) and
-    ``summary`` (dict). Needs pandas."""
+    ``summary`` (dict). Needs pandas; a Parquet run's (``record_format =
+    "parquet"``: trajectory.parquet, metrics.parquet) also needs pyarrow. Either
+    way the columns and dtypes are the same: floats float64 (NaN where the CSV cell
+    is empty, a Parquet null), ``robot`` and ``members`` int64, ``member`` bool."""
     import pandas as pd
 
     d = os.fspath(directory)
-    traj = pd.read_csv(os.path.join(d, "trajectory.csv"))
-    traj["member"] = traj["member"].astype(bool)
+    if _record_format(d) == "parquet":
+        traj = pd.read_parquet(os.path.join(d, "trajectory.parquet"))
+        metrics = pd.read_parquet(os.path.join(d, "metrics.parquet"))
+    else:
+        traj = pd.read_csv(os.path.join(d, "trajectory.csv"))
+        traj["member"] = traj["member"].astype(bool)
+        metrics = pd.read_csv(os.path.join(d, "metrics.csv"))
     with open(os.path.join(d, "summary.json")) as f:
         summary = json.load(f)
     contacts_path = os.path.join(d, "contacts.csv")
     return {
         "trajectory": traj,
-        "metrics": pd.read_csv(os.path.join(d, "metrics.csv")),
+        "metrics": metrics,
         "contacts": pd.read_csv(contacts_path) if os.path.exists(contacts_path) else None,
         "summary": summary,
     }

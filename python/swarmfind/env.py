@@ -17,6 +17,9 @@ default 4): the robot's own position and velocity relative to the target's
 0 free); then, for its k nearest sensed neighbours (within the controller's
 range, nearest first), ``(x_j - x_i, y_j - y_i, vx_j - vx_i, vy_j - vy_i, 1)``;
 rows for missing neighbours are zeros (the last entry says which rows are real).
+Under imperfect sensing (a ``[sensing]`` table) the neighbours and their states
+are the sensed ones (``State.neighbour_positions`` / ``neighbour_velocities``:
+noise, delay, loss), as the built-in controller sees them.
 
 Reward of robot i, after each env step (defaults in brackets):
 
@@ -194,7 +197,9 @@ class SwarmEnv(ParallelEnv):
         p, v = state.positions, state.velocities
         pt, vt = state.target_position, state.target_velocity
         members = state.members
-        off, idx = state.neighbour_offsets, state.neighbour_indices
+        off = state.neighbour_offsets
+        # What each robot senses of its neighbours (noisy, delayed under [sensing]).
+        sp, sv = state.neighbour_positions, state.neighbour_velocities
         out = {}
         for a in self.agents:
             i = self._index[a]
@@ -202,13 +207,13 @@ class SwarmEnv(ParallelEnv):
             o[0:2] = p[i] - pt
             o[2:4] = v[i] - vt
             o[4] = 1.0 if members[i] else 0.0
-            nb = idx[off[i] : off[i + 1]]
-            if self.k and len(nb):
-                d = np.linalg.norm(p[nb] - p[i], axis=1)
-                nearest = nb[np.argsort(d, kind="stable")[: self.k]]
+            row = slice(off[i], off[i + 1])
+            if self.k and off[i + 1] > off[i]:
+                d = np.linalg.norm(sp[row] - p[i], axis=1)
+                nearest = np.argsort(d, kind="stable")[: self.k]
                 rows = np.zeros((len(nearest), OBS_PER_NEIGHBOUR))
-                rows[:, 0:2] = p[nearest] - p[i]
-                rows[:, 2:4] = v[nearest] - v[i]
+                rows[:, 0:2] = sp[row][nearest] - p[i]
+                rows[:, 2:4] = sv[row][nearest] - v[i]
                 rows[:, 4] = 1.0
                 o[OBS_OWN : OBS_OWN + rows.size] = rows.ravel()
             out[a] = o

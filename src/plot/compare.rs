@@ -39,7 +39,7 @@ impl Deviation {
     /// Compares the common instants of two runs: same robot count, same `t` rows.
     pub fn between(names: [&str; 2], a: &RunOutput, b: &RunOutput) -> Result<Self> {
         let (ta, tb) = (&a.trajectory, &b.trajectory);
-        let path_b = b.dir.join("trajectory.csv");
+        let path_b = RunOutput::trajectory_path(&b.dir, &b.scenario);
         if ta.robots != tb.robots {
             return Err(Error::bad_output(
                 &path_b,

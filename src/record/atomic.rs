@@ -62,6 +62,23 @@ impl AtomicFile {
     }
 }
 
+/// Writes go to the temporary file (through its buffer), so that a writer that
+/// owns its output (the Parquet writer) can own an `AtomicFile` and hand it back
+/// for [`AtomicFile::commit`].
+impl Write for AtomicFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.writer().write(buf)
+    }
+
+    fn write_all(&mut self, buf: &[u8]) -> std::io::Result<()> {
+        self.writer().write_all(buf)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.writer().flush()
+    }
+}
+
 impl Drop for AtomicFile {
     fn drop(&mut self) {
         if self.writer.take().is_some() {

@@ -1,5 +1,6 @@
 //! What a run records: the [`Observer`] seam, the metrics, and the output files
-//! (trajectory, metrics, summary, contacts), all written atomically, and read
+//! (trajectory, metrics, summary, contacts; trajectory and metrics as CSV or
+//! Parquet), all written atomically, and read
 //! back ([`read`]) for figures and replays.
 
 pub mod atomic;
@@ -12,6 +13,7 @@ pub mod observer;
 pub mod outputs;
 pub mod read;
 pub mod summary;
+pub mod table;
 pub mod trajectory;
 
 pub use contacts::{Body, Contact};

@@ -1,19 +1,21 @@
 //! The standard output directory as an observer: `scenario.json` at the start,
-//! `trajectory.csv` and `metrics.csv` streamed at every recorded instant,
-//! `contacts.csv` and `summary.json` at the end. Every file is atomic.
+//! `trajectory.csv` and `metrics.csv` (or `.parquet`, by the scenario's
+//! `record_format`) streamed at every recorded instant, `contacts.csv` and
+//! `summary.json` at the end. Every file is atomic.
 
 use std::path::{Path, PathBuf};
 
 use super::observer::{End, Observer, View};
 use super::trajectory::{MetricsWriter, TrajectoryWriter};
 use super::{atomic, contacts};
-use crate::error::Result;
-use crate::scenario::Scenario;
+use crate::error::{Error, Result};
+use crate::scenario::{RecordFormat, Scenario};
 
 /// Writes a run's output files into one directory.
 pub struct OutputFiles {
     dir: PathBuf,
     files: Option<(TrajectoryWriter, MetricsWriter)>,
+    format: RecordFormat,
 }
 
 impl OutputFiles {
@@ -22,6 +24,7 @@ impl OutputFiles {
         OutputFiles {
             dir: dir.to_path_buf(),
             files: None,
+            format: RecordFormat::Csv,
         }
     }
 }
@@ -40,9 +43,11 @@ impl Observer for OutputFiles {
         .expect("a scenario always serializes");
         json.push('\n');
         atomic::write(&dir.join("scenario.json"), json.as_bytes())?;
+        let format = scenario.record_format;
+        self.format = format;
         self.files = Some((
-            TrajectoryWriter::create(&dir.join("trajectory.csv"))?,
-            MetricsWriter::create(&dir.join("metrics.csv"))?,
+            TrajectoryWriter::create_as(&dir.join(format.file("trajectory")), format)?,
+            MetricsWriter::create_as(&dir.join(format.file("metrics")), format)?,
         ));
         Ok(())
     }
@@ -59,9 +64,27 @@ impl Observer for OutputFiles {
         if let Some((traj, met)) = self.files.take() {
             traj.finish()?;
             met.finish()?;
+            remove_other_format(&self.dir, self.format)?;
             contacts::write_csv(&self.dir.join("contacts.csv"), end.contacts)?;
             end.summary.write(&self.dir.join("summary.json"))?;
         }
         Ok(())
     }
+}
+
+/// Removes `trajectory` and `metrics` files of the other format that an earlier
+/// run left in `dir`, once this run's are in place: the directory then holds one
+/// run, and readers cannot pick up a stale file.
+fn remove_other_format(dir: &Path, format: RecordFormat) -> Result<()> {
+    let other = match format {
+        RecordFormat::Csv => RecordFormat::Parquet,
+        RecordFormat::Parquet => RecordFormat::Csv,
+    };
+    for stem in ["trajectory", "metrics"] {
+        let path = dir.join(other.file(stem));
+        if path.is_file() {
+            std::fs::remove_file(&path).map_err(|source| Error::write(&path, source))?;
+        }
+    }
+    Ok(())
 }

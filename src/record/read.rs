@@ -25,10 +25,14 @@ pub struct Trajectory {
 }
 
 impl Trajectory {
-    /// Reads and checks `trajectory.csv`: the header, one row per robot per instant
-    /// with robots numbered from 0 in order, the same instant within a frame, and
+    /// Reads and checks `trajectory.csv` or, for a `.parquet` path,
+    /// `trajectory.parquet`: the columns, one row per robot per instant with
+    /// robots numbered from 0 in order, the same instant within a frame, and
     /// instants strictly ascending.
     pub fn read(path: &Path) -> Result<Self> {
+        if path.extension().is_some_and(|e| e == "parquet") {
+            return Self::read_parquet(path);
+        }
         let file = std::fs::File::open(path).map_err(|source| Error::read(path, source))?;
         let mut rdr = csv::ReaderBuilder::new()
             .has_headers(true)
@@ -51,16 +55,11 @@ impl Trajectory {
                 ),
             ));
         }
-        let mut t = Trajectory {
-            times: Vec::new(),
-            robots: 0,
-            positions: Vec::new(),
-            members: Vec::new(),
-        };
-        let mut in_frame = 0usize; // rows of the current frame so far
+        let mut frames = Frames::new(path);
         let mut row = csv::ByteRecord::new();
         while rdr.read_byte_record(&mut row).map_err(csv_err)? {
             let line = row.position().map(|p| p.line()).unwrap_or(0);
+            let at = || format!("line {line}");
             let field = |k: usize| -> Result<f64> {
                 let raw = row.get(k).unwrap_or_default();
                 std::str::from_utf8(raw)
@@ -71,7 +70,8 @@ impl Trajectory {
                         Error::bad_output(
                             path,
                             format!(
-                                "line {line}: column `{}` is `{}`, not a finite number",
+                                "{}: column `{}` is `{}`, not a finite number",
+                                at(),
                                 TRAJECTORY_HEADER[k],
                                 String::from_utf8_lossy(raw)
                             ),
@@ -85,81 +85,98 @@ impl Trajectory {
             if robot < 0.0 || robot.fract() != 0.0 {
                 return Err(Error::bad_output(
                     path,
-                    format!("line {line}: robot `{robot}` is not an index"),
-                ));
-            }
-            let robot = robot as usize;
-            if robot == 0 {
-                if t.times.is_empty() {
-                    // the first frame starts
-                } else if t.robots == 0 {
-                    t.robots = in_frame; // the first frame ended
-                } else if in_frame != t.robots {
-                    return Err(Error::bad_output(
-                        path,
-                        format!(
-                            "line {line}: the frame at t = {} has {in_frame} robots, the first had {}",
-                            t.times.last().copied().unwrap_or_default(),
-                            t.robots
-                        ),
-                    ));
-                }
-                if let Some(&last) = t.times.last()
-                    && time <= last
-                {
-                    return Err(Error::bad_output(
-                        path,
-                        format!("line {line}: t = {time} after t = {last}; instants must ascend"),
-                    ));
-                }
-                t.times.push(time);
-                in_frame = 0;
-            } else if t.times.is_empty() {
-                return Err(Error::bad_output(
-                    path,
-                    format!("line {line}: the first row must be robot 0"),
-                ));
-            }
-            if robot != in_frame || (t.robots > 0 && robot >= t.robots) {
-                return Err(Error::bad_output(
-                    path,
-                    format!("line {line}: robot {robot} where robot {in_frame} was expected"),
-                ));
-            }
-            if let Some(&frame_t) = t.times.last()
-                && time != frame_t
-            {
-                return Err(Error::bad_output(
-                    path,
-                    format!("line {line}: t = {time} inside the frame at t = {frame_t}"),
+                    format!("{}: robot `{robot}` is not an index", at()),
                 ));
             }
             if member != 0.0 && member != 1.0 {
                 return Err(Error::bad_output(
                     path,
-                    format!("line {line}: member is `{member}`, not 0 or 1"),
+                    format!("{}: member is `{member}`, not 0 or 1", at()),
                 ));
             }
-            t.positions.push([x, y]);
-            t.members.push(member == 1.0);
-            in_frame += 1;
+            frames.push(&at, time, robot as usize, [x, y], member == 1.0)?;
         }
-        if t.times.is_empty() {
-            return Err(Error::bad_output(path, "no rows"));
+        frames.finish()
+    }
+
+    /// Reads and checks `trajectory.parquet` (as [`Trajectory::read`] does the CSV):
+    /// columns `t` (Float64), `robot` (Int64), `x`, `y` (Float64) and `member`
+    /// (Boolean) by name, then the same checks, with rows counted from 0.
+    fn read_parquet(path: &Path) -> Result<Self> {
+        use arrow_array::Array;
+        use arrow_array::cast::AsArray;
+        use arrow_array::types::{Float64Type, Int64Type};
+        use arrow_schema::DataType;
+        let file = std::fs::File::open(path).map_err(|source| Error::read(path, source))?;
+        let bad = |e: &dyn std::fmt::Display| Error::bad_output(path, format!("not a readable Parquet file: {e}"));
+        let builder =
+            parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| bad(&e))?;
+        let schema = builder.schema().clone();
+        let want = [
+            ("t", DataType::Float64),
+            ("robot", DataType::Int64),
+            ("x", DataType::Float64),
+            ("y", DataType::Float64),
+            ("member", DataType::Boolean),
+        ];
+        let mut index = [0usize; 5];
+        for (k, (name, ty)) in want.iter().enumerate() {
+            match schema.index_of(name) {
+                Ok(i) if schema.field(i).data_type() == ty => index[k] = i,
+                Ok(i) => {
+                    return Err(Error::bad_output(
+                        path,
+                        format!("column `{name}` is {}, expected {ty}", schema.field(i).data_type()),
+                    ));
+                }
+                Err(_) => {
+                    return Err(Error::bad_output(
+                        path,
+                        format!(
+                            "no column `{name}` (expected the columns `{}`)",
+                            TRAJECTORY_HEADER.join(",")
+                        ),
+                    ));
+                }
+            }
         }
-        if t.robots == 0 {
-            t.robots = in_frame;
-        } else if in_frame != t.robots {
-            return Err(Error::bad_output(
-                path,
-                format!(
-                    "the last frame (t = {}) has {in_frame} robots, not {}: the file is cut short",
-                    t.times.last().copied().unwrap_or_default(),
-                    t.robots
-                ),
-            ));
+        let reader = builder.build().map_err(|e| bad(&e))?;
+        let mut frames = Frames::new(path);
+        let mut row0 = 0usize;
+        for batch in reader {
+            let batch = batch.map_err(|e| bad(&e))?;
+            let t = batch.column(index[0]).as_primitive::<Float64Type>();
+            let robot = batch.column(index[1]).as_primitive::<Int64Type>();
+            let x = batch.column(index[2]).as_primitive::<Float64Type>();
+            let y = batch.column(index[3]).as_primitive::<Float64Type>();
+            let member = batch.column(index[4]).as_boolean();
+            for r in 0..batch.num_rows() {
+                let at = || format!("row {}", row0 + r);
+                for (name, col) in [("t", t), ("x", x), ("y", y)] {
+                    if col.is_null(r) || !col.value(r).is_finite() {
+                        return Err(Error::bad_output(
+                            path,
+                            format!("{}: column `{name}` is not a finite number", at()),
+                        ));
+                    }
+                }
+                if robot.is_null(r) || robot.value(r) < 0 || member.is_null(r) {
+                    return Err(Error::bad_output(
+                        path,
+                        format!("{}: robot is not an index, or member is null", at()),
+                    ));
+                }
+                frames.push(
+                    &at,
+                    t.value(r),
+                    robot.value(r) as usize,
+                    [x.value(r), y.value(r)],
+                    member.value(r),
+                )?;
+            }
+            row0 += batch.num_rows();
         }
-        Ok(t)
+        frames.finish()
     }
 
     /// Number of recorded instants.
@@ -193,6 +210,113 @@ impl Trajectory {
     }
 }
 
+/// Builds a [`Trajectory`] row by row, with the checks that both formats share;
+/// `at()` ("line 7", "row 6") locates a row in error messages.
+struct Frames<'p> {
+    path: &'p Path,
+    t: Trajectory,
+    /// Rows of the current frame so far.
+    in_frame: usize,
+}
+
+impl<'p> Frames<'p> {
+    fn new(path: &'p Path) -> Self {
+        Frames {
+            path,
+            t: Trajectory {
+                times: Vec::new(),
+                robots: 0,
+                positions: Vec::new(),
+                members: Vec::new(),
+            },
+            in_frame: 0,
+        }
+    }
+
+    fn push(
+        &mut self,
+        at: &dyn Fn() -> String,
+        time: f64,
+        robot: usize,
+        position: [f64; 2],
+        member: bool,
+    ) -> Result<()> {
+        let (path, t) = (self.path, &mut self.t);
+        if robot == 0 {
+            if t.times.is_empty() {
+                // the first frame starts
+            } else if t.robots == 0 {
+                t.robots = self.in_frame; // the first frame ended
+            } else if self.in_frame != t.robots {
+                return Err(Error::bad_output(
+                    path,
+                    format!(
+                        "{}: the frame at t = {} has {} robots, the first had {}",
+                        at(),
+                        t.times.last().copied().unwrap_or_default(),
+                        self.in_frame,
+                        t.robots
+                    ),
+                ));
+            }
+            if let Some(&last) = t.times.last()
+                && time <= last
+            {
+                return Err(Error::bad_output(
+                    path,
+                    format!("{}: t = {time} after t = {last}; instants must ascend", at()),
+                ));
+            }
+            t.times.push(time);
+            self.in_frame = 0;
+        } else if t.times.is_empty() {
+            return Err(Error::bad_output(
+                path,
+                format!("{}: the first row must be robot 0", at()),
+            ));
+        }
+        if robot != self.in_frame || (t.robots > 0 && robot >= t.robots) {
+            return Err(Error::bad_output(
+                path,
+                format!("{}: robot {robot} where robot {} was expected", at(), self.in_frame),
+            ));
+        }
+        if let Some(&frame_t) = t.times.last()
+            && time != frame_t
+        {
+            return Err(Error::bad_output(
+                path,
+                format!("{}: t = {time} inside the frame at t = {frame_t}", at()),
+            ));
+        }
+        t.positions.push(position);
+        t.members.push(member);
+        self.in_frame += 1;
+        Ok(())
+    }
+
+    fn finish(self) -> Result<Trajectory> {
+        let (path, mut t) = (self.path, self.t);
+        if t.times.is_empty() {
+            return Err(Error::bad_output(path, "no rows"));
+        }
+        if t.robots == 0 {
+            t.robots = self.in_frame;
+        } else if self.in_frame != t.robots {
+            return Err(Error::bad_output(
+                path,
+                format!(
+                    "the last frame (t = {}) has {} robots, not {}: the file is cut short",
+                    t.times.last().copied().unwrap_or_default(),
+                    self.in_frame,
+                    t.robots
+                ),
+            ));
+        }
+        Ok(t)
+    }
+}
+
 /// A run's output directory, loaded.
 #[derive(Debug, Clone)]
 pub struct RunOutput {
@@ -202,17 +326,18 @@ pub struct RunOutput {
     pub scenario: ScenarioRecord,
     /// `summary.json`.
     pub summary: Summary,
-    /// `trajectory.csv`.
+    /// `trajectory.csv` (or `trajectory.parquet`: `scenario.json`'s `record_format`).
     pub trajectory: Trajectory,
 }
 
 impl RunOutput {
-    /// Reads `scenario.json`, `summary.json` and `trajectory.csv` from `dir` and checks
-    /// that they describe the same robots.
+    /// Reads `scenario.json`, `summary.json` and the trajectory from `dir` and checks
+    /// that they describe the same robots. The trajectory is `trajectory.csv`, or
+    /// `trajectory.parquet` when `scenario.json` says `"record_format": "parquet"`.
     pub fn read(dir: &Path) -> Result<Self> {
         let scenario = ScenarioRecord::read(&dir.join("scenario.json"))?;
         let summary = Summary::read(&dir.join("summary.json"))?;
-        let trajectory_path = dir.join("trajectory.csv");
+        let trajectory_path = Self::trajectory_path(dir, &scenario);
         let trajectory = Trajectory::read(&trajectory_path)?;
         if trajectory.robots != scenario.robots.len() {
             return Err(Error::bad_output(
@@ -230,6 +355,11 @@ impl RunOutput {
             summary,
             trajectory,
         })
+    }
+
+    /// The trajectory file of the run in `dir` that `scenario` (its `scenario.json`) describes.
+    pub fn trajectory_path(dir: &Path, scenario: &ScenarioRecord) -> PathBuf {
+        dir.join(scenario.record_format.file("trajectory"))
     }
 
     /// The neighbour range `r_alpha`, m.

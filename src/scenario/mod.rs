@@ -12,5 +12,5 @@ pub mod target;
 pub use crate::control::params::{FarField, LinkParams, ObstacleParams, Params, TargetParams, VapParams};
 pub use load::MAX_ROBOTS;
 pub use obstacle::{Obstacle, ObstacleShape, SurfaceHit};
-pub use spec::{RobotInit, Scenario, ScenarioRecord};
+pub use spec::{RecordFormat, RobotInit, Scenario, ScenarioRecord};
 pub use target::{Target, TargetState};

@@ -64,6 +64,8 @@ pub struct Scenario {
     pub olfati_saber: OlfatiSaberParams,
     /// Imperfect robots: actuation limits, sensing errors, fault events (DESIGN.md section 8).
     pub imperfect: Imperfections,
+    /// The format of `trajectory` and `metrics` in the output directory (`record_format`).
+    pub record_format: RecordFormat,
     /// Things that are allowed but probably not meant (zero gains, ...).
     pub warnings: Vec<String>,
 }
@@ -117,6 +119,62 @@ impl Scenario {
         self.duration = (duration / self.dt).round().max(1.0) * self.dt;
         self
     }
+
+    /// The same scenario writing its trajectory and metrics as `format` (the CLI's `--record-format`).
+    pub fn with_record_format(mut self, format: RecordFormat) -> Self {
+        self.record_format = format;
+        self
+    }
+}
+
+/// The format of a run's `trajectory` and `metrics` files (the scenario's top-level
+/// `record_format`, the CLI's `--record-format`): `trajectory.csv` and `metrics.csv`,
+/// or `trajectory.parquet` and `metrics.parquet` with the same columns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RecordFormat {
+    /// Comma-separated text (the default).
+    #[default]
+    Csv,
+    /// Apache Parquet, one row group per 2^20 rows (README, "Parquet output").
+    Parquet,
+}
+
+impl RecordFormat {
+    /// `"csv"` or `"parquet"`: the key's value, and the files' extension.
+    pub fn name(self) -> &'static str {
+        match self {
+            RecordFormat::Csv => "csv",
+            RecordFormat::Parquet => "parquet",
+        }
+    }
+
+    /// Is this the default, CSV? (`scenario.json` leaves the default out.)
+    pub fn is_csv(&self) -> bool {
+        *self == RecordFormat::Csv
+    }
+
+    /// The file `stem` (`"trajectory"`, `"metrics"`) in this format: `trajectory.csv`, ...
+    pub fn file(self, stem: &str) -> String {
+        format!("{stem}.{}", self.name())
+    }
+}
+
+impl std::fmt::Display for RecordFormat {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for RecordFormat {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "csv" => Ok(RecordFormat::Csv),
+            "parquet" => Ok(RecordFormat::Parquet),
+            other => Err(format!("unknown record format `{other}`; allowed: csv, parquet")),
+        }
+    }
 }
 
 /// The resolved scenario as `scenario.json` in every output directory, so that
@@ -157,6 +215,9 @@ pub struct ScenarioRecord {
     /// Imperfect robots (left out when the robots are perfect).
     #[serde(default, skip_serializing_if = "Imperfections::is_none")]
     pub imperfect: Imperfections,
+    /// The format of `trajectory` and `metrics` (left out for the default, `csv`).
+    #[serde(default, skip_serializing_if = "RecordFormat::is_csv")]
+    pub record_format: RecordFormat,
 }
 
 impl ScenarioRecord {
@@ -187,6 +248,7 @@ impl Scenario {
                 || self.olfati_saber != OlfatiSaberParams::default())
             .then_some(self.olfati_saber),
             imperfect: self.imperfect.clone(),
+            record_format: self.record_format,
         }
     }
 }

@@ -98,7 +98,8 @@ fn completed(ctx: &Ctx, dir: &Path, point: &RunPoint) -> Option<Summary> {
     if rec.fingerprint != ctx.fingerprint || rec.run_id != point.id || rec.seed != point.seed {
         return None;
     }
-    if ctx.keep_runs && !dir.join("trajectory.csv").is_file() {
+    // Kept runs: the trajectory in either `record_format`.
+    if ctx.keep_runs && !dir.join("trajectory.csv").is_file() && !dir.join("trajectory.parquet").is_file() {
         return None;
     }
     let s = Summary::read(&dir.join("summary.json")).ok()?;

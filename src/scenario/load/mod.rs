@@ -201,6 +201,7 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
         controller: kind,
         olfati_saber,
         imperfect,
+        record_format: raw.record_format,
         warnings,
     };
     // The step-size bound is that of the paper's force laws.

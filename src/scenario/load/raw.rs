@@ -56,6 +56,9 @@ pub(super) struct RawScenario {
     pub sensing: Option<crate::scenario::imperfect::RawSensing>,
     #[serde(default)]
     pub events: Vec<crate::scenario::imperfect::RawEvent>,
+    /// `"csv"` (default) or `"parquet"`; serde rejects anything else, located.
+    #[serde(default)]
+    pub record_format: crate::scenario::RecordFormat,
 }
 
 fn default_dt() -> f64 {
