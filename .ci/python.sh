@@ -14,7 +14,7 @@ export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$root/target}"
 export PIP_DISABLE_PIP_VERSION_CHECK=1
 echo "== .ci/python.sh: pip install . (fresh venv: $venv)"
 "$venv/bin/pip" install --quiet .
-"$venv/bin/pip" install --quiet pytest numpy pandas pettingzoo gymnasium
+"$venv/bin/pip" install --quiet pytest numpy pandas pyarrow pettingzoo gymnasium
 # The CLI the tests compare with (already built by `cargo test --release`).
 cargo build --release --quiet --bin swarmfind
 export SWARMFIND_BIN="$CARGO_TARGET_DIR/release/swarmfind"

@@ -11,21 +11,22 @@
 //! ratios are printed, with the file sizes.
 //!
 //! `cargo bench --bench record_format` (15 rounds), or `cargo bench --bench
-//! record_format -- 25` (rounds). `-- variants 7` also times other Parquet settings
-//! (uncompressed; Snappy without dictionaries on the float columns) against the default.
+//! record_format -- 25` (rounds). `-- variants 7` times the default Parquet settings
+//! against parquet's own defaults (dictionaries everywhere) and against no compression.
 
+#[allow(dead_code)]
 mod common;
 
 use std::path::Path;
 use std::time::Instant;
 
 use nalgebra::Vector2;
-use parquet::basic::Compression;
+use parquet::basic::{Compression, Encoding};
 use parquet::file::properties::WriterProperties;
 use parquet::schema::types::ColumnPath;
 use swarmfind::BackendKind;
 use swarmfind::record::metrics::Instant as Metrics;
-use swarmfind::record::table::{ROW_GROUP_ROWS, TableWriter, writer_properties};
+use swarmfind::record::table::{ROW_GROUP_ROWS, STATE_COLUMNS, TableWriter, writer_properties};
 use swarmfind::record::trajectory::{MetricsWriter, TRAJECTORY_COLUMNS, TrajectoryWriter};
 use swarmfind::record::{Observer, Trajectory, View};
 use swarmfind::scenario::RecordFormat;
@@ -92,25 +93,18 @@ fn read_back(path: &Path) -> f64 {
 
 /// The default settings against others, on the trajectory only.
 fn variants(frames: &[Frame], dir: &Path, rounds: usize) {
-    let no_dict = {
-        let mut b = WriterProperties::builder()
+    let base = || {
+        WriterProperties::builder()
             .set_compression(Compression::SNAPPY)
-            .set_max_row_group_row_count(Some(ROW_GROUP_ROWS));
-        for c in ["x", "y", "vx", "vy"] {
-            b = b.set_column_dictionary_enabled(ColumnPath::from(c), false);
-        }
-        b.build()
+            .set_max_row_group_row_count(Some(ROW_GROUP_ROWS))
     };
     let settings: Vec<(&str, WriterProperties)> = vec![
-        ("snappy (default)", writer_properties()),
+        ("default (snappy, split floats)", writer_properties()),
+        ("snappy, parquet's defaults", base().build()),
         (
-            "uncompressed",
-            WriterProperties::builder()
-                .set_compression(Compression::UNCOMPRESSED)
-                .set_max_row_group_row_count(Some(ROW_GROUP_ROWS))
-                .build(),
+            "uncompressed, split floats",
+            split(base().set_compression(Compression::UNCOMPRESSED)),
         ),
-        ("snappy, no float dictionaries", no_dict),
     ];
     let mut times = vec![Vec::new(); settings.len()];
     let mut sizes = vec![0; settings.len()];
@@ -125,6 +119,29 @@ fn variants(frames: &[Frame], dir: &Path, rounds: usize) {
             sizes[k] = size(&path);
         }
     }
+    // The CSV sink (a write per cell) against one `writeln!` per row, as the
+    // writer before the table abstraction did: the same bytes.
+    let (mut sink, mut line) = (Vec::new(), Vec::new());
+    for round in 0..rounds {
+        for k in 0..2 {
+            if (k + round) % 2 == 0 {
+                let met = MetricsWriter::create_as(&dir.join("m.csv"), RecordFormat::Csv).unwrap();
+                let traj = TrajectoryWriter::create_as(&dir.join("a.csv"), RecordFormat::Csv).unwrap();
+                sink.push(write(frames, traj, met));
+            } else {
+                line.push(writeln_per_row(frames, &dir.join("b.csv")));
+            }
+        }
+    }
+    assert_eq!(
+        std::fs::read(dir.join("a.csv")).unwrap(),
+        std::fs::read(dir.join("b.csv")).unwrap()
+    );
+    println!(
+        "trajectory.csv: table sink {:.3} s, one writeln! per row {:.3} s (medians, {rounds} rounds; metrics.csv only with the sink)",
+        median(&mut sink),
+        median(&mut line)
+    );
     println!("\ntrajectory.parquet under other settings, {rounds} rounds:");
     println!("{:<32} {:>12} {:>12}", "settings", "write (s)", "size (MB)");
     for (k, (name, _)) in settings.iter().enumerate() {
@@ -134,6 +151,31 @@ fn variants(frames: &[Frame], dir: &Path, rounds: usize) {
             sizes[k] as f64 / 1e6
         );
     }
+}
+
+/// trajectory.csv as one `writeln!` per row into a buffered file; seconds.
+fn writeln_per_row(frames: &[Frame], path: &Path) -> f64 {
+    use std::io::Write;
+    let clock = Instant::now();
+    let mut w = std::io::BufWriter::with_capacity(1 << 16, std::fs::File::create(path).unwrap());
+    writeln!(w, "t,robot,x,y,vx,vy,member").unwrap();
+    for f in frames {
+        for (i, (p, v)) in f.pos.iter().zip(&f.vel).enumerate() {
+            writeln!(w, "{},{i},{},{},{},{},{}", f.t, p.x, p.y, v.x, v.y, f.members[i] as u8).unwrap();
+        }
+    }
+    w.into_inner().unwrap().sync_all().unwrap();
+    clock.elapsed().as_secs_f64()
+}
+
+/// `BYTE_STREAM_SPLIT` and no dictionary on the state columns, as the default has.
+fn split(mut b: parquet::file::properties::WriterPropertiesBuilder) -> WriterProperties {
+    for col in STATE_COLUMNS {
+        b = b
+            .set_column_dictionary_enabled(ColumnPath::from(col), false)
+            .set_column_encoding(ColumnPath::from(col), Encoding::BYTE_STREAM_SPLIT);
+    }
+    b.build()
 }
 
 fn main() {

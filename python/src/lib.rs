@@ -24,8 +24,8 @@ use swarmfind::control::{
 };
 use swarmfind::record::Metrics;
 use swarmfind::record::contacts::Contact;
-use swarmfind::sim::{End, Observer, Run, View};
 use swarmfind::scenario::RecordFormat;
+use swarmfind::sim::{End, Observer, Run, View};
 use swarmfind::{Error, Scenario};
 
 create_exception!(
@@ -638,7 +638,8 @@ fn composite(
     };
     let r0 = match &base {
         Base::Builtin(c) => c.desired_distance(),
-        _ => Some(scenario.params.link.desired_distance),
+        // The spacing error of the scenario's own controller (d for olfati_saber, r0 for dang_horn).
+        _ => scenario.controller().desired_distance(),
     };
     let c = Composite {
         base,

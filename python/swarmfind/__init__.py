@@ -298,6 +298,17 @@ def _record_format(d: str) -> str:
         return "parquet" if os.path.exists(os.path.join(d, "trajectory.parquet")) else "csv"
 
 
+_TRAJECTORY_DTYPES = {"t": "float64", "robot": "int64", "x": "float64", "y": "float64", "vx": "float64", "vy": "float64"}
+_METRICS_DTYPES = {
+    "t": "float64",
+    "members": "int64",
+    "spacing_error": "float64",
+    "tracking_error": "float64",
+    "min_robot_distance": "float64",
+    "min_obstacle_distance": "float64",
+}
+
+
 def read_output(directory: PathLike) -> Dict[str, Any]:
     """Reads an output directory written by the CLI or by ``run(out=...)`` into a
     dict of ``trajectory``, ``metrics``, ``contacts`` (pandas DataFrames) and
@@ -312,9 +323,11 @@ def read_output(directory: PathLike) -> Dict[str, Any]:
         traj = pd.read_parquet(os.path.join(d, "trajectory.parquet"))
         metrics = pd.read_parquet(os.path.join(d, "metrics.parquet"))
     else:
-        traj = pd.read_csv(os.path.join(d, "trajectory.csv"))
+        # pandas infers int64 for a column of whole numbers (t = 0, 1, 2 ... is written
+        # "0", "1", "2"): the dtypes are given, as the Parquet file has them.
+        traj = pd.read_csv(os.path.join(d, "trajectory.csv"), dtype=_TRAJECTORY_DTYPES)
         traj["member"] = traj["member"].astype(bool)
-        metrics = pd.read_csv(os.path.join(d, "metrics.csv"))
+        metrics = pd.read_csv(os.path.join(d, "metrics.csv"), dtype=_METRICS_DTYPES)
     with open(os.path.join(d, "summary.json")) as f:
         summary = json.load(f)
     contacts_path = os.path.join(d, "contacts.csv")

@@ -11,7 +11,8 @@
 //!
 //! Parquet files are written in row groups of [`ROW_GROUP_ROWS`] rows (the sink
 //! holds at most one row group, encoded, plus [`BATCH_ROWS`] rows not yet
-//! encoded), compressed with Snappy, and, like the CSV files, into a hidden
+//! encoded), compressed with Snappy (the state columns byte-stream-split:
+//! [`writer_properties`]), and, like the CSV files, into a hidden
 //! temporary file that is renamed into place only when the table is complete
 //! ([`super::atomic`]): an error or a crash leaves no torn file.
 
@@ -23,8 +24,9 @@ use arrow_array::builder::{BooleanBuilder, Float64Builder, Int64Builder};
 use arrow_array::{ArrayRef, RecordBatch};
 use arrow_schema::{DataType, Field, Schema, SchemaRef};
 use parquet::arrow::ArrowWriter;
-use parquet::basic::Compression;
+use parquet::basic::{Compression, Encoding};
 use parquet::file::properties::WriterProperties;
+use parquet::schema::types::ColumnPath;
 
 use super::atomic::AtomicFile;
 use crate::error::{Error, Result};
@@ -231,12 +233,24 @@ pub fn arrow_schema(columns: &[Column]) -> Schema {
     )
 }
 
-/// The writer's properties: Snappy, row groups of [`ROW_GROUP_ROWS`] rows.
+/// The columns that hold a robot's state: stored with `BYTE_STREAM_SPLIT` and no
+/// dictionary (their values rarely repeat), which makes them compress.
+pub const STATE_COLUMNS: [&str; 4] = ["x", "y", "vx", "vy"];
+
+/// The writer's properties: Snappy, row groups of [`ROW_GROUP_ROWS`] rows,
+/// [`STATE_COLUMNS`] byte-stream-split; the other columns (`t`, `robot`, ...,
+/// whose values repeat) keep Parquet's default dictionary encoding. Measured
+/// against other settings in benches/record_format.rs (README, "Parquet output").
 pub fn writer_properties() -> WriterProperties {
-    WriterProperties::builder()
+    let mut b = WriterProperties::builder()
         .set_compression(Compression::SNAPPY)
-        .set_max_row_group_row_count(Some(ROW_GROUP_ROWS))
-        .build()
+        .set_max_row_group_row_count(Some(ROW_GROUP_ROWS));
+    for c in STATE_COLUMNS {
+        b = b
+            .set_column_dictionary_enabled(ColumnPath::from(c), false)
+            .set_column_encoding(ColumnPath::from(c), Encoding::BYTE_STREAM_SPLIT);
+    }
+    b.build()
 }
 
 impl ParquetSink {
