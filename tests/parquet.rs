@@ -155,12 +155,10 @@ fn same_rows(name: &str, scenario: &Path, backend: &str, extra: &[&str]) -> usiz
         }
     }
     // The other files are the same, but for the wall clock and the record format.
-    for file in ["contacts.csv"] {
-        assert_eq!(
-            std::fs::read(csv.join(file)).unwrap(),
-            std::fs::read(pq.join(file)).unwrap()
-        );
-    }
+    assert_eq!(
+        std::fs::read(csv.join("contacts.csv")).unwrap(),
+        std::fs::read(pq.join("contacts.csv")).unwrap()
+    );
     let json = |d: &Path| -> serde_json::Value {
         serde_json::from_str(&std::fs::read_to_string(d.join("scenario.json")).unwrap()).unwrap()
     };
