@@ -1,47 +1,94 @@
-//! `trajectory.csv` and `metrics.csv`, streamed while the run goes on and
-//! renamed into place when it ends.
+//! `trajectory` and `metrics`, streamed while the run goes on and renamed into
+//! place when it ends, as CSV (`trajectory.csv`, `metrics.csv`) or Parquet
+//! (`trajectory.parquet`, `metrics.parquet`) with the same columns: each writer
+//! turns what it records into rows of cells ([`super::table`]), and the table
+//! writes them in the scenario's `record_format`.
 
-use std::io::Write;
 use std::path::Path;
 
 use nalgebra::Vector2;
 
-use super::atomic::AtomicFile;
 use super::metrics::Instant;
-use crate::error::{Error, Result};
+use super::table::{Cell, Column, Kind, TableWriter};
+use crate::error::Result;
+use crate::scenario::RecordFormat;
 
-/// Streams `trajectory.csv`: `t,robot,x,y,vx,vy,member`, and `heading,omega`
-/// after `member` in a scenario with unicycle robots.
+/// The columns of `trajectory`: `t,robot,x,y,vx,vy,member`.
+pub const TRAJECTORY_COLUMNS: [Column; 7] = [
+    Column::new("t", Kind::Float),
+    Column::new("robot", Kind::Int),
+    Column::new("x", Kind::Float),
+    Column::new("y", Kind::Float),
+    Column::new("vx", Kind::Float),
+    Column::new("vy", Kind::Float),
+    Column::new("member", Kind::Bool),
+];
+
+/// The columns of `metrics`: `t,members,spacing_error,tracking_error,min_robot_distance,min_obstacle_distance`.
+pub const METRICS_COLUMNS: [Column; 6] = [
+    Column::new("t", Kind::Float),
+    Column::new("members", Kind::Int),
+    Column::new("spacing_error", Kind::OptFloat),
+    Column::new("tracking_error", Kind::Float),
+    Column::new("min_robot_distance", Kind::OptFloat),
+    Column::new("min_obstacle_distance", Kind::OptFloat),
+];
+
+/// The columns of `trajectory` in a scenario with unicycle robots:
+/// [`TRAJECTORY_COLUMNS`], then `heading` (rad, in (−π, π]) and `omega` (rad/s).
+pub const WHEELED_TRAJECTORY_COLUMNS: [Column; 9] = [
+    Column::new("t", Kind::Float),
+    Column::new("robot", Kind::Int),
+    Column::new("x", Kind::Float),
+    Column::new("y", Kind::Float),
+    Column::new("vx", Kind::Float),
+    Column::new("vy", Kind::Float),
+    Column::new("member", Kind::Bool),
+    Column::new("heading", Kind::Float),
+    Column::new("omega", Kind::Float),
+];
+
+/// Streams `trajectory.csv` (or `.parquet`): `t,robot,x,y,vx,vy,member`, and
+/// `heading,omega` after `member` in a scenario with unicycle robots.
 pub struct TrajectoryWriter {
-    file: AtomicFile,
+    table: TableWriter,
     wheeled: bool,
 }
 
-fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
-    move |source| Error::Write {
-        path: path.to_path_buf(),
-        source,
-    }
-}
-
 impl TrajectoryWriter {
-    /// Starts the file and writes its header.
+    /// Starts `path` as CSV and writes its header.
     pub fn create(path: &Path) -> Result<Self> {
-        let mut file = AtomicFile::create(path)?;
-        writeln!(file.writer(), "t,robot,x,y,vx,vy,member").map_err(io(path))?;
-        Ok(TrajectoryWriter { file, wheeled: false })
+        Self::create_as(path, RecordFormat::Csv)
+    }
+
+    /// Starts `path` in `format`.
+    pub fn create_as(path: &Path, format: RecordFormat) -> Result<Self> {
+        Self::create_in(path, format, false)
     }
 
     /// Like [`TrajectoryWriter::create`]; with `wheeled` (a scenario with unicycle
-    /// robots) the header and the rows gain `heading` (rad, in (−π, π]) and
-    /// `omega` (rad/s) after `member`.
+    /// robots) the columns are [`WHEELED_TRAJECTORY_COLUMNS`].
     pub fn create_with(path: &Path, wheeled: bool) -> Result<Self> {
-        if !wheeled {
-            return Self::create(path);
-        }
-        let mut file = AtomicFile::create(path)?;
-        writeln!(file.writer(), "t,robot,x,y,vx,vy,member,heading,omega").map_err(io(path))?;
-        Ok(TrajectoryWriter { file, wheeled })
+        Self::create_in(path, RecordFormat::Csv, wheeled)
+    }
+
+    /// Starts `path` in `format`, with the wheeled columns or not.
+    pub fn create_in(path: &Path, format: RecordFormat, wheeled: bool) -> Result<Self> {
+        let columns: &'static [Column] = if wheeled {
+            &WHEELED_TRAJECTORY_COLUMNS
+        } else {
+            &TRAJECTORY_COLUMNS
+        };
+        Ok(TrajectoryWriter {
+            table: TableWriter::create(path, format, columns)?,
+            wheeled,
+        })
+    }
+
+    /// Writes into `table`, started with [`TRAJECTORY_COLUMNS`] (e.g. with other
+    /// Parquet settings: [`TableWriter::create_parquet_with`]).
+    pub fn with_table(table: TableWriter) -> Self {
+        TrajectoryWriter { table, wheeled: false }
     }
 
     /// One row per robot at time `t`, with the headings (unit vectors) and turn
@@ -58,26 +105,18 @@ impl TrajectoryWriter {
         if !self.wheeled {
             return self.record(t, pos, vel, members);
         }
-        let path = self.file.path().to_path_buf();
-        let w = self.file.writer();
         for (i, (p, v)) in pos.iter().zip(vel).enumerate() {
-            let (th, om) = (crate::control::unicycle::angle(headings[i]), omega[i]);
-            writeln!(
-                w,
-                "{t},{i},{},{},{},{},{},{th},{om}",
-                p.x, p.y, v.x, v.y, members[i] as u8
-            )
-            .map_err(io(&path))?;
-        }
-        Ok(())
-    }
-
-    /// One row per robot at time `t`.
-    pub fn record(&mut self, t: f64, pos: &[Vector2<f64>], vel: &[Vector2<f64>], members: &[bool]) -> Result<()> {
-        let path = self.file.path().to_path_buf();
-        let w = self.file.writer();
-        for (i, (p, v)) in pos.iter().zip(vel).enumerate() {
-            writeln!(w, "{t},{i},{},{},{},{},{}", p.x, p.y, v.x, v.y, members[i] as u8).map_err(io(&path))?;
+            self.table.row(&[
+                Cell::Float(t),
+                Cell::Int(i as i64),
+                Cell::Float(p.x),
+                Cell::Float(p.y),
+                Cell::Float(v.x),
+                Cell::Float(v.y),
+                Cell::Bool(members[i]),
+                Cell::Float(crate::control::unicycle::angle(headings[i])),
+                Cell::Float(omega[i]),
+            ])?;
         }
         Ok(())
     }
@@ -92,62 +131,77 @@ impl TrajectoryWriter {
         members: &[bool],
         present: &[bool],
     ) -> Result<()> {
-        let path = self.file.path().to_path_buf();
-        let w = self.file.writer();
         for (i, (p, v)) in pos.iter().zip(vel).enumerate() {
             if present[i] {
-                writeln!(w, "{t},{i},{},{},{},{},{}", p.x, p.y, v.x, v.y, members[i] as u8).map_err(io(&path))?;
+                self.table.row(&[
+                    Cell::Float(t),
+                    Cell::Int(i as i64),
+                    Cell::Float(p.x),
+                    Cell::Float(p.y),
+                    Cell::Float(v.x),
+                    Cell::Float(v.y),
+                    Cell::Bool(members[i]),
+                ])?;
             }
+        }
+        Ok(())
+    }
+
+    /// One row per robot at time `t`.
+    pub fn record(&mut self, t: f64, pos: &[Vector2<f64>], vel: &[Vector2<f64>], members: &[bool]) -> Result<()> {
+        for (i, (p, v)) in pos.iter().zip(vel).enumerate() {
+            self.table.row(&[
+                Cell::Float(t),
+                Cell::Int(i as i64),
+                Cell::Float(p.x),
+                Cell::Float(p.y),
+                Cell::Float(v.x),
+                Cell::Float(v.y),
+                Cell::Bool(members[i]),
+            ])?;
         }
         Ok(())
     }
 
     /// Makes the file visible.
     pub fn finish(self) -> Result<()> {
-        self.file.commit()
+        self.table.finish()
     }
 }
 
-/// Streams `metrics.csv`: `t,members,spacing_error,tracking_error,min_robot_distance,min_obstacle_distance`
-/// (empty cells where a value is not defined).
+/// Streams `metrics.csv` (or `.parquet`): `t,members,spacing_error,tracking_error,min_robot_distance,min_obstacle_distance`
+/// (empty cells, Parquet nulls, where a value is not defined).
 pub struct MetricsWriter {
-    file: AtomicFile,
-}
-
-fn cell(x: Option<f64>) -> String {
-    x.filter(|v| v.is_finite()).map(|v| v.to_string()).unwrap_or_default()
+    table: TableWriter,
 }
 
 impl MetricsWriter {
-    /// Starts the file and writes its header.
+    /// Starts `path` as CSV and writes its header.
     pub fn create(path: &Path) -> Result<Self> {
-        let mut file = AtomicFile::create(path)?;
-        writeln!(
-            file.writer(),
-            "t,members,spacing_error,tracking_error,min_robot_distance,min_obstacle_distance"
-        )
-        .map_err(io(path))?;
-        Ok(MetricsWriter { file })
+        Self::create_as(path, RecordFormat::Csv)
+    }
+
+    /// Starts `path` in `format`.
+    pub fn create_as(path: &Path, format: RecordFormat) -> Result<Self> {
+        Ok(MetricsWriter {
+            table: TableWriter::create(path, format, &METRICS_COLUMNS)?,
+        })
     }
 
     /// One row.
     pub fn record(&mut self, m: &Instant) -> Result<()> {
-        let path = self.file.path().to_path_buf();
-        writeln!(
-            self.file.writer(),
-            "{},{},{},{},{},{}",
-            m.t,
-            m.members,
-            cell(m.spacing_error),
-            m.tracking_error,
-            cell(Some(m.min_robot_distance)),
-            cell(Some(m.min_obstacle_distance))
-        )
-        .map_err(io(&path))
+        self.table.row(&[
+            Cell::Float(m.t),
+            Cell::Int(m.members as i64),
+            Cell::OptFloat(m.spacing_error),
+            Cell::Float(m.tracking_error),
+            Cell::OptFloat(Some(m.min_robot_distance)),
+            Cell::OptFloat(Some(m.min_obstacle_distance)),
+        ])
     }
 
     /// Makes the file visible.
     pub fn finish(self) -> Result<()> {
-        self.file.commit()
+        self.table.finish()
     }
 }

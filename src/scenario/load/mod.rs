@@ -219,6 +219,7 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
         olfati_saber,
         imperfect,
         event_sites,
+        record_format: raw.record_format,
         warnings,
     };
     // The step-size bound is that of the paper's force laws.
