@@ -143,6 +143,12 @@ fn same_rows(name: &str, scenario: &Path, backend: &str, extra: &[&str]) -> usiz
     ] {
         let (h1, r1) = read_csv(&csv.join(format!("{stem}.csv")));
         let (h2, t2, r2, _) = read_parquet(&pq.join(format!("{stem}.parquet")));
+        let mut types = types;
+        if stem == "trajectory" && h1.len() == 9 {
+            // a scenario with unicycle robots: heading, omega
+            assert_eq!(h1[7..], ["heading", "omega"]);
+            types.extend([DataType::Float64, DataType::Float64]);
+        }
         assert_eq!(h1, h2, "{name}: {stem}: the same columns");
         assert_eq!(t2, types, "{name}: {stem}: the documented Arrow types");
         assert_eq!(r1.len(), r2.len(), "{name}: {stem}: the same number of rows");
@@ -195,6 +201,17 @@ fn a_parquet_run_holds_the_csv_runs_rows_value_for_value() {
         "rapier",
         &[],
     );
+}
+
+#[test]
+fn a_wheeled_parquet_run_has_the_heading_and_omega_columns() {
+    let dir = temp_dir("pq-wheeled-src");
+    let text = std::fs::read_to_string(root().join("scenarios/paper_fig8_9.toml")).unwrap();
+    assert!(text.contains("\n[robot]\n"));
+    let file = dir.join("wheeled.toml");
+    std::fs::write(&file, text.replace("\n[robot]\n", "\n[robot]\nmodel = \"unicycle\"\n")).unwrap();
+    same_rows("pq-wheeled", &file, "rapier", &["--duration", "60"]);
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
