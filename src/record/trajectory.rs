@@ -106,17 +106,10 @@ impl TrajectoryWriter {
             return self.record(t, pos, vel, members);
         }
         for (i, (p, v)) in pos.iter().zip(vel).enumerate() {
-            self.table.row(&[
-                Cell::Float(t),
-                Cell::Int(i as i64),
-                Cell::Float(p.x),
-                Cell::Float(p.y),
-                Cell::Float(v.x),
-                Cell::Float(v.y),
-                Cell::Bool(members[i]),
-                Cell::Float(crate::control::unicycle::angle(headings[i])),
-                Cell::Float(omega[i]),
-            ])?;
+            let [t, robot, x, y, vx, vy, member] = state_cells(t, i, p, v, members[i]);
+            let heading = Cell::Float(crate::control::unicycle::angle(headings[i]));
+            self.table
+                .row(&[t, robot, x, y, vx, vy, member, heading, Cell::Float(omega[i])])?;
         }
         Ok(())
     }
@@ -133,15 +126,7 @@ impl TrajectoryWriter {
     ) -> Result<()> {
         for (i, (p, v)) in pos.iter().zip(vel).enumerate() {
             if present[i] {
-                self.table.row(&[
-                    Cell::Float(t),
-                    Cell::Int(i as i64),
-                    Cell::Float(p.x),
-                    Cell::Float(p.y),
-                    Cell::Float(v.x),
-                    Cell::Float(v.y),
-                    Cell::Bool(members[i]),
-                ])?;
+                self.table.row(&state_cells(t, i, p, v, members[i]))?;
             }
         }
         Ok(())
@@ -150,15 +135,7 @@ impl TrajectoryWriter {
     /// One row per robot at time `t`.
     pub fn record(&mut self, t: f64, pos: &[Vector2<f64>], vel: &[Vector2<f64>], members: &[bool]) -> Result<()> {
         for (i, (p, v)) in pos.iter().zip(vel).enumerate() {
-            self.table.row(&[
-                Cell::Float(t),
-                Cell::Int(i as i64),
-                Cell::Float(p.x),
-                Cell::Float(p.y),
-                Cell::Float(v.x),
-                Cell::Float(v.y),
-                Cell::Bool(members[i]),
-            ])?;
+            self.table.row(&state_cells(t, i, p, v, members[i]))?;
         }
         Ok(())
     }
@@ -167,6 +144,19 @@ impl TrajectoryWriter {
     pub fn finish(self) -> Result<()> {
         self.table.finish()
     }
+}
+
+/// The cells of [`TRAJECTORY_COLUMNS`] for robot `i` at time `t`.
+fn state_cells(t: f64, i: usize, p: &Vector2<f64>, v: &Vector2<f64>, member: bool) -> [Cell; 7] {
+    [
+        Cell::Float(t),
+        Cell::Int(i as i64),
+        Cell::Float(p.x),
+        Cell::Float(p.y),
+        Cell::Float(v.x),
+        Cell::Float(v.y),
+        Cell::Bool(member),
+    ]
 }
 
 /// Streams `metrics.csv` (or `.parquet`): `t,members,spacing_error,tracking_error,min_robot_distance,min_obstacle_distance`
