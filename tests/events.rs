@@ -167,6 +167,28 @@ fn reruns_are_byte_identical() {
     }
 }
 
+#[test]
+fn plot_and_replay_refuse_a_run_with_remove_and_add_events_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    Run::builder(&swarm())
+        .backend_kind(BackendKind::Ideal)
+        .out_dir(dir.path())
+        .start()
+        .unwrap()
+        .run_to_end()
+        .unwrap();
+    for cmd in ["plot", "replay"] {
+        let out = common::bin().arg(cmd).arg(dir.path()).output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{cmd}: {stderr}");
+        assert!(
+            stderr.contains("scenario.json") && stderr.contains("`remove`/`add` events"),
+            "{cmd}: {stderr}"
+        );
+    }
+    assert!(!dir.path().join("figures").exists() && !dir.path().join("replay.html").exists());
+}
+
 /// Six robots: a triangle of three (two neighbours each) and three far apart.
 /// With N = 6 the majority rule needs a component of more than 3: nobody is a
 /// member. Removing two of the lone robots at t = 1 s leaves N = 4, where two

@@ -375,6 +375,14 @@ impl RunOutput {
     /// `trajectory.parquet` when `scenario.json` says `"record_format": "parquet"`.
     pub fn read(dir: &Path) -> Result<Self> {
         let scenario = ScenarioRecord::read(&dir.join("scenario.json"))?;
+        if scenario.imperfect.changes_presence() {
+            // Robots come and go: the frames do not all hold every robot.
+            return Err(Error::bad_output(
+                dir.join("scenario.json"),
+                "the run has `remove`/`add` events, and the figures and the replay do not draw \
+                 runs whose robots come and go yet (its trajectory and metrics files are complete)",
+            ));
+        }
         let summary = Summary::read(&dir.join("summary.json"))?;
         let trajectory_path = Self::trajectory_path(dir, &scenario);
         let trajectory = Trajectory::read(&trajectory_path)?;
