@@ -208,9 +208,14 @@ def test_require_no_contact_stops_at_the_first_contact():
 @pytest.mark.parametrize("how", ["run", "step"])
 def test_ctrl_c_interrupts_a_long_run(tmp_path, how):
     import _thread
+    import signal
     import threading
 
     s = swarmfind.load(scenario("stress_1k.toml")).with_duration(1e5)  # 10^6 steps
+    # A process started in the background of a non-interactive shell ignores
+    # SIGINT, and then `interrupt_main` does nothing and this would run all 10^6
+    # steps: the test installs Python's own handler for its duration.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(0.3, _thread.interrupt_main)
     timer.start()
     try:
@@ -221,6 +226,7 @@ def test_ctrl_c_interrupts_a_long_run(tmp_path, how):
                 swarmfind.Simulation(s, backend="ideal").step(10**6)
     finally:
         timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     if how == "run":
         # the streamed files were not made visible, and no temporary is left
         assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["scenario.json"]
