@@ -40,8 +40,9 @@ pub struct QueryCounts {
     pub pairs: u64,
     /// Those of them made without margins (the turbulent mode).
     pub exact: u64,
-    /// Robots that queried the BVH on their own, their leaves lagging by more
-    /// than the threshold (summed over the queries of the wide pairs).
+    /// Robots whose leaves lagged by more than the threshold (summed over the
+    /// queries of the wide pairs): their pairs and obstacle hits are read from
+    /// their query group's BVH query at their current position, not from their leaves.
     pub alone: u64,
     /// Refilterings of the near robot pairs from the wide ones.
     pub near: u64,
@@ -105,6 +106,13 @@ pub(super) struct BvhLists {
     outliers: Vec<u32>,
     outlier_pos: Vec<Vector2<f64>>,
     outlier_grid: CellGrid,
+    /// The outliers of the query group at hand.
+    group_outliers: Vec<u32>,
+    /// The outliers' (robot, obstacle) candidates, found by the last query of the
+    /// wide pairs, and the lag threshold it used; `None` once stale (the next
+    /// [`BvhLists::sense`]) or used.
+    outlier_hits: Vec<(u32, u32)>,
+    outlier_hits_for: Option<f64>,
     lag_scratch: Vec<f64>,
     /// Threads for the filtering of each step (none: this thread).
     pool: Option<Arc<rayon::ThreadPool>>,
@@ -252,6 +260,7 @@ impl BvhLists {
         self.pair_anchor.clear();
         self.near_anchor.clear();
         self.hit_anchor.clear();
+        self.outlier_hits_for = None;
     }
 
     /// How often each list has been queried so far.
@@ -284,6 +293,7 @@ impl BvhLists {
     pub fn sense(&mut self, view: &View, out: &mut Sensing) {
         let pos = view.pos;
         self.age += 1;
+        self.outlier_hits_for = None;
         if !self.wide_pairs_hold(pos) {
             self.query_pairs(view);
         } else if !self.near_pairs_hold(pos) {
@@ -466,13 +476,18 @@ impl BvhLists {
     /// Fills the wide robot pairs (within `r_alpha` plus the wide margin, see
     /// [`BvhLists::next_margin`]) from the BVH, then the near pairs.
     ///
-    /// The robots whose leaves lag by at most the threshold `tau`
-    /// ([`lag_threshold`]) share one query (`Bvh::intersect_aabb`) per cell of
-    /// side `R` (the reach, `r_alpha` plus the margin), over the cell grown by
-    /// `R + tau`; each of the others (robots that moved far in the last step)
-    /// queries the box of `R + tau` around itself. Pairs of two such robots, whose
-    /// leaves may both lie far from them, are found among their current positions
-    /// on a cell grid of their own.
+    /// Robots share one query (`Bvh::intersect_aabb`) per cell of side
+    /// `QUERY_GROUP R` (`R` the reach, `r_alpha` plus the margin), over the cell
+    /// grown by `R + tau`, `tau` the lag threshold ([`lag_threshold`]): every leaf
+    /// of a robot within `R` of a robot in the cell, lagging by at most `tau`,
+    /// shows. The robots whose leaves lag by more (outliers: robots that moved far
+    /// in the last step) are not looked for among the leaves; each of them takes
+    /// its pairs with the other robots from its own cell's query, at its current
+    /// position, and, as that query also returns the obstacles' leaves (obstacles
+    /// stand still; the box is grown to their reach if need be), its candidate
+    /// obstacle hits, which [`BvhLists::query_hits`] then uses. Pairs of two
+    /// outliers, whose leaves may both lie far from them, are found among their
+    /// current positions on a cell grid of their own.
     pub fn query_pairs(&mut self, view: &View) {
         let pos = view.pos;
         let margin = self.next_margin(pos);
@@ -480,44 +495,64 @@ impl BvhLists {
         self.near_margin = if margin > 0.0 { NEAR_MARGIN * self.r_alpha } else { 0.0 };
         let ra = self.r_alpha + margin;
         let tau = lag_threshold(view.lag, view.slack, self.r_alpha, &mut self.lag_scratch);
-        let reach = Vector::splat(ra + tau);
+        let reach = ra + tau;
+        let rb = self.r_beta + HIT_MARGIN * self.r_beta;
+        let obstacles = view.obstacles;
         let (lag, leaf_body, bvh, wide) = (view.lag, view.leaf_body, view.bvh, &mut self.wide_pairs);
         wide.clear();
         self.outliers.clear();
         self.outliers
             .extend((0..pos.len() as u32).filter(|&i| lag[i as usize] > tau));
+        let (group_outliers, outlier_hits) = (&mut self.group_outliers, &mut self.outlier_hits);
+        outlier_hits.clear();
         let near = |i: u32, j: u32| neighbour_distance_sq(pos[i as usize], pos[j as usize], ra).is_some();
         self.query_grid.build(pos, QUERY_GROUP * ra);
         self.query_grid.for_each_group(|lo, hi, robots| {
-            for leaf in bvh.intersect_aabb(&Aabb::new(to_glam(lo) - reach, to_glam(hi) + reach)) {
-                if let Some(Some(Body::Robot(j))) = leaf_body.get(leaf as usize) {
-                    let j = *j;
-                    if lag[j as usize] > tau {
-                        continue;
-                    }
-                    // Each pair (i < j) once: from i's cell, where j's leaf always shows.
-                    for &i in robots {
-                        if i >= j {
-                            break;
+            group_outliers.clear();
+            group_outliers.extend(robots.iter().copied().filter(|&i| lag[i as usize] > tau));
+            let grow = Vector::splat(if group_outliers.is_empty() {
+                reach
+            } else {
+                reach.max(rb)
+            });
+            for leaf in bvh.intersect_aabb(&Aabb::new(to_glam(lo) - grow, to_glam(hi) + grow)) {
+                match leaf_body.get(leaf as usize) {
+                    Some(Some(Body::Robot(j))) => {
+                        let j = *j;
+                        if lag[j as usize] > tau {
+                            continue;
                         }
-                        if lag[i as usize] <= tau && near(i, j) {
-                            wide.push((i, j));
+                        // Each pair of two such robots (i < j) once: from i's cell,
+                        // where j's leaf always shows.
+                        for &i in robots {
+                            if i >= j {
+                                break;
+                            }
+                            if lag[i as usize] <= tau && near(i, j) {
+                                wide.push((i, j));
+                            }
+                        }
+                        // An outlier's pairs with them, from the outlier's cell only
+                        // (its own leaf is skipped above).
+                        for &o in group_outliers.iter() {
+                            if near(o, j) {
+                                wide.push((o.min(j), o.max(j)));
+                            }
                         }
                     }
+                    Some(Some(Body::Obstacle(k))) => {
+                        let k = *k as usize;
+                        for &o in group_outliers.iter() {
+                            if obstacle_hit(&obstacles[k], k, pos[o as usize], rb).is_some() {
+                                outlier_hits.push((o, k as u32));
+                            }
+                        }
+                    }
+                    _ => {}
                 }
             }
         });
-        for &o in &self.outliers {
-            let p = to_glam(pos[o as usize]);
-            for leaf in bvh.intersect_aabb(&Aabb::new(p - reach, p + reach)) {
-                if let Some(Some(Body::Robot(k))) = leaf_body.get(leaf as usize)
-                    && lag[*k as usize] <= tau
-                    && near(o, *k)
-                {
-                    wide.push((o.min(*k), o.max(*k)));
-                }
-            }
-        }
+        self.outlier_hits_for = Some(tau);
         if self.outliers.len() > 1 {
             let (outliers, opos) = (&self.outliers, &mut self.outlier_pos);
             opos.clear();
@@ -559,8 +594,10 @@ impl BvhLists {
     /// Fills the (robot, obstacle) pairs within `r_beta + margin` from the BVH:
     /// one query per obstacle, its bounds grown by that reach and the lag
     /// threshold `tau` ([`lag_threshold`]), for the robots whose leaves lag by at
-    /// most `tau`; one query of the box of that reach around each of the others
-    /// (obstacles stand still, so their leaves are where they are).
+    /// most `tau`. The others' pairs come from their query groups' queries when
+    /// the wide pairs were queried at this step with the same threshold (see
+    /// [`BvhLists::query_pairs`]), else from one query of the box of that reach
+    /// around each of them (obstacles stand still, so their leaves are where they are).
     pub fn query_hits(&mut self, view: &View) {
         let rb = self.r_beta + HIT_MARGIN * self.r_beta;
         let tau = lag_threshold(view.lag, view.slack, self.r_alpha, &mut self.lag_scratch);
@@ -581,7 +618,11 @@ impl BvhLists {
                 }
             }
         }
-        if !view.obstacles.is_empty() && view.slack > tau {
+        if self.outlier_hits_for == Some(tau) {
+            // Found by this step's query of the wide pairs, with this threshold.
+            cand_hits.extend_from_slice(&self.outlier_hits);
+            self.outlier_hits_for = None;
+        } else if !view.obstacles.is_empty() && view.slack > tau {
             let reach = Vector::splat(rb);
             for (i, (&p, &l)) in pos.iter().zip(lag).enumerate() {
                 if l <= tau {
@@ -704,6 +745,60 @@ mod tests {
         // Closing by 5 m keeps them out of range (31.5 m), and the near pairs hold.
         let less = [v(2.5, 0.0), v(34.0, 0.0), v(300.0, 0.0)];
         assert!(l.wide_pairs_hold(&less) && l.near_pairs_hold(&less));
+    }
+
+    #[test]
+    fn a_robot_flung_far_takes_its_pairs_and_obstacle_hits_from_its_groups_query() {
+        // 130 robots on a 13 x 10 lattice at 10 m (x 0..120 m), a circle of 3 m at
+        // (160, 45). Robot 0 has been flung from (0, 0) to (145, 45): its leaf is
+        // still at (0, 0), 145 m behind it, the others' leaves are where they are.
+        let mut text = String::from("duration = 1.0\ndt = 0.1\n[target]\nkind = \"linear\"\np0 = [60.0, 500.0]\n");
+        for k in 0..130 {
+            text.push_str(&format!(
+                "[[robots]]\nposition = [{}, {}]\n",
+                (k % 13) * 10,
+                (k / 13) * 10
+            ));
+        }
+        text.push_str("[[obstacles]]\nshape = \"circle\"\ncenter = [160.0, 45.0]\nradius = 3.0\n");
+        let s = Scenario::from_toml(&text, "test.toml").unwrap_or_else(|e| panic!("{e}"));
+        let mut r = Rapier::new(&s);
+        let mut pos: Vec<_> = s.robots.iter().map(|b| b.position).collect();
+        pos[0] = v(145.0, 45.0);
+        let mut lag = vec![0.0; pos.len()];
+        lag[0] = 145.0;
+        r.with_view_as_if(&pos, &lag, |view, lists| {
+            lists.query_pairs(view);
+            lists.query_hits(view);
+        });
+        let l = &r.lists;
+        // The threshold is the floor (3 m): robot 0 alone lags by more.
+        assert_eq!(l.outliers, vec![0]);
+        // Every pair within r_alpha + the wide margin (40.5 m) now, robot 0's with
+        // the lattice's right columns among them; by brute force.
+        let (wide, _) = l.pair_margins();
+        let mut expected = Vec::new();
+        for i in 0..pos.len() as u32 {
+            for j in i + 1..pos.len() as u32 {
+                if neighbour_distance_sq(pos[i as usize], pos[j as usize], 30.0 + wide).is_some() {
+                    expected.push((i, j));
+                }
+            }
+        }
+        assert!(
+            expected.iter().any(|&(i, _)| i == 0),
+            "robot 0 has neighbours where it is now"
+        );
+        assert_eq!(l.wide_pairs, expected);
+        // Robot 0 is 12 m from the circle: its hit came from its group's query, and
+        // it is the only (robot, obstacle) candidate within 36 m.
+        assert_eq!(l.outlier_hits, vec![(0, 0)]);
+        assert_eq!(l.cand_hits, vec![(0, 0)]);
+        assert_eq!(l.outlier_hits_for, None, "used once");
+        // The same candidates from robot 0's own query, without the pairs' query.
+        let mut alone = BvhLists::new(30.0, 30.0);
+        r.with_view_as_if(&pos, &lag, |view, _| alone.query_hits(view));
+        assert_eq!(alone.cand_hits, vec![(0, 0)]);
     }
 
     #[test]

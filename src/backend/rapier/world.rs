@@ -605,3 +605,21 @@ impl Rapier {
         self.lists.query_hits(&view);
     }
 }
+
+#[cfg(test)]
+impl Rapier {
+    /// Calls `f` with a view of this world's BVH as if the robots were at `pos`
+    /// now, each robot's leaf lagging behind it by `lag`, and with its lists.
+    pub(super) fn with_view_as_if(&mut self, pos: &[Vector2<f64>], lag: &[f64], f: impl FnOnce(&View, &mut BvhLists)) {
+        let view = View {
+            bvh: query_bvh(&self.world),
+            pos,
+            leaf_body: &self.leaf_body,
+            obstacles: &self.obstacles,
+            lag,
+            slack: lag.iter().copied().fold(0.0, f64::max),
+            present: None,
+        };
+        f(&view, &mut self.lists);
+    }
+}
