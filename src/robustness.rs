@@ -70,6 +70,9 @@ struct Scan {
     /// The TOML appended for a value (empty: the paper's robots), given the time
     /// at which failing robots fail.
     toml: fn(f64, f64) -> String,
+    /// Whether a value above 0 makes every robot a unicycle with its hand that
+    /// far ahead ([`Scenario::with_unicycles`]; 0: the paper's point masses).
+    unicycles: bool,
 }
 
 fn sensing(key: &'static str) -> impl Fn(f64) -> String {
@@ -91,6 +94,7 @@ fn scans() -> Vec<Scan> {
             figure: "position_noise",
             values: &[0.0, 0.5, 1.0, 2.0, 4.0, 8.0],
             toml: |x, _| sensing("position_noise")(x),
+            unicycles: false,
         },
         Scan {
             title: "Sensing delay",
@@ -99,6 +103,7 @@ fn scans() -> Vec<Scan> {
             figure: "delay",
             values: &[0.0, 0.05, 0.1, 0.25, 0.5, 1.0],
             toml: |x, _| sensing("delay")(x),
+            unicycles: false,
         },
         Scan {
             title: "Observation loss",
@@ -107,6 +112,7 @@ fn scans() -> Vec<Scan> {
             figure: "drop_probability",
             values: &[0.0, 0.1, 0.25, 0.5],
             toml: |x, _| sensing("drop_probability")(x),
+            unicycles: false,
         },
         Scan {
             title: "Force limit",
@@ -121,6 +127,7 @@ fn scans() -> Vec<Scan> {
                     String::new()
                 }
             },
+            unicycles: false,
         },
         Scan {
             title: "Speed limit",
@@ -135,6 +142,7 @@ fn scans() -> Vec<Scan> {
                     String::new()
                 }
             },
+            unicycles: false,
         },
         Scan {
             title: "Robots failing while the swarm forms",
@@ -147,6 +155,23 @@ fn scans() -> Vec<Scan> {
                     .map(|r| format!("\n[[events]]\nt = {at:?}\nkind = \"fail\"\nrobot = {r}\n"))
                     .collect()
             },
+            unicycles: false,
+        },
+        Scan {
+            title: "Wheeled robots (unicycles)",
+            key: "[robot] model = \"unicycle\", hand L ahead",
+            unit: HANDLE,
+            figure: "unicycle",
+            values: &[0.0, 0.5, 1.0, 2.0],
+            // A comment that tells the runs apart (the model is set on the parsed scenario).
+            toml: |l, _| {
+                if l > 0.0 {
+                    format!("\n# every robot a unicycle, its hand {l} m ahead (Scenario::with_unicycles)\n")
+                } else {
+                    String::new()
+                }
+            },
+            unicycles: true,
         },
     ]
 }
@@ -223,8 +248,18 @@ fn run_one(s: &Scenario) -> Result<Claims> {
     })
 }
 
+/// The unit of the wheeled robots' scan: the hand's distance, 0 for point masses
+/// (cells "point", "L = 0.5 m", ...).
+const HANDLE: &str = "handle";
+
 fn value_cell(x: f64, unit: &str) -> String {
-    if x.is_infinite() {
+    if unit == HANDLE {
+        if x > 0.0 {
+            format!("L = {x} m")
+        } else {
+            "point".to_string()
+        }
+    } else if x.is_infinite() {
         "none".to_string()
     } else if unit.is_empty() || unit == "robots" {
         format!("{x}")
@@ -273,6 +308,8 @@ struct Job {
     seed: u64,
     file: String,
     text: String,
+    /// Every robot a unicycle with its hand this far ahead, m (none: as in `text`).
+    handle: Option<f64>,
 }
 
 /// Every (scan, value, set, controller, seed) of the report, in a fixed order.
@@ -283,6 +320,7 @@ fn jobs(scans: &[Scan], papers: &[(&str, String)], opts: &Options) -> Vec<Job> {
             continue;
         }
         for (b, &x) in scan.values.iter().enumerate() {
+            let handle = (scan.unicycles && x > 0.0).then_some(x);
             for (k, setting) in CONTROLLERS.iter().enumerate() {
                 let on = |what: &str| {
                     format!(
@@ -302,6 +340,7 @@ fn jobs(scans: &[Scan], papers: &[(&str, String)], opts: &Options) -> Vec<Job> {
                             seed,
                             file: on(&format!("{stem}.toml")),
                             text: format!("{text}{}", (scan.toml)(x, FAIL_AT)),
+                            handle,
                         });
                     }
                 }
@@ -321,6 +360,7 @@ fn jobs(scans: &[Scan], papers: &[(&str, String)], opts: &Options) -> Vec<Job> {
                             regime::scenario_toml(seed, &regime::PAPER),
                             (scan.toml)(x, REGIME_FAIL_AT)
                         ),
+                        handle,
                     });
                 }
             }
@@ -347,7 +387,11 @@ fn run_jobs(jobs: &[Job], opts: &Options) -> Result<Vec<Claims>> {
     let results: Vec<Result<Claims>> = runs
         .par_iter()
         .map(|j| {
-            let mut s = CONTROLLERS[j.controller].apply(Scenario::from_toml(&j.text, &j.file)?);
+            let mut s = Scenario::from_toml(&j.text, &j.file)?;
+            if let Some(l) = j.handle {
+                s = s.with_unicycles(Some(l));
+            }
+            let mut s = CONTROLLERS[j.controller].apply(s);
             s.seed = j.seed;
             let c = run_one(&s);
             if let Some(p) = opts.progress {
@@ -878,6 +922,12 @@ fn markdown(data: &Data, late: (f64, Claims)) -> String {
              after it too.\n\n\
              Each imperfection has a figure (`docs/{FIGURES}/`): the fraction of runs holding each claim, and \
              the closest approach, against its value, for both sets and both controllers.\n\n\
+             The last scan, **wheeled robots**, makes every robot a unicycle (`Scenario::with_unicycles`; \
+             docs/WHEELED.md: heading along its initial velocity, 0 at rest, inertia m r²/2, no sideways \
+             slip), driven through its hand point L ahead of the axle (L = 0.5, 1 and 2 m), which sensing \
+             and the controllers see; the bodies, centred on the axle, are what touch. docs/WHEELED.md has \
+             the model, the joins of each robot in the paper's runs, and the 1000-seed regime of the \
+             no-contact test on unicycles (`tests/no_contact_seeds.rs`, `unicycle_regime_sweep`).\n\n\
              Commands: `swarmfind robustness` (this file and its figures; `--seeds N` for another number \
              of regime seeds, `--report FILE`, `--scenarios DIR`); `swarmfind robustness --subset --report \
              FILE` recomputes the rows of `{SUBSET_SCAN}` (the regime's at {SUBSET_REGIME_VALUE}), which \

@@ -15,13 +15,14 @@ use common::{bin, check_png, root, temp_dir};
 use swarmfind::robustness::{FIGURES, REGIME_SEEDS, SUBSET_REGIME_VALUE, SUBSET_SCAN};
 
 /// The scans' headings and their figures' stems, in the report's order.
-const SCANS: [(&str, &str); 6] = [
+const SCANS: [(&str, &str); 7] = [
     ("## Position noise", "position_noise"),
     ("## Sensing delay", "delay"),
     ("## Observation loss", "drop_probability"),
     ("## Force limit", "max_force"),
     ("## Speed limit", "max_speed"),
     ("## Robots failing while the swarm forms", "fail"),
+    ("## Wheeled robots (unicycles)", "unicycle"),
 ];
 
 fn committed() -> String {
