@@ -160,17 +160,11 @@ fn scans() -> Vec<Scan> {
         Scan {
             title: "Wheeled robots (unicycles)",
             key: "[robot] model = \"unicycle\", hand L ahead",
-            unit: HANDLE,
+            unit: "m",
             figure: "unicycle",
             values: &[0.0, 0.5, 1.0, 2.0],
-            // A comment that tells the runs apart (the model is set on the parsed scenario).
-            toml: |l, _| {
-                if l > 0.0 {
-                    format!("\n# every robot a unicycle, its hand {l} m ahead (Scenario::with_unicycles)\n")
-                } else {
-                    String::new()
-                }
-            },
+            // The model is set on the parsed scenario (`Job::handle`).
+            toml: |_, _| String::new(),
             unicycles: true,
         },
     ]
@@ -248,18 +242,19 @@ fn run_one(s: &Scenario) -> Result<Claims> {
     })
 }
 
-/// The unit of the wheeled robots' scan: the hand's distance, 0 for point masses
-/// (cells "point", "L = 0.5 m", ...).
-const HANDLE: &str = "handle";
+impl Scan {
+    /// How a value of the scan reads in the tables and figures.
+    fn cell(&self, x: f64) -> String {
+        match (self.unicycles, x > 0.0) {
+            (true, true) => format!("L = {x} m"),
+            (true, false) => "point".to_string(),
+            (false, _) => value_cell(x, self.unit),
+        }
+    }
+}
 
 fn value_cell(x: f64, unit: &str) -> String {
-    if unit == HANDLE {
-        if x > 0.0 {
-            format!("L = {x} m")
-        } else {
-            "point".to_string()
-        }
-    } else if x.is_infinite() {
+    if x.is_infinite() {
         "none".to_string()
     } else if unit.is_empty() || unit == "robots" {
         format!("{x}")
@@ -322,14 +317,7 @@ fn jobs(scans: &[Scan], papers: &[(&str, String)], opts: &Options) -> Vec<Job> {
         for (b, &x) in scan.values.iter().enumerate() {
             let handle = (scan.unicycles && x > 0.0).then_some(x);
             for (k, setting) in CONTROLLERS.iter().enumerate() {
-                let on = |what: &str| {
-                    format!(
-                        "{what} + {} = {}, {}",
-                        scan.key,
-                        value_cell(x, scan.unit),
-                        setting.label()
-                    )
-                };
+                let on = |what: &str| format!("{what} + {} = {}, {}", scan.key, scan.cell(x), setting.label());
                 for (c, (stem, text)) in papers.iter().enumerate() {
                     for &seed in &SEEDS {
                         jobs.push(Job {
@@ -369,15 +357,15 @@ fn jobs(scans: &[Scan], papers: &[(&str, String)], opts: &Options) -> Vec<Job> {
     jobs
 }
 
-/// Runs every job, each distinct (text, seed, controller) once, on rayon's pool.
+/// Runs every job, each distinct (text, seed, controller, hand) once, on rayon's pool.
 fn run_jobs(jobs: &[Job], opts: &Options) -> Result<Vec<Claims>> {
-    let mut distinct: HashMap<(&str, u64, usize), usize> = HashMap::new();
+    let mut distinct: HashMap<(&str, u64, usize, Option<u64>), usize> = HashMap::new();
     let mut runs: Vec<&Job> = Vec::new();
     let index: Vec<usize> = jobs
         .iter()
         .map(|j| {
             *distinct
-                .entry((j.text.as_str(), j.seed, j.controller))
+                .entry((j.text.as_str(), j.seed, j.controller, j.handle.map(f64::to_bits)))
                 .or_insert_with(|| {
                     runs.push(j);
                     runs.len() - 1
@@ -547,7 +535,7 @@ fn figures_of(data: &Data) -> Vec<RobustnessFigure> {
                 scan.figure,
                 format!("Robustness: {}", scan.title.to_lowercase()),
                 scan.key.to_string(),
-                scan.values.iter().map(|&x| value_cell(x, scan.unit)).collect(),
+                scan.values.iter().map(|&x| scan.cell(x)).collect(),
                 CLAIM_NAMES,
                 series,
                 about,
@@ -592,7 +580,7 @@ fn paper_table(md: &mut String, data: &Data, a: usize, k: usize) {
             let _ = writeln!(
                 md,
                 "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-                value_cell(x, scan.unit),
+                scan.cell(x),
                 stem,
                 count(&set, Claims::no_contact),
                 count(&set, Claims::all_members),
@@ -608,7 +596,7 @@ fn paper_table(md: &mut String, data: &Data, a: usize, k: usize) {
             .zip(first_fail)
             .map(|(n, f)| match f {
                 Some(x) if x == scan.values[0] => format!("{n} fails already for the paper's robots"),
-                Some(x) => format!("{n} first fails at {}", value_cell(x, scan.unit)),
+                Some(x) => format!("{n} first fails at {}", scan.cell(x)),
                 None => format!("{n} holds throughout"),
             })
             .collect();
@@ -652,7 +640,7 @@ fn regime_table(md: &mut String, data: &Data, a: usize) {
             let _ = writeln!(
                 md,
                 "| {} | {} | {} | {} | {} | {} | {} | {} |",
-                value_cell(x, scan.unit),
+                scan.cell(x),
                 setting.label(),
                 count(&set, Claims::no_contact),
                 count(&set, Claims::all_members),
@@ -691,7 +679,7 @@ fn regime_table(md: &mut String, data: &Data, a: usize) {
                     Some(0) => format!("{n} fails already for the paper's robots ({base}/{})", sets[0].len()),
                     Some(b) => format!(
                         "{n} at {} ({}/{}; {base}/{} for the paper's robots)",
-                        value_cell(scan.values[b], scan.unit),
+                        scan.cell(scan.values[b]),
                         held(&sets[b]),
                         sets[b].len(),
                         sets[0].len()
@@ -745,7 +733,7 @@ fn delay_section(md: &mut String, data: &Data) {
             let _ = writeln!(
                 md,
                 "| {} | {label} | {} | {} | {flagged} | {both} | {before} | {} |",
-                value_cell(x, scan.unit),
+                scan.cell(x),
                 set.len(),
                 touched.len(),
                 num(closest(&set)),
@@ -756,7 +744,7 @@ fn delay_section(md: &mut String, data: &Data) {
         return;
     }
     let at = |x: Option<f64>| match x {
-        Some(x) => format!("first at a delay of {}", value_cell(x, scan.unit)),
+        Some(x) => format!("first at a delay of {}", scan.cell(x)),
         None => "at no delay scanned".to_string(),
     };
     let p = crate::control::Params::default();
@@ -809,11 +797,11 @@ fn delay_section(md: &mut String, data: &Data) {
          regime runs with a contact over all the delays scanned ({} runs).",
         sig(margin(3.0)),
         regime::PAPER.dt,
-        value_cell(scan.values[1], scan.unit),
+        scan.cell(scan.values[1]),
         touched(1, 0),
         sig(margin(l.desired_distance)),
         touched(scan.values.len() - 1, 0),
-        value_cell(scan.values[scan.values.len() - 1], scan.unit),
+        scan.cell(scan.values[scan.values.len() - 1]),
         os_touched,
         runs * (scan.values.len() - 1),
     );

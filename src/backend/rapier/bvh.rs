@@ -263,6 +263,11 @@ impl BvhLists {
         self.outlier_hits_for = None;
     }
 
+    /// The reach of the (robot, obstacle) candidates: `r_beta` plus its margin, m.
+    fn hit_reach(&self) -> f64 {
+        self.r_beta + HIT_MARGIN * self.r_beta
+    }
+
     /// How often each list has been queried so far.
     pub fn queries(&self) -> QueryCounts {
         self.queries
@@ -496,7 +501,7 @@ impl BvhLists {
         let ra = self.r_alpha + margin;
         let tau = lag_threshold(view.lag, view.slack, self.r_alpha, &mut self.lag_scratch);
         let reach = ra + tau;
-        let rb = self.r_beta + HIT_MARGIN * self.r_beta;
+        let rb = self.hit_reach();
         let obstacles = view.obstacles;
         let (lag, leaf_body, bvh, wide) = (view.lag, view.leaf_body, view.bvh, &mut self.wide_pairs);
         wide.clear();
@@ -599,7 +604,7 @@ impl BvhLists {
     /// [`BvhLists::query_pairs`]), else from one query of the box of that reach
     /// around each of them (obstacles stand still, so their leaves are where they are).
     pub fn query_hits(&mut self, view: &View) {
-        let rb = self.r_beta + HIT_MARGIN * self.r_beta;
+        let rb = self.hit_reach();
         let tau = lag_threshold(view.lag, view.slack, self.r_alpha, &mut self.lag_scratch);
         let reach = Vector::splat(rb + tau);
         let (pos, lag, leaf_body, cand_hits) = (view.pos, view.lag, view.leaf_body, &mut self.cand_hits);
