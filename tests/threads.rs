@@ -126,3 +126,44 @@ fn sensed_sets_are_the_same_on_1_and_2_threads_step_by_step() {
         assert!(!one.backend().contacts().is_empty(), "{kind}: robots collide");
     }
 }
+
+/// The rapier backend's BVH queries on 2 threads find the sets of 1 thread,
+/// step by step, through the turbulent regime: queries without margins, and
+/// robots flung far enough to be queried from their group's box (outliers).
+#[test]
+fn rapier_bvh_queries_on_threads_find_the_serial_sets_through_turbulence() {
+    use nalgebra::Vector2;
+    use swarmfind::backend::rapier::Rapier;
+    use swarmfind::backend::{self, Backend};
+    use swarmfind::control::{self, Sensing, Snapshot};
+    let s = turbulent_lattice(72, 6.0, &[(-20.0, 250.0), (530.0, 150.0), (250.0, 530.0)]);
+    let (mut one, mut two) = (Rapier::new(&s), Rapier::new(&s));
+    two.set_threads(backend::thread_pool(2).unwrap());
+    let n = s.robots.len();
+    let mut rule = swarmfind::control::membership::rule(s.membership);
+    let (mut a, mut b) = (Sensing::default(), Sensing::default());
+    let (mut members, mut forces) = (vec![false; n], vec![Vector2::zeros(); n]);
+    for step in 0..s.steps() {
+        let t = swarmfind::sim::time_at(step, s.dt);
+        one.sense(t, &mut a);
+        two.sense(t, &mut b);
+        assert!(a == b, "step {step}: the sensed sets differ");
+        assert_eq!(one.positions(), two.positions(), "step {step}");
+        rule.classify(&a.neighbours, &mut members);
+        let snap = Snapshot {
+            t,
+            positions: one.positions(),
+            velocities: one.velocities(),
+            target: s.target.state(t),
+            sensing: &a,
+            members: &members,
+        };
+        control::dang_horn::forces(&s.params, &snap, &mut forces);
+        one.step(&forces, t).unwrap();
+        two.step(&forces, t).unwrap();
+    }
+    let q = two.queries();
+    assert_eq!(q, one.queries(), "the same queries");
+    assert!(q.exact > 0, "queries without margins: {q:?}");
+    assert!(q.alone > 0, "robots queried from their group's box: {q:?}");
+}

@@ -345,6 +345,13 @@ impl CellGrid {
     /// extent with their bounding box, and the points of the other buckets
     /// (which mix far-apart cells) one by one.
     pub fn for_each_group(&self, mut f: impl FnMut(Vector2<f64>, Vector2<f64>, &[u32])) {
+        self.for_each_group_span(|lo, hi, a, b| f(lo, hi, &self.items[a..b]));
+    }
+
+    /// [`CellGrid::for_each_group`], each group given as the span `a..b` of
+    /// [`CellGrid::items`] it holds (so that the groups can be listed and shared
+    /// out among threads).
+    pub fn for_each_group_span(&self, mut f: impl FnMut(Vector2<f64>, Vector2<f64>, usize, usize)) {
         let cell = 1.0 / self.inv_cell;
         if !self.hashed {
             for cy in 0..self.ny {
@@ -353,7 +360,7 @@ impl CellGrid {
                     let (a, b) = (self.starts[c] as usize, self.starts[c + 1] as usize);
                     if a < b {
                         let lo = self.origin + Vector2::new(cx as f64, cy as f64) * cell;
-                        f(lo, lo + Vector2::repeat(cell), &self.items[a..b]);
+                        f(lo, lo + Vector2::repeat(cell), a, b);
                     }
                 }
             }
@@ -370,13 +377,19 @@ impl CellGrid {
                 |(lo, hi), p| (lo.inf(p), hi.sup(p)),
             );
             if (hi - lo).max() <= cell {
-                f(lo, hi, &self.items[a..b]);
+                f(lo, hi, a, b);
             } else {
                 for (k, p) in pts.iter().enumerate() {
-                    f(*p, *p, &self.items[a + k..a + k + 1]);
+                    f(*p, *p, a + k, a + k + 1);
                 }
             }
         }
+    }
+
+    /// The indices of the points, cell by cell (each cell's ascending), as the
+    /// groups of [`CellGrid::for_each_group_span`] index them.
+    pub fn items(&self) -> &[u32] {
+        &self.items
     }
 
     #[inline]

@@ -120,6 +120,99 @@ pub(super) struct BvhLists {
     /// closest pair, and its chunk's obstacle hits with their rows' lengths.
     bins: Vec<Vec<Vec<(u32, u32)>>>,
     parts: Vec<FilterPart>,
+    /// On threads: the query groups (their boxes and spans of the query grid's
+    /// items), and what each part of them found.
+    groups: Vec<(Vector2<f64>, Vector2<f64>, u32, u32)>,
+    query_parts: Vec<QueryPart>,
+}
+
+/// What one part of the query groups found (see [`BvhLists::query_pairs`]).
+#[derive(Debug, Default)]
+struct QueryPart {
+    /// Wide pairs, unsorted.
+    wide: Vec<(u32, u32)>,
+    /// The outliers' candidate obstacle hits.
+    outlier_hits: Vec<(u32, u32)>,
+    /// Scratch: the outliers of the group at hand.
+    group_outliers: Vec<u32>,
+}
+
+/// What every query group's BVH query reads (see [`BvhLists::query_pairs`]).
+struct GroupQuery<'a> {
+    bvh: &'a Bvh,
+    pos: &'a [Vector2<f64>],
+    lag: &'a [f64],
+    leaf_body: &'a [Option<Body>],
+    obstacles: &'a [Obstacle],
+    /// The lag threshold, m.
+    tau: f64,
+    /// The pairs' reach (`r_alpha` plus the margin), m.
+    ra: f64,
+    /// The query boxes' growth: `ra + tau`, m.
+    reach: f64,
+    /// The obstacle candidates' reach ([`BvhLists::hit_reach`]), m.
+    rb: f64,
+}
+
+impl GroupQuery<'_> {
+    /// One BVH query for the robots `robots` (ascending) inside `lo..hi`: their
+    /// wide pairs with the leaves it returns, and the outliers' candidate
+    /// obstacle hits, into `out`.
+    fn group(&self, lo: Vector2<f64>, hi: Vector2<f64>, robots: &[u32], out: &mut QueryPart) {
+        let (pos, lag, tau, ra) = (self.pos, self.lag, self.tau, self.ra);
+        let near = |i: u32, j: u32| neighbour_distance_sq(pos[i as usize], pos[j as usize], ra).is_some();
+        let QueryPart {
+            wide,
+            outlier_hits,
+            group_outliers,
+        } = out;
+        group_outliers.clear();
+        group_outliers.extend(robots.iter().copied().filter(|&i| lag[i as usize] > tau));
+        let grow = Vector::splat(if group_outliers.is_empty() {
+            self.reach
+        } else {
+            self.reach.max(self.rb)
+        });
+        for leaf in self
+            .bvh
+            .intersect_aabb(&Aabb::new(to_glam(lo) - grow, to_glam(hi) + grow))
+        {
+            match self.leaf_body.get(leaf as usize) {
+                Some(Some(Body::Robot(j))) => {
+                    let j = *j;
+                    if lag[j as usize] > tau {
+                        continue;
+                    }
+                    // Each pair of two such robots (i < j) once: from i's cell,
+                    // where j's leaf always shows.
+                    for &i in robots {
+                        if i >= j {
+                            break;
+                        }
+                        if lag[i as usize] <= tau && near(i, j) {
+                            wide.push((i, j));
+                        }
+                    }
+                    // An outlier's pairs with them, from the outlier's cell only
+                    // (its own leaf is skipped above).
+                    for &o in group_outliers.iter() {
+                        if near(o, j) {
+                            wide.push((o.min(j), o.max(j)));
+                        }
+                    }
+                }
+                Some(Some(Body::Obstacle(k))) => {
+                    let k = *k as usize;
+                    for &o in group_outliers.iter() {
+                        if obstacle_hit(&self.obstacles[k], k, pos[o as usize], self.rb).is_some() {
+                            outlier_hits.push((o, k as u32));
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
 }
 
 /// What one thread's share of the filtering found (see [`BvhLists::filter_par`]).
@@ -502,61 +595,45 @@ impl BvhLists {
         let tau = lag_threshold(view.lag, view.slack, self.r_alpha, &mut self.lag_scratch);
         let reach = ra + tau;
         let rb = self.hit_reach();
-        let obstacles = view.obstacles;
-        let (lag, leaf_body, bvh, wide) = (view.lag, view.leaf_body, view.bvh, &mut self.wide_pairs);
-        wide.clear();
+        let lag = view.lag;
         self.outliers.clear();
         self.outliers
             .extend((0..pos.len() as u32).filter(|&i| lag[i as usize] > tau));
-        let (group_outliers, outlier_hits) = (&mut self.group_outliers, &mut self.outlier_hits);
-        outlier_hits.clear();
-        let near = |i: u32, j: u32| neighbour_distance_sq(pos[i as usize], pos[j as usize], ra).is_some();
-        self.query_grid.build(pos, QUERY_GROUP * ra);
-        self.query_grid.for_each_group(|lo, hi, robots| {
-            group_outliers.clear();
-            group_outliers.extend(robots.iter().copied().filter(|&i| lag[i as usize] > tau));
-            let grow = Vector::splat(if group_outliers.is_empty() {
-                reach
-            } else {
-                reach.max(rb)
-            });
-            for leaf in bvh.intersect_aabb(&Aabb::new(to_glam(lo) - grow, to_glam(hi) + grow)) {
-                match leaf_body.get(leaf as usize) {
-                    Some(Some(Body::Robot(j))) => {
-                        let j = *j;
-                        if lag[j as usize] > tau {
-                            continue;
-                        }
-                        // Each pair of two such robots (i < j) once: from i's cell,
-                        // where j's leaf always shows.
-                        for &i in robots {
-                            if i >= j {
-                                break;
-                            }
-                            if lag[i as usize] <= tau && near(i, j) {
-                                wide.push((i, j));
-                            }
-                        }
-                        // An outlier's pairs with them, from the outlier's cell only
-                        // (its own leaf is skipped above).
-                        for &o in group_outliers.iter() {
-                            if near(o, j) {
-                                wide.push((o.min(j), o.max(j)));
-                            }
-                        }
-                    }
-                    Some(Some(Body::Obstacle(k))) => {
-                        let k = *k as usize;
-                        for &o in group_outliers.iter() {
-                            if obstacle_hit(&obstacles[k], k, pos[o as usize], rb).is_some() {
-                                outlier_hits.push((o, k as u32));
-                            }
-                        }
-                    }
-                    _ => {}
-                }
+        let q = GroupQuery {
+            bvh: view.bvh,
+            pos,
+            lag,
+            leaf_body: view.leaf_body,
+            obstacles: view.obstacles,
+            tau,
+            ra,
+            reach,
+            rb,
+        };
+        let pool = self.pool.clone().filter(|_| pos.len() >= PAR_ROBOTS);
+        match &pool {
+            Some(pool) => {
+                pool.install(|| self.query_grid.build_par(pos, QUERY_GROUP * ra));
+                self.query_groups_par(&q, pool);
             }
-        });
+            None => {
+                self.query_grid.build(pos, QUERY_GROUP * ra);
+                // One part: the lists themselves (taken and put back, no copy).
+                let mut part = QueryPart {
+                    wide: std::mem::take(&mut self.wide_pairs),
+                    outlier_hits: std::mem::take(&mut self.outlier_hits),
+                    group_outliers: std::mem::take(&mut self.group_outliers),
+                };
+                part.wide.clear();
+                part.outlier_hits.clear();
+                let items = self.query_grid.items();
+                self.query_grid
+                    .for_each_group_span(|lo, hi, a, b| q.group(lo, hi, &items[a..b], &mut part));
+                (self.wide_pairs, self.outlier_hits, self.group_outliers) =
+                    (part.wide, part.outlier_hits, part.group_outliers);
+            }
+        }
+        let wide = &mut self.wide_pairs;
         self.outlier_hits_for = Some(tau);
         if self.outliers.len() > 1 {
             let (outliers, opos) = (&self.outliers, &mut self.outlier_pos);
@@ -569,7 +646,10 @@ impl BvhLists {
             });
         }
         // The validity tests' grid, on the positions of this query.
-        self.grid.build(pos, QUERY_CELLS * self.r_alpha);
+        match &pool {
+            Some(pool) => pool.install(|| self.grid.build_par(pos, QUERY_CELLS * self.r_alpha)),
+            None => self.grid.build(pos, QUERY_CELLS * self.r_alpha),
+        }
         // Sorted into a new list of the exact length; the old one, grown by doubling, goes.
         sort_pairs(&mut self.wide_pairs, pos.len(), &mut self.cursor, &mut Vec::new());
         self.pair_anchor.clear();
@@ -579,6 +659,39 @@ impl BvhLists {
         self.queries.alone += self.outliers.len() as u64;
         self.age = 0;
         self.refilter_near_pairs(pos);
+    }
+
+    /// The query groups of [`BvhLists::query_pairs`] on the threads of `pool`:
+    /// the groups are shared out in runs of about equal numbers of robots, each
+    /// part queries its own, and the parts' wide pairs and outlier hits are
+    /// joined in order. Both lists are sorted before use, so they are the serial ones.
+    fn query_groups_par(&mut self, q: &GroupQuery, pool: &rayon::ThreadPool) {
+        let parts = 4 * pool.current_num_threads();
+        let groups = &mut self.groups;
+        groups.clear();
+        self.query_grid
+            .for_each_group_span(|lo, hi, a, b| groups.push((lo, hi, a as u32, b as u32)));
+        self.query_parts.resize_with(parts, QueryPart::default);
+        let (items, groups, n) = (self.query_grid.items(), &self.groups[..], q.pos.len());
+        pool.install(|| {
+            self.query_parts.par_iter_mut().enumerate().for_each(|(k, part)| {
+                part.wide.clear();
+                part.outlier_hits.clear();
+                // The groups whose first robot is in the k-th share of the items.
+                let (from, to) = (n * k / parts, n * (k + 1) / parts);
+                let a = groups.partition_point(|g| (g.2 as usize) < from);
+                let b = groups.partition_point(|g| (g.2 as usize) < to);
+                for &(lo, hi, s, e) in &groups[a..b] {
+                    q.group(lo, hi, &items[s as usize..e as usize], part);
+                }
+            });
+        });
+        self.wide_pairs.clear();
+        self.outlier_hits.clear();
+        for part in &self.query_parts {
+            self.wide_pairs.extend_from_slice(&part.wide);
+            self.outlier_hits.extend_from_slice(&part.outlier_hits);
+        }
     }
 
     /// Fills the near robot pairs (within `r_alpha` plus the near margin) from
