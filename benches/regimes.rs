@@ -17,6 +17,9 @@
 //!
 //! `cargo bench --bench regimes` (every regime at 1k, then 10k; long), or
 //! `cargo bench --bench regimes -- e_turbulent 10k 3` (regime filter, size, rounds).
+//! `cargo bench --bench regimes -- e_turbulent 10k 3 threads=2`: both backends,
+//! the membership rule and the controller on a pool of 2 threads, as `--threads 2`
+//! runs them (rapier's own step stays on one; default 1).
 
 use std::time::{Duration, Instant};
 
@@ -42,12 +45,33 @@ struct Parts {
     contacts: usize,
 }
 
-fn rapier_run(s: &Scenario) -> Parts {
+/// The controller's forces, on the pool's threads if there is one (the same bits).
+fn eq8(s: &Scenario, snap: &Snapshot, out: &mut [Vector2<f64>], pool: &Pool) {
+    match pool {
+        Some(p) => control::dang_horn::forces_par(&s.params, snap, out, p),
+        None => control::dang_horn::forces(&s.params, snap, out),
+    }
+}
+
+type Pool = Option<std::sync::Arc<rayon::ThreadPool>>;
+
+fn rapier_run(s: &Scenario, pool: &Pool) -> Parts {
+    // On a thread of the pool, as `Simulation` runs its stages (`Simulation::on_pool`).
+    if let Some(p) = pool {
+        return p.install(|| rapier_run_in(s, pool));
+    }
+    rapier_run_in(s, pool)
+}
+
+fn rapier_run_in(s: &Scenario, pool: &Pool) -> Parts {
     let n = s.robots.len();
     let mut r = Rapier::new(s);
-    let mut shadow = Ideal::new(s);
+    r.set_threads(pool.clone());
+    let mut shadow = Ideal::with_ranges(s, s.sensing_ranges(), pool.clone());
     let mut rule = membership::rule(s.membership);
     let mut shadow_rule = membership::rule(s.membership);
+    rule.set_threads(pool.clone());
+    shadow_rule.set_threads(pool.clone());
     let (mut sensing, mut shadow_sensing) = (Sensing::default(), Sensing::default());
     let (mut members, mut shadow_members) = (vec![false; n], vec![false; n]);
     let (mut forces, mut shadow_forces) = (vec![Vector2::zeros(); n], vec![Vector2::zeros(); n]);
@@ -68,7 +92,7 @@ fn rapier_run(s: &Scenario) -> Parts {
             sensing: &sensing,
             members: &members,
         };
-        control::dang_horn::forces(&s.params, &snap, &mut forces);
+        eq8(s, &snap, &mut forces, pool);
         let c2 = Instant::now();
         r.step(&forces, t).expect("a finite step");
         let c3 = Instant::now();
@@ -87,7 +111,7 @@ fn rapier_run(s: &Scenario) -> Parts {
             sensing: &shadow_sensing,
             members: &shadow_members,
         };
-        control::dang_horn::forces(&s.params, &snap, &mut shadow_forces);
+        eq8(s, &snap, &mut shadow_forces, pool);
         shadow.step(&shadow_forces, t).expect("a finite step");
         t_ideal += c5.elapsed();
         // The next step's shadow starts from the rapier backend's new state.
@@ -107,8 +131,14 @@ fn rapier_run(s: &Scenario) -> Parts {
 }
 
 /// Wall time of a whole run of the ideal backend on its own (sense, classify, control, step).
-fn ideal_run(s: &Scenario) -> f64 {
-    let mut sim = Simulation::new(s, backend::create(BackendKind::Ideal, s).expect("an ideal world"));
+fn ideal_run(s: &Scenario, pool: &Pool) -> f64 {
+    let b = backend::create_with_pool(BackendKind::Ideal, s, s.sensing_ranges(), pool.clone()).expect("an ideal world");
+    let mut controller = s.controller();
+    controller.set_threads(pool.clone());
+    let mut rule = membership::rule(s.membership);
+    rule.set_threads(pool.clone());
+    let mut sim = Simulation::with_parts(s, b, controller, rule);
+    sim.set_threads(pool.clone());
     let clock = Instant::now();
     for _ in 0..s.steps() {
         sim.observe();
@@ -135,6 +165,12 @@ fn main() {
         None => vec!["1k", "10k"],
     };
     let rounds: usize = args.iter().filter_map(|a| a.parse().ok()).next().unwrap_or(3);
+    let threads: usize = args
+        .iter()
+        .find_map(|a| a.strip_prefix("threads=")?.parse().ok())
+        .unwrap_or(1);
+    let pool = backend::thread_pool(threads).expect("a thread pool");
+    println!("{threads} thread(s)\n");
     println!(
         "| regime | N | steps | rapier backend | bare rapier | backend - bare | ideal, same states | (backend - bare) / ideal | sensing | controller | rapier run / ideal run | bare rapier's run / ideal run | contacts |"
     );
@@ -146,11 +182,11 @@ fn main() {
             let mut all = Vec::new();
             for round in 0..rounds {
                 let (mut p, ideal) = if round % 2 == 0 {
-                    let p = rapier_run(&s);
-                    (p, ideal_run(&s))
+                    let p = rapier_run(&s, &pool);
+                    (p, ideal_run(&s, &pool))
                 } else {
-                    let ideal = ideal_run(&s);
-                    (rapier_run(&s), ideal)
+                    let ideal = ideal_run(&s, &pool);
+                    (rapier_run(&s, &pool), ideal)
                 };
                 p.ideal_run = ideal;
                 all.push(p);

@@ -259,8 +259,7 @@ impl<'a> Run<'a> {
         }
         let clock = std::time::Instant::now();
         let last = self.sim.steps_done() == self.scenario.steps();
-        self.sim.sense();
-        self.sim.classify();
+        self.sim.observe();
         if let Err(e) = self.sim.check(self.require_no_contact) {
             self.fail(e);
             return Ok(false);

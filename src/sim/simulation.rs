@@ -267,9 +267,25 @@ impl<'s> Simulation<'s> {
     }
 
     /// Senses and classifies ([`Simulation::sense`], then [`Simulation::classify`]).
+    /// With threads, both run on one of the pool's ([`Simulation::on_pool`]).
     pub fn observe(&mut self) {
-        self.sense();
-        self.classify();
+        self.on_pool(|sim| {
+            sim.sense();
+            sim.classify();
+        })
+    }
+
+    /// Runs `f` on one of the pool's threads (none: on this one). The stages'
+    /// serial parts then run on a thread of the pool rather than on the caller's,
+    /// which would wait while the pool's threads work and run while they spin
+    /// down: a third busy thread on the pool's cores (on 2 cores, the stretch of
+    /// 10,000 turbulent robots in `benches/regimes.rs` took 1.16x longer so). The
+    /// same results: only where the work runs changes.
+    fn on_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
+        match self.pool.clone() {
+            Some(pool) => pool.install(|| f(self)),
+            None => f(self),
+        }
     }
 
     /// Checks the observed state: finite positions and velocities, and no
@@ -498,10 +514,13 @@ impl<'s> Simulation<'s> {
     /// Control, limit, guard and step ([`Simulation::control`],
     /// [`Simulation::limit`], [`Simulation::guard`], [`Simulation::step`]) from
     /// the observed state.
+    /// With threads, all four run on one of the pool's ([`Simulation::on_pool`]).
     pub fn advance(&mut self) -> Result<()> {
-        self.control();
-        self.limit();
-        self.guard()?;
-        self.step()
+        self.on_pool(|sim| {
+            sim.control();
+            sim.limit();
+            sim.guard()?;
+            sim.step()
+        })
     }
 }
