@@ -17,6 +17,10 @@
 //! `cargo bench --bench interleaved -- stretch 100000 1`: one stretch of the
 //! ideal backend on 1 thread (the last number: threads), to run under
 //! callgrind for instruction counts (see the README's Performance section).
+//! `cargo bench --bench interleaved -- stages 100000 5`: the ideal backend's
+//! stages (sense, classify, control, guard, step) timed one by one over a
+//! stretch on 1 and on 2 threads, alternating, medians over the rounds: where
+//! the 2-thread speed-up is lost.
 //! Not a criterion bench: criterion cannot time two routines in alternation.
 
 mod common;
@@ -86,6 +90,69 @@ fn time_ideal(s: &swarmfind::Scenario, threads: usize) -> f64 {
     clock.elapsed().as_secs_f64() / STRETCH as f64
 }
 
+/// Seconds per step of each stage of the ideal backend over one stretch on
+/// `threads` threads, the loop on a thread of the pool as `Simulation::observe`
+/// and `advance` run it.
+fn stage_times(s: &swarmfind::Scenario, threads: usize) -> [f64; 5] {
+    let pool = backend::thread_pool(threads).expect("a thread pool");
+    let b = backend::create_with_pool(BackendKind::Ideal, s, s.sensing_ranges(), pool.clone()).expect("an ideal world");
+    let mut controller = s.controller();
+    controller.set_threads(pool.clone());
+    let mut rule = swarmfind::control::membership::rule(s.membership);
+    rule.set_threads(pool.clone());
+    let mut sim = Simulation::with_parts(s, b, controller, rule);
+    sim.set_threads(pool.clone());
+    let mut run = move || {
+        let mut t = [0.0; 5];
+        for k in 0..WARM + STRETCH {
+            let c = Instant::now();
+            sim.sense();
+            let c1 = Instant::now();
+            sim.classify();
+            let c2 = Instant::now();
+            sim.control();
+            sim.limit();
+            let c3 = Instant::now();
+            sim.guard().expect("a finite state");
+            let c4 = Instant::now();
+            sim.step().expect("a finite step");
+            let c5 = Instant::now();
+            if k >= WARM {
+                for (acc, d) in t.iter_mut().zip([c1 - c, c2 - c1, c3 - c2, c4 - c3, c5 - c4]) {
+                    *acc += d.as_secs_f64() / STRETCH as f64;
+                }
+            }
+        }
+        t
+    };
+    match pool {
+        Some(p) => p.install(run),
+        None => run(),
+    }
+}
+
+/// The ideal backend's stages on 1 and 2 threads, alternating.
+fn stages(n: usize, rounds: usize) {
+    let s = common::stress(n);
+    let (mut one, mut two): (Vec<[f64; 5]>, Vec<[f64; 5]>) = (Vec::new(), Vec::new());
+    for round in 0..rounds {
+        if round % 2 == 0 {
+            one.push(stage_times(&s, 1));
+            two.push(stage_times(&s, 2));
+        } else {
+            two.push(stage_times(&s, 2));
+            one.push(stage_times(&s, 1));
+        }
+    }
+    println!("| stage ({n} robots, {rounds} rounds) | 1 thread | 2 threads | speed-up |");
+    println!("|---|---|---|---|");
+    for (k, name) in ["sense", "classify", "control", "guard", "step"].iter().enumerate() {
+        let a = median(&mut one.iter().map(|t| t[k]).collect::<Vec<_>>());
+        let b = median(&mut two.iter().map(|t| t[k]).collect::<Vec<_>>());
+        println!("| {name} | {:.3} ms | {:.3} ms | {:.2} |", a * 1e3, b * 1e3, a / b);
+    }
+}
+
 /// The ideal backend on 1 and 2 threads, alternating.
 fn threads(n: usize, rounds: usize) {
     let s = common::stress(n);
@@ -128,6 +195,14 @@ fn main() {
         println!(
             "{n} robots, {threads} threads: {:.3} ms per step",
             time_ideal(&s, threads) * 1e3
+        );
+        return;
+    }
+    if std::env::args().any(|a| a == "stages") {
+        let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
+        stages(
+            args.first().copied().unwrap_or(100_000),
+            args.get(1).copied().unwrap_or(5).max(1),
         );
         return;
     }

@@ -62,6 +62,9 @@ struct Wheels {
 }
 
 /// What one thread's share of the sensing found, joined in order afterwards.
+// Aligned to two cache lines: the threads push to their own parts, which
+// would otherwise share lines with their neighbours' (false sharing).
+#[repr(align(128))]
 #[derive(Debug, Default)]
 struct Part {
     touching: Vec<(Body, Body, f64)>,

@@ -127,6 +127,9 @@ pub(super) struct BvhLists {
 }
 
 /// What one part of the query groups found (see [`BvhLists::query_pairs`]).
+// Aligned to two cache lines: the threads push to their own parts, which
+// would otherwise share lines with their neighbours' (false sharing).
+#[repr(align(128))]
 #[derive(Debug, Default)]
 struct QueryPart {
     /// Wide pairs, unsorted.
@@ -216,6 +219,9 @@ impl GroupQuery<'_> {
 }
 
 /// What one thread's share of the filtering found (see [`BvhLists::filter_par`]).
+// Aligned to two cache lines: the threads push to their own parts, which
+// would otherwise share lines with their neighbours' (false sharing).
+#[repr(align(128))]
 #[derive(Debug, Default)]
 struct FilterPart {
     closest: f64,
