@@ -28,6 +28,14 @@ const HIT_MARGIN: f64 = 0.2;
 const QUERY_CELLS: f64 = 2.0;
 /// Side of the cells whose robots share one BVH query, in units of the reach.
 const QUERY_GROUP: f64 = 4.0;
+/// The same in the turbulent mode (queries without margins, every step), where
+/// the swarm has scattered and a cell holds few robots: larger groups share a
+/// query's traversal among more robots. On the turbulent 10,000-robot regime
+/// (`benches/regimes.rs`, one round each) the sensing ran at 3.3, 3.9, 4.5, 4.0
+/// and 3.5 M robot-steps/s with sides of 4, 6, 8, 12 and 16; in the other four
+/// regimes, where queries are rare and made with margins, side 8 was up to 6%
+/// slower than 4 (the packed swarm), hence two sides.
+const QUERY_GROUP_EXACT: f64 = 8.0;
 /// Bounds of the lag threshold, in units of `r_alpha`: robots whose BVH leaf may
 /// lag behind them by more than the threshold are queried one by one.
 const LAG_FLOOR: f64 = 0.1;
@@ -581,7 +589,8 @@ impl BvhLists {
     /// [`BvhLists::next_margin`]) from the BVH, then the near pairs.
     ///
     /// Robots share one query (`Bvh::intersect_aabb`) per cell of side
-    /// `QUERY_GROUP R` (`R` the reach, `r_alpha` plus the margin), over the cell
+    /// `QUERY_GROUP R` (`QUERY_GROUP_EXACT R` without margins; `R` the reach,
+    /// `r_alpha` plus the margin), over the cell
     /// grown by `R + tau`, `tau` the lag threshold ([`lag_threshold`]): every leaf
     /// of a robot within `R` of a robot in the cell, lagging by at most `tau`,
     /// shows. The robots whose leaves lag by more (outliers: robots that moved far
@@ -617,13 +626,14 @@ impl BvhLists {
             rb,
         };
         let pool = self.pool.clone().filter(|_| pos.len() >= PAR_ROBOTS);
+        let group = ra * if margin > 0.0 { QUERY_GROUP } else { QUERY_GROUP_EXACT };
         match &pool {
             Some(pool) => {
-                pool.install(|| self.query_grid.build_par(pos, QUERY_GROUP * ra));
+                pool.install(|| self.query_grid.build_par(pos, group));
                 self.query_groups_par(&q, pool);
             }
             None => {
-                self.query_grid.build(pos, QUERY_GROUP * ra);
+                self.query_grid.build(pos, group);
                 // One part: the lists themselves (taken and put back, no copy).
                 let mut part = QueryPart {
                     wide: std::mem::take(&mut self.wide_pairs),
