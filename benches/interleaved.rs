@@ -68,23 +68,19 @@ fn time_bare(s: &swarmfind::Scenario, pull: rapier2d_f64::math::Vector) -> f64 {
     clock.elapsed().as_secs_f64() / STRETCH as f64
 }
 
-/// The ideal backend, its controller and membership rule on a pool of
-/// `threads` threads, as `--threads` runs them, and the pool.
-fn ideal_sim(s: &swarmfind::Scenario, threads: usize) -> (Simulation<'_>, Option<std::sync::Arc<rayon::ThreadPool>>) {
+/// The ideal backend and the scenario's controller and membership rule on a
+/// pool of `threads` threads, as `--threads` runs them.
+fn ideal_sim(s: &swarmfind::Scenario, threads: usize) -> Simulation<'_> {
     let pool = backend::thread_pool(threads).expect("a thread pool");
     let b = backend::create_with_pool(BackendKind::Ideal, s, s.sensing_ranges(), pool.clone()).expect("an ideal world");
-    let mut controller = s.controller();
-    controller.set_threads(pool.clone());
-    let mut rule = swarmfind::control::membership::rule(s.membership);
-    rule.set_threads(pool.clone());
-    let mut sim = Simulation::with_parts(s, b, controller, rule);
-    sim.set_threads(pool.clone());
-    (sim, pool)
+    let mut sim = Simulation::new(s, b);
+    sim.set_threads(pool);
+    sim
 }
 
 /// Seconds per step of the ideal backend on `threads` threads over one stretch from a fresh lattice.
 fn time_ideal(s: &swarmfind::Scenario, threads: usize) -> f64 {
-    let (mut sim, _) = ideal_sim(s, threads);
+    let mut sim = ideal_sim(s, threads);
     for _ in 0..WARM {
         sim.observe();
         sim.advance().expect("a finite step");
@@ -101,8 +97,8 @@ fn time_ideal(s: &swarmfind::Scenario, threads: usize) -> f64 {
 /// `threads` threads, the loop on a thread of the pool as `Simulation::observe`
 /// and `advance` run it.
 fn stage_times(s: &swarmfind::Scenario, threads: usize) -> [f64; 5] {
-    let (mut sim, pool) = ideal_sim(s, threads);
-    let mut run = move || {
+    let mut sim = ideal_sim(s, threads);
+    sim.on_pool(|sim| {
         let mut t = [0.0; 5];
         for k in 0..WARM + STRETCH {
             let c = Instant::now();
@@ -124,11 +120,7 @@ fn stage_times(s: &swarmfind::Scenario, threads: usize) -> [f64; 5] {
             }
         }
         t
-    };
-    match pool {
-        Some(p) => p.install(run),
-        None => run(),
-    }
+    })
 }
 
 /// The ideal backend's stages on 1 and 2 threads, alternating.

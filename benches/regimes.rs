@@ -133,11 +133,7 @@ fn rapier_run_in(s: &Scenario, pool: &Pool) -> Parts {
 /// Wall time of a whole run of the ideal backend on its own (sense, classify, control, step).
 fn ideal_run(s: &Scenario, pool: &Pool) -> f64 {
     let b = backend::create_with_pool(BackendKind::Ideal, s, s.sensing_ranges(), pool.clone()).expect("an ideal world");
-    let mut controller = s.controller();
-    controller.set_threads(pool.clone());
-    let mut rule = membership::rule(s.membership);
-    rule.set_threads(pool.clone());
-    let mut sim = Simulation::with_parts(s, b, controller, rule);
+    let mut sim = Simulation::new(s, b);
     sim.set_threads(pool.clone());
     let clock = Instant::now();
     for _ in 0..s.steps() {

@@ -99,10 +99,7 @@ fn sensed_sets_are_the_same_on_1_and_2_threads_step_by_step() {
     let make = |kind, threads| {
         let pool = backend::thread_pool(threads).unwrap();
         let b = backend::create_with_pool(kind, &s, s.sensing_ranges(), pool.clone()).unwrap();
-        let (mut controller, mut rule) = (s.controller(), swarmfind::control::membership::rule(s.membership));
-        controller.set_threads(pool.clone());
-        rule.set_threads(pool.clone());
-        let mut sim = Simulation::with_parts(&s, b, controller, rule);
+        let mut sim = Simulation::new(&s, b);
         sim.set_threads(pool);
         sim
     };

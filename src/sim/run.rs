@@ -148,11 +148,9 @@ impl<'a> RunBuilder<'a> {
             o.start(scenario)?;
         }
         let clock = std::time::Instant::now();
-        let mut controller = self.controller.unwrap_or_else(|| scenario.controller());
-        let mut rule = self.rule.unwrap_or_else(|| membership::rule(scenario.membership));
+        let controller = self.controller.unwrap_or_else(|| scenario.controller());
+        let rule = self.rule.unwrap_or_else(|| membership::rule(scenario.membership));
         let pool = backend::thread_pool(self.threads)?;
-        controller.set_threads(pool.clone());
-        rule.set_threads(pool.clone());
         let backend = match self.backend {
             BackendChoice::Kind(kind) => backend::create_with_pool(kind, scenario, controller.ranges(), pool.clone())?,
             BackendChoice::Given(mut b) => {

@@ -145,9 +145,14 @@ impl<'s> Simulation<'s> {
         self
     }
 
-    /// Threads for the per-robot checks ([`Simulation::check`],
-    /// [`Simulation::guard`]); the same results for any number.
+    /// Threads for the run (none: the caller's): the controller and the
+    /// membership rule get them, the per-robot checks ([`Simulation::check`],
+    /// [`Simulation::guard`]) use them, and [`Simulation::observe`] and
+    /// [`Simulation::advance`] run on them. The backend takes its own when it is
+    /// made ([`crate::backend::create_with_pool`]). The same results for any number.
     pub fn set_threads(&mut self, pool: Option<Arc<rayon::ThreadPool>>) {
+        self.controller.set_threads(pool.clone());
+        self.rule.set_threads(pool.clone());
         self.pool = pool;
     }
 
@@ -275,13 +280,15 @@ impl<'s> Simulation<'s> {
         })
     }
 
-    /// Runs `f` on one of the pool's threads (none: on this one). The stages'
+    /// Runs `f` on one of the pool's threads (none: on this one), as
+    /// [`Simulation::observe`] and [`Simulation::advance`] run their stages; for
+    /// a caller that drives the stages one by one. The stages'
     /// serial parts then run on a thread of the pool rather than on the caller's,
     /// which would wait while the pool's threads work and run while they spin
     /// down: a third busy thread on the pool's cores (on 2 cores, the stretch of
     /// 10,000 turbulent robots in `benches/regimes.rs` took 1.16x longer so). The
     /// same results: only where the work runs changes.
-    fn on_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
+    pub fn on_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
         match self.pool.clone() {
             Some(pool) => pool.install(|| f(self)),
             None => f(self),
