@@ -13,10 +13,11 @@
 FROM rust:1.95-slim-bookworm AS build
 WORKDIR /src
 COPY Cargo.toml Cargo.lock ./
-COPY src ./src
-COPY assets ./assets
+COPY crates ./crates
+COPY python ./python
 COPY benches ./benches
-COPY tests ./tests
+COPY examples ./examples
+COPY scenarios ./scenarios
 RUN cargo build --release --locked --bin swarmfind \
     && strip target/release/swarmfind
 

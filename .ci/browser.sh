@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The replay page in a real headless Chromium (Debian's `chromium`, driven by
-# playwright-core from tests/browser/). Installs what it needs, runs a paper scenario
-# and a 10,000-robot swarm, writes their replay.html, and runs tests/browser/replay.test.mjs.
+# playwright-core from crates/swarmfind-cli/tests/browser/). Installs what it needs, runs a paper scenario
+# and a 10,000-robot swarm, writes their replay.html, and runs crates/swarmfind-cli/tests/browser/replay.test.mjs.
 # Exits non-zero on any failure, and loudly if Chromium cannot be had: it never passes
 # without having run the browser.
 set -euo pipefail
@@ -27,7 +27,7 @@ fi
 command -v node >/dev/null || loud "node is not installed"
 command -v npm >/dev/null || loud "npm is not installed"
 
-(cd tests/browser && npm ci --no-audit --no-fund --loglevel=error) || loud "npm ci in tests/browser failed"
+(cd crates/swarmfind-cli/tests/browser && npm ci --no-audit --no-fund --loglevel=error) || loud "npm ci in crates/swarmfind-cli/tests/browser failed"
 
 cargo build --release --bin swarmfind
 BIN="${CARGO_TARGET_DIR:-target}/release/swarmfind"
@@ -74,6 +74,6 @@ velocity = [0.5, -0.3]
 TOML
 "$BIN" run "$WORK/big.toml" --backend ideal --out "$WORK/big" --quiet --replay
 
-cd tests/browser
+cd crates/swarmfind-cli/tests/browser
 REPLAY_DIRS="$WORK/fig10:$WORK/fig10u:$WORK/big" CHROMIUM="$CHROMIUM" node --test replay.test.mjs
 echo "browser.sh: replay page tested in $("$CHROMIUM" --version 2>/dev/null)"

@@ -173,7 +173,10 @@ fn main() {
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for size in &sizes {
         for regime in &regimes {
-            let path = format!("{}/scenarios/bench_{regime}_{size}.toml", env!("CARGO_MANIFEST_DIR"));
+            let path = format!(
+                "{}/../../scenarios/bench_{regime}_{size}.toml",
+                env!("CARGO_MANIFEST_DIR")
+            );
             let s = Scenario::from_file(std::path::Path::new(&path)).unwrap_or_else(|e| panic!("{e}"));
             let mut all = Vec::new();
             for round in 0..rounds {

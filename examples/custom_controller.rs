@@ -37,7 +37,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
 /// The example's work, writing into `out` (`tests/examples.rs` calls it too).
 pub fn run(out: &Path) -> Result<(), Box<dyn std::error::Error>> {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper_fig8_9.toml");
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper_fig8_9.toml");
     let scenario = Scenario::from_file(&path)?.with_duration(300.0);
 
     let controller = DangHorn::new(scenario.params.clone()).with_term(Wind(Vector2::new(0.5, 0.0)));

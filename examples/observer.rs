@@ -61,7 +61,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
 /// The example's work, writing into `out` (`tests/examples.rs` calls it too).
 pub fn run(out: &Path) -> Result<(), Box<dyn std::error::Error>> {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper_fig10.toml");
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper_fig10.toml");
     let scenario = Scenario::from_file(&path)?.with_duration(600.0);
 
     let mut speed = MeanSpeed::default();

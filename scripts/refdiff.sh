@@ -12,6 +12,7 @@
 # and CSV) and the absolute output paths a sweep writes; every other byte must
 # match. Exit 0 when the two sets are equal, 1 when they differ.
 set -euo pipefail
+trap 'echo "refdiff.sh: failed at line $LINENO: $BASH_COMMAND" >&2' ERR
 root="$(cd "$(dirname "$0")/.." && pwd)"
 
 make_set() {
@@ -32,11 +33,10 @@ make_set() {
     # of a committed document start from the committed one.
     "$bin" reproduce --out "$dir/reports/reproduction" --report "$dir/reports/REPRODUCTION.md" --quiet >/dev/null
     "$bin" controllers --out "$dir/reports/CONTROLLERS.md" --quiet >/dev/null
-    local robustness wheeled
-    robustness="$(ls docs/reports/ROBUSTNESS.md docs/ROBUSTNESS.md 2>/dev/null | head -1)"
-    wheeled="$(ls docs/reports/WHEELED.md docs/WHEELED.md 2>/dev/null | head -1)"
-    cp "$robustness" "$dir/reports/ROBUSTNESS.md"
-    cp "$wheeled" "$dir/reports/WHEELED.md"
+    local doc
+    for doc in ROBUSTNESS.md WHEELED.md; do
+        if [ -f "docs/reports/$doc" ]; then cp "docs/reports/$doc" "$dir/reports/$doc"; else cp "docs/$doc" "$dir/reports/$doc"; fi
+    done
     "$bin" robustness --report "$dir/reports/ROBUSTNESS.md" --subset --quiet >/dev/null
     "$bin" wheeled --doc "$dir/reports/WHEELED.md" --quiet >/dev/null
 }

@@ -5,7 +5,8 @@ Every file must exist on both sides and match byte for byte, except:
 - JSON: keys named `wall_seconds` are dropped, and the set's own root
   path (as the sweep writes it into run.json and sweep.json) is replaced
   by a placeholder;
-- CSV: a `wall_seconds` column is blanked.
+- CSV: a `wall_seconds` column, and aggregate.csv's `wall_seconds_*`
+  columns, are blanked.
 Prints one line per difference and a closing count; exit 1 if any.
 """
 import csv
@@ -33,7 +34,7 @@ def normal(path: Path, root: Path):
     if path.suffix == ".csv":
         rows = list(csv.reader(io.StringIO(data.decode())))
         if rows:
-            blank = [i for i, name in enumerate(rows[0]) if name in WALL]
+            blank = [i for i, name in enumerate(rows[0]) if name in WALL or name.startswith("wall_seconds_")]
             for row in rows[1:]:
                 for i in blank:
                     if i < len(row):

@@ -1,0 +1,620 @@
+//! The `swarmfind` command line.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use swarmfind::sim::Progress;
+use swarmfind::{BackendKind, Error, RunOptions, Scenario};
+
+#[derive(Parser)]
+#[command(
+    name = "swarmfind",
+    version,
+    about = "Swarm-finding formation control (Dang & Horn 2014) on rapier2d physics or an idealised integrator"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// What `run` and `compare` share.
+#[derive(Args)]
+struct SimArgs {
+    /// The scenario file (TOML).
+    scenario: PathBuf,
+    /// Output directory [default: out/<scenario file stem>-<backend or "compare">].
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Simulate this many seconds instead of the scenario's duration.
+    #[arg(long)]
+    duration: Option<f64>,
+    /// End the run with exit code 1 at the first contact.
+    #[arg(long)]
+    require_no_contact: bool,
+    /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
+    /// Threads within the run (sensing, controller, ideal integrator; rapier's own
+    /// step stays on one): outputs are the same to the byte for any number.
+    #[arg(long, default_value_t = std::num::NonZeroUsize::MIN)]
+    threads: std::num::NonZeroUsize,
+    /// Write trajectory and metrics as `csv` or `parquet`, overriding the scenario's
+    /// `record_format` [default: the scenario's, else csv].
+    #[arg(long, value_name = "csv|parquet")]
+    record_format: Option<swarmfind::scenario::RecordFormat>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario and write trajectory.csv, metrics.csv (or .parquet), contacts.csv and summary.json.
+    Run {
+        #[command(flatten)]
+        sim: SimArgs,
+        /// `rapier` (rigid bodies, real collisions) or `ideal` (the paper's point masses).
+        #[arg(long, default_value = "rapier")]
+        backend: BackendKind,
+        /// Then draw the figures into OUT/figures/ (as `swarmfind plot`).
+        #[arg(long)]
+        plot: bool,
+        /// Then write OUT/replay.html (as `swarmfind replay`).
+        #[arg(long)]
+        replay: bool,
+    },
+    /// Draw the figures of a run, `compare` or sweep output directory into DIR/figures/ (SVG and PNG).
+    ///
+    /// For a whole sweep (from `swarmfind sweep` unsharded, or `swarmfind merge`): one figure
+    /// per grid key, each metric against the key's values (mean and min to max over the runs).
+    Plot {
+        /// The output directory of `swarmfind run`, `compare`, `sweep` or `merge` (a lone shard is refused: merge first).
+        dir: PathBuf,
+    },
+    /// Write DIR/replay.html: one self-contained page that animates the run.
+    Replay {
+        /// The output directory of `swarmfind run`.
+        dir: PathBuf,
+    },
+    /// Run a scenario on both backends side by side and report how far they diverge
+    /// (OUT holds rapier/, ideal/ and compare.json; default out/<scenario file stem>-compare).
+    Compare {
+        #[command(flatten)]
+        sim: SimArgs,
+    },
+    /// Validate a scenario without running it.
+    Check {
+        /// The scenario file (TOML).
+        scenario: PathBuf,
+    },
+    /// Run a sweep (grid x seeds) and write DIR/sweep.csv; resumes an interrupted sweep in DIR.
+    Sweep {
+        /// The sweep file (TOML; see docs/SWEEPS.md).
+        sweep: PathBuf,
+        /// Output directory.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Run only shard K of N: the run ids with id % N == K - 1.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<swarmfind::sweep::Shard>,
+        /// Runs at once [default: the number of cores].
+        #[arg(long, value_name = "J")]
+        jobs: Option<std::num::NonZeroUsize>,
+        /// Keep every run's full outputs (trajectory.csv, ...) in DIR/runs/<id>/, not only summary.json.
+        #[arg(long)]
+        keep_runs: bool,
+        /// Backend for every run, overriding the sweep file's `backend` [default: rapier].
+        #[arg(long)]
+        backend: Option<BackendKind>,
+        /// Take on more than 100000 runs in this call (without it such a sweep is refused at once).
+        #[arg(long)]
+        allow_large: bool,
+        /// No progress bar.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Run the paper's three scenarios on both backends (and variants) and write the
+    /// reproduction report (docs/REPRODUCTION.md) with its figures.
+    #[cfg(feature = "studies")]
+    Reproduce {
+        /// Directory for the report's figures.
+        #[arg(long, value_name = "DIR", default_value = "docs/reproduction")]
+        out: PathBuf,
+        /// The report [default: REPRODUCTION.md beside DIR].
+        #[arg(long, value_name = "FILE")]
+        report: Option<PathBuf>,
+        /// Where the paper's scenario files are.
+        #[arg(long, value_name = "DIR", default_value = "scenarios")]
+        scenarios: PathBuf,
+        /// Where the base runs write their output files (plotted for the figures).
+        #[arg(long, value_name = "DIR", default_value = "out/reproduce")]
+        runs: PathBuf,
+        /// Do not list the runs on stderr as they finish.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Run the paper's three scenarios and the flocking scenario under both built-in
+    /// controllers (and Olfati-Saber at the paper's scale) on both backends, and write
+    /// the side-by-side report (docs/CONTROLLERS.md).
+    #[cfg(feature = "studies")]
+    Controllers {
+        /// The report.
+        #[arg(long, value_name = "FILE", default_value = "docs/CONTROLLERS.md")]
+        out: PathBuf,
+        /// Where the scenario files are.
+        #[arg(long, value_name = "DIR", default_value = "scenarios")]
+        scenarios: PathBuf,
+        /// Runs at once [default: the number of cores].
+        #[arg(long, value_name = "J")]
+        jobs: Option<std::num::NonZeroUsize>,
+        /// Do not list the runs on stderr as they finish.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Run the paper's three scenarios on unicycle robots (both controllers, hand
+    /// distances 0.5, 1 and 2 m) beside point masses, on the ideal backend, and
+    /// rewrite the generated section of docs/WHEELED.md.
+    #[cfg(feature = "studies")]
+    Wheeled {
+        /// The document.
+        #[arg(long, value_name = "FILE", default_value = "docs/WHEELED.md")]
+        doc: PathBuf,
+        /// Where the scenario files are.
+        #[arg(long, value_name = "DIR", default_value = "scenarios")]
+        scenarios: PathBuf,
+        /// Runs at once [default: the number of cores].
+        #[arg(long, value_name = "J")]
+        jobs: Option<std::num::NonZeroUsize>,
+        /// Do not list the runs on stderr as they finish.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Run the paper's three scenarios and the no-contact test's random scenarios
+    /// under each imperfection (README, "Imperfect robots"), under the paper's
+    /// controller and Olfati-Saber's, and write the robustness report
+    /// (docs/ROBUSTNESS.md) and its figures (docs/robustness/).
+    #[cfg(feature = "studies")]
+    Robustness {
+        /// The report; the figures go to `robustness/` beside it.
+        #[arg(long, value_name = "FILE", default_value = "docs/ROBUSTNESS.md")]
+        report: PathBuf,
+        /// Where the paper's scenario files are.
+        #[arg(long, value_name = "DIR", default_value = "scenarios")]
+        scenarios: PathBuf,
+        /// Random scenarios per setting (the committed report's number by default).
+        #[arg(long, value_name = "N", default_value_t = swarmfind_studies::robustness::REGIME_SEEDS,
+              value_parser = clap::value_parser!(u64).range(1..))]
+        seeds: u64,
+        /// Recompute only the rows of one scan (tests/robustness.rs compares them with
+        /// the committed report); no figures.
+        #[arg(long)]
+        subset: bool,
+        /// Do not list the runs on stderr as they finish.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Join the shard directories of one sweep into OUT/sweep.csv, as an unsharded sweep writes it.
+    Merge {
+        /// Output directory.
+        out: PathBuf,
+        /// The shard directories (each from `swarmfind sweep --shard K/N`).
+        #[arg(required = true, value_name = "DIR")]
+        dirs: Vec<PathBuf>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match dispatch(cli.command) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            let code = e.downcast_ref::<Error>().map(Error::exit_code).unwrap_or(2);
+            ExitCode::from(code as u8)
+        }
+    }
+}
+
+fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
+    match command {
+        Command::Run {
+            sim,
+            backend,
+            plot,
+            replay,
+        } => {
+            let s = load_sim(&sim)?;
+            let out = sim
+                .out
+                .clone()
+                .unwrap_or_else(|| default_out(&sim.scenario, backend.name()));
+            let code = run_one(&s, backend, &out, &sim)?;
+            if plot {
+                report(swarmfind::plot::plot_dir(&out)?);
+            }
+            if replay {
+                report(vec![swarmfind::replay::write_replay(&out)?]);
+            }
+            Ok(code)
+        }
+        Command::Plot { dir } => {
+            report(swarmfind::plot::plot_dir(&dir)?);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Replay { dir } => {
+            report(vec![swarmfind::replay::write_replay(&dir)?]);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Compare { sim } => {
+            let s = load_sim(&sim)?;
+            let out = sim.out.clone().unwrap_or_else(|| default_out(&sim.scenario, "compare"));
+            compare(&s, &out, &sim)
+        }
+        Command::Check { scenario } => {
+            let s = load(&scenario, None)?;
+            let controller = s.controller();
+            let ranges = controller.ranges();
+            println!(
+                "{}: ok: \"{}\", {} robots, {} obstacles, {} steps of {} s ({} substeps), records every {} s; \
+                 controller {} (desired distance {} m, senses robots within {} m and obstacles within {} m)",
+                scenario.display(),
+                s.name,
+                s.robots.len(),
+                s.obstacles.len(),
+                s.steps(),
+                s.dt,
+                s.substeps,
+                s.record_every,
+                controller.name(),
+                controller.desired_distance().map_or("-".to_string(), |d| d.to_string()),
+                ranges.robots,
+                ranges.obstacles
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Sweep {
+            sweep,
+            out,
+            shard,
+            jobs,
+            keep_runs,
+            backend,
+            allow_large,
+            quiet,
+        } => run_sweep(
+            &sweep,
+            &out,
+            shard,
+            jobs.map(|j| j.get()),
+            keep_runs,
+            backend,
+            allow_large,
+            quiet,
+        ),
+        #[cfg(feature = "studies")]
+        Command::Reproduce {
+            out,
+            report: file,
+            scenarios,
+            runs,
+            quiet,
+        } => {
+            let file = file.unwrap_or_else(|| {
+                out.parent()
+                    .map(|p| p.join("REPRODUCTION.md"))
+                    .unwrap_or_else(|| PathBuf::from("REPRODUCTION.md"))
+            });
+            let tell = |line: &str| eprintln!("ran {line}");
+            let written = swarmfind_studies::reproduce::write(&swarmfind_studies::reproduce::Options {
+                scenarios: &scenarios,
+                report: &file,
+                figures: &out,
+                runs: &runs,
+                progress: if quiet { None } else { Some(&tell) },
+            })?;
+            report(written.figures);
+            report(vec![written.report]);
+            Ok(ExitCode::SUCCESS)
+        }
+        #[cfg(feature = "studies")]
+        Command::Controllers {
+            out,
+            scenarios,
+            jobs,
+            quiet,
+        } => {
+            let jobs = jobs
+                .map(|j| j.get())
+                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            let tell = |m: &swarmfind_studies::controllers_report::Measured| {
+                eprintln!("ran {} under {} on {}", m.stem, m.setting.label(), m.backend)
+            };
+            let written =
+                swarmfind_studies::controllers_report::write(&swarmfind_studies::controllers_report::Options {
+                    scenarios: &scenarios,
+                    report: &out,
+                    jobs,
+                    progress: if quiet { None } else { Some(&tell) },
+                })?;
+            report(vec![written]);
+            Ok(ExitCode::SUCCESS)
+        }
+        #[cfg(feature = "studies")]
+        Command::Wheeled {
+            doc,
+            scenarios,
+            jobs,
+            quiet,
+        } => {
+            let jobs = jobs
+                .map(|j| j.get())
+                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            let tell = |m: &swarmfind_studies::wheeled_report::Measured| {
+                eprintln!("ran {} under {:?} with {}", m.stem, m.controller, m.model.label())
+            };
+            swarmfind_studies::wheeled_report::write(&swarmfind_studies::wheeled_report::Options {
+                scenarios: &scenarios,
+                doc: &doc,
+                jobs,
+                progress: if quiet { None } else { Some(&tell) },
+            })?;
+            report(vec![doc]);
+            Ok(ExitCode::SUCCESS)
+        }
+        #[cfg(feature = "studies")]
+        Command::Robustness {
+            report: file,
+            scenarios,
+            seeds,
+            subset,
+            quiet,
+        } => {
+            let tell = |line: &str| eprintln!("ran {line}");
+            swarmfind_studies::robustness::write(&swarmfind_studies::robustness::Options {
+                scenarios: &scenarios,
+                report: &file,
+                regime_seeds: seeds,
+                subset,
+                progress: if quiet { None } else { Some(&tell) },
+            })?;
+            report(vec![file]);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Merge { out, dirs } => {
+            let r = swarmfind::sweep::merge(&out, &dirs)?;
+            let failed = r.table.rows.iter().filter(|row| !row.is_ok()).count();
+            println!(
+                "{}: merged {} shards of sweep {}: {} runs ({failed} not ok) in {}",
+                out.display(),
+                r.shards,
+                r.fingerprint,
+                r.table.rows.len(),
+                out.join("sweep.csv").display()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_sweep(
+    file: &Path,
+    out: &Path,
+    shard: Option<swarmfind::sweep::Shard>,
+    jobs: Option<usize>,
+    keep_runs: bool,
+    backend: Option<BackendKind>,
+    allow_large: bool,
+    quiet: bool,
+) -> anyhow::Result<ExitCode> {
+    use swarmfind::sweep::{SweepOptions, SweepProgress, limits};
+    let sweep = swarmfind::sweep::Sweep::from_file(file)?;
+    limits::check_size(&sweep, shard, allow_large)?;
+    let total = limits::shard_len(sweep.len(), shard);
+    let label = match shard {
+        Some(s) => format!("sweep {s}"),
+        None => "sweep".to_string(),
+    };
+    let bar = progress_bar(total as u64, quiet, &label);
+    let tick = |p: SweepProgress| {
+        if let Some(b) = &bar {
+            b.set_position(p.done as u64);
+            b.set_message(format!(
+                "{}/{} runs (ran {}, done before {}, not ok {})",
+                p.done, p.total, p.executed, p.skipped, p.failed
+            ));
+        }
+    };
+    let report = swarmfind::sweep::run(
+        &sweep,
+        SweepOptions {
+            out_dir: out,
+            shard,
+            jobs,
+            keep_runs,
+            backend,
+            allow_large,
+            progress: Some(&tick),
+        },
+    )?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    println!(
+        "{}: {} of sweep {} on {}: {} runs: ran {}, done before {}, not ok {}; table {}",
+        out.display(),
+        report
+            .shard
+            .map(|s| format!("shard {s}"))
+            .unwrap_or_else(|| "all".into()),
+        report.fingerprint,
+        report.backend,
+        report.table.rows.len(),
+        report.executed,
+        report.skipped,
+        report.failed,
+        out.join("sweep.csv").display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Prints the files written, one a line.
+fn report(files: Vec<PathBuf>) {
+    for f in files {
+        println!("wrote {}", f.display());
+    }
+}
+
+fn load(path: &Path, duration: Option<f64>) -> anyhow::Result<Scenario> {
+    let mut s = Scenario::from_file(path)?;
+    for w in &s.warnings {
+        eprintln!("warning: {}: {w}", path.display());
+    }
+    if let Some(d) = duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(Error::Backend {
+                backend: "cli".into(),
+                message: format!("--duration must be a positive number of seconds, got {d}"),
+            }
+            .into());
+        }
+        s = s.with_duration(d);
+    }
+    Ok(s)
+}
+
+/// The scenario of `run` and `compare`, with `--duration` and `--record-format` applied.
+fn load_sim(sim: &SimArgs) -> anyhow::Result<Scenario> {
+    let s = load(&sim.scenario, sim.duration)?;
+    Ok(match sim.record_format {
+        Some(f) => s.with_record_format(f),
+        None => s,
+    })
+}
+
+fn default_out(scenario: &Path, backend: &str) -> PathBuf {
+    let stem = scenario
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "run".into());
+    PathBuf::from("out").join(format!("{stem}-{backend}"))
+}
+
+/// A progress bar on a terminal, nothing elsewhere.
+fn progress_bar(steps: u64, quiet: bool, label: &str) -> Option<ProgressBar> {
+    if quiet || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = ProgressBar::new(steps);
+    bar.set_style(
+        ProgressStyle::with_template("{prefix} [{bar:30}] {msg} {per_sec} ETA {eta}")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_prefix(label.to_string());
+    Some(bar)
+}
+
+/// The stability monitor's warning, on stderr.
+fn warn_unstable(backend: BackendKind, departure: Option<&swarmfind::control::stability::Departure>) {
+    if let Some(d) = departure {
+        eprintln!("warning: {backend}: {d}");
+    }
+}
+
+fn run_one(s: &Scenario, backend: BackendKind, out: &Path, sim: &SimArgs) -> anyhow::Result<ExitCode> {
+    let bar = progress_bar(s.steps(), sim.quiet, backend.name());
+    let mut tick = |p: Progress| {
+        if let Some(b) = &bar {
+            b.set_position(p.step);
+            b.set_message(format!("t = {:.0}/{:.0} s", p.t, s.duration));
+        }
+    };
+    let outcome = swarmfind::run_threaded(
+        s,
+        backend,
+        RunOptions {
+            out_dir: Some(out),
+            require_no_contact: sim.require_no_contact,
+            progress: Some(&mut tick),
+        },
+        sim.threads.get(),
+    )?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    warn_unstable(backend, outcome.unstable.as_ref());
+    let m = &outcome.summary;
+    println!(
+        "{}: {} on {}: {} steps in {:.2} s wall; all members at {}; min robot distance {}; contacts {}; status {}",
+        out.display(),
+        s.name,
+        backend,
+        m.steps,
+        m.wall_seconds,
+        m.all_members_time
+            .map(|t| format!("{t} s"))
+            .unwrap_or_else(|| "never".into()),
+        m.min_robot_distance
+            .map(|d| format!("{d:.3} m"))
+            .unwrap_or_else(|| "-".into()),
+        m.contacts,
+        m.status
+    );
+    match outcome.failure {
+        Some(e) => {
+            eprintln!("error: {e}");
+            Ok(ExitCode::from(e.exit_code() as u8))
+        }
+        None => Ok(ExitCode::SUCCESS),
+    }
+}
+
+fn compare(s: &Scenario, out: &Path, sim: &SimArgs) -> anyhow::Result<ExitCode> {
+    let bar = progress_bar(s.steps(), sim.quiet, "compare");
+    let mut tick = |p: Progress| {
+        if let Some(b) = &bar {
+            b.set_position(p.step);
+            b.set_message(format!("t = {:.0}/{:.0} s", p.t, s.duration));
+        }
+    };
+    let (r, rapier, ideal) =
+        swarmfind::compare::compare_threaded(s, out, sim.require_no_contact, Some(&mut tick), sim.threads.get())?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    warn_unstable(BackendKind::Rapier, rapier.unstable.as_ref());
+    warn_unstable(BackendKind::Ideal, ideal.unstable.as_ref());
+    let opt = |t: Option<f64>| t.map(|t| format!("{t} s")).unwrap_or_else(|| "never".into());
+    println!(
+        "{}: {} over {} s ({} steps)",
+        out.display(),
+        r.scenario,
+        r.seconds_compared,
+        r.steps_compared
+    );
+    println!("{:>6} {:>14} {:>14}", "robot", "max dev (m)", "rms dev (m)");
+    for d in &r.robots {
+        println!("{:>6} {:>14.3e} {:>14.3e}", format!("R{}", d.robot + 1), d.max, d.rms);
+    }
+    println!(
+        "max deviation {:.3e} m; first > 1 cm: {}; first > 1 m: {}",
+        r.max_deviation,
+        opt(r.first_exceeds_1cm),
+        opt(r.first_exceeds_1m)
+    );
+    for side in [&r.rapier, &r.ideal] {
+        println!(
+            "{:>7}: {} contacts, {:.2} s wall, status {}",
+            side.backend, side.contacts, side.wall_seconds, side.status
+        );
+    }
+    match rapier.failure.or(ideal.failure) {
+        Some(e) => {
+            eprintln!("error: {e}");
+            Ok(ExitCode::from(e.exit_code() as u8))
+        }
+        None => Ok(ExitCode::SUCCESS),
+    }
+}

@@ -1,0 +1,375 @@
+//! A validated scenario, ready to simulate.
+
+use std::path::PathBuf;
+
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+
+use super::obstacle::Obstacle;
+use super::obstacle::ObstacleShape;
+use super::target::Target;
+use crate::control::imperfect::Imperfections;
+use crate::control::membership::MembershipKind;
+use crate::control::unicycle::Unicycle;
+use crate::control::{
+    BetaObstacle, Controller, ControllerKind, DangHorn, OlfatiSaber, OlfatiSaberParams, Params, SensingRanges,
+};
+
+/// A robot's initial state and body.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RobotInit {
+    /// m.
+    pub position: Vector2<f64>,
+    /// m/s.
+    pub velocity: Vector2<f64>,
+    /// kg.
+    pub mass: f64,
+    /// Collision radius, m (only the physics and the contact checks use it).
+    pub radius: f64,
+    /// A wheeled robot's model (`model = "unicycle"`); `None` for a point mass.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unicycle: Option<Unicycle>,
+}
+
+/// A scenario after parsing, generation and validation.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// Human-readable name.
+    pub name: String,
+    /// The file it came from, if any.
+    pub source: Option<PathBuf>,
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Control and physics step, s.
+    pub dt: f64,
+    /// Integration substeps per step (both backends).
+    pub substeps: u32,
+    /// Trajectory sampling interval, s (a whole number of steps).
+    pub record_every: f64,
+    /// Seed of every generator and of the jitter.
+    pub seed: u64,
+    /// Uniform noise added to each initial coordinate, m.
+    pub initial_jitter: f64,
+    /// End the run at the first contact (rapier backend).
+    pub require_no_contact: bool,
+    /// Robots, in index order.
+    pub robots: Vec<RobotInit>,
+    /// Obstacles, in index order.
+    pub obstacles: Vec<Obstacle>,
+    /// The target's trajectory.
+    pub target: Target,
+    /// Controller parameters.
+    pub params: Params,
+    /// Membership rule.
+    pub membership: MembershipKind,
+    /// The built-in controller the scenario runs (`[controller] kind`).
+    pub controller: ControllerKind,
+    /// The parameters of the `olfati_saber` controller (`[params.olfati_saber]`).
+    pub olfati_saber: OlfatiSaberParams,
+    /// Imperfect robots: actuation limits, sensing errors, fault events (DESIGN.md section 8).
+    pub imperfect: Imperfections,
+    /// For each of `imperfect.events`, where its `position` field is in the file
+    /// (an error with an empty message): the run locates with it the errors only
+    /// it can find, an added robot overlapping another robot.
+    pub event_sites: Vec<crate::error::InputError>,
+    /// The format of `trajectory` and `metrics` in the output directory (`record_format`).
+    pub record_format: RecordFormat,
+    /// Things that are allowed but probably not meant (zero gains, ...).
+    pub warnings: Vec<String>,
+}
+
+impl Scenario {
+    /// Number of steps of the whole run.
+    pub fn steps(&self) -> u64 {
+        (self.duration / self.dt).round() as u64
+    }
+
+    /// Robots in all: those at t = 0 and those `add` events put into the world
+    /// later (robots `robots.len()` on, in time order).
+    pub fn total_robots(&self) -> usize {
+        self.robots.len() + self.imperfect.added().count()
+    }
+
+    /// Steps between two trajectory records.
+    pub fn record_stride(&self) -> u64 {
+        ((self.record_every / self.dt).round() as u64).max(1)
+    }
+
+    /// The scenario's own controller (`[controller] kind`, with its parameters).
+    pub fn controller(&self) -> Box<dyn Controller> {
+        match self.controller {
+            ControllerKind::DangHorn => Box::new(DangHorn::new(self.params.clone())),
+            ControllerKind::OlfatiSaber => Box::new(self.olfati_saber_with(self.olfati_saber)),
+        }
+    }
+
+    /// The Olfati-Saber controller with parameters `params`, given this scenario's
+    /// obstacle shapes for its β-agents (whatever the scenario's own `[controller]`).
+    pub fn olfati_saber_with(&self, params: OlfatiSaberParams) -> OlfatiSaber {
+        let shapes = self
+            .obstacles
+            .iter()
+            .map(|o| match o.shape {
+                ObstacleShape::Circle { radius, .. } => BetaObstacle::Circle { radius },
+                ObstacleShape::Box { .. } | ObstacleShape::Polygon { .. } => BetaObstacle::Wall,
+            })
+            .collect();
+        OlfatiSaber::new(params, shapes)
+    }
+
+    /// The sensing ranges of the scenario's own controller.
+    pub fn sensing_ranges(&self) -> SensingRanges {
+        match self.controller {
+            ControllerKind::DangHorn => crate::control::dang_horn::ranges(&self.params),
+            ControllerKind::OlfatiSaber => SensingRanges {
+                robots: self.olfati_saber.r,
+                obstacles: self.olfati_saber.r_obstacle,
+            },
+        }
+    }
+
+    /// Whether any robot is a unicycle (`model = "unicycle"`).
+    pub fn has_unicycles(&self) -> bool {
+        self.robots.iter().any(|r| r.unicycle.is_some())
+    }
+
+    /// The largest hand distance of its unicycles, m (0 without any): the
+    /// backends sense this much farther, so that the hand points' sets can be cut
+    /// from the centres'.
+    pub fn max_handle(&self) -> f64 {
+        self.robots
+            .iter()
+            .filter_map(|r| r.unicycle.map(|u| u.handle))
+            .fold(0.0, f64::max)
+    }
+
+    /// The same scenario with every robot a unicycle (as `[robot] model =
+    /// "unicycle"` makes them): heading along its initial velocity (0 at rest),
+    /// the inertia of a uniform disc `m r²/2`, and the hand at `handle` m
+    /// ahead (`None`: at its radius).
+    pub fn with_unicycles(mut self, handle: Option<f64>) -> Self {
+        for r in &mut self.robots {
+            let heading = if r.velocity == Vector2::zeros() {
+                0.0
+            } else {
+                r.velocity.y.atan2(r.velocity.x)
+            };
+            r.unicycle = Some(Unicycle {
+                heading,
+                inertia: r.mass * r.radius * r.radius / 2.0,
+                handle: handle.unwrap_or(r.radius),
+            });
+            // Along the heading, to the bit.
+            r.velocity = crate::control::unicycle::no_slip(
+                r.velocity,
+                Unicycle::initial_direction(r.unicycle.as_ref().expect("just set")),
+            );
+        }
+        self
+    }
+
+    /// `ranges` widened for the hand points of its unicycles: by `2 L_max` for
+    /// robots and `L_max` for obstacles (unchanged without unicycles). Two hand
+    /// points within `r` have centres within `r + 2 L_max`; an obstacle within
+    /// `r'` of a hand point is within `r' + L_max` of its centre.
+    pub fn widen_for_hands(&self, ranges: SensingRanges) -> SensingRanges {
+        if !self.has_unicycles() {
+            return ranges;
+        }
+        let l = self.max_handle();
+        SensingRanges {
+            robots: ranges.robots + 2.0 * l,
+            obstacles: ranges.obstacles + l,
+        }
+    }
+
+    /// The same scenario cut (or stretched) to `duration` seconds, rounded to whole steps.
+    pub fn with_duration(mut self, duration: f64) -> Self {
+        self.duration = (duration / self.dt).round().max(1.0) * self.dt;
+        self
+    }
+
+    /// The same scenario writing its trajectory and metrics as `format` (the CLI's `--record-format`).
+    pub fn with_record_format(mut self, format: RecordFormat) -> Self {
+        self.record_format = format;
+        self
+    }
+}
+
+/// The format of a run's `trajectory` and `metrics` files (the scenario's top-level
+/// `record_format`, the CLI's `--record-format`): `trajectory.csv` and `metrics.csv`,
+/// or `trajectory.parquet` and `metrics.parquet` with the same columns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RecordFormat {
+    /// Comma-separated text (the default).
+    #[default]
+    Csv,
+    /// Apache Parquet, one row group per 2^20 rows (README, "Parquet output").
+    Parquet,
+}
+
+impl RecordFormat {
+    /// `"csv"` or `"parquet"`: the key's value, and the files' extension.
+    pub fn name(self) -> &'static str {
+        match self {
+            RecordFormat::Csv => "csv",
+            RecordFormat::Parquet => "parquet",
+        }
+    }
+
+    /// Is this the default, CSV? (`scenario.json` leaves the default out.)
+    pub fn is_csv(&self) -> bool {
+        *self == RecordFormat::Csv
+    }
+
+    /// The file `stem` (`"trajectory"`, `"metrics"`) in this format: `trajectory.csv`, ...
+    pub fn file(self, stem: &str) -> String {
+        format!("{stem}.{}", self.name())
+    }
+}
+
+impl std::fmt::Display for RecordFormat {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for RecordFormat {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "csv" => Ok(RecordFormat::Csv),
+            "parquet" => Ok(RecordFormat::Parquet),
+            other => Err(format!("unknown record format `{other}`; allowed: csv, parquet")),
+        }
+    }
+}
+
+/// The resolved scenario as `scenario.json` in every output directory, so that
+/// plots and replays need nothing but the output files.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScenarioRecord {
+    /// Human-readable name.
+    pub name: String,
+    /// The file it came from, if any.
+    pub source: Option<String>,
+    /// s.
+    pub duration: f64,
+    /// s.
+    pub dt: f64,
+    /// Substeps per step.
+    pub substeps: u32,
+    /// s.
+    pub record_every: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Robots at t = 0 (after generation and jitter).
+    pub robots: Vec<RobotInit>,
+    /// Obstacle shapes.
+    pub obstacles: Vec<super::ObstacleShape>,
+    /// The target's trajectory; evaluate it with [`Target::state`].
+    pub target: Target,
+    /// Controller parameters.
+    pub params: Params,
+    /// Membership rule.
+    pub membership: MembershipKind,
+    /// The controller, left out for the default `dang_horn`.
+    #[serde(default, skip_serializing_if = "ControllerKind::is_default")]
+    pub controller: ControllerKind,
+    /// `[params.olfati_saber]`, written when the controller is `olfati_saber`
+    /// or the parameters are not the defaults.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub olfati_saber: Option<OlfatiSaberParams>,
+    /// Imperfect robots (left out when the robots are perfect).
+    #[serde(default, skip_serializing_if = "Imperfections::is_none")]
+    pub imperfect: Imperfections,
+    /// The format of `trajectory` and `metrics` (left out for the default, `csv`).
+    #[serde(default, skip_serializing_if = "RecordFormat::is_csv")]
+    pub record_format: RecordFormat,
+}
+
+impl ScenarioRecord {
+    /// Reads `scenario.json`.
+    pub fn read(path: &std::path::Path) -> crate::Result<Self> {
+        crate::record::json::read(path, None)
+    }
+
+    /// The ranges the run's controller sensed with: Table I's `r_alpha` and
+    /// `r_beta` for `dang_horn`, `r` and `r'` of `[params.olfati_saber]` for
+    /// `olfati_saber`.
+    pub fn sensing_ranges(&self) -> SensingRanges {
+        match self.controller {
+            ControllerKind::DangHorn => crate::control::dang_horn::ranges(&self.params),
+            ControllerKind::OlfatiSaber => {
+                let p = self.olfati_saber.unwrap_or_default();
+                SensingRanges {
+                    robots: p.r,
+                    obstacles: p.r_obstacle,
+                }
+            }
+        }
+    }
+
+    /// The spacing the run's controller aims for, m: `r0` for `dang_horn`, `d`
+    /// for `olfati_saber`.
+    pub fn desired_distance(&self) -> f64 {
+        match self.controller {
+            ControllerKind::DangHorn => self.params.link.desired_distance,
+            ControllerKind::OlfatiSaber => self.olfati_saber.unwrap_or_default().d,
+        }
+    }
+}
+
+impl Scenario {
+    /// The record written as `scenario.json`.
+    pub fn record(&self) -> ScenarioRecord {
+        ScenarioRecord {
+            name: self.name.clone(),
+            source: self.source.as_ref().map(|p| p.display().to_string()),
+            duration: self.duration,
+            dt: self.dt,
+            substeps: self.substeps,
+            record_every: self.record_every,
+            seed: self.seed,
+            robots: self.robots.clone(),
+            obstacles: self.obstacles.iter().map(|o| o.shape.clone()).collect(),
+            target: self.target.clone(),
+            params: self.params.clone(),
+            membership: self.membership,
+            controller: self.controller,
+            olfati_saber: (self.controller == ControllerKind::OlfatiSaber
+                || self.olfati_saber != OlfatiSaberParams::default())
+            .then_some(self.olfati_saber),
+            imperfect: self.imperfect.clone(),
+            record_format: self.record_format,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PAPER: &str = include_str!("../../../../scenarios/paper_fig8_9.toml");
+    const FLOCK: &str = include_str!("../../../../scenarios/olfati_saber_flock.toml");
+
+    #[test]
+    fn the_record_gives_the_ranges_of_the_controller_that_ran() {
+        // Table I: r_alpha = 30 m, r0 = 20 m, r_beta = 30 m.
+        let paper = Scenario::from_toml(PAPER, "paper_fig8_9.toml").unwrap().record();
+        assert_eq!(paper.sensing_ranges().robots, 30.0);
+        assert_eq!(paper.sensing_ranges().obstacles, 30.0);
+        assert_eq!(paper.desired_distance(), 20.0);
+        // [params.olfati_saber] defaults: d = 7 m, r = 1.2 d = 8.4 m, r' = 1.2 d' = 1.2 * 0.6 d = 5.04 m.
+        let flock = Scenario::from_toml(FLOCK, "olfati_saber_flock.toml").unwrap();
+        let record = flock.record();
+        assert_eq!(record.desired_distance(), 7.0);
+        assert_eq!(record.sensing_ranges(), flock.sensing_ranges());
+        assert_eq!(record.sensing_ranges().robots, 8.4);
+        assert!((record.sensing_ranges().obstacles - 5.04).abs() < 1e-12);
+        // Read back from JSON, the record still knows its controller.
+        let back: ScenarioRecord = serde_json::from_str(&serde_json::to_string(&record).unwrap()).unwrap();
+        assert_eq!(back.sensing_ranges(), record.sensing_ranges());
+    }
+}

@@ -1,0 +1,17 @@
+//! The library's integration tests, one module per subject, in one test binary
+//! (the allocation counter is apart: it installs its own global allocator).
+
+#[macro_use]
+mod common;
+mod sweeps;
+
+mod determinism;
+mod examples;
+mod fuzz_regressions;
+mod imperfect;
+mod paper_claims;
+mod physics;
+mod properties;
+mod stress_scenarios;
+mod threads;
+mod wheeled;
