@@ -115,11 +115,11 @@ enum Command {
         quiet: bool,
     },
     /// Run the paper's three scenarios on both backends (and variants) and write the
-    /// reproduction report (docs/REPRODUCTION.md) with its figures.
+    /// reproduction report (docs/reports/REPRODUCTION.md) with its figures.
     #[cfg(feature = "studies")]
     Reproduce {
         /// Directory for the report's figures.
-        #[arg(long, value_name = "DIR", default_value = "docs/reproduction")]
+        #[arg(long, value_name = "DIR", default_value = "docs/reports/reproduction")]
         out: PathBuf,
         /// The report [default: REPRODUCTION.md beside DIR].
         #[arg(long, value_name = "FILE")]
@@ -136,11 +136,11 @@ enum Command {
     },
     /// Run the paper's three scenarios and the flocking scenario under both built-in
     /// controllers (and Olfati-Saber at the paper's scale) on both backends, and write
-    /// the side-by-side report (docs/CONTROLLERS.md).
+    /// the side-by-side report (docs/reports/CONTROLLERS.md).
     #[cfg(feature = "studies")]
     Controllers {
         /// The report.
-        #[arg(long, value_name = "FILE", default_value = "docs/CONTROLLERS.md")]
+        #[arg(long, value_name = "FILE", default_value = "docs/reports/CONTROLLERS.md")]
         out: PathBuf,
         /// Where the scenario files are.
         #[arg(long, value_name = "DIR", default_value = "scenarios")]
@@ -154,11 +154,11 @@ enum Command {
     },
     /// Run the paper's three scenarios on unicycle robots (both controllers, hand
     /// distances 0.5, 1 and 2 m) beside point masses, on the ideal backend, and
-    /// rewrite the generated section of docs/WHEELED.md.
+    /// rewrite the generated section of docs/reports/WHEELED.md.
     #[cfg(feature = "studies")]
     Wheeled {
         /// The document.
-        #[arg(long, value_name = "FILE", default_value = "docs/WHEELED.md")]
+        #[arg(long, value_name = "FILE", default_value = "docs/reports/WHEELED.md")]
         doc: PathBuf,
         /// Where the scenario files are.
         #[arg(long, value_name = "DIR", default_value = "scenarios")]
@@ -171,13 +171,13 @@ enum Command {
         quiet: bool,
     },
     /// Run the paper's three scenarios and the no-contact test's random scenarios
-    /// under each imperfection (README, "Imperfect robots"), under the paper's
+    /// under each imperfection (docs/MODEL.md, "Imperfect robots"), under the paper's
     /// controller and Olfati-Saber's, and write the robustness report
-    /// (docs/ROBUSTNESS.md) and its figures (docs/robustness/).
+    /// (docs/reports/ROBUSTNESS.md) and its figures (docs/reports/robustness/).
     #[cfg(feature = "studies")]
     Robustness {
         /// The report; the figures go to `robustness/` beside it.
-        #[arg(long, value_name = "FILE", default_value = "docs/ROBUSTNESS.md")]
+        #[arg(long, value_name = "FILE", default_value = "docs/reports/ROBUSTNESS.md")]
         report: PathBuf,
         /// Where the paper's scenario files are.
         #[arg(long, value_name = "DIR", default_value = "scenarios")]
@@ -186,7 +186,7 @@ enum Command {
         #[arg(long, value_name = "N", default_value_t = swarmfind_studies::robustness::REGIME_SEEDS,
               value_parser = clap::value_parser!(u64).range(1..))]
         seeds: u64,
-        /// Recompute only the rows of one scan (tests/robustness.rs compares them with
+        /// Recompute only the rows of one scan (the studies' golden test compares them with
         /// the committed report); no figures.
         #[arg(long)]
         subset: bool,

@@ -1,4 +1,4 @@
-//! `swarmfind controllers`: the committed docs/CONTROLLERS.md is exactly what
+//! `swarmfind controllers`: the committed docs/reports/CONTROLLERS.md is exactly what
 //! the command writes now.
 
 use crate::common::{assert_committed, root, temp_dir};
@@ -16,9 +16,9 @@ fn committed_report_is_what_the_command_writes() {
     .unwrap_or_else(|e| panic!("{e}"));
     let fresh = std::fs::read_to_string(&fresh_path).expect("the report");
     assert_committed(
-        "docs/CONTROLLERS.md",
+        "docs/reports/CONTROLLERS.md",
         &fresh,
-        "Run `cargo run --release -- controllers` and commit docs/CONTROLLERS.md.",
+        "Run `cargo run --release -- controllers` and commit docs/reports/CONTROLLERS.md.",
     );
     // Every scenario under every controller, and nothing of this machine or run.
     for name in ["paper_fig6_7", "paper_fig8_9", "paper_fig10", "olfati_saber_flock"] {

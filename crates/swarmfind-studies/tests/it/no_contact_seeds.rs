@@ -284,10 +284,10 @@ fn run_unicycle_seed(
     }
 }
 
-/// The regime on unicycles (docs/WHEELED.md): the first 100 seeds, every robot
+/// The regime on unicycles (docs/reports/WHEELED.md): the first 100 seeds, every robot
 /// a unicycle with its hand at its radius, the paper's controller, rapier:
 /// measured 0 contacts, as for point masses (the larger sweep of
-/// docs/WHEELED.md, by `unicycle_regime_sweep`, gives the numbers by handle
+/// docs/reports/WHEELED.md, by `unicycle_regime_sweep`, gives the numbers by handle
 /// and controller).
 #[test]
 fn unicycles_in_the_regime_never_touch() {
@@ -316,7 +316,7 @@ fn unicycles_in_the_regime_never_touch() {
     assert!(min_robot > 2.0, "closest centres {min_robot} m");
 }
 
-/// The harness of docs/WHEELED.md: `SEEDS=N` (default 200), `HANDLES=a,b,...`
+/// The harness of docs/reports/WHEELED.md: `SEEDS=N` (default 200), `HANDLES=a,b,...`
 /// (m, default `radius`, i.e. 1), `CONTROLLER=dang_horn|olfati_saber`,
 /// `BACKEND=ideal|rapier` (default ideal); one line per handle.
 #[test]

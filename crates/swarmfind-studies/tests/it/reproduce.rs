@@ -19,7 +19,7 @@ fn linked_figures(report: &str) -> BTreeSet<String> {
 }
 
 /// What `swarmfind reproduce` runs, from the scenarios in `scenarios`: its figures
-/// into `dir/docs/reproduction`, the report beside them, its runs into `dir/runs`.
+/// into `dir/docs/reports/reproduction`, the report beside them, its runs into `dir/runs`.
 fn reproduce(dir: &Path, scenarios: &Path) -> swarmfind::Result<Written> {
     swarmfind_studies::reproduce::write(&Options {
         scenarios,
@@ -43,9 +43,9 @@ fn committed_report_is_what_the_command_writes() {
     // The report lands beside the figures' directory, and is the committed one.
     let fresh = std::fs::read_to_string(dir.join("docs").join("REPRODUCTION.md")).expect("the report");
     assert_committed(
-        "docs/REPRODUCTION.md",
+        "docs/reports/REPRODUCTION.md",
         &fresh,
-        "Run `cargo run --release -- reproduce` and commit docs/REPRODUCTION.md and docs/reproduction/.",
+        "Run `cargo run --release -- reproduce` and commit docs/reports/REPRODUCTION.md and docs/reports/reproduction/.",
     );
 
     // Nothing of this machine or this run in it.
@@ -62,17 +62,17 @@ fn committed_report_is_what_the_command_writes() {
     for f in &linked {
         assert!(is_png(&figures.join(f)), "{f} was not drawn");
         assert!(
-            is_png(&root().join("docs/reproduction").join(f)),
-            "docs/reproduction/{f} is not committed"
+            is_png(&root().join("docs/reports/reproduction").join(f)),
+            "docs/reports/reproduction/{f} is not committed"
         );
     }
-    let committed_figures: BTreeSet<String> = std::fs::read_dir(root().join("docs/reproduction"))
-        .expect("docs/reproduction/")
+    let committed_figures: BTreeSet<String> = std::fs::read_dir(root().join("docs/reports/reproduction"))
+        .expect("docs/reports/reproduction/")
         .map(|e| e.expect("an entry").file_name().to_string_lossy().into_owned())
         .collect();
     assert_eq!(
         committed_figures, linked,
-        "docs/reproduction/ holds exactly the linked figures"
+        "docs/reports/reproduction/ holds exactly the linked figures"
     );
 
     // It says what it wrote; the base runs' outputs are kept for inspection.

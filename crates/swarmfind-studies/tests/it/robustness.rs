@@ -1,4 +1,4 @@
-//! `swarmfind robustness`: the committed docs/ROBUSTNESS.md holds what the command
+//! `swarmfind robustness`: the committed docs/reports/ROBUSTNESS.md holds what the command
 //! writes now, checked on a recomputed subset, and has the structure and figures the
 //! full command gives it.
 //!
@@ -35,7 +35,7 @@ fn robustness(report: &Path, scenarios: &Path, seeds: u64, subset: bool) -> swar
 }
 
 fn committed() -> String {
-    std::fs::read_to_string(root().join("docs/ROBUSTNESS.md")).expect("docs/ROBUSTNESS.md is committed")
+    std::fs::read_to_string(root().join("docs/reports/ROBUSTNESS.md")).expect("docs/reports/ROBUSTNESS.md is committed")
 }
 
 /// The sections of a report: each `## ` heading with the lines up to the next one.
@@ -83,14 +83,14 @@ fn the_committed_report_holds_the_rows_the_command_recomputes() {
         let (_, theirs) = committed_sections
             .iter()
             .find(|(h, _)| h == heading)
-            .unwrap_or_else(|| panic!("no `{heading}` in docs/ROBUSTNESS.md"));
+            .unwrap_or_else(|| panic!("no `{heading}` in docs/reports/ROBUSTNESS.md"));
         // each recomputed line, in order, among the committed section's lines
         let mut rest = theirs.iter();
         for line in measured(lines) {
             assert!(
                 rest.any(|l| l == line),
-                "`{line}` (in `{heading}`) is not in docs/ROBUSTNESS.md (or not in order): run \
-                 `cargo run --release -- robustness` and commit docs/ROBUSTNESS.md and docs/{FIGURES}/"
+                "`{line}` (in `{heading}`) is not in docs/reports/ROBUSTNESS.md (or not in order): run \
+                 `cargo run --release -- robustness` and commit docs/reports/ROBUSTNESS.md and docs/reports/{FIGURES}/"
             );
             checked += 1;
         }
@@ -129,7 +129,7 @@ fn the_committed_report_has_every_scan_with_its_tables_and_figure() {
     expected.push("## A free robot added late: swarm-finding on demand");
     expected.push("## A failed robot left in the swarm's path");
     assert_eq!(headings, expected);
-    let figures = root().join("docs").join(FIGURES);
+    let figures = root().join("docs/reports").join(FIGURES);
     for ((heading, stem), (_, lines)) in SCANS.iter().zip(&secs) {
         let body = lines.join("\n");
         let link = format!("]({FIGURES}/{stem}.png)");
@@ -165,7 +165,7 @@ fn the_committed_report_has_every_scan_with_its_tables_and_figure() {
     assert!(text.matches("| paper_fig8_9 | 3/3 | 3/3 | 3/3 | 3/3 |").count() >= 2 * SCANS.len());
     // exactly the linked figures are committed
     let mut committed_figures: Vec<String> = std::fs::read_dir(&figures)
-        .expect("docs/robustness/")
+        .expect("docs/reports/robustness/")
         .map(|e| e.expect("an entry").file_name().to_string_lossy().into_owned())
         .collect();
     committed_figures.sort();

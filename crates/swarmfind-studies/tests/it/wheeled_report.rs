@@ -1,4 +1,4 @@
-//! `swarmfind wheeled`: the generated section of the committed docs/WHEELED.md
+//! `swarmfind wheeled`: the generated section of the committed docs/reports/WHEELED.md
 //! is exactly what the command writes now, and the hand-written rest is kept.
 
 use crate::common::{assert_committed, root, temp_dir};
@@ -7,7 +7,7 @@ use crate::common::{assert_committed, root, temp_dir};
 fn committed_section_is_what_the_command_writes() {
     let dir = temp_dir("wheeled-report");
     let doc = dir.join("WHEELED.md");
-    std::fs::copy(root().join("docs/WHEELED.md"), &doc).unwrap();
+    std::fs::copy(root().join("docs/reports/WHEELED.md"), &doc).unwrap();
     swarmfind_studies::wheeled_report::write(&swarmfind_studies::wheeled_report::Options {
         scenarios: &root().join("scenarios"),
         doc: &doc,
@@ -17,9 +17,9 @@ fn committed_section_is_what_the_command_writes() {
     .unwrap_or_else(|e| panic!("{e}"));
     let fresh = std::fs::read_to_string(&doc).unwrap();
     assert_committed(
-        "docs/WHEELED.md",
+        "docs/reports/WHEELED.md",
         &fresh,
-        "Run `cargo run --release -- wheeled` and commit docs/WHEELED.md.",
+        "Run `cargo run --release -- wheeled` and commit docs/reports/WHEELED.md.",
     );
     // Every paper scenario, both controllers, each model; nothing of this machine.
     for name in ["paper_fig6_7", "paper_fig8_9", "paper_fig10"] {
