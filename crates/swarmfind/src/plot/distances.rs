@@ -29,7 +29,7 @@ pub struct Distances<'a> {
 }
 
 impl<'a> Distances<'a> {
-    /// Chooses what to draw: every pair up to [`MAX_PAIRS`]; beyond, pairs that are
+    /// Chooses what to draw: every pair up to `MAX_PAIRS`; beyond, pairs that are
     /// neighbours at the last record (spread over the swarm), then pairs of robots
     /// spread over the index range.
     pub fn new(run: &'a RunOutput) -> Self {

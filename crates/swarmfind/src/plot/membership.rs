@@ -27,7 +27,7 @@ pub struct Membership<'a> {
 }
 
 impl<'a> Membership<'a> {
-    /// Chooses the rows (at most [`MAX_ROWS`] robots spread over the index range).
+    /// Chooses the rows (at most `MAX_ROWS` robots spread over the index range).
     pub fn new(run: &'a RunOutput) -> Self {
         let tr = &run.trajectory;
         Membership {

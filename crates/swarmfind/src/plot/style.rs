@@ -43,13 +43,13 @@ pub trait Figure {
     fn size(&self) -> (u32, u32) {
         (1000, 640)
     }
-    /// Draws the figure; `raster` is true for the PNG (see [`polyline`]).
+    /// Draws the figure; `raster` is true for the PNG (see `polyline`).
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, raster: bool) -> DrawResult
     where
         DB::ErrorType: 'static;
 }
 
-/// Classes that [`tag_svg`] gives the SVG elements of tagged series, and the opacity
+/// Classes that `tag_svg` gives the SVG elements of tagged series, and the opacity
 /// that marks them while plotters draws (no other element is drawn with it).
 pub const TAGS: [(&str, f64); 9] = [
     ("robot-path", 0.901),

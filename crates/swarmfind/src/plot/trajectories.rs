@@ -37,8 +37,8 @@ pub struct Trajectories<'a> {
 }
 
 impl<'a> Trajectories<'a> {
-    /// Chooses what to draw: at most [`MAX_PATHS`] robots spread over the index range,
-    /// at most [`MAX_POINTS`] instants, at most [`MAX_LINKS`] final links.
+    /// Chooses what to draw: at most `MAX_PATHS` robots spread over the index range,
+    /// at most `MAX_POINTS` instants, at most `MAX_LINKS` final links.
     pub fn new(run: &'a RunOutput) -> Self {
         let tr = &run.trajectory;
         let last = tr.frame(tr.frames() - 1);
