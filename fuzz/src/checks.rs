@@ -18,9 +18,8 @@ use nalgebra::Vector2;
 use swarmfind::Error;
 use swarmfind::control::dang_horn::forces;
 use swarmfind::control::{Neighbours, ObstacleHit, ObstacleHits, Sensing, Snapshot};
-use swarmfind::scenario::{
-    FarField, LinkParams, ObstacleParams, Params, Scenario, TargetParams, TargetState, VapParams,
-};
+use swarmfind::model::{FarField, LinkParams, ObstacleParams, Params, TargetParams, VapParams};
+use swarmfind::scenario::{Scenario, TargetState};
 
 /// Parses and validates `data` as a scenario; panics if anything is amiss.
 pub fn scenario(data: &[u8]) {

@@ -18,10 +18,10 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use swarmfind::backend::{self, BackendKind};
-use swarmfind::control::params::Params;
 use swarmfind::control::{
     Controller, MembershipRule, OlfatiSaber, Sensing, SensingRanges, Snapshot, TargetState, dang_horn, membership,
 };
+use swarmfind::model::Params;
 use swarmfind::record::Metrics;
 use swarmfind::record::contacts::Contact;
 use swarmfind::scenario::RecordFormat;

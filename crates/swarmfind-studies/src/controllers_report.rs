@@ -16,8 +16,9 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 
 use swarmfind::backend::BackendKind;
-use swarmfind::control::{ControllerKind, Neighbours, OlfatiSaberParams};
+use swarmfind::control::{ControllerKind, Neighbours};
 use swarmfind::error::{Error, Result};
+use swarmfind::model::OlfatiSaberParams;
 use swarmfind::record::Summary;
 use swarmfind::record::observer::{Observer, View};
 use swarmfind::scenario::Scenario;

@@ -747,7 +747,7 @@ fn delay_section(md: &mut String, data: &Data) {
         Some(x) => format!("first at a delay of {}", scan.cell(x)),
         None => "at no delay scanned".to_string(),
     };
-    let p = swarmfind::control::Params::default();
+    let p = swarmfind::model::Params::default();
     let (l, m) = (&p.link, 1.0);
     let individual = p.target.damping + p.vap.damping;
     let margin = |d: f64| delay_margin(link_stiffness(d, l), l.damping, individual, m);

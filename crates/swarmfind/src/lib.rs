@@ -74,6 +74,7 @@ pub mod compare;
 pub mod control;
 pub mod error;
 mod geometry;
+pub mod model;
 #[cfg(feature = "figures")]
 pub mod plot;
 pub mod record;

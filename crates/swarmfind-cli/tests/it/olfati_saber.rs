@@ -5,7 +5,8 @@
 
 use crate::bin;
 use crate::common::{scenario, temp_dir};
-use swarmfind::control::{ControllerKind, OlfatiSaberParams};
+use swarmfind::control::ControllerKind;
+use swarmfind::model::OlfatiSaberParams;
 use swarmfind::sim::Run;
 use swarmfind::{BackendKind, Scenario};
 

@@ -7,7 +7,8 @@ use super::claims::{Claim, OBSTACLE_MARGIN, Row, Runs, SETTLE_TOLERANCE, Value, 
 use super::paper::PaperRun;
 use super::runs::{PaperRuns, RunGrid, VARIANTS, Variant};
 use swarmfind::backend::BackendKind::{Ideal, Rapier};
-use swarmfind::scenario::{ObstacleShape, Params, Scenario, Target};
+use swarmfind::model::Params;
+use swarmfind::scenario::{ObstacleShape, Scenario, Target};
 
 /// The rows of one paper scenario's table, per variant and backend.
 type Tables = RunGrid<Vec<Row>>;
@@ -111,8 +112,8 @@ fn setup(paper: PaperRun, s: &Scenario) -> String {
         s.dt,
         s.substeps,
         match s.params.vap.far_field {
-            swarmfind::scenario::FarField::Continuous => "continuous",
-            swarmfind::scenario::FarField::Printed => "printed",
+            swarmfind::model::FarField::Continuous => "continuous",
+            swarmfind::model::FarField::Printed => "printed",
         }
     )
 }

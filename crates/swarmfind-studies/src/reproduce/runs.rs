@@ -10,8 +10,9 @@ use super::measure::{Measures, measure};
 use super::paper::PaperRun;
 use swarmfind::backend::BackendKind;
 use swarmfind::error::Result;
+use swarmfind::model::FarField;
 use swarmfind::record::Summary;
-use swarmfind::scenario::{FarField, Scenario};
+use swarmfind::scenario::Scenario;
 
 /// An interpretation choice the report measures (README, interpretation notes 1 and 3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]

@@ -14,9 +14,9 @@ use super::api::Backend;
 use super::contacts::{Body, Contact, ContactTracker};
 use super::grid::CellGrid;
 use super::sensing::{ObstacleIndex, chunk_shift, fill_rows_binned, obstacle_hit};
-use crate::control::unicycle;
 use crate::control::{ObstacleHit, Sensing, SensingRanges};
 use crate::error::Result;
+use crate::model::unicycle;
 use crate::scenario::{Obstacle, RobotInit, Scenario};
 
 /// The ideal backend's world.

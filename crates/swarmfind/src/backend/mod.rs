@@ -23,7 +23,7 @@ pub fn create(kind: BackendKind, scenario: &Scenario) -> Result<Box<dyn Backend>
 
 /// Builds the backend `kind` for `scenario`, sensing with `ranges` (widened by
 /// the margin of the scenario's imperfect sensing, if any:
-/// [`Imperfections::widen`](crate::control::imperfect::Imperfections::widen)).
+/// [`Scenario::widen_for_sensing`]).
 pub fn create_with_ranges(kind: BackendKind, scenario: &Scenario, ranges: SensingRanges) -> Result<Box<dyn Backend>> {
     create_with_pool(kind, scenario, ranges, None)
 }
@@ -39,7 +39,7 @@ pub fn create_with_pool(
     pool: Option<Arc<rayon::ThreadPool>>,
 ) -> Result<Box<dyn Backend>> {
     // Imperfect sensing: a margin, so that the sensing layer can cut the sensed sets.
-    let ranges = scenario.imperfect.widen(ranges, scenario.dt);
+    let ranges = scenario.widen_for_sensing(ranges);
     // Unicycles: a margin, so that the hand points' sets can be cut (`sim::wheeled`).
     let ranges = scenario.widen_for_hands(ranges);
     let mut backend: Box<dyn Backend> = match kind {

@@ -7,9 +7,9 @@
 use nalgebra::Vector2;
 
 use super::controller::{Controller, ForceTerm, SensingRanges};
-use super::params::Params;
 use super::snapshot::Snapshot;
 use super::{link, obstacle, target, vap};
+use crate::model::Params;
 
 /// Writes the control input `u_i` of every robot into `out` (eq. 8).
 ///

@@ -6,8 +6,8 @@
 use nalgebra::Vector2;
 use rayon::prelude::*;
 
-use super::params::LinkParams;
 use super::snapshot::{Neighbours, Observation};
+use crate::model::LinkParams;
 
 /// The magnitude of `F_i^j` along `n_i^j = (p_i - p_j)/d` (eq. 15): positive
 /// repels, negative attracts, zero at `d = r0` and beyond `r_alpha`.

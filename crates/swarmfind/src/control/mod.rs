@@ -4,22 +4,18 @@
 
 pub mod controller;
 pub mod dang_horn;
-pub mod imperfect;
 pub mod link;
 pub mod membership;
 pub mod obstacle;
 pub mod olfati_saber;
-pub mod params;
 pub mod snapshot;
 pub mod stability;
 pub mod target;
-pub mod unicycle;
 pub mod vap;
 
 pub use controller::{Controller, ControllerKind, ForceTerm, SensingRanges};
 pub use dang_horn::DangHorn;
 pub use membership::{MembershipKind, MembershipRule, PaperRule};
-pub use olfati_saber::{BetaObstacle, OlfatiSaber, OlfatiSaberParams};
-pub use params::{FarField, LinkParams, ObstacleParams, Params, TargetParams, VapParams};
+pub use olfati_saber::{BetaObstacle, OlfatiSaber};
 pub use snapshot::{Neighbours, Observation, ObstacleHit, ObstacleHits, Sensing, Snapshot};
 pub use target::TargetState;

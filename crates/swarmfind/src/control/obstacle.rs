@@ -5,8 +5,8 @@
 
 use nalgebra::Vector2;
 
-use super::params::ObstacleParams;
 use super::snapshot::ObstacleHit;
+use crate::model::ObstacleParams;
 
 /// The magnitude of `F_i^o` along `n_i^o` (eq. 19): repulsive below `r_beta`,
 /// zero at and beyond it.

@@ -29,8 +29,8 @@
 
 use std::fmt;
 
-use super::params::{LinkParams, ObstacleParams, Params};
 use super::snapshot::Sensing;
+use crate::model::{LinkParams, ObstacleParams, Params};
 use nalgebra::Vector2;
 
 /// `|dF/dd|` of the link force of eq. 15 at distance `d` (N/m): the repulsion's

@@ -2,7 +2,7 @@
 
 use nalgebra::Vector2;
 
-use super::params::TargetParams;
+use crate::model::TargetParams;
 
 /// Position and velocity of the target at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]

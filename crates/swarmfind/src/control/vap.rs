@@ -2,7 +2,7 @@
 
 use nalgebra::Vector2;
 
-use super::params::{FarField, VapParams};
+use crate::model::{FarField, VapParams};
 
 /// The VAP (eq. 12) and its velocity: centroid and mean velocity of all N robots.
 pub fn vap(positions: &[Vector2<f64>], velocities: &[Vector2<f64>]) -> (Vector2<f64>, Vector2<f64>) {

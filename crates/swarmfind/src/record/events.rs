@@ -11,8 +11,8 @@ use std::path::{Path, PathBuf};
 
 use super::atomic::AtomicFile;
 use super::observer::{End, Observer, View};
-use crate::control::imperfect::Event;
 use crate::error::{Error, Result};
+use crate::model::Event;
 
 /// Writes `events.csv` into a run's output directory.
 pub struct EventsFile {
@@ -79,7 +79,7 @@ pub fn write_csv(path: &Path, events: &[Event]) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::imperfect::EventKind;
+    use crate::model::EventKind;
 
     #[test]
     fn csv_has_one_row_per_event() {

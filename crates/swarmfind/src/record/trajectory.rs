@@ -107,7 +107,7 @@ impl TrajectoryWriter {
         }
         for (i, (p, v)) in pos.iter().zip(vel).enumerate() {
             let [t, robot, x, y, vx, vy, member] = state_cells(t, i, p, v, members[i]);
-            let heading = Cell::Float(crate::control::unicycle::angle(headings[i]));
+            let heading = Cell::Float(crate::model::unicycle::angle(headings[i]));
             self.table
                 .row(&[t, robot, x, y, vx, vy, member, heading, Cell::Float(omega[i])])?;
         }

@@ -2,7 +2,7 @@
 //! `[sensing]` and `[[events]]`, their defaults (the paper's perfect robots) and
 //! their validation, every error located at a file, line, column and field.
 //!
-//! They parse into the types of [`crate::control::imperfect`].
+//! They parse into the types of [`crate::model`].
 
 use serde::Deserialize;
 
@@ -11,8 +11,9 @@ use nalgebra::Vector2;
 use super::obstacle::Obstacle;
 use super::source::SourceMap;
 use super::spec::RobotInit;
-use crate::control::imperfect::{Actuation, AddedRobot, Event, EventKind, Imperfections, SensingErrors};
 use crate::error::InputError;
+use crate::model::actuation::Actuation;
+use crate::model::{AddedRobot, Event, EventKind, Imperfections, SensingErrors};
 
 /// `[actuation]` as written.
 #[derive(Deserialize, Default)]
@@ -462,7 +463,7 @@ mod tests {
     use nalgebra::Vector2;
 
     use crate::Scenario;
-    use crate::control::imperfect::{EventKind, SensingErrors};
+    use crate::model::{EventKind, SensingErrors};
 
     const BASE: &str = r#"
 duration = 10.0

@@ -9,7 +9,6 @@ mod spec;
 pub mod stability;
 pub mod target;
 
-pub use crate::control::params::{FarField, LinkParams, ObstacleParams, Params, TargetParams, VapParams};
 pub use load::MAX_ROBOTS;
 pub use obstacle::{Obstacle, ObstacleShape, SurfaceHit};
 pub use spec::{RecordFormat, RobotInit, Scenario, ScenarioRecord};

@@ -8,12 +8,10 @@ use serde::{Deserialize, Serialize};
 use super::obstacle::Obstacle;
 use super::obstacle::ObstacleShape;
 use super::target::Target;
-use crate::control::imperfect::Imperfections;
 use crate::control::membership::MembershipKind;
-use crate::control::unicycle::Unicycle;
-use crate::control::{
-    BetaObstacle, Controller, ControllerKind, DangHorn, OlfatiSaber, OlfatiSaberParams, Params, SensingRanges,
-};
+use crate::control::{BetaObstacle, Controller, ControllerKind, DangHorn, OlfatiSaber, SensingRanges};
+use crate::model::unicycle::Unicycle;
+use crate::model::{Imperfections, OlfatiSaberParams, Params, SensingErrors};
 
 /// A robot's initial state and body.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -160,12 +158,27 @@ impl Scenario {
                 handle: handle.unwrap_or(r.radius),
             });
             // Along the heading, to the bit.
-            r.velocity = crate::control::unicycle::no_slip(
+            r.velocity = crate::model::unicycle::no_slip(
                 r.velocity,
                 Unicycle::initial_direction(r.unicycle.as_ref().expect("just set")),
             );
         }
         self
+    }
+
+    /// The ranges a backend must sense with so that the imperfect-sensing layer
+    /// can cut the sensed sets from its sets: `ranges` widened under imperfect
+    /// sensing by [`SensingErrors::margin`] (robots) and by
+    /// [`SensingErrors::NOISE_SIGMAS`] position noises (obstacles), unchanged otherwise.
+    pub fn widen_for_sensing(&self, ranges: SensingRanges) -> SensingRanges {
+        let sensing = &self.imperfect.sensing;
+        if sensing.is_perfect() {
+            return ranges;
+        }
+        SensingRanges {
+            robots: ranges.robots + sensing.margin(self.dt, self.imperfect.actuation.max_speed),
+            obstacles: ranges.obstacles + SensingErrors::NOISE_SIGMAS * sensing.position_noise,
+        }
     }
 
     /// `ranges` widened for the hand points of its unicycles: by `2 L_max` for
@@ -371,5 +384,28 @@ mod tests {
         // Read back from JSON, the record still knows its controller.
         let back: ScenarioRecord = serde_json::from_str(&serde_json::to_string(&record).unwrap()).unwrap();
         assert_eq!(back.sensing_ranges(), record.sensing_ranges());
+    }
+
+    #[test]
+    fn imperfect_sensing_widens_the_ranges_by_its_margin() {
+        let mut s = Scenario::from_toml(PAPER, "paper_fig8_9.toml").unwrap();
+        s.dt = 0.01;
+        let r = SensingRanges {
+            robots: 30.0,
+            obstacles: 20.0,
+        };
+        assert_eq!(s.widen_for_sensing(r), r);
+        s.imperfect.sensing = SensingErrors {
+            position_noise: 0.5,
+            delay_steps: 10,
+            ..Default::default()
+        };
+        s.imperfect.actuation.max_speed = Some(3.0);
+        // robots: 6 * 0.5 + 10 * 0.01 * 3 = 3.3; obstacles: 6 * 0.5 = 3
+        let w = s.widen_for_sensing(r);
+        assert!(
+            (w.robots - 33.3).abs() < 1e-12 && (w.obstacles - 23.0).abs() < 1e-12,
+            "{w:?}"
+        );
     }
 }

@@ -126,7 +126,7 @@ pub fn analyse(s: &Scenario) -> Analysis {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::Params;
+    use crate::model::Params;
 
     #[test]
     fn closest_pair_finds_the_pair() {

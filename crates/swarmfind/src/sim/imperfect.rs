@@ -27,8 +27,8 @@ use rand::Rng;
 use rand_distr::StandardNormal;
 use rand_pcg::Pcg64Mcg;
 
-use crate::control::imperfect::SensingErrors;
 use crate::control::{Observation, ObstacleHit, Sensing, SensingRanges};
+use crate::model::SensingErrors;
 
 /// Stream tags: neighbours and obstacles draw from unrelated generators.
 const NEIGHBOUR: u64 = 0x6e65_6967_6862_6f72;

@@ -9,9 +9,9 @@ use super::imperfect::SensingLayer;
 use super::time_at;
 use super::wheeled::HandLayer;
 use crate::backend::Backend;
-use crate::control::imperfect::EventKind;
 use crate::control::{Controller, MembershipRule, Sensing, Snapshot, TargetState, membership};
 use crate::error::{Error, Result, StopReason};
+use crate::model::EventKind;
 use crate::scenario::Scenario;
 
 /// One scenario on one backend, advanced step by step.
@@ -353,7 +353,7 @@ impl<'s> Simulation<'s> {
     /// on), then the actuators of the others limit theirs (`[actuation]`: the
     /// force to `max_force` by its norm, then projected so that the velocity at
     /// the end of the step is within `max_speed`; see
-    /// [`Actuation::apply`](crate::control::imperfect::Actuation::apply)). A no-op
+    /// [`Actuation::apply`](crate::model::actuation::Actuation::apply)). A no-op
     /// for the paper's robots.
     pub fn limit(&mut self) {
         let imp = &self.scenario.imperfect;

@@ -22,9 +22,9 @@ use nalgebra::Vector2;
 
 use crate::backend::Backend;
 use crate::backend::sensing::obstacle_hit;
-use crate::control::imperfect::Actuation;
-use crate::control::unicycle::{self, Unicycle};
 use crate::control::{Sensing, SensingRanges};
+use crate::model::actuation::Actuation;
+use crate::model::unicycle::{self, Unicycle};
 use crate::scenario::{Obstacle, Scenario};
 
 /// The hand-point layer of a run with unicycle robots.
@@ -58,7 +58,7 @@ impl HandLayer {
         Some(HandLayer {
             models: scenario.robots.iter().map(|r| r.unicycle).collect(),
             mass: scenario.robots.iter().map(|r| r.mass).collect(),
-            ranges: scenario.imperfect.widen(ranges, scenario.dt),
+            ranges: scenario.widen_for_sensing(ranges),
             truth: ranges,
             pos: vec![Vector2::zeros(); n],
             vel: vec![Vector2::zeros(); n],

@@ -7,7 +7,7 @@
 use nalgebra::Vector2;
 use proptest::prelude::*;
 use swarmfind::control::{link, obstacle, target, vap};
-use swarmfind::scenario::{FarField, LinkParams, ObstacleParams, TargetParams, VapParams};
+use swarmfind::model::{FarField, LinkParams, ObstacleParams, TargetParams, VapParams};
 
 fn link_params() -> impl Strategy<Value = LinkParams> {
     (

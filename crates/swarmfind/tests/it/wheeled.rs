@@ -200,7 +200,7 @@ fn unicycles_collide_and_do_not_slip() {
 #[test]
 fn controller_senses_hand_points_and_metrics_centres() {
     use nalgebra::Vector2;
-    use swarmfind::control::unicycle::hand_point;
+    use swarmfind::model::unicycle::hand_point;
     let s = wheeled("paper_fig10", "handle = 3.0\n", "").with_duration(100.0);
     let (r_alpha, r_beta) = (s.params.link.range, s.params.obstacle.range);
     for kind in [BackendKind::Rapier, BackendKind::Ideal] {

@@ -13,9 +13,9 @@ use super::bvh::{BvhLists, QueryCounts, View};
 use super::sensors::{self, SENSOR_MARGIN, SensorScratch};
 use crate::backend::api::Backend;
 use crate::backend::contacts::{Body, Contact, ContactTracker};
-use crate::control::unicycle::{self, Unicycle};
 use crate::control::{Sensing, SensingRanges};
 use crate::error::{Error, Result};
+use crate::model::unicycle::{self, Unicycle};
 use crate::scenario::{Obstacle, RobotInit, Scenario};
 
 const OBSTACLE_TAG: u128 = 1 << 64;

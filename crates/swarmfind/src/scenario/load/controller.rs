@@ -1,7 +1,8 @@
 //! `[controller]` and `[params.olfati_saber]`.
 
 use super::check::Check;
-use crate::control::{ControllerKind, OlfatiSaberParams};
+use crate::control::ControllerKind;
+use crate::model::OlfatiSaberParams;
 
 /// Checks Olfati-Saber's parameters (whichever controller runs: a scenario
 /// holds no invalid value); warns of zero gains when `olfati_saber` runs.
@@ -73,8 +74,9 @@ pub(super) fn olfati_saber(p: &OlfatiSaberParams, kind: ControllerKind, c: &mut 
 #[cfg(test)]
 mod tests {
     use crate::Scenario;
-    use crate::control::{ControllerKind, OlfatiSaberParams};
+    use crate::control::ControllerKind;
     use crate::error::Error;
+    use crate::model::OlfatiSaberParams;
 
     const BASE: &str = "duration = 1.0\n[[robots]]\nposition = [0.0, 0.0]\n[[robots]]\nposition = [5.0, 0.0]\n[target]\nkind = \"linear\"\np0 = [0.0, 50.0]\n";
 

@@ -2,7 +2,7 @@
 //! the paper's controller's parameters (Table I).
 
 use super::check::Check;
-use crate::control::params::{Bound, Params};
+use crate::model::{Bound, Params};
 
 /// Checks Table I's parameters; warns of gains that switch a term off.
 pub(super) fn table_i(params: &Params, c: &mut Check, warnings: &mut Vec<String>) {

@@ -6,9 +6,10 @@ use nalgebra::Vector2;
 use serde::Deserialize;
 use serde::de::IgnoredAny;
 
+use crate::control::ControllerKind;
 use crate::control::membership::MembershipKind;
-use crate::control::params::{LinkParams, ObstacleParams, Params, TargetParams, VapParams};
-use crate::control::{ControllerKind, OlfatiSaberParams};
+use crate::model::OlfatiSaberParams;
+use crate::model::{LinkParams, ObstacleParams, Params, TargetParams, VapParams};
 
 pub(super) type P2 = [f64; 2];
 

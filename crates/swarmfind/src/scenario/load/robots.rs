@@ -9,7 +9,7 @@ use serde::Deserialize;
 use super::MAX_ROBOTS;
 use super::check::Check;
 use super::raw::{P2, RawScenario, v};
-use crate::control::unicycle::{self, Unicycle};
+use crate::model::unicycle::{self, Unicycle};
 use crate::scenario::generators::{self, Region};
 use crate::scenario::spec::RobotInit;
 
