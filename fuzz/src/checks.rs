@@ -35,7 +35,7 @@ pub fn scenario(data: &[u8]) {
                 assert!(r.position.iter().chain(r.velocity.iter()).all(|x| x.is_finite()));
                 assert!(r.mass > 0.0 && r.radius > 0.0);
             }
-            let _ = swarmfind::scenario::stability::analyse(&s);
+            let _ = swarmfind::scenario::stability_bound::analyse(&s);
         }
         Err(Error::Input(errors)) => {
             assert!(!errors.0.is_empty());

@@ -517,7 +517,7 @@ fn progress_bar(steps: u64, quiet: bool, label: &str) -> Option<ProgressBar> {
 }
 
 /// The stability monitor's warning, on stderr.
-fn warn_unstable(backend: BackendKind, departure: Option<&swarmfind::control::stability::Departure>) {
+fn warn_unstable(backend: BackendKind, departure: Option<&swarmfind::sim::stability_monitor::Departure>) {
     if let Some(d) = departure {
         eprintln!("warning: {backend}: {d}");
     }

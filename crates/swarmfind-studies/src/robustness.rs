@@ -21,11 +21,11 @@ use rayon::prelude::*;
 
 use crate::controllers_report::Setting;
 use swarmfind::backend::BackendKind;
-use swarmfind::control::stability::link_stiffness;
 use swarmfind::error::{Error, Result};
 use swarmfind::plot::{RobustnessFigure, RobustnessSeries};
 use swarmfind::record::atomic;
 use swarmfind::scenario::Scenario;
+use swarmfind::scenario::stability_bound::link_stiffness;
 use swarmfind::sim::Run;
 
 mod events;

@@ -12,7 +12,7 @@
 //!   extra [`ForceTerm`](control::ForceTerm)s, and membership rules.
 //! - [`backend`]: rapier2d rigid bodies with real collisions, or the idealised
 //!   integrator; any [`Backend`](backend::Backend) of your own.
-//! - [`sim`]: the loop ([`Run`](sim::Run)): sense, classify, observe, control, guard, step.
+//! - [`sim`]: the loop ([`sim::Run`]): sense, classify, observe, control, guard, step.
 //! - [`record`]: [`Observer`](record::Observer)s and the output files, all written atomically.
 //! - [`compare`]: both backends in lockstep, and their divergence.
 //! - [`sweep`]: parameter sweeps over a grid and seeds, sharded, resumable, merged.

@@ -1,13 +1,13 @@
 //! The stability guard and the step-size bound: a run whose dt is far above the
 //! bound blows up, stops with exit code 1 naming the robot, the quantity and the
 //! time, and keeps a finite trajectory; `check` and `run` warn beforehand; and the
-//! bound of `swarmfind::scenario::stability` is where the real integrators turn
+//! bound of `swarmfind::scenario::stability_bound` is where the real integrators turn
 //! unstable.
 
 use crate::bin;
 use crate::common::{scenario_text, temp_dir, trajectory};
 use swarmfind::BackendKind;
-use swarmfind::scenario::stability;
+use swarmfind::scenario::stability_bound;
 
 /// Two free robots, the target between them; dt = 10 s is far above the bound of
 /// the damping (VAP 0.9 + target 0.9 per kg: dt < 2 / 1.8 = 1.1 s), so each step
@@ -121,7 +121,7 @@ fn robots_close_together_make_the_link_repulsion_the_limit() {
         .replace("record_every = 10.0", "record_every = 0.05")
         .replace("position = [100.0, 0.0]", "position = [2.5, 0.0]");
     let s = scenario_text(&text);
-    let a = stability::analyse(&s);
+    let a = stability_bound::analyse(&s);
     assert_eq!(a.closest_robots, Some(2.5));
     let m = a.limiting().unwrap();
     assert!(m.term.starts_with("link repulsion"), "{}", m.term);
@@ -169,7 +169,7 @@ damping = 0.0
 }
 
 both_backends!(the_bound_is_where_the_integrator_turns_unstable, |kind: BackendKind| {
-    let b = stability::dt_max(100.0, 30.0, 4);
+    let b = stability_bound::dt_max(100.0, 30.0, 4);
     assert!((b - 4.0 / (30.0 + 1000f64.sqrt())).abs() < 1e-15);
     for (factor, stable) in [(0.98, true), (1.02, false)] {
         let dt = b * factor;
@@ -183,7 +183,7 @@ both_backends!(the_bound_is_where_the_integrator_turns_unstable, |kind: BackendK
         let x: Vec<f64> = rows.iter().filter(|r| r.robot == 0).map(|r| r.x.abs()).collect();
         let early = x[1..20].iter().cloned().fold(0.0, f64::max);
         let late = x[380..].iter().cloned().fold(0.0, f64::max);
-        let rho = stability::spectral_radius(100.0, 30.0, dt, 4);
+        let rho = stability_bound::spectral_radius(100.0, 30.0, dt, 4);
         if stable {
             assert!(
                 rho < 1.0 && late < early * 1e-3,

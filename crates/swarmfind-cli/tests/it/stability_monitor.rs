@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use swarmfind::control::stability::{Approach, Cause};
+use swarmfind::sim::stability_monitor::{Approach, Cause};
 
 /// The stress layout of scenarios/stress_*.toml (benches/common): a `side` x `side`
 /// grid at spacing r0 = 20 m, 36 obstacles in a ring 35 m outside it, a linear

@@ -9,7 +9,6 @@ pub mod membership;
 pub mod obstacle;
 pub mod olfati_saber;
 pub mod snapshot;
-pub mod stability;
 pub mod target;
 pub mod vap;
 

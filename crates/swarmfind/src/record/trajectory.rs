@@ -86,7 +86,7 @@ impl TrajectoryWriter {
     }
 
     /// Writes into `table`, started with [`TRAJECTORY_COLUMNS`] (e.g. with other
-    /// Parquet settings: [`TableWriter::create_parquet_with`]).
+    /// Parquet settings: `TableWriter::create_parquet_with`, cargo feature `parquet`).
     pub fn with_table(table: TableWriter) -> Self {
         TrajectoryWriter { table, wheeled: false }
     }

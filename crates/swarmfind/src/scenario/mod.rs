@@ -6,7 +6,7 @@ mod load;
 pub mod obstacle;
 pub mod source;
 mod spec;
-pub mod stability;
+pub mod stability_bound;
 pub mod target;
 
 pub use load::MAX_ROBOTS;

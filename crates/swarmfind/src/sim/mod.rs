@@ -6,6 +6,7 @@
 pub mod imperfect;
 mod run;
 mod simulation;
+pub mod stability_monitor;
 pub mod wheeled;
 
 pub use crate::error::StopReason;

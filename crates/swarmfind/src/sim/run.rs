@@ -4,8 +4,8 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use super::simulation::Simulation;
+use super::stability_monitor::{Departure, StabilityMonitor};
 use crate::backend::{self, Backend, BackendKind};
-use crate::control::stability::{Departure, StabilityMonitor};
 use crate::control::{Controller, MembershipRule, membership};
 use crate::error::{Error, Result, StopReason};
 use crate::record::observer::{End, Observer, View};
@@ -160,7 +160,7 @@ impl<'a> RunBuilder<'a> {
         };
         let metrics = Metrics::new(scenario.total_robots(), controller.desired_distance());
         // The bound is that of the paper's force laws: it watches the paper's controller only.
-        let monitor = (controller.name() == "dang_horn").then(|| crate::scenario::stability::monitor(scenario));
+        let monitor = (controller.name() == "dang_horn").then(|| StabilityMonitor::for_scenario(scenario));
         Ok(Run {
             scenario,
             sim: {

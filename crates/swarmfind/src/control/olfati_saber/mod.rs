@@ -6,8 +6,8 @@
 //! theory", IEEE Transactions on Automatic Control 51(3), 2006.
 //!
 //! This controller is written only against the public extension points
-//! ([`Controller`], [`Snapshot`], [`Sensing`](crate::control::Sensing),
-//! [`ObstacleHit`], [`SensingRanges`]), as a controller in a user's own crate
+//! ([`Controller`](crate::control::Controller), [`Snapshot`](crate::control::Snapshot), [`Sensing`](crate::control::Sensing),
+//! [`ObstacleHit`](crate::control::ObstacleHit), [`SensingRanges`](crate::control::SensingRanges)), as a controller in a user's own crate
 //! would be. For each robot i, with `q` positions and `p` velocities:
 //!
 //! ```text
@@ -19,7 +19,7 @@
 //! - `N_i = { j ≠ i : ‖q_j − q_i‖ < r }`, `n_ij = σε(q_j − q_i)`,
 //!   `a_ij = ρh_α(‖q_j − q_i‖σ / rα)`;
 //! - the β-agent of obstacle k is at `q̂_ik`, the closest point of its surface,
-//!   `q̂_ik = q_i − distance · normal` from the sensed [`ObstacleHit`] (its normal
+//!   `q̂_ik = q_i − distance · normal` from the sensed [`ObstacleHit`](crate::control::ObstacleHit) (its normal
 //!   points from the surface to the robot); `n̂_ik = σε(q̂_ik − q_i)`,
 //!   `b_ik = ρh_β(‖q̂_ik − q_i‖σ / dβ)`, `N_i^β = { k : ‖q̂_ik − q_i‖ < r' }`;
 //! - its velocity: for a circle of radius R, `p̂ = μ P p_i` with `P = I − a aᵀ`,

@@ -225,7 +225,7 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
     // The step-size bound is that of the paper's force laws.
     if c.errors.is_empty()
         && kind == ControllerKind::DangHorn
-        && let Some(w) = super::stability::analyse(&s).warning()
+        && let Some(w) = super::stability_bound::analyse(&s).warning()
     {
         s.warnings.push(w);
     }
