@@ -108,7 +108,7 @@ pub trait Backend: Send {
     /// masses), both held over the step. After the step, a unicycle's velocity
     /// is projected onto its new heading (no lateral slip). The default refuses:
     /// a backend must say that it simulates unicycles.
-    fn step_wheeled(&mut self, forces: &[Vector2<f64>], torques: &[f64], t: f64) -> Result<()> {
+    fn step_unicycles(&mut self, forces: &[Vector2<f64>], torques: &[f64], t: f64) -> Result<()> {
         let _ = (forces, torques, t);
         Err(crate::error::Error::Backend {
             backend: self.name().to_string(),

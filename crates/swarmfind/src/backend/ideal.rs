@@ -45,14 +45,14 @@ pub struct Ideal {
     /// Which robots are in the world, under `remove`/`add` events (none: all of them).
     present: Option<Vec<bool>>,
     /// Unicycle robots (all empty in a scenario of point masses only).
-    wheels: Wheels,
+    unicycles: Unicycles,
 }
 
 /// The unicycle state of every robot, for a scenario that has unicycles.
 #[derive(Debug, Default)]
-struct Wheels {
+struct Unicycles {
     /// Which robots are unicycles.
-    wheeled: Vec<bool>,
+    is_unicycle: Vec<bool>,
     /// Unit heading vectors, as rapier's unit complex numbers.
     dir: Vec<Vector2<f64>>,
     /// Turn rates, rad/s.
@@ -108,9 +108,9 @@ impl Ideal {
             bins: Vec::new(),
             pool,
             present: None,
-            wheels: if s.has_unicycles() {
-                Wheels {
-                    wheeled: s.robots.iter().map(|r| r.unicycle.is_some()).collect(),
+            unicycles: if s.has_unicycles() {
+                Unicycles {
+                    is_unicycle: s.robots.iter().map(|r| r.unicycle.is_some()).collect(),
                     dir: s
                         .robots
                         .iter()
@@ -124,7 +124,7 @@ impl Ideal {
                         .collect(),
                 }
             } else {
-                Wheels::default()
+                Unicycles::default()
             },
         }
     }
@@ -411,11 +411,11 @@ impl Backend for Ideal {
     }
 
     fn headings(&self) -> &[Vector2<f64>] {
-        &self.wheels.dir
+        &self.unicycles.dir
     }
 
     fn turn_rates(&self) -> &[f64] {
-        &self.wheels.omega
+        &self.unicycles.omega
     }
 
     /// The unicycles by rapier's substepped scheme, operation for operation: in
@@ -423,16 +423,16 @@ impl Backend for Ideal {
     /// by `ω h` ([`unicycle::turn`]), `p += h v`; after the step the velocity is
     /// projected onto the heading ([`unicycle::no_slip`]). Point masses as in
     /// [`Backend::step`]. On one thread.
-    fn step_wheeled(&mut self, forces: &[Vector2<f64>], torques: &[f64], _t: f64) -> Result<()> {
+    fn step_unicycles(&mut self, forces: &[Vector2<f64>], torques: &[f64], _t: f64) -> Result<()> {
         let (h, substeps) = (self.dt / self.substeps as f64, self.substeps);
-        let w = &mut self.wheels;
-        if w.wheeled.is_empty() {
+        let w = &mut self.unicycles;
+        if w.is_unicycle.is_empty() {
             return self.step(forces, _t);
         }
         for i in 0..self.pos.len() {
             let (p, v) = (&mut self.pos[i], &mut self.vel[i]);
             let incr = forces[i] * self.inv_mass[i] * h;
-            if !w.wheeled[i] {
+            if !w.is_unicycle[i] {
                 for _ in 0..substeps {
                     *v += incr;
                     *p += *v * h;

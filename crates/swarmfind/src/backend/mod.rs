@@ -40,7 +40,7 @@ pub fn create_with_pool(
 ) -> Result<Box<dyn Backend>> {
     // Imperfect sensing: a margin, so that the sensing layer can cut the sensed sets.
     let ranges = scenario.widen_for_sensing(ranges);
-    // Unicycles: a margin, so that the hand points' sets can be cut (`sim::wheeled`).
+    // Unicycles: a margin, so that the hand points' sets can be cut (`sim::unicycle_hands`).
     let ranges = scenario.widen_for_hands(ranges);
     let mut backend: Box<dyn Backend> = match kind {
         BackendKind::Ideal => Box::new(ideal::Ideal::with_ranges(scenario, ranges, pool)),

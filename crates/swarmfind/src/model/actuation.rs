@@ -31,8 +31,8 @@ impl Actuation {
     }
 
     /// The limits of a unicycle robot.
-    pub fn wheels(&self) -> super::unicycle::WheelLimits {
-        super::unicycle::WheelLimits {
+    pub fn unicycle_limits(&self) -> super::unicycle::UnicycleLimits {
+        super::unicycle::UnicycleLimits {
             max_force: self.max_force,
             max_speed: self.max_speed,
             max_angular_speed: self.max_angular_speed,

@@ -1,4 +1,4 @@
-//! Wheeled (unicycle, differential-drive) robots: the model's parameter types
+//! Unicycle (wheeled, differential-drive) robots: the model's parameter types
 //! and the hand-point feedback linearisation that lets any controller of point
 //! masses drive them (docs/WHEELED.md has the derivation).
 //!
@@ -44,7 +44,7 @@ impl Unicycle {
 
 /// The actuator limits of a unicycle (`[actuation]`); `None` means unlimited.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct WheelLimits {
+pub struct UnicycleLimits {
     /// N: `|F| <= max_force`.
     pub max_force: Option<f64>,
     /// m/s: `|v| <= max_speed` at the end of every step.
@@ -106,7 +106,7 @@ pub fn command(
     omega: f64,
     model: &Unicycle,
     mass: f64,
-    limits: &WheelLimits,
+    limits: &UnicycleLimits,
     dt: f64,
 ) -> (f64, f64) {
     let (v_dot, omega_dot) = drive(u / mass, e, v, omega, model.handle);
@@ -240,7 +240,7 @@ mod tests {
             2.0,
             &model,
             2.0,
-            &WheelLimits::default(),
+            &UnicycleLimits::default(),
             0.01,
         );
         assert_eq!((f, t), (10.0, 2.0));
@@ -254,7 +254,7 @@ mod tests {
             handle: 0.5,
         };
         let (u, e) = (Vector2::new(6.0, 8.0), Vector2::new(1.0, 0.0));
-        let lim = WheelLimits {
+        let lim = UnicycleLimits {
             max_force: Some(4.0),
             max_torque: Some(1.5),
             ..Default::default()
@@ -262,7 +262,7 @@ mod tests {
         assert_eq!(command(u, e, 1.0, 2.0, &model, 2.0, &lim, 0.01), (4.0, 1.5));
         // v = 1, F = 10, m = 2, dt = 0.1: w = 1.5 > 1.2, so F = 2 (1.2 − 1)/0.1 = 4.
         // ω = 2, τ = 2, I = 0.5: w = 2.4 > 2.1, so τ = 0.5 (2.1 − 2)/0.1 = 0.5.
-        let lim = WheelLimits {
+        let lim = UnicycleLimits {
             max_speed: Some(1.2),
             max_angular_speed: Some(2.1),
             ..Default::default()

@@ -11,7 +11,7 @@
 
 use nalgebra::Vector2;
 
-use super::metrics::{Instant, Metrics};
+use super::step_metrics::{Instant, Metrics};
 use super::summary::Summary;
 use crate::backend::contacts::Contact;
 use crate::control::{Sensing, TargetState};

@@ -60,7 +60,7 @@ impl Trajectory {
         }
         let mut frames = Frames::new(path);
         // `heading,omega` after `member` (scenarios with unicycle robots).
-        let wheeled = names.get(7) == Some(&&b"heading"[..]);
+        let unicycles = names.get(7) == Some(&&b"heading"[..]);
         let mut row = csv::ByteRecord::new();
         while rdr.read_byte_record(&mut row).map_err(csv_err)? {
             let line = row.position().map(|p| p.line()).unwrap_or(0);
@@ -100,7 +100,7 @@ impl Trajectory {
                 ));
             }
             frames.push(&at, time, robot as usize, [x, y], member == 1.0)?;
-            if wheeled {
+            if unicycles {
                 let raw = row.get(7).unwrap_or_default();
                 let heading = std::str::from_utf8(raw)
                     .ok()

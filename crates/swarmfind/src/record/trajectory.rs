@@ -8,7 +8,7 @@ use std::path::Path;
 
 use nalgebra::Vector2;
 
-use super::metrics::Instant;
+use super::step_metrics::Instant;
 use super::table::{Cell, Column, Kind, TableWriter};
 use crate::error::Result;
 use crate::scenario::RecordFormat;
@@ -36,7 +36,7 @@ pub const METRICS_COLUMNS: [Column; 6] = [
 
 /// The columns of `trajectory` in a scenario with unicycle robots:
 /// [`TRAJECTORY_COLUMNS`], then `heading` (rad, in (−π, π]) and `omega` (rad/s).
-pub const WHEELED_TRAJECTORY_COLUMNS: [Column; 9] = [
+pub const UNICYCLE_TRAJECTORY_COLUMNS: [Column; 9] = [
     Column::new("t", Kind::Float),
     Column::new("robot", Kind::Int),
     Column::new("x", Kind::Float),
@@ -52,7 +52,7 @@ pub const WHEELED_TRAJECTORY_COLUMNS: [Column; 9] = [
 /// `heading,omega` after `member` in a scenario with unicycle robots.
 pub struct TrajectoryWriter {
     table: TableWriter,
-    wheeled: bool,
+    unicycles: bool,
 }
 
 impl TrajectoryWriter {
@@ -66,33 +66,36 @@ impl TrajectoryWriter {
         Self::create_in(path, format, false)
     }
 
-    /// Like [`TrajectoryWriter::create`]; with `wheeled` (a scenario with unicycle
-    /// robots) the columns are [`WHEELED_TRAJECTORY_COLUMNS`].
-    pub fn create_with(path: &Path, wheeled: bool) -> Result<Self> {
-        Self::create_in(path, RecordFormat::Csv, wheeled)
+    /// Like [`TrajectoryWriter::create`]; with `unicycles` (a scenario with unicycle
+    /// robots) the columns are [`UNICYCLE_TRAJECTORY_COLUMNS`].
+    pub fn create_with(path: &Path, unicycles: bool) -> Result<Self> {
+        Self::create_in(path, RecordFormat::Csv, unicycles)
     }
 
-    /// Starts `path` in `format`, with the wheeled columns or not.
-    pub fn create_in(path: &Path, format: RecordFormat, wheeled: bool) -> Result<Self> {
-        let columns: &'static [Column] = if wheeled {
-            &WHEELED_TRAJECTORY_COLUMNS
+    /// Starts `path` in `format`, with the unicycle columns or not.
+    pub fn create_in(path: &Path, format: RecordFormat, unicycles: bool) -> Result<Self> {
+        let columns: &'static [Column] = if unicycles {
+            &UNICYCLE_TRAJECTORY_COLUMNS
         } else {
             &TRAJECTORY_COLUMNS
         };
         Ok(TrajectoryWriter {
             table: TableWriter::create(path, format, columns)?,
-            wheeled,
+            unicycles,
         })
     }
 
     /// Writes into `table`, started with [`TRAJECTORY_COLUMNS`] (e.g. with other
     /// Parquet settings: `TableWriter::create_parquet_with`, cargo feature `parquet`).
     pub fn with_table(table: TableWriter) -> Self {
-        TrajectoryWriter { table, wheeled: false }
+        TrajectoryWriter {
+            table,
+            unicycles: false,
+        }
     }
 
     /// One row per robot at time `t`, with the headings (unit vectors) and turn
-    /// rates of a wheeled file (ignored otherwise).
+    /// rates of a unicycle file (ignored otherwise).
     pub fn record_with(
         &mut self,
         t: f64,
@@ -102,7 +105,7 @@ impl TrajectoryWriter {
         headings: &[Vector2<f64>],
         omega: &[f64],
     ) -> Result<()> {
-        if !self.wheeled {
+        if !self.unicycles {
             return self.record(t, pos, vel, members);
         }
         for (i, (p, v)) in pos.iter().zip(vel).enumerate() {

@@ -1,7 +1,6 @@
 //! Scenario files: the TOML schema, validation with located errors, generators.
 
 pub mod generators;
-mod imperfect;
 mod load;
 pub mod obstacle;
 pub mod source;

@@ -24,7 +24,7 @@ pub struct RobotInit {
     pub mass: f64,
     /// Collision radius, m (only the physics and the contact checks use it).
     pub radius: f64,
-    /// A wheeled robot's model (`model = "unicycle"`); `None` for a point mass.
+    /// A unicycle robot's model (`model = "unicycle"`); `None` for a point mass.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub unicycle: Option<Unicycle>,
 }

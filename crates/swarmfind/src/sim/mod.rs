@@ -3,11 +3,11 @@
 //! stages sense, classify, observe, control, guard and step, with its metrics
 //! and [`Observer`]s, until it completes or fails ([`StopReason`]).
 
-pub mod imperfect;
+pub mod imperfect_sensing;
 mod run;
 mod simulation;
 pub mod stability_monitor;
-pub mod wheeled;
+mod unicycle_hands;
 
 pub use crate::error::StopReason;
 pub use crate::record::observer::{End, Observer, View};

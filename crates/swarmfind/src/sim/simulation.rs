@@ -5,9 +5,9 @@ use std::sync::Arc;
 use nalgebra::Vector2;
 use rayon::prelude::*;
 
-use super::imperfect::SensingLayer;
+use super::imperfect_sensing::SensingLayer;
 use super::time_at;
-use super::wheeled::HandLayer;
+use super::unicycle_hands::HandLayer;
 use crate::backend::Backend;
 use crate::control::{Controller, MembershipRule, Sensing, Snapshot, TargetState, membership};
 use crate::error::{Error, Result, StopReason};
@@ -231,7 +231,7 @@ impl<'s> Simulation<'s> {
 
     /// Stage 1: senses the current state (neighbour and obstacle sets, the target);
     /// under imperfect sensing, then the sensing layer
-    /// ([`crate::sim::imperfect`]) makes what the robots perceive of it.
+    /// ([`crate::sim::imperfect_sensing`]) makes what the robots perceive of it.
     pub fn sense(&mut self) {
         let t = self.time();
         if let Some(hand) = &mut self.hand {
@@ -453,7 +453,7 @@ impl<'s> Simulation<'s> {
     /// obstacles are refused when the scenario is loaded.
     pub fn step(&mut self) -> Result<()> {
         match &self.hand {
-            Some(hand) => self.backend.step_wheeled(&self.forces, &hand.torques, self.time())?,
+            Some(hand) => self.backend.step_unicycles(&self.forces, &hand.torques, self.time())?,
             None => self.backend.step(&self.forces, self.time())?,
         }
         self.step += 1;

@@ -132,7 +132,7 @@ pub struct Rapier {
     contacts: ContactTracker,
     /// Unicycle robots (all empty in a scenario of point masses only): which
     /// robots are, and every robot's heading and turn rate.
-    wheeled: Vec<bool>,
+    is_unicycle: Vec<bool>,
     dir: Vec<Vector2<f64>>,
     omega: Vec<f64>,
     /// Under `remove`/`add` events, which robots are in the world (their bodies
@@ -278,7 +278,7 @@ impl Rapier {
             touching: Vec::new(),
             contacts: ContactTracker::default(),
             presence: None,
-            wheeled: if s.has_unicycles() {
+            is_unicycle: if s.has_unicycles() {
                 s.robots.iter().map(|r| r.unicycle.is_some()).collect()
             } else {
                 Vec::new()
@@ -327,7 +327,7 @@ impl Rapier {
             self.vel[k] = from_glam(rb.linvel());
         }
         self.slack = slack;
-        if !self.wheeled.is_empty() {
+        if !self.is_unicycle.is_empty() {
             self.dir.resize(n, Vector2::zeros());
             self.omega.resize(n, 0.0);
             for (k, (_, rb)) in self.world.bodies.iter().enumerate() {
@@ -541,8 +541,8 @@ impl Backend for Rapier {
     /// The forces and torques as external forces held over rapier's step; then
     /// each unicycle's velocity projected onto its new heading
     /// ([`unicycle::no_slip`], the same operations as the ideal backend's).
-    fn step_wheeled(&mut self, forces: &[Vector2<f64>], torques: &[f64], t: f64) -> Result<()> {
-        if self.wheeled.is_empty() {
+    fn step_unicycles(&mut self, forces: &[Vector2<f64>], torques: &[f64], t: f64) -> Result<()> {
+        if self.is_unicycle.is_empty() {
             return self.step(forces, t);
         }
         for (((_, rb), f), tau) in self.world.bodies.iter_mut().zip(forces).zip(torques) {
@@ -554,7 +554,7 @@ impl Backend for Rapier {
         let clock = std::time::Instant::now();
         self.world.step();
         self.physics += clock.elapsed();
-        for ((_, rb), &w) in self.world.bodies.iter_mut().zip(&self.wheeled) {
+        for ((_, rb), &w) in self.world.bodies.iter_mut().zip(&self.is_unicycle) {
             if w {
                 let r = rb.rotation();
                 let v = unicycle::no_slip(from_glam(rb.linvel()), Vector2::new(r.re, r.im));

@@ -10,6 +10,7 @@
 
 mod check;
 mod controller;
+mod imperfect_robots;
 mod obstacles;
 mod params;
 mod raw;
@@ -168,7 +169,7 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
     }
 
     let target = target::target(c);
-    let imperfect_raw = super::imperfect::Raw {
+    let imperfect_raw = imperfect_robots::Raw {
         actuation: &raw.actuation,
         sensing: &raw.sensing,
         events: &raw.events[..],
@@ -177,9 +178,9 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
         obstacles: &obstacles,
     };
     let (imperfect, event_sites) =
-        super::imperfect::build(imperfect_raw, raw.dt, raw.duration, &robots, c.src, &mut c.errors);
+        imperfect_robots::build(imperfect_raw, raw.dt, raw.duration, &robots, c.src, &mut c.errors);
     // The unicycle model and `remove`/`add` events are not combined (yet): both
-    // backends would need a wheeled body that comes and goes.
+    // backends would need a unicycle body that comes and goes.
     if robots.iter().any(|r| r.unicycle.is_some()) {
         for (k, e) in raw.events.iter().enumerate() {
             if e.changes_presence() {

@@ -53,10 +53,10 @@ pub(super) struct RawScenario {
     pub membership: RawMembership,
     #[serde(default)]
     pub controller: RawController,
-    pub actuation: Option<crate::scenario::imperfect::RawActuation>,
-    pub sensing: Option<crate::scenario::imperfect::RawSensing>,
+    pub actuation: Option<super::imperfect_robots::RawActuation>,
+    pub sensing: Option<super::imperfect_robots::RawSensing>,
     #[serde(default)]
-    pub events: Vec<crate::scenario::imperfect::RawEvent>,
+    pub events: Vec<super::imperfect_robots::RawEvent>,
     /// `"csv"` (default) or `"parquet"`; serde rejects anything else, located.
     #[serde(default)]
     pub record_format: crate::scenario::RecordFormat,

@@ -143,7 +143,7 @@ impl HandLayer {
         dt: f64,
     ) {
         let (vel, dir, omega) = (b.velocities(), b.headings(), b.turn_rates());
-        let limits = actuation.wheels();
+        let limits = actuation.unicycle_limits();
         for (i, f) in forces.iter_mut().enumerate() {
             let Some(u) = self.models[i] else {
                 self.torques[i] = 0.0;

@@ -8,12 +8,12 @@ use serde::Deserialize;
 
 use nalgebra::Vector2;
 
-use super::obstacle::Obstacle;
-use super::source::SourceMap;
-use super::spec::RobotInit;
 use crate::error::InputError;
 use crate::model::actuation::Actuation;
 use crate::model::{AddedRobot, Event, EventKind, Imperfections, SensingErrors};
+use crate::scenario::RobotInit;
+use crate::scenario::obstacle::Obstacle;
+use crate::scenario::source::SourceMap;
 
 /// `[actuation]` as written.
 #[derive(Deserialize, Default)]
