@@ -71,7 +71,7 @@ fn time_bare(s: &swarmfind::Scenario, pull: rapier2d_f64::math::Vector) -> f64 {
 /// The ideal backend and the scenario's controller and membership rule on a
 /// pool of `threads` threads, as `--threads` runs them.
 fn ideal_sim(s: &swarmfind::Scenario, threads: usize) -> Simulation<'_> {
-    let pool = backend::thread_pool(threads).expect("a thread pool");
+    let pool = swarmfind::threads::run_pool(threads).expect("a thread pool");
     let b = backend::create_with_pool(BackendKind::Ideal, s, s.sensing_ranges(), pool.clone()).expect("an ideal world");
     let mut sim = Simulation::new(s, b);
     sim.set_threads(pool);

@@ -165,7 +165,7 @@ fn main() {
         .iter()
         .find_map(|a| a.strip_prefix("threads=")?.parse().ok())
         .unwrap_or(1);
-    let pool = backend::thread_pool(threads).expect("a thread pool");
+    let pool = swarmfind::threads::run_pool(threads).expect("a thread pool");
     println!("{threads} thread(s)\n");
     println!(
         "| regime | N | steps | rapier backend | bare rapier | backend - bare | ideal, same states | (backend - bare) / ideal | sensing | controller | rapier run / ideal run | bare rapier's run / ideal run | contacts |"

@@ -473,11 +473,7 @@ fn load(path: &Path, duration: Option<f64>) -> anyhow::Result<Scenario> {
     }
     if let Some(d) = duration {
         if !(d.is_finite() && d > 0.0) {
-            return Err(Error::Backend {
-                backend: "cli".into(),
-                message: format!("--duration must be a positive number of seconds, got {d}"),
-            }
-            .into());
+            anyhow::bail!("--duration must be a positive number of seconds, got {d}");
         }
         s = s.with_duration(d);
     }

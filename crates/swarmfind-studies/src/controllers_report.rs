@@ -17,7 +17,7 @@ use rayon::prelude::*;
 
 use swarmfind::backend::BackendKind;
 use swarmfind::control::{ControllerKind, Neighbours};
-use swarmfind::error::{Error, Result};
+use swarmfind::error::Result;
 use swarmfind::model::OlfatiSaberParams;
 use swarmfind::record::Summary;
 use swarmfind::record::observer::{Observer, View};
@@ -184,13 +184,7 @@ pub fn measure_all(
             }
         }
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
-        .build()
-        .map_err(|e| Error::Backend {
-            backend: "controllers".into(),
-            message: format!("cannot start {jobs} threads: {e}"),
-        })?;
+    let pool = swarmfind::threads::pool(jobs.max(1))?;
     pool.install(|| {
         work.par_iter()
             .map(|&(stem, s, setting, backend)| {

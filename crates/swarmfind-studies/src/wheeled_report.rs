@@ -108,13 +108,7 @@ pub fn measure_all(
             }
         }
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
-        .build()
-        .map_err(|e| Error::Backend {
-            backend: "wheeled".into(),
-            message: format!("cannot start {jobs} threads: {e}"),
-        })?;
+    let pool = swarmfind::threads::pool(jobs.max(1))?;
     pool.install(|| {
         work.par_iter()
             .map(|&(stem, s, controller, model)| {

@@ -108,6 +108,14 @@ pub enum Error {
         /// What asked for it.
         what: String,
     },
+    /// A pool of worker threads cannot be started (exit code 2).
+    #[error("cannot start {}: {source}", thread_count(*threads))]
+    Threads {
+        /// How many threads were asked for (0: rayon's default, one per core).
+        threads: usize,
+        /// The cause.
+        source: rayon::ThreadPoolBuildError,
+    },
     /// A backend is not available or cannot run this scenario (exit code 2).
     #[error("backend `{backend}`: {message}")]
     Backend {
@@ -116,6 +124,15 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+}
+
+/// "3 threads", or "the worker threads" for rayon's default number.
+fn thread_count(threads: usize) -> String {
+    match threads {
+        0 => "the worker threads".to_string(),
+        1 => "1 thread".to_string(),
+        n => format!("{n} threads"),
+    }
 }
 
 /// Why a run stopped; `summary.json` writes it as `stop_reason`.

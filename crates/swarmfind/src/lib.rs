@@ -82,6 +82,7 @@ pub mod replay;
 pub mod scenario;
 pub mod sim;
 pub mod sweep;
+pub mod threads;
 
 pub use backend::BackendKind;
 pub use error::{Error, Result, StopReason};

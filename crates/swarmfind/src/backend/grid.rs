@@ -486,7 +486,7 @@ mod tests {
             serial.build(&pts, 30.0);
             assert_eq!(serial.hashed, hashed);
             for threads in [2, 3] {
-                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                let pool = crate::threads::pool(threads).unwrap();
                 let mut par = CellGrid::default();
                 // twice: the second build reuses the first one's memory
                 for _ in 0..2 {

@@ -72,20 +72,3 @@ pub fn add_absent_robots(backend: &mut dyn Backend, scenario: &Scenario) -> Resu
     }
     Ok(())
 }
-
-/// A pool of `threads` threads for one run, or none for 1 (or 0): that run's
-/// work then stays on the calling thread.
-pub fn thread_pool(threads: usize) -> Result<Option<Arc<rayon::ThreadPool>>> {
-    if threads <= 1 {
-        return Ok(None);
-    }
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .thread_name(|k| format!("swarmfind-{k}"))
-        .build()
-        .map(|p| Some(Arc::new(p)))
-        .map_err(|e| crate::error::Error::Backend {
-            backend: "threads".into(),
-            message: format!("cannot start {threads} threads: {e}"),
-        })
-}

@@ -287,7 +287,7 @@ mod tests {
                         bin[cj].push(pair);
                     }
                 }
-                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                let pool = crate::threads::pool(threads).unwrap();
                 // stale contents from an earlier step are overwritten
                 let mut out = Neighbours {
                     offsets: vec![5; 2000],

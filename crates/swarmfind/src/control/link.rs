@@ -290,7 +290,7 @@ mod tests {
         let mut serial = vec![Vector2::zeros(); n];
         accumulate(&nb, &pos, &vel, &p, &mut serial);
         for threads in [1, 2, 3] {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let pool = crate::threads::pool(threads).unwrap();
             for chunk in [1, 7, 64, 1000] {
                 let mut par = vec![Vector2::repeat(f64::NAN); n];
                 pool.install(|| accumulate_chunks(&nb, &pos, &vel, &p, &mut par, chunk));

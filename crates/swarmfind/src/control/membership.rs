@@ -333,7 +333,7 @@ mod tests {
         );
         assert!(serial[1..2699].iter().all(|&m| m));
         for threads in 1..=5 {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let pool = crate::threads::pool(threads).unwrap();
             let mut rule = PaperRule::default();
             rule.set_threads(Some(Arc::new(pool)));
             let mut par = vec![true; n];

@@ -150,7 +150,7 @@ impl<'a> RunBuilder<'a> {
         let clock = std::time::Instant::now();
         let controller = self.controller.unwrap_or_else(|| scenario.controller());
         let rule = self.rule.unwrap_or_else(|| membership::rule(scenario.membership));
-        let pool = backend::thread_pool(self.threads)?;
+        let pool = crate::threads::run_pool(self.threads)?;
         let backend = match self.backend {
             BackendChoice::Kind(kind) => backend::create_with_pool(kind, scenario, controller.ranges(), pool.clone())?,
             BackendChoice::Given(mut b) => {

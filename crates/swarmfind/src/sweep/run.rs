@@ -229,13 +229,7 @@ pub fn run(sweep: &Sweep, opts: SweepOptions) -> Result<SweepReport> {
         AtomicUsize::new(0),
         AtomicUsize::new(0),
     );
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.jobs.unwrap_or(0))
-        .build()
-        .map_err(|e| Error::Backend {
-            backend: "sweep".into(),
-            message: format!("cannot start the worker threads: {e}"),
-        })?;
+    let pool = crate::threads::pool(opts.jobs.unwrap_or(0))?;
     let rows: Vec<Row> = pool.install(|| {
         ids.par_iter()
             .map(|&id| {

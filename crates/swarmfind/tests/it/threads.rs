@@ -95,7 +95,7 @@ fn sensed_sets_are_the_same_on_1_and_2_threads_step_by_step() {
     use swarmfind::sim::Simulation;
     let s = turbulent_lattice(72, 2.0, &[(-20.0, 250.0), (530.0, 150.0), (250.0, 530.0)]);
     let make = |kind, threads| {
-        let pool = backend::thread_pool(threads).unwrap();
+        let pool = swarmfind::threads::run_pool(threads).unwrap();
         let b = backend::create_with_pool(kind, &s, s.sensing_ranges(), pool.clone()).unwrap();
         let mut sim = Simulation::new(&s, b);
         sim.set_threads(pool);
@@ -129,11 +129,11 @@ fn sensed_sets_are_the_same_on_1_and_2_threads_step_by_step() {
 fn rapier_bvh_queries_on_threads_find_the_serial_sets_through_turbulence() {
     use nalgebra::Vector2;
     use swarmfind::backend::rapier::Rapier;
-    use swarmfind::backend::{self, Backend};
+    use swarmfind::backend::Backend;
     use swarmfind::control::{self, Sensing, Snapshot};
     let s = turbulent_lattice(72, 6.0, &[(-20.0, 250.0), (530.0, 150.0), (250.0, 530.0)]);
     let (mut one, mut two) = (Rapier::new(&s), Rapier::new(&s));
-    two.set_threads(backend::thread_pool(2).unwrap());
+    two.set_threads(swarmfind::threads::run_pool(2).unwrap());
     let n = s.robots.len();
     let mut rule = swarmfind::control::membership::rule(s.membership);
     let (mut a, mut b) = (Sensing::default(), Sensing::default());
