@@ -18,9 +18,8 @@ use nalgebra::Vector2;
 use swarmfind::Error;
 use swarmfind::control::dang_horn::forces;
 use swarmfind::control::{Neighbours, ObstacleHit, ObstacleHits, Sensing, Snapshot};
-use swarmfind::scenario::{
-    FarField, LinkParams, ObstacleParams, Params, Scenario, TargetParams, TargetState, VapParams,
-};
+use swarmfind::model::{FarField, LinkParams, ObstacleParams, Params, TargetParams, VapParams};
+use swarmfind::scenario::{Scenario, TargetState};
 
 /// Parses and validates `data` as a scenario; panics if anything is amiss.
 pub fn scenario(data: &[u8]) {
@@ -36,7 +35,7 @@ pub fn scenario(data: &[u8]) {
                 assert!(r.position.iter().chain(r.velocity.iter()).all(|x| x.is_finite()));
                 assert!(r.mass > 0.0 && r.radius > 0.0);
             }
-            let _ = swarmfind::scenario::stability::analyse(&s);
+            let _ = swarmfind::scenario::stability_bound::analyse(&s);
         }
         Err(Error::Input(errors)) => {
             assert!(!errors.0.is_empty());

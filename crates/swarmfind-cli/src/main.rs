@@ -473,11 +473,7 @@ fn load(path: &Path, duration: Option<f64>) -> anyhow::Result<Scenario> {
     }
     if let Some(d) = duration {
         if !(d.is_finite() && d > 0.0) {
-            return Err(Error::Backend {
-                backend: "cli".into(),
-                message: format!("--duration must be a positive number of seconds, got {d}"),
-            }
-            .into());
+            anyhow::bail!("--duration must be a positive number of seconds, got {d}");
         }
         s = s.with_duration(d);
     }
@@ -517,7 +513,7 @@ fn progress_bar(steps: u64, quiet: bool, label: &str) -> Option<ProgressBar> {
 }
 
 /// The stability monitor's warning, on stderr.
-fn warn_unstable(backend: BackendKind, departure: Option<&swarmfind::control::stability::Departure>) {
+fn warn_unstable(backend: BackendKind, departure: Option<&swarmfind::sim::stability_monitor::Departure>) {
     if let Some(d) = departure {
         eprintln!("warning: {backend}: {d}");
     }

@@ -21,11 +21,11 @@ use rayon::prelude::*;
 
 use crate::controllers_report::Setting;
 use swarmfind::backend::BackendKind;
-use swarmfind::control::stability::link_stiffness;
 use swarmfind::error::{Error, Result};
 use swarmfind::plot::{RobustnessFigure, RobustnessSeries};
 use swarmfind::record::atomic;
 use swarmfind::scenario::Scenario;
+use swarmfind::scenario::stability_bound::link_stiffness;
 use swarmfind::sim::Run;
 
 mod events;
@@ -747,7 +747,7 @@ fn delay_section(md: &mut String, data: &Data) {
         Some(x) => format!("first at a delay of {}", scan.cell(x)),
         None => "at no delay scanned".to_string(),
     };
-    let p = swarmfind::control::Params::default();
+    let p = swarmfind::model::Params::default();
     let (l, m) = (&p.link, 1.0);
     let individual = p.target.damping + p.vap.damping;
     let margin = |d: f64| delay_margin(link_stiffness(d, l), l.damping, individual, m);

@@ -74,6 +74,7 @@ pub mod compare;
 pub mod control;
 pub mod error;
 mod geometry;
+pub mod model;
 #[cfg(feature = "figures")]
 pub mod plot;
 pub mod record;
@@ -81,6 +82,7 @@ pub mod replay;
 pub mod scenario;
 pub mod sim;
 pub mod sweep;
+pub mod threads;
 
 pub use backend::BackendKind;
 pub use error::{Error, Result, StopReason};

@@ -23,7 +23,7 @@ pub fn create(kind: BackendKind, scenario: &Scenario) -> Result<Box<dyn Backend>
 
 /// Builds the backend `kind` for `scenario`, sensing with `ranges` (widened by
 /// the margin of the scenario's imperfect sensing, if any:
-/// [`Imperfections::widen`](crate::control::imperfect::Imperfections::widen)).
+/// [`Scenario::widen_for_sensing`]).
 pub fn create_with_ranges(kind: BackendKind, scenario: &Scenario, ranges: SensingRanges) -> Result<Box<dyn Backend>> {
     create_with_pool(kind, scenario, ranges, None)
 }
@@ -39,8 +39,8 @@ pub fn create_with_pool(
     pool: Option<Arc<rayon::ThreadPool>>,
 ) -> Result<Box<dyn Backend>> {
     // Imperfect sensing: a margin, so that the sensing layer can cut the sensed sets.
-    let ranges = scenario.imperfect.widen(ranges, scenario.dt);
-    // Unicycles: a margin, so that the hand points' sets can be cut (`sim::wheeled`).
+    let ranges = scenario.widen_for_sensing(ranges);
+    // Unicycles: a margin, so that the hand points' sets can be cut (`sim::unicycle_hands`).
     let ranges = scenario.widen_for_hands(ranges);
     let mut backend: Box<dyn Backend> = match kind {
         BackendKind::Ideal => Box::new(ideal::Ideal::with_ranges(scenario, ranges, pool)),
@@ -71,21 +71,4 @@ pub fn add_absent_robots(backend: &mut dyn Backend, scenario: &Scenario) -> Resu
         })?;
     }
     Ok(())
-}
-
-/// A pool of `threads` threads for one run, or none for 1 (or 0): that run's
-/// work then stays on the calling thread.
-pub fn thread_pool(threads: usize) -> Result<Option<Arc<rayon::ThreadPool>>> {
-    if threads <= 1 {
-        return Ok(None);
-    }
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .thread_name(|k| format!("swarmfind-{k}"))
-        .build()
-        .map(|p| Some(Arc::new(p)))
-        .map_err(|e| crate::error::Error::Backend {
-            backend: "threads".into(),
-            message: format!("cannot start {threads} threads: {e}"),
-        })
 }

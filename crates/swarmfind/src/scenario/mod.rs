@@ -1,15 +1,13 @@
 //! Scenario files: the TOML schema, validation with located errors, generators.
 
 pub mod generators;
-mod imperfect;
 mod load;
 pub mod obstacle;
 pub mod source;
 mod spec;
-pub mod stability;
+pub mod stability_bound;
 pub mod target;
 
-pub use crate::control::params::{FarField, LinkParams, ObstacleParams, Params, TargetParams, VapParams};
 pub use load::MAX_ROBOTS;
 pub use obstacle::{Obstacle, ObstacleShape, SurfaceHit};
 pub use spec::{RecordFormat, RobotInit, Scenario, ScenarioRecord};
