@@ -41,7 +41,7 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 /// Seconds per step of the rapier backend over one stretch from a fresh lattice.
-fn time_backend(s: &swarmfind::Scenario) -> f64 {
+fn time_backend(s: &swarmfind::scenario::Scenario) -> f64 {
     let mut sim = Simulation::new(s, backend::create(BackendKind::Rapier, s).expect("a rapier world"));
     for _ in 0..WARM {
         sim.observe();
@@ -56,7 +56,7 @@ fn time_backend(s: &swarmfind::Scenario) -> f64 {
 }
 
 /// Seconds per step of bare rapier over one stretch on the same bodies.
-fn time_bare(s: &swarmfind::Scenario, pull: rapier2d_f64::math::Vector) -> f64 {
+fn time_bare(s: &swarmfind::scenario::Scenario, pull: rapier2d_f64::math::Vector) -> f64 {
     let mut r = Rapier::new(s);
     for _ in 0..WARM {
         common::bare_step(&mut r, pull);
@@ -70,7 +70,7 @@ fn time_bare(s: &swarmfind::Scenario, pull: rapier2d_f64::math::Vector) -> f64 {
 
 /// The ideal backend and the scenario's controller and membership rule on a
 /// pool of `threads` threads, as `--threads` runs them.
-fn ideal_sim(s: &swarmfind::Scenario, threads: usize) -> Simulation<'_> {
+fn ideal_sim(s: &swarmfind::scenario::Scenario, threads: usize) -> Simulation<'_> {
     let pool = swarmfind::threads::run_pool(threads).expect("a thread pool");
     let b = backend::create_with_pool(BackendKind::Ideal, s, s.sensing_ranges(), pool.clone()).expect("an ideal world");
     let mut sim = Simulation::new(s, b);
@@ -79,7 +79,7 @@ fn ideal_sim(s: &swarmfind::Scenario, threads: usize) -> Simulation<'_> {
 }
 
 /// Seconds per step of the ideal backend on `threads` threads over one stretch from a fresh lattice.
-fn time_ideal(s: &swarmfind::Scenario, threads: usize) -> f64 {
+fn time_ideal(s: &swarmfind::scenario::Scenario, threads: usize) -> f64 {
     let mut sim = ideal_sim(s, threads);
     for _ in 0..WARM {
         sim.observe();
@@ -96,7 +96,7 @@ fn time_ideal(s: &swarmfind::Scenario, threads: usize) -> f64 {
 /// Seconds per step of each stage of the ideal backend over one stretch on
 /// `threads` threads, the loop on a thread of the pool as `Simulation::observe`
 /// and `advance` run it.
-fn stage_times(s: &swarmfind::Scenario, threads: usize) -> [f64; 5] {
+fn stage_times(s: &swarmfind::scenario::Scenario, threads: usize) -> [f64; 5] {
     let mut sim = ideal_sim(s, threads);
     sim.on_pool(|sim| {
         let mut t = [0.0; 5];

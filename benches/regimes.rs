@@ -28,7 +28,8 @@ use swarmfind::backend::ideal::Ideal;
 use swarmfind::backend::rapier::Rapier;
 use swarmfind::backend::{self, Backend, BackendKind};
 use swarmfind::control::{self, Sensing, Snapshot, membership};
-use swarmfind::{Scenario, sim::Simulation};
+use swarmfind::scenario::Scenario;
+use swarmfind::sim::Simulation;
 
 const REGIMES: [&str; 5] = ["a_drift", "b_long", "c_packed", "d_pile", "e_turbulent"];
 

@@ -30,7 +30,7 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 /// Seconds per step over one stretch from a fresh world.
-fn time_step(s: &swarmfind::Scenario, kind: BackendKind) -> f64 {
+fn time_step(s: &swarmfind::scenario::Scenario, kind: BackendKind) -> f64 {
     let mut sim = Simulation::new(s, backend::create(kind, s).expect("a world"));
     for _ in 0..WARM {
         sim.observe();

@@ -12,9 +12,11 @@
 use std::path::{Path, PathBuf};
 
 use nalgebra::Vector2;
-use swarmfind::control::{DangHorn, ForceTerm, Snapshot};
+use swarmfind::backend::BackendKind;
+use swarmfind::control::dang_horn::DangHorn;
+use swarmfind::control::{ForceTerm, Snapshot};
+use swarmfind::scenario::Scenario;
 use swarmfind::sim::Run;
-use swarmfind::{BackendKind, Scenario};
 
 /// A uniform wind: the same force on every robot.
 struct Wind(Vector2<f64>);

@@ -9,9 +9,10 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use swarmfind::backend::BackendKind;
 use swarmfind::record::{End, Observer, View};
+use swarmfind::scenario::Scenario;
 use swarmfind::sim::Run;
-use swarmfind::{BackendKind, Scenario};
 
 /// Mean speed (m/s) and largest neighbour count at every recorded instant.
 #[derive(Default)]

@@ -1,7 +1,7 @@
 //! What the benches share: the stress layout and bare rapier's step.
 
-use swarmfind::Scenario;
 use swarmfind::backend::rapier::Rapier;
+use swarmfind::scenario::Scenario;
 
 /// The layout of scenarios/stress_*.toml: a grid at spacing r0 = 20 m, 36 obstacles
 /// of mixed shapes in a ring 35 m outside it, a linear target, dt 0.1 s.

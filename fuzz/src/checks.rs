@@ -16,10 +16,11 @@
 
 use nalgebra::Vector2;
 use swarmfind::Error;
+use swarmfind::control::TargetState;
 use swarmfind::control::dang_horn::forces;
 use swarmfind::control::{Neighbours, ObstacleHit, ObstacleHits, Sensing, Snapshot};
 use swarmfind::model::{FarField, LinkParams, ObstacleParams, Params, TargetParams, VapParams};
-use swarmfind::scenario::{Scenario, TargetState};
+use swarmfind::scenario::Scenario;
 
 /// Parses and validates `data` as a scenario; panics if anything is amiss.
 pub fn scenario(data: &[u8]) {

@@ -17,16 +17,18 @@ use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use swarmfind::Error;
+use swarmfind::backend::Contact;
 use swarmfind::backend::{self, BackendKind};
-use swarmfind::control::{
-    Controller, MembershipRule, OlfatiSaber, Sensing, SensingRanges, Snapshot, TargetState, dang_horn, membership,
-};
+use swarmfind::control::membership::MembershipRule;
+use swarmfind::control::olfati_saber::OlfatiSaber;
+use swarmfind::control::{Controller, Sensing, SensingRanges, Snapshot, TargetState, dang_horn, membership};
 use swarmfind::model::Params;
 use swarmfind::record::Metrics;
-use swarmfind::record::contacts::Contact;
+use swarmfind::record::{End, Observer, View};
 use swarmfind::scenario::RecordFormat;
-use swarmfind::sim::{End, Observer, Run, View};
-use swarmfind::{Error, Scenario};
+use swarmfind::scenario::Scenario;
+use swarmfind::sim::Run;
 
 create_exception!(
     _swarmfind,

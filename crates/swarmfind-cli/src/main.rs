@@ -7,8 +7,11 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use swarmfind::Error;
+use swarmfind::backend::BackendKind;
+use swarmfind::scenario::Scenario;
 use swarmfind::sim::Progress;
-use swarmfind::{BackendKind, Error, RunOptions, Scenario};
+use swarmfind::sim::RunOptions;
 
 #[derive(Parser)]
 #[command(
@@ -527,7 +530,7 @@ fn run_one(s: &Scenario, backend: BackendKind, out: &Path, sim: &SimArgs) -> any
             b.set_message(format!("t = {:.0}/{:.0} s", p.t, s.duration));
         }
     };
-    let outcome = swarmfind::run_threaded(
+    let outcome = swarmfind::sim::run_threaded(
         s,
         backend,
         RunOptions {

@@ -15,14 +15,15 @@ use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 
+use swarmfind::Result;
+use swarmfind::StopReason;
 use swarmfind::backend::BackendKind;
 use swarmfind::control::{ControllerKind, Neighbours};
-use swarmfind::error::Result;
 use swarmfind::model::OlfatiSaberParams;
 use swarmfind::record::Summary;
-use swarmfind::record::observer::{Observer, View};
+use swarmfind::record::{Observer, View};
 use swarmfind::scenario::Scenario;
-use swarmfind::sim::{Run, StopReason};
+use swarmfind::sim::Run;
 
 /// The scenarios of the report, by file stem.
 pub const SCENARIOS: [&str; 4] = ["paper_fig6_7", "paper_fig8_9", "paper_fig10", "olfati_saber_flock"];

@@ -21,12 +21,12 @@ use rayon::prelude::*;
 
 use crate::controllers_report::Setting;
 use swarmfind::backend::BackendKind;
-use swarmfind::error::{Error, Result};
 use swarmfind::plot::{RobustnessFigure, RobustnessSeries};
 use swarmfind::record::atomic;
 use swarmfind::scenario::Scenario;
 use swarmfind::scenario::stability_bound::link_stiffness;
 use swarmfind::sim::Run;
+use swarmfind::{Error, Result};
 
 mod events;
 pub mod regime;

@@ -16,9 +16,9 @@ use rayon::prelude::*;
 
 use swarmfind::backend::BackendKind;
 use swarmfind::control::ControllerKind;
-use swarmfind::error::{Error, Result};
 use swarmfind::record::Summary;
 use swarmfind::scenario::Scenario;
+use swarmfind::{Error, Result};
 
 /// The scenarios of the section, by file stem.
 pub const SCENARIOS: [&str; 3] = ["paper_fig6_7", "paper_fig8_9", "paper_fig10"];

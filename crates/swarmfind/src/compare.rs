@@ -13,7 +13,7 @@ use nalgebra::Vector2;
 use crate::backend::BackendKind;
 use crate::error::Result;
 use crate::record::atomic;
-use crate::record::observer::{Observer, View};
+use crate::record::{Observer, View};
 use crate::scenario::Scenario;
 use crate::sim::{Outcome, Progress, Run};
 

@@ -4,7 +4,7 @@
 use std::collections::HashMap;
 
 use crate::scenario::ObstacleShape;
-use crate::scenario::obstacle::signed_area;
+use crate::scenario::signed_area;
 
 /// Segments of a full circle in an outline.
 const CIRCLE_SEGMENTS: usize = 96;

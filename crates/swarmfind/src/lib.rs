@@ -7,9 +7,12 @@
 //! free robots are pulled into their swarm by a virtual attraction point.
 //!
 //! - [`scenario`]: TOML scenario files, validated with located errors.
+//! - [`model`]: the parameters (Table I), point masses and unicycles, their
+//!   imperfections and fault events.
 //! - [`control`]: the [`Controller`](control::Controller) seam, the paper's
-//!   controller ([`DangHorn`](control::DangHorn), one module per force term),
-//!   extra [`ForceTerm`](control::ForceTerm)s, and membership rules.
+//!   controller ([`DangHorn`](control::dang_horn::DangHorn), one module per force
+//!   term), extra [`ForceTerm`](control::ForceTerm)s, Olfati-Saber's flocking,
+//!   and membership rules.
 //! - [`backend`]: rapier2d rigid bodies with real collisions, or the idealised
 //!   integrator; any [`Backend`](backend::Backend) of your own.
 //! - [`sim`]: the loop ([`sim::Run`]): sense, classify, observe, control, guard, step.
@@ -28,10 +31,12 @@
 //!
 //! ```
 //! use nalgebra::Vector2;
-//! use swarmfind::control::{DangHorn, Snapshot};
+//! use swarmfind::backend::BackendKind;
+//! use swarmfind::control::Snapshot;
+//! use swarmfind::control::dang_horn::DangHorn;
 //! use swarmfind::record::{Observer, View};
+//! use swarmfind::scenario::Scenario;
 //! use swarmfind::sim::Run;
-//! use swarmfind::{BackendKind, Scenario};
 //!
 //! #[derive(Default)]
 //! struct AllMembers(u64);
@@ -72,7 +77,7 @@
 pub mod backend;
 pub mod compare;
 pub mod control;
-pub mod error;
+mod error;
 mod geometry;
 pub mod model;
 #[cfg(feature = "figures")]
@@ -84,7 +89,4 @@ pub mod sim;
 pub mod sweep;
 pub mod threads;
 
-pub use backend::BackendKind;
-pub use error::{Error, Result, StopReason};
-pub use scenario::Scenario;
-pub use sim::{Outcome, Run, RunOptions, run, run_threaded};
+pub use error::{Error, InputError, InputErrors, Result, StopReason};

@@ -14,10 +14,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use common::scenario_text;
 use nalgebra::Vector2;
-use swarmfind::BackendKind;
+use swarmfind::backend::BackendKind;
 use swarmfind::backend::rapier::Rapier;
 use swarmfind::backend::{self, Backend};
-use swarmfind::control::{self, MembershipRule, PaperRule, Sensing, Snapshot};
+use swarmfind::control::membership::{MembershipRule, PaperRule};
+use swarmfind::control::{self, Sensing, Snapshot};
 use swarmfind::sim::Simulation;
 
 struct Counting;
@@ -47,7 +48,7 @@ fn allocations() -> usize {
 }
 
 /// A 40 x 40 lattice at spacing r0 tracking a far target, with obstacles beside it.
-fn lattice() -> swarmfind::Scenario {
+fn lattice() -> swarmfind::scenario::Scenario {
     scenario_text(&lattice_text())
 }
 
@@ -95,7 +96,8 @@ fn hot_loops_do_not_allocate() {
     // ring buffer, loss), the actuation limits and a failed robot.
     let text = "[actuation]\nmax_force = 5.0\nmax_speed = 2.0\n[sensing]\nposition_noise = 0.5\n\
                 velocity_noise = 0.1\ndelay = 0.5\ndrop_probability = 0.2\n[[events]]\nt = 1.0\nkind = \"fail\"\nrobot = 7\n";
-    let noisy = swarmfind::Scenario::from_toml(&format!("{}\n{text}", lattice_text()), "noisy-lattice.toml").unwrap();
+    let noisy =
+        swarmfind::scenario::Scenario::from_toml(&format!("{}\n{text}", lattice_text()), "noisy-lattice.toml").unwrap();
     let mut sim = Simulation::new(&noisy, backend::create(BackendKind::Ideal, &noisy).unwrap());
     // A longer warm-up: the buffers grow until the (wider) sets stop growing.
     for _ in 0..60 {

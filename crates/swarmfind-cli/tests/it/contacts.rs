@@ -3,17 +3,17 @@
 
 use crate::bin;
 use crate::common::{run_into, scenario, temp_dir};
-use swarmfind::BackendKind;
+use swarmfind::backend::BackendKind;
 
 both_backends!(paper_runs_never_touch, |kind: BackendKind| {
     for stem in ["paper_fig6_7", "paper_fig8_9", "paper_fig10"] {
         let s = scenario(stem);
         let radius = s.robots[0].radius;
         let dir = temp_dir(&format!("nocontact-{stem}-{kind}"));
-        let o = swarmfind::run(
+        let o = swarmfind::sim::run(
             &s,
             kind,
-            swarmfind::RunOptions {
+            swarmfind::sim::RunOptions {
                 out_dir: Some(&dir),
                 require_no_contact: true,
                 ..Default::default()

@@ -6,8 +6,10 @@
 //! an added robot that only the run can find.
 
 use nalgebra::Vector2;
-use swarmfind::sim::{Observer, Outcome, Run, View};
-use swarmfind::{BackendKind, Scenario};
+use swarmfind::backend::BackendKind;
+use swarmfind::record::{Observer, View};
+use swarmfind::scenario::Scenario;
+use swarmfind::sim::{Outcome, Run};
 
 /// Four robots that link up while a far target pulls them along; robot 3 is
 /// removed at t = 10 s, robot 4 is added at t = 5 s 120 m from the swarm, at rest.
@@ -454,7 +456,7 @@ fn a_backend_without_events_support_is_refused_at_the_start() {
         fn step(&mut self, _f: &[Vector2<f64>], _t: f64) -> swarmfind::Result<()> {
             Ok(())
         }
-        fn contacts(&self) -> &[swarmfind::backend::contacts::Contact] {
+        fn contacts(&self) -> &[swarmfind::backend::Contact] {
             &[]
         }
     }

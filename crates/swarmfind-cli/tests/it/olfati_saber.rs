@@ -5,10 +5,11 @@
 
 use crate::bin;
 use crate::common::{scenario, temp_dir};
+use swarmfind::backend::BackendKind;
 use swarmfind::control::ControllerKind;
 use swarmfind::model::OlfatiSaberParams;
+use swarmfind::scenario::Scenario;
 use swarmfind::sim::Run;
-use swarmfind::{BackendKind, Scenario};
 
 /// Runs `s` on both backends side by side and checks that they agree to
 /// rounding (measured with `swarmfind compare` on the whole flock run: 0 m), with
@@ -268,7 +269,7 @@ fn a_sweep_reaches_the_olfati_saber_parameters_by_dotted_key() {
 /// that does not select it, runs exactly as the scenario's own `[controller]`.
 #[test]
 fn built_from_the_public_api_it_runs_as_the_scenario_selects_it() {
-    use swarmfind::control::{BetaObstacle, OlfatiSaber};
+    use swarmfind::control::olfati_saber::{BetaObstacle, OlfatiSaber};
     use swarmfind::scenario::ObstacleShape;
     let paper = scenario("paper_fig8_9").with_duration(200.0);
     let shapes = paper
@@ -313,7 +314,8 @@ proptest::proptest! {
         scale in 0.1..5.0f64,
     ) {
         use nalgebra::Vector2;
-        use swarmfind::control::{BetaObstacle, Controller, Neighbours, ObstacleHit, ObstacleHits, OlfatiSaber, Sensing, Snapshot, TargetState};
+        use swarmfind::control::{Controller, Neighbours, ObstacleHit, ObstacleHits, Sensing, Snapshot, TargetState};
+        use swarmfind::control::olfati_saber::{BetaObstacle, OlfatiSaber};
         let mut pos: Vec<Vector2<f64>> = robots.iter().map(|((x, y), _)| Vector2::new(*x, *y)).collect();
         let vel: Vec<Vector2<f64>> = robots.iter().map(|(_, (x, y))| Vector2::new(*x, *y)).collect();
         let n = pos.len();

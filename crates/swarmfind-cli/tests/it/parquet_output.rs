@@ -11,10 +11,11 @@ use arrow_array::types::{Float64Type, Int64Type};
 use arrow_array::{Array, RecordBatch};
 use arrow_schema::DataType;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use swarmfind::Error;
+use swarmfind::backend::BackendKind;
 use swarmfind::record::{Observer, RunOutput, View};
 use swarmfind::scenario::RecordFormat;
 use swarmfind::sim::Run;
-use swarmfind::{BackendKind, Error};
 
 use crate::bin;
 use crate::common::{root, scenario_text, temp_dir};
@@ -240,7 +241,7 @@ fn the_scenario_key_and_the_flag_that_overrides_it() {
     let text = std::fs::read_to_string(root().join("scenarios/paper_fig8_9.toml")).unwrap();
     let file = dir.join("pq.toml");
     std::fs::write(&file, format!("record_format = \"parquet\"\n{text}")).unwrap();
-    let s = swarmfind::Scenario::from_file(&file).unwrap();
+    let s = swarmfind::scenario::Scenario::from_file(&file).unwrap();
     assert_eq!(s.record_format, RecordFormat::Parquet);
     assert_eq!(crate::common::scenario("paper_fig8_9").record_format, RecordFormat::Csv);
     let out = dir.join("out");

@@ -6,7 +6,7 @@
 
 use crate::bin;
 use crate::common::{scenario_text, temp_dir, trajectory};
-use swarmfind::BackendKind;
+use swarmfind::backend::BackendKind;
 use swarmfind::scenario::stability_bound;
 
 /// Two free robots, the target between them; dt = 10 s is far above the bound of

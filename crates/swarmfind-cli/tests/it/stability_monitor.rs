@@ -96,7 +96,7 @@ both_backends!(
 #[test]
 fn the_same_lattice_at_dt_0_01_is_not_flagged_and_does_not_touch() {
     let s = crate::common::scenario_text(&lattice(40, 0.01, 100.0));
-    let o = crate::common::run(&s, swarmfind::BackendKind::Ideal);
+    let o = crate::common::run(&s, swarmfind::backend::BackendKind::Ideal);
     assert_eq!(o.unstable, None);
     assert_eq!(o.summary.unstable_since, None);
     assert_eq!(o.summary.contacts, 0);

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use swarmfind::BackendKind;
+use swarmfind::backend::BackendKind;
 use swarmfind::record::Metric;
 use swarmfind::sweep::{self, Shard, Sweep, SweepOptions, Table};
 
@@ -312,7 +312,7 @@ seeds = [4, 5]
         csv_without_wall(&out.join("sweep.csv"))
     );
     // The aggregate counts the failures and leaves them out of the statistics.
-    let ag = sweep::aggregate(&out).unwrap();
+    let ag = sweep::aggregate::aggregate(&out).unwrap();
     assert_eq!(ag.len(), 2);
     assert_eq!((ag[0].value.as_str(), ag[0].runs, ag[0].ok), ("20.0", 2, 2));
     assert_eq!((ag[1].value.as_str(), ag[1].runs, ag[1].ok), ("40.0", 2, 0));
@@ -325,7 +325,7 @@ fn aggregate_means_over_seeds_and_other_keys() {
     let (dir, file) = setup(SWEEP);
     let out = dir.path().join("out");
     let r = run(&file, &out, None);
-    let ag = sweep::aggregate(&out).unwrap();
+    let ag = sweep::aggregate::aggregate(&out).unwrap();
     let keys: Vec<(&str, &str, usize)> = ag.iter().map(|a| (a.key.as_str(), a.value.as_str(), a.runs)).collect();
     assert_eq!(
         keys,
@@ -355,7 +355,7 @@ fn aggregate_means_over_seeds_and_other_keys() {
     // A shard alone is not aggregated.
     let shard = dir.path().join("shard");
     run(&file, &shard, Some(Shard { k: 2, n: 2 }));
-    let e = sweep::aggregate(&shard).unwrap_err();
+    let e = sweep::aggregate::aggregate(&shard).unwrap_err();
     assert!(e.to_string().contains("merge the shards first"), "{e}");
 }
 

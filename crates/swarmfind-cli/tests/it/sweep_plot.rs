@@ -8,7 +8,8 @@ use std::process::Command;
 
 use swarmfind::plot::PANELS;
 use swarmfind::record::Metric;
-use swarmfind::sweep::{self, Aggregate, Shard};
+use swarmfind::sweep::aggregate::Aggregate;
+use swarmfind::sweep::{self, Shard};
 
 use crate::sweeps::setup;
 

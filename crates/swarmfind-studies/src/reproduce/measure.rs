@@ -3,8 +3,8 @@
 
 use nalgebra::Vector2;
 
+use swarmfind::Result;
 use swarmfind::backend::BackendKind;
-use swarmfind::error::Result;
 use swarmfind::record::Summary;
 use swarmfind::scenario::Scenario;
 use swarmfind::sim::{Run, time_at};

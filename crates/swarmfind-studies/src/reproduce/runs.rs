@@ -8,8 +8,8 @@ use rayon::prelude::*;
 
 use super::measure::{Measures, measure};
 use super::paper::PaperRun;
+use swarmfind::Result;
 use swarmfind::backend::BackendKind;
-use swarmfind::error::Result;
 use swarmfind::model::FarField;
 use swarmfind::record::Summary;
 use swarmfind::scenario::Scenario;

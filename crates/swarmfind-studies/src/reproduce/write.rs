@@ -6,8 +6,8 @@ use super::markdown::render;
 use super::runs::{BACKENDS, run_all, run_dir};
 use super::timeaxis;
 use swarmfind::backend::BackendKind;
-use swarmfind::error::{Error, Result};
 use swarmfind::record::atomic;
+use swarmfind::{Error, Result};
 
 /// Where `swarmfind reproduce` reads and writes.
 pub struct Options<'a> {

@@ -16,9 +16,9 @@ use std::fmt::Write as _;
 use nalgebra::Vector2;
 use rayon::prelude::*;
 
+use swarmfind::Result;
 use swarmfind::backend::BackendKind;
-use swarmfind::error::Result;
-use swarmfind::record::observer::{Observer, View};
+use swarmfind::record::{Observer, View};
 use swarmfind::scenario::Scenario;
 use swarmfind::sim::Run;
 

@@ -14,7 +14,9 @@
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use swarmfind::{BackendKind, Scenario};
+use swarmfind::backend::BackendKind;
+
+use swarmfind::scenario::Scenario;
 use swarmfind_studies::robustness::regime::{Config, PAPER, scenario_toml};
 
 /// What one scenario did.
@@ -40,7 +42,7 @@ struct Outcome {
 fn run_seed(seed: u64, c: &Config) -> Outcome {
     let text = scenario_toml(seed, c);
     let s = Scenario::from_toml(&text, &format!("seed-{seed}.toml")).unwrap_or_else(|e| panic!("{e}\n{text}"));
-    // `swarmfind::run`, step by step, to read the contacts' times before the summary.
+    // `swarmfind::sim::run`, step by step, to read the contacts' times before the summary.
     let mut run = swarmfind::sim::Run::start(&s, BackendKind::Rapier, None, false).unwrap();
     while run.tick().unwrap() {}
     let first_contact = run
@@ -267,7 +269,7 @@ fn run_unicycle_seed(
         .unwrap_or_else(|e| panic!("{e}\n{text}"))
         .with_unicycles(handle);
     s.controller = controller;
-    let o = swarmfind::run(&s, backend, swarmfind::RunOptions::default()).unwrap();
+    let o = swarmfind::sim::run(&s, backend, swarmfind::sim::RunOptions::default()).unwrap();
     Outcome {
         seed,
         robots: s.robots.len(),

@@ -4,7 +4,7 @@
 //! A controller is given a [`Snapshot`] of the sensed state each step and
 //! writes one force per robot. It declares the sensing ranges it needs
 //! ([`SensingRanges`]); the backends sense with those, not with the paper's
-//! `r_alpha` and `r_beta`. The built-in [`DangHorn`](super::DangHorn) is the
+//! `r_alpha` and `r_beta`. The built-in [`DangHorn`](super::dang_horn::DangHorn) is the
 //! paper's controller (the default). One call per step goes through the trait object;
 //! the per-robot and per-pair work stays inside the controller.
 
@@ -72,7 +72,7 @@ pub trait Controller: Send {
 }
 
 /// An extra force term, added on top of another controller's forces
-/// (see [`DangHorn::with_term`](super::DangHorn::with_term)).
+/// (see [`DangHorn::with_term`](super::dang_horn::DangHorn::with_term)).
 ///
 /// One call per step for the whole swarm, so a term can keep its own buffers and
 /// loop over robots without a virtual call per robot.
@@ -95,10 +95,10 @@ where
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ControllerKind {
-    /// The paper's controller, [`DangHorn`](super::DangHorn) (the default).
+    /// The paper's controller, [`DangHorn`](super::dang_horn::DangHorn) (the default).
     #[default]
     DangHorn,
-    /// Olfati-Saber's (2006) flocking Algorithm 3, [`OlfatiSaber`](super::OlfatiSaber).
+    /// Olfati-Saber's (2006) flocking Algorithm 3, [`OlfatiSaber`](super::olfati_saber::OlfatiSaber).
     OlfatiSaber,
 }
 

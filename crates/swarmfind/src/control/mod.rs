@@ -1,20 +1,20 @@
-//! Controllers: the seam ([`Controller`], [`ForceTerm`], [`SensingRanges`]), the
-//! controller of Dang & Horn (2014), section IV, with one module per force term,
-//! Olfati-Saber's (2006) flocking Algorithm 3 ([`OlfatiSaber`]), and membership.
+//! Controllers. The root holds the seam every controller is written against
+//! ([`Controller`], [`ForceTerm`], [`SensingRanges`], [`Snapshot`] and what it
+//! senses); each controller, each force term and the membership rules are a
+//! module of their own: [`dang_horn`], the controller of Dang & Horn (2014),
+//! section IV, with one module per force term ([`vap`], [`link`], [`obstacle`],
+//! [`target`]); [`olfati_saber`], Olfati-Saber's (2006) flocking Algorithm 3;
+//! [`membership`], free robots and members.
 
-pub mod controller;
+mod controller;
 pub mod dang_horn;
 pub mod link;
 pub mod membership;
 pub mod obstacle;
 pub mod olfati_saber;
-pub mod snapshot;
+mod snapshot;
 pub mod target;
 pub mod vap;
 
 pub use controller::{Controller, ControllerKind, ForceTerm, SensingRanges};
-pub use dang_horn::DangHorn;
-pub use membership::{MembershipKind, MembershipRule, PaperRule};
-pub use olfati_saber::{BetaObstacle, OlfatiSaber};
-pub use snapshot::{Neighbours, Observation, ObstacleHit, ObstacleHits, Sensing, Snapshot};
-pub use target::TargetState;
+pub use snapshot::{Neighbours, Observation, ObstacleHit, ObstacleHits, Sensing, Snapshot, TargetState};

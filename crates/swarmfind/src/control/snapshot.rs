@@ -2,8 +2,6 @@
 
 use nalgebra::Vector2;
 
-use super::target::TargetState;
-
 /// The compressed-rows mechanics that [`Neighbours`] and [`ObstacleHits`] share:
 /// robot i's items are `items[offsets[i]..offsets[i + 1]]`.
 mod rows {
@@ -191,6 +189,15 @@ impl Default for Sensing {
             observed: Vec::new(),
         }
     }
+}
+
+/// Position and velocity of the target at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TargetState {
+    /// m.
+    pub position: Vector2<f64>,
+    /// m/s.
+    pub velocity: Vector2<f64>,
 }
 
 /// The state the controller computes its forces from: what the robots sense now.

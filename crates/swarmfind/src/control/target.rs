@@ -2,16 +2,8 @@
 
 use nalgebra::Vector2;
 
+use super::snapshot::TargetState;
 use crate::model::TargetParams;
-
-/// Position and velocity of the target at one instant.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TargetState {
-    /// m.
-    pub position: Vector2<f64>,
-    /// m/s.
-    pub velocity: Vector2<f64>,
-}
 
 /// `F_i^t` of eq. 21: linear inside `r_tau`, of constant magnitude `k_t` outside.
 pub fn field(rel: Vector2<f64>, p: &TargetParams) -> Vector2<f64> {

@@ -82,7 +82,7 @@ pub fn plot_run(run: &RunOutput) -> Result<Vec<PathBuf>> {
 
 /// Draws the figures of the whole sweep in `dir` (`sweep.json` and `sweep.csv`, from an
 /// unsharded sweep or a merge) into `dir/figures/`: `sweep-<key>` per grid key, or
-/// `sweep` without grid keys. A lone shard is refused, as [`crate::sweep::aggregate()`]
+/// `sweep` without grid keys. A lone shard is refused, as [`crate::sweep::aggregate::aggregate()`]
 /// refuses it: merge the shards first.
 pub fn plot_sweep(dir: &Path) -> Result<Vec<PathBuf>> {
     let (manifest, aggregates) = crate::sweep::aggregate::load(dir)?;

@@ -22,7 +22,8 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use super::distances::wrap;
 use super::style::{DrawResult, Figure, GRID, Swatch, draw_legend, font, mesh, polyline, tag_alpha, tick};
 use crate::record::Metric;
-use crate::sweep::{Aggregate, Manifest, Stats};
+use crate::sweep::Manifest;
+use crate::sweep::aggregate::{Aggregate, Stats};
 
 /// The panels, in drawing order (left to right, top to bottom): every [`Metric`] once,
 /// the counts and the wall time last.
@@ -102,7 +103,7 @@ pub struct SweepFigure {
 impl SweepFigure {
     /// One figure per grid key of the sweep described by `manifest` (in file order),
     /// or the single figure `sweep` when it has no grid keys. `aggregates` are those
-    /// of [`crate::sweep::aggregate()`].
+    /// of [`crate::sweep::aggregate::aggregate()`].
     pub fn all(manifest: &Manifest, aggregates: &[Aggregate]) -> Vec<SweepFigure> {
         let file = Path::new(&manifest.sweep_file)
             .file_name()

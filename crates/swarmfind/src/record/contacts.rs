@@ -1,10 +1,10 @@
-//! `contacts.csv`: every contact a backend recorded ([`crate::backend::contacts`]).
+//! `contacts.csv`: every contact a backend recorded ([`crate::backend::Contact`]).
 
 use std::io::Write;
 use std::path::Path;
 
 use super::atomic::AtomicFile;
-pub use crate::backend::contacts::{Body, Contact};
+use crate::backend::Contact;
 use crate::error::{Error, Result};
 
 /// Writes `contacts.csv`: `t_start,t_end,a,b,max_depth` (`t_end` empty while still touching).

@@ -13,7 +13,7 @@ use nalgebra::Vector2;
 
 use super::step_metrics::{Instant, Metrics};
 use super::summary::Summary;
-use crate::backend::contacts::Contact;
+use crate::backend::Contact;
 use crate::control::{Sensing, TargetState};
 use crate::error::Result;
 use crate::scenario::Scenario;

@@ -172,7 +172,7 @@ impl Obstacle {
 }
 
 /// Signed area of a closed polygon (positive when counter-clockwise).
-pub fn signed_area(points: &[Vector2<f64>]) -> f64 {
+pub(crate) fn signed_area(points: &[Vector2<f64>]) -> f64 {
     let n = points.len();
     (0..n)
         .map(|i| {
@@ -184,7 +184,7 @@ pub fn signed_area(points: &[Vector2<f64>]) -> f64 {
 }
 
 /// True when a counter-clockwise polygon turns left (or goes straight) at every vertex.
-pub fn is_convex_ccw(points: &[Vector2<f64>]) -> bool {
+pub(crate) fn is_convex_ccw(points: &[Vector2<f64>]) -> bool {
     let n = points.len();
     let scale = points.iter().map(|p| p.norm()).fold(1.0, f64::max);
     (0..n).all(|i| {

@@ -8,8 +8,10 @@ use serde::{Deserialize, Serialize};
 use super::obstacle::Obstacle;
 use super::obstacle::ObstacleShape;
 use super::target::Target;
+use crate::control::dang_horn::DangHorn;
 use crate::control::membership::MembershipKind;
-use crate::control::{BetaObstacle, Controller, ControllerKind, DangHorn, OlfatiSaber, SensingRanges};
+use crate::control::olfati_saber::{BetaObstacle, OlfatiSaber};
+use crate::control::{Controller, ControllerKind, SensingRanges};
 use crate::model::unicycle::Unicycle;
 use crate::model::{Imperfections, OlfatiSaberParams, Params, SensingErrors};
 

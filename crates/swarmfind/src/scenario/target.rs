@@ -2,7 +2,7 @@
 
 use nalgebra::Vector2;
 
-pub use crate::control::TargetState;
+use crate::control::TargetState;
 use serde::{Deserialize, Serialize};
 
 /// A target trajectory.

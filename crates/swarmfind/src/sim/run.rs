@@ -6,9 +6,10 @@ use std::time::Duration;
 use super::simulation::Simulation;
 use super::stability_monitor::{Departure, StabilityMonitor};
 use crate::backend::{self, Backend, BackendKind};
-use crate::control::{Controller, MembershipRule, membership};
+use crate::control::Controller;
+use crate::control::membership::{self, MembershipRule};
 use crate::error::{Error, Result, StopReason};
-use crate::record::observer::{End, Observer, View};
+use crate::record::{End, Observer, View};
 use crate::record::{Metrics, OutputFiles, Summary};
 use crate::scenario::Scenario;
 
@@ -57,7 +58,9 @@ enum BackendChoice {
 ///
 /// ```no_run
 /// # fn main() -> swarmfind::Result<()> {
-/// use swarmfind::{BackendKind, Scenario, sim::Run};
+/// use swarmfind::backend::BackendKind;
+/// use swarmfind::scenario::Scenario;
+/// use swarmfind::sim::Run;
 /// let scenario = Scenario::from_file("scenarios/paper_fig8_9.toml".as_ref())?;
 /// let outcome = Run::builder(&scenario)
 ///     .backend_kind(BackendKind::Ideal)

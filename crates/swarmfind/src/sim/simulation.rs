@@ -6,13 +6,18 @@ use nalgebra::Vector2;
 use rayon::prelude::*;
 
 use super::imperfect_sensing::SensingLayer;
-use super::time_at;
 use super::unicycle_hands::HandLayer;
 use crate::backend::Backend;
-use crate::control::{Controller, MembershipRule, Sensing, Snapshot, TargetState, membership};
+use crate::control::membership::{self, MembershipRule};
+use crate::control::{Controller, Sensing, Snapshot, TargetState};
 use crate::error::{Error, Result, StopReason};
 use crate::model::EventKind;
 use crate::scenario::Scenario;
+
+/// Simulated time of step `k`, rounded to the nanosecond so that records read `0.3`, not `0.30000000000000004`.
+pub fn time_at(step: u64, dt: f64) -> f64 {
+    (step as f64 * dt * 1e9).round() / 1e9
+}
 
 /// One scenario on one backend, advanced step by step.
 pub struct Simulation<'s> {
@@ -231,7 +236,7 @@ impl<'s> Simulation<'s> {
 
     /// Stage 1: senses the current state (neighbour and obstacle sets, the target);
     /// under imperfect sensing, then the sensing layer
-    /// ([`crate::sim::imperfect_sensing`]) makes what the robots perceive of it.
+    /// (`sim/imperfect_sensing.rs`) makes what the robots perceive of it.
     pub fn sense(&mut self) {
         let t = self.time();
         if let Some(hand) = &mut self.hand {

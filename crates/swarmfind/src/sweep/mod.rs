@@ -12,7 +12,6 @@ mod run;
 mod spec;
 mod table;
 
-pub use aggregate::{Aggregate, Stats, aggregate};
 pub use manifest::{Manifest, ManifestKey};
 pub use merge::{MergeReport, merge};
 pub use run::{SweepOptions, SweepProgress, SweepReport, run};

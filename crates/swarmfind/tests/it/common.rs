@@ -3,7 +3,11 @@
 
 use std::path::{Path, PathBuf};
 
-use swarmfind::{BackendKind, Outcome, RunOptions, Scenario};
+use swarmfind::backend::BackendKind;
+
+use swarmfind::scenario::Scenario;
+
+use swarmfind::sim::{Outcome, RunOptions};
 
 /// Runs the same scenario-level test on both backends: `both_backends!(name, |kind| { ... })`
 /// makes `name::rapier` and `name::ideal`.
@@ -16,12 +20,12 @@ macro_rules! both_backends {
 
             #[test]
             fn rapier() {
-                ($body)(swarmfind::BackendKind::Rapier);
+                ($body)(swarmfind::backend::BackendKind::Rapier);
             }
 
             #[test]
             fn ideal() {
-                ($body)(swarmfind::BackendKind::Ideal);
+                ($body)(swarmfind::backend::BackendKind::Ideal);
             }
         }
     };
@@ -57,12 +61,12 @@ pub fn temp_dir(name: &str) -> PathBuf {
 
 /// Runs to the end without output files.
 pub fn run(s: &Scenario, kind: BackendKind) -> Outcome {
-    swarmfind::run(s, kind, RunOptions::default()).expect("the run starts")
+    swarmfind::sim::run(s, kind, RunOptions::default()).expect("the run starts")
 }
 
 /// Runs into `dir`.
 pub fn run_into(s: &Scenario, kind: BackendKind, dir: &Path) -> Outcome {
-    swarmfind::run(
+    swarmfind::sim::run(
         s,
         kind,
         RunOptions {

@@ -2,7 +2,7 @@
 //! backend (runs are single-threaded; see docs/RELIABILITY.md, "Determinism").
 
 use crate::common::{run_into, scenario, temp_dir};
-use swarmfind::BackendKind;
+use swarmfind::backend::BackendKind;
 
 fn outputs(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
     ["trajectory.csv", "metrics.csv", "contacts.csv", "scenario.json"]

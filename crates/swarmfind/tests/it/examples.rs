@@ -26,11 +26,11 @@ fn custom_controller_writes_the_standard_outputs_and_the_wind_moves_the_swarm() 
     assert_eq!(windy.stop_reason, swarmfind::StopReason::Completed);
     assert_eq!(windy.controller, "dang_horn");
     // The same scenario without the wind ends elsewhere: the term acted.
-    let scenario = swarmfind::Scenario::from_file(&crate::common::root().join("scenarios/paper_fig8_9.toml"))
+    let scenario = swarmfind::scenario::Scenario::from_file(&crate::common::root().join("scenarios/paper_fig8_9.toml"))
         .unwrap()
         .with_duration(300.0);
     let calm = swarmfind::sim::Run::builder(&scenario)
-        .backend_kind(swarmfind::BackendKind::Rapier)
+        .backend_kind(swarmfind::backend::BackendKind::Rapier)
         .start()
         .unwrap()
         .run_to_end()

@@ -3,8 +3,9 @@
 //! over the new keys.
 
 use nalgebra::Vector2;
+use swarmfind::backend::BackendKind;
+use swarmfind::scenario::Scenario;
 use swarmfind::sim::Run;
-use swarmfind::{BackendKind, Scenario};
 
 /// Four robots, a far target that drives them fast, no obstacle in reach.
 const FOUR: &str = r#"

@@ -1,7 +1,7 @@
 //! The paper's qualitative claims (section V), on both backends.
 
 use crate::common::{run_into, scenario, temp_dir, trajectory};
-use swarmfind::BackendKind;
+use swarmfind::backend::BackendKind;
 
 /// Every pair of robots at the last record of a run.
 fn final_pairs(rows: &[crate::common::Row]) -> Vec<(usize, usize, f64)> {
@@ -21,7 +21,7 @@ fn final_pairs(rows: &[crate::common::Row]) -> Vec<(usize, usize, f64)> {
 }
 
 /// No two robot centres ever closer than two radii, at every step.
-fn assert_never_touching(o: &swarmfind::Outcome) {
+fn assert_never_touching(o: &swarmfind::sim::Outcome) {
     let d = o.summary.min_robot_distance.expect("a robot distance");
     assert!(d > 2.0, "robots came {d} m close (2 radii = 2 m)");
 }

@@ -3,7 +3,7 @@
 
 use crate::common::{scenario, scenario_text};
 use nalgebra::Vector2;
-use swarmfind::BackendKind;
+use swarmfind::backend::BackendKind;
 use swarmfind::backend::{self, rapier::Rapier};
 
 const TWO_FAR_ROBOTS: &str = r#"
@@ -71,15 +71,16 @@ fn paper_scenarios_agree_exactly_on_both_backends() {
 
 /// Classifies the robots and computes eq. 8's forces from `b`'s state and the sets `sensed`.
 fn controller_forces(
-    s: &swarmfind::Scenario,
+    s: &swarmfind::scenario::Scenario,
     b: &dyn swarmfind::backend::Backend,
     sensed: &swarmfind::control::Sensing,
     t: f64,
-    rule: &mut swarmfind::control::PaperRule,
+    rule: &mut swarmfind::control::membership::PaperRule,
     members: &mut [bool],
     forces: &mut [Vector2<f64>],
 ) {
-    use swarmfind::control::{self, MembershipRule, Snapshot};
+    use swarmfind::control::membership::MembershipRule;
+    use swarmfind::control::{self, Snapshot};
     rule.classify(&sensed.neighbours, members);
     let snap = Snapshot {
         t,
@@ -97,7 +98,8 @@ fn controller_forces(
 #[test]
 fn paper_runs_sense_the_same_sets_on_both_backends() {
     use swarmfind::backend::Backend;
-    use swarmfind::control::{PaperRule, Sensing};
+    use swarmfind::control::Sensing;
+    use swarmfind::control::membership::PaperRule;
     for stem in ["paper_fig6_7", "paper_fig8_9", "paper_fig10"] {
         let s = scenario(stem);
         let mut ideal = backend::create(BackendKind::Ideal, &s).unwrap();
@@ -124,7 +126,8 @@ fn paper_runs_sense_the_same_sets_on_both_backends() {
 fn rapier_sensing_modes_match_the_ideal_sets() {
     use swarmfind::backend::Backend;
     use swarmfind::backend::rapier::RapierSensing;
-    use swarmfind::control::{PaperRule, Sensing};
+    use swarmfind::control::Sensing;
+    use swarmfind::control::membership::PaperRule;
     let mut text = String::from(
         "duration = 100.0\ndt = 0.05\n[target]\nkind = \"circle\"\ncenter = [100.0, 100.0]\nradius = 80.0\nangular_speed = 0.05\n",
     );
@@ -144,7 +147,7 @@ fn rapier_sensing_modes_match_the_ideal_sets() {
             ),
         });
     }
-    let s = match swarmfind::Scenario::from_toml(&text, "sensing.toml") {
+    let s = match swarmfind::scenario::Scenario::from_toml(&text, "sensing.toml") {
         Ok(s) => s,
         Err(e) => panic!("{e}"),
     };
@@ -187,7 +190,8 @@ fn rapier_sensing_modes_match_the_ideal_sets() {
 #[test]
 fn rapier_candidate_lists_hold_through_a_converging_swarm() {
     use swarmfind::backend::Backend;
-    use swarmfind::control::{PaperRule, Sensing};
+    use swarmfind::control::Sensing;
+    use swarmfind::control::membership::PaperRule;
     let mut text = String::from(
         "duration = 10.0\ndt = 0.1\n[target]\nkind = \"linear\"\np0 = [290.0, 1100.0]\nvelocity = [0.0, 0.5]\n",
     );
@@ -255,7 +259,7 @@ fn rapier_candidate_lists_hold_through_a_converging_swarm() {
 }
 
 /// The sets a brute-force search finds at `pos`: every pair and every obstacle.
-fn brute_force_sets(s: &swarmfind::Scenario, pos: &[Vector2<f64>]) -> swarmfind::control::Sensing {
+fn brute_force_sets(s: &swarmfind::scenario::Scenario, pos: &[Vector2<f64>]) -> swarmfind::control::Sensing {
     use swarmfind::backend::sensing::{neighbour_distance_sq, obstacle_hit};
     let mut out = swarmfind::control::Sensing::default();
     out.neighbours.clear();
@@ -339,7 +343,7 @@ fn rapier_candidate_lists_hold_under_random_forces() {
 #[test]
 fn rapier_sets_hold_in_the_turbulent_regime() {
     use swarmfind::backend::Backend;
-    use swarmfind::control::PaperRule;
+    use swarmfind::control::membership::PaperRule;
     let mut text = String::from(
         "duration = 30.0\ndt = 0.1\n[target]\nkind = \"linear\"\np0 = [66.5, 300.0]\nvelocity = [0.0, -0.5]\n",
     );

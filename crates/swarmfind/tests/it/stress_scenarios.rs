@@ -3,13 +3,15 @@
 //! dt of 0.1 s is outside the stable regime only for much longer runs, see their
 //! headers and `scenarios/bench_e_turbulent_*.toml`).
 
-use swarmfind::{BackendKind, RunOptions};
+use swarmfind::backend::BackendKind;
+
+use swarmfind::sim::RunOptions;
 
 #[test]
 fn stress_scenarios_are_contact_free_over_their_duration() {
     for stem in ["stress_1k", "stress_10k", "stress_100k"] {
         let s = crate::common::scenario(stem);
-        let o = swarmfind::run(
+        let o = swarmfind::sim::run(
             &s,
             BackendKind::Ideal,
             RunOptions {

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use swarmfind::BackendKind;
+use swarmfind::backend::BackendKind;
 use swarmfind::sweep::{self, Shard, Sweep, SweepOptions, SweepReport};
 
 /// A small scenario: four robots (jittered, so that the seed matters; the fourth

@@ -2,12 +2,13 @@
 //! threads, on both backends.
 
 use crate::common::{scenario_text, temp_dir};
-use swarmfind::{BackendKind, RunOptions};
+use swarmfind::backend::BackendKind;
+use swarmfind::sim::RunOptions;
 
 /// A `side` x `side` lattice at 7 m spacing under Table I at dt 0.1 s for
 /// `duration` s: the links fling the robots apart and they collide, beside
 /// circles at `obstacles`.
-fn turbulent_lattice(side: usize, duration: f64, obstacles: &[(f64, f64)]) -> swarmfind::Scenario {
+fn turbulent_lattice(side: usize, duration: f64, obstacles: &[(f64, f64)]) -> swarmfind::scenario::Scenario {
     let mut text = format!(
         "duration = {duration:?}\ndt = 0.1\nrecord_every = 0.5\n[target]\nkind = \"linear\"\np0 = [160.0, 600.0]\nvelocity = [0.0, -0.5]\n",
     );
@@ -41,7 +42,7 @@ fn outputs(dir: &std::path::Path) -> Vec<(String, String)> {
 
 /// A 48 x 48 lattice (2,304 robots, more than one chunk of the controller's
 /// threads) for 8 s.
-fn turbulent() -> swarmfind::Scenario {
+fn turbulent() -> swarmfind::scenario::Scenario {
     turbulent_lattice(48, 8.0, &[(-20.0, 160.0), (350.0, 100.0), (160.0, 350.0)])
 }
 
@@ -59,7 +60,7 @@ fn outputs_of_a_large_swarm_are_byte_identical_on_1_2_and_3_threads() {
     same_outputs_on_1_2_and_3_threads(&s, "large");
 }
 
-fn same_outputs_on_1_2_and_3_threads(s: &swarmfind::Scenario, tag: &str) {
+fn same_outputs_on_1_2_and_3_threads(s: &swarmfind::scenario::Scenario, tag: &str) {
     let s = s.clone();
     for kind in [BackendKind::Ideal, BackendKind::Rapier] {
         let mut first: Option<Vec<(String, String)>> = None;
@@ -69,7 +70,7 @@ fn same_outputs_on_1_2_and_3_threads(s: &swarmfind::Scenario, tag: &str) {
                 out_dir: Some(&dir),
                 ..RunOptions::default()
             };
-            let o = swarmfind::run_threaded(&s, kind, opts, threads).unwrap();
+            let o = swarmfind::sim::run_threaded(&s, kind, opts, threads).unwrap();
             assert!(o.failure.is_none(), "{kind}: {:?}", o.failure);
             assert!(o.summary.contacts > 0, "{kind}: the robots collide");
             let files = outputs(&dir);
@@ -128,8 +129,8 @@ fn sensed_sets_are_the_same_on_1_and_2_threads_step_by_step() {
 #[test]
 fn rapier_bvh_queries_on_threads_find_the_serial_sets_through_turbulence() {
     use nalgebra::Vector2;
-    use swarmfind::backend::rapier::Rapier;
     use swarmfind::backend::Backend;
+    use swarmfind::backend::rapier::Rapier;
     use swarmfind::control::{self, Sensing, Snapshot};
     let s = turbulent_lattice(72, 6.0, &[(-20.0, 250.0), (530.0, 150.0), (250.0, 530.0)]);
     let (mut one, mut two) = (Rapier::new(&s), Rapier::new(&s));

@@ -5,11 +5,11 @@
 use std::path::Path;
 
 use crate::common::{scenario, scenario_text, temp_dir};
-use swarmfind::BackendKind;
+use swarmfind::backend::BackendKind;
 use swarmfind::backend::rapier::Rapier;
 
 /// A paper scenario with every robot a unicycle (keys in the file, as a user writes them).
-fn wheeled(stem: &str, extra_robot_keys: &str, controller: &str) -> swarmfind::Scenario {
+fn wheeled(stem: &str, extra_robot_keys: &str, controller: &str) -> swarmfind::scenario::Scenario {
     let path = crate::common::root().join("scenarios").join(format!("{stem}.toml"));
     let text = std::fs::read_to_string(&path).unwrap();
     assert!(text.contains("\n[robot]\n"), "{stem} has a [robot] table");
@@ -302,11 +302,11 @@ fn wheeled_runs_are_the_same_on_two_threads() {
     let mut files = Vec::new();
     for threads in [1, 2] {
         let dir = temp_dir(&format!("wheeled-threads-{threads}"));
-        let opts = swarmfind::RunOptions {
+        let opts = swarmfind::sim::RunOptions {
             out_dir: Some(&dir),
             ..Default::default()
         };
-        let o = swarmfind::run_threaded(&s, BackendKind::Ideal, opts, threads).unwrap();
+        let o = swarmfind::sim::run_threaded(&s, BackendKind::Ideal, opts, threads).unwrap();
         assert!(o.failure.is_none());
         files.push(std::fs::read(dir.join("trajectory.csv")).unwrap());
     }

@@ -12,7 +12,7 @@ use rapier2d_f64::prelude::*;
 use super::bvh::{BvhLists, QueryCounts, View};
 use super::sensors::{self, SENSOR_MARGIN, SensorScratch};
 use crate::backend::api::Backend;
-use crate::backend::contacts::{Body, Contact, ContactTracker};
+use crate::backend::{Body, Contact, ContactTracker};
 use crate::control::{Sensing, SensingRanges};
 use crate::error::{Error, Result};
 use crate::model::unicycle::{self, Unicycle};

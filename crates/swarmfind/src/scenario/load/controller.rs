@@ -73,10 +73,10 @@ pub(super) fn olfati_saber(p: &OlfatiSaberParams, kind: ControllerKind, c: &mut 
 
 #[cfg(test)]
 mod tests {
-    use crate::Scenario;
     use crate::control::ControllerKind;
     use crate::error::Error;
     use crate::model::OlfatiSaberParams;
+    use crate::scenario::Scenario;
 
     const BASE: &str = "duration = 1.0\n[[robots]]\nposition = [0.0, 0.0]\n[[robots]]\nposition = [5.0, 0.0]\n[target]\nkind = \"linear\"\np0 = [0.0, 50.0]\n";
 

@@ -462,8 +462,8 @@ fn added_overlaps(
 mod tests {
     use nalgebra::Vector2;
 
-    use crate::Scenario;
     use crate::model::{EventKind, SensingErrors};
+    use crate::scenario::Scenario;
 
     const BASE: &str = r#"
 duration = 10.0
