@@ -9,9 +9,14 @@
 //! - [`controllers_report`]: both built-in controllers side by side, as `CONTROLLERS.md`.
 //! - [`robustness`]: the paper's claims under imperfect robots, as `ROBUSTNESS.md`.
 //! - [`wheeled_report`]: the paper's runs on unicycle robots, the generated section of `WHEELED.md`.
+//!
+//! Each is data (its scenarios, edits and columns) and prose on the [`kit`]:
+//! a named scenario edit, a runner over scenario x edit x backend and a
+//! markdown table writer.
 #![warn(missing_docs)]
 
 pub mod controllers_report;
+pub mod kit;
 pub mod reproduce;
 pub mod robustness;
 pub mod wheeled_report;
