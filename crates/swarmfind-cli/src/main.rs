@@ -327,9 +327,7 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             let jobs = jobs
                 .map(|j| j.get())
                 .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-            let tell = |m: &swarmfind_studies::controllers_report::Measured| {
-                eprintln!("ran {} under {} on {}", m.stem, m.setting.label(), m.backend)
-            };
+            let tell = |line: &str| eprintln!("ran {line}");
             let written =
                 swarmfind_studies::controllers_report::write(&swarmfind_studies::controllers_report::Options {
                     scenarios: &scenarios,

@@ -13,63 +13,35 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use rayon::prelude::*;
-
+use crate::kit::table::yes_no;
+use crate::kit::{self, Case, Column, Edit, Number, Point, Source, Table, edit};
 use swarmfind::backend::BackendKind;
-use swarmfind::control::{ControllerKind, Neighbours, OlfatiSaberParams};
-use swarmfind::error::{Error, Result};
+use swarmfind::control::Neighbours;
+use swarmfind::error::Result;
 use swarmfind::record::Summary;
 use swarmfind::record::observer::{Observer, View};
 use swarmfind::scenario::Scenario;
-use swarmfind::sim::{Run, StopReason};
+use swarmfind::sim::StopReason;
 
 /// The scenarios of the report, by file stem.
 pub const SCENARIOS: [&str; 4] = ["paper_fig6_7", "paper_fig8_9", "paper_fig10", "olfati_saber_flock"];
 
-/// The paper's desired distance r0, m, to which the third setting scales Olfati-Saber's `d`.
+/// The paper's desired distance r0, m, to which the third controller scales Olfati-Saber's `d`.
 pub const PAPER_SCALE: f64 = 20.0;
 
-/// A controller and its parameters, as the report runs it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Setting {
-    /// The paper's controller with the scenario's Table I parameters.
-    DangHorn,
-    /// Olfati-Saber's Algorithm 3 with DESIGN.md section 7's defaults (d = 7 m).
-    OlfatiSaber,
-    /// Olfati-Saber with every distance scaled to d = 20 m (r = 24 m, d' = 12 m, r' = 14.4 m).
-    OlfatiSaberPaperScale,
+/// The controllers, in the report's order: the paper's with the scenario's
+/// Table I parameters, Olfati-Saber's Algorithm 3 at its defaults (d = 7 m), and
+/// at the paper's scale (d = 20 m: r = 24 m, d' = 12 m, r' = 14.4 m).
+pub fn controllers() -> [Edit; 3] {
+    [
+        edit::dang_horn(),
+        edit::olfati_saber(),
+        edit::olfati_saber_at(PAPER_SCALE),
+    ]
 }
 
-/// The settings, in the report's order.
-pub const SETTINGS: [Setting; 3] = [Setting::DangHorn, Setting::OlfatiSaber, Setting::OlfatiSaberPaperScale];
-
-impl Setting {
-    /// The report's name for it.
-    pub fn label(self) -> &'static str {
-        match self {
-            Setting::DangHorn => "dang_horn",
-            Setting::OlfatiSaber => "olfati_saber, d = 7 m",
-            Setting::OlfatiSaberPaperScale => "olfati_saber, d = 20 m",
-        }
-    }
-
-    /// `scenario` under this controller (contacts counted, never fatal).
-    pub fn apply(self, mut scenario: Scenario) -> Scenario {
-        scenario.require_no_contact = false;
-        match self {
-            Setting::DangHorn => scenario.controller = ControllerKind::DangHorn,
-            Setting::OlfatiSaber => {
-                scenario.controller = ControllerKind::OlfatiSaber;
-                scenario.olfati_saber = OlfatiSaberParams::default();
-            }
-            Setting::OlfatiSaberPaperScale => {
-                scenario.controller = ControllerKind::OlfatiSaber;
-                scenario.olfati_saber = OlfatiSaberParams::default().scaled(PAPER_SCALE / 7.0);
-            }
-        }
-        scenario
-    }
-}
+/// The backends: rapier for the table, ideal for its `ideal` column.
+pub const BACKENDS: [BackendKind; 2] = [BackendKind::Rapier, BackendKind::Ideal];
 
 /// An observer: the first time the neighbour graph (as sensed, with the
 /// controller's robot range) is connected, i.e. one component holds every robot,
@@ -120,15 +92,9 @@ impl Observer for Connectivity {
     }
 }
 
-/// One run of the report.
+/// What the report measures of one run.
 #[derive(Debug, Clone)]
 pub struct Measured {
-    /// The scenario's file stem.
-    pub stem: &'static str,
-    /// The controller.
-    pub setting: Setting,
-    /// The backend.
-    pub backend: BackendKind,
     /// The controller's desired distance, m.
     pub desired_distance: Option<f64>,
     /// The run's summary.
@@ -141,22 +107,16 @@ pub struct Measured {
     pub connected_at_end: bool,
 }
 
-/// Runs `stem` under `setting` on `backend`.
-pub fn measure(scenario: &Scenario, stem: &'static str, setting: Setting, backend: BackendKind) -> Result<Measured> {
-    let s = setting.apply(scenario.clone());
+/// Runs one case of the report, watching the neighbour graph.
+pub fn measure(case: &Case<Point>, scenario: &Scenario) -> Result<Measured> {
     let mut connectivity = Connectivity::default();
-    let controller = s.controller();
-    let desired_distance = controller.desired_distance();
-    let outcome = Run::builder(&s)
-        .backend_kind(backend)
-        .controller(controller)
+    let desired_distance = case.controller(scenario).desired_distance();
+    let outcome = case
+        .builder(scenario)
         .observer(Box::new(&mut connectivity))
         .start()?
         .run_to_end()?;
     Ok(Measured {
-        stem,
-        setting,
-        backend,
         desired_distance,
         summary: outcome.summary,
         stop: outcome.stop,
@@ -165,80 +125,34 @@ pub fn measure(scenario: &Scenario, stem: &'static str, setting: Setting, backen
     })
 }
 
-/// Every run of the report (each scenario, setting and backend), `jobs` at a time, in a fixed order.
-pub fn measure_all(
-    scenarios: &Path,
-    jobs: usize,
-    progress: Option<&(dyn Fn(&Measured) + Sync)>,
-) -> Result<Vec<Measured>> {
-    let loaded: Vec<(&'static str, Scenario)> = SCENARIOS
-        .iter()
-        .map(|stem| Ok((*stem, Scenario::from_file(&scenarios.join(format!("{stem}.toml")))?)))
-        .collect::<Result<_>>()?;
-    let mut work = Vec::new();
-    for (stem, s) in &loaded {
-        for setting in SETTINGS {
-            for backend in [BackendKind::Rapier, BackendKind::Ideal] {
-                work.push((*stem, s, setting, backend));
-            }
-        }
-    }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
-        .build()
-        .map_err(|e| Error::Backend {
-            backend: "controllers".into(),
-            message: format!("cannot start {jobs} threads: {e}"),
-        })?;
-    pool.install(|| {
-        work.par_iter()
-            .map(|&(stem, s, setting, backend)| {
-                let m = measure(s, stem, setting, backend)?;
-                if let Some(p) = progress {
-                    p(&m);
-                }
-                Ok(m)
-            })
-            .collect()
-    })
-}
+const METRES: Number = Number::new(2);
+const SECONDS: Number = Number::new(2).unit("s").none("never");
 
-fn metres(x: Option<f64>) -> String {
-    x.map_or("-".to_string(), |x| format!("{x:.2}"))
-}
-
-fn seconds(x: Option<f64>) -> String {
-    x.map_or("never".to_string(), |x| format!("{x:.2} s"))
-}
-
-/// The report's metrics of a run, in the table's order.
-fn cells(m: &Measured) -> [String; 8] {
-    let s = &m.summary;
-    [
-        metres(m.desired_distance),
-        metres(s.min_robot_distance),
-        metres(s.min_obstacle_distance),
-        s.contacts.to_string(),
-        metres(s.spacing_error),
-        metres(s.tracking_error),
-        seconds(m.first_connected),
-        if m.connected_at_end { "yes" } else { "no" }.to_string(),
-    ]
-}
-
-const HEADERS: [&str; 8] = [
-    "d (m)",
-    "closest pair (m)",
-    "closest obstacle (m)",
-    "contacts",
-    "final spacing error (m)",
-    "final tracking error (m)",
-    "graph first connected",
-    "connected at the end",
+/// The table's columns after the controller's: heading, and the cell of a run.
+const COLUMNS: [Column<Measured>; 8] = [
+    ("d (m)", |m| METRES.of(m.desired_distance)),
+    ("closest pair (m)", |m| METRES.of(m.summary.min_robot_distance)),
+    ("closest obstacle (m)", |m| METRES.of(m.summary.min_obstacle_distance)),
+    ("contacts", |m| m.summary.contacts.to_string()),
+    ("final spacing error (m)", |m| METRES.of(m.summary.spacing_error)),
+    ("final tracking error (m)", |m| METRES.of(m.summary.tracking_error)),
+    ("graph first connected", |m| SECONDS.of(m.first_connected)),
+    ("connected at the end", |m| yes_no(m.connected_at_end).to_string()),
 ];
 
-/// The report, from [`measure_all`]'s runs and the scenarios they ran.
-pub fn render(runs: &[Measured], scenarios: &[(&str, &Scenario)]) -> String {
+/// The cells of a run, in the table's order.
+fn cells(m: &Measured) -> Vec<String> {
+    COLUMNS.iter().map(|(_, cell)| cell(m)).collect()
+}
+
+/// The report, from the runs of `cases` ([`kit::grid`] of `sources`,
+/// [`controllers`] and [`BACKENDS`]).
+pub fn render(sources: &[Source], cases: &[Case<Point>], runs: &[Measured]) -> Result<String> {
+    let find = |at: Point| cases.iter().zip(runs).find(|(c, _)| c.at == at).map(|(_, m)| m);
+    let rapier_and_ideal = |source: usize, edit: usize| {
+        let at = |backend: usize| Point { source, edit, backend };
+        Some((find(at(0))?, find(at(1))?))
+    };
     let mut md = String::new();
     let w = &mut md;
     let _ = writeln!(w, "# Controllers side by side\n");
@@ -306,9 +220,10 @@ pub fn render(runs: &[Measured], scenarios: &[(&str, &Scenario)]) -> String {
         w,
         "- *ideal*: `same` when the ideal backend's numbers are those of rapier, else the ideal numbers that differ.\n"
     );
-    for (stem, s) in scenarios {
-        let _ = writeln!(w, "## {} (`scenarios/{stem}.toml`)\n", s.name);
-        let plural = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
+    let plural = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
+    for (k, source) in sources.iter().enumerate() {
+        let s = source.scenario()?;
+        let _ = writeln!(w, "## {} (`scenarios/{}.toml`)\n", s.name, source.name);
         let _ = writeln!(
             w,
             "{}, {}, {} s of {} s steps.\n",
@@ -317,22 +232,22 @@ pub fn render(runs: &[Measured], scenarios: &[(&str, &Scenario)]) -> String {
             s.duration,
             s.dt
         );
-        let _ = writeln!(w, "| controller | {} | status | ideal |", HEADERS.join(" | "));
-        let _ = writeln!(w, "|---|{}---|---|", "---|".repeat(HEADERS.len()));
-        for setting in SETTINGS {
-            let find = |b: BackendKind| {
-                runs.iter()
-                    .find(|m| m.stem == *stem && m.setting == setting && m.backend == b)
-            };
-            let (Some(r), Some(i)) = (find(BackendKind::Rapier), find(BackendKind::Ideal)) else {
+        let mut table = Table::new(
+            ["controller"]
+                .into_iter()
+                .chain(COLUMNS.map(|(heading, _)| heading))
+                .chain(["status", "ideal"]),
+        );
+        for (e, controller) in controllers().iter().enumerate() {
+            let Some((r, i)) = rapier_and_ideal(k, e) else {
                 continue;
             };
             let (rc, ic) = (cells(r), cells(i));
-            let differ: Vec<String> = HEADERS
+            let differ: Vec<String> = COLUMNS
                 .iter()
                 .zip(rc.iter().zip(&ic))
                 .filter(|(_, (a, b))| a != b)
-                .map(|(h, (_, b))| format!("{h}: {b}"))
+                .map(|((h, _), (_, b))| format!("{h}: {b}"))
                 .collect();
             let ideal = if differ.is_empty() && r.stop == i.stop {
                 "same".to_string()
@@ -343,24 +258,15 @@ pub fn render(runs: &[Measured], scenarios: &[(&str, &Scenario)]) -> String {
                 StopReason::Completed => "ok".to_string(),
                 other => format!("{other:?}"),
             };
-            let _ = writeln!(w, "| {} | {} | {status} | {ideal} |", setting.label(), rc.join(" | "));
+            table.row([controller.label.clone()].into_iter().chain(rc).chain([status, ideal]));
         }
-        let _ = writeln!(w);
+        let _ = writeln!(w, "{table}");
     }
     let contacts: usize = runs.iter().map(|m| m.summary.contacts).sum();
     let early = runs.iter().filter(|m| m.stop != StopReason::Completed).count();
-    let same = runs
-        .iter()
-        .filter(|m| m.backend == BackendKind::Rapier)
-        .filter(|r| {
-            runs.iter().any(|i| {
-                i.backend == BackendKind::Ideal
-                    && i.stem == r.stem
-                    && i.setting == r.setting
-                    && cells(i) == cells(r)
-                    && i.stop == r.stop
-            })
-        })
+    let same = (0..sources.len())
+        .flat_map(|k| (0..controllers().len()).filter_map(move |e| rapier_and_ideal(k, e)))
+        .filter(|(r, i)| cells(r) == cells(i) && r.stop == i.stop)
         .count();
     let _ = writeln!(
         w,
@@ -369,7 +275,7 @@ pub fn render(runs: &[Measured], scenarios: &[(&str, &Scenario)]) -> String {
         runs.len(),
         runs.len() / 2
     );
-    md
+    Ok(md)
 }
 
 /// Options of [`write`].
@@ -380,24 +286,24 @@ pub struct Options<'a> {
     pub report: &'a Path,
     /// Runs at once.
     pub jobs: usize,
-    /// Called with each run as it finishes.
-    pub progress: Option<&'a (dyn Fn(&Measured) + Sync)>,
+    /// Called with a line per finished run.
+    pub progress: Option<&'a (dyn Fn(&str) + Sync)>,
 }
 
-/// Runs everything and writes the report atomically; returns its path.
+/// Runs every scenario under every controller on both backends and writes the
+/// report atomically; returns its path.
 pub fn write(opts: &Options) -> Result<PathBuf> {
-    let runs = measure_all(opts.scenarios, opts.jobs, opts.progress)?;
-    let loaded: Vec<(&str, Scenario)> = SCENARIOS
+    let sources = SCENARIOS
         .iter()
-        .map(|stem| {
-            Ok((
-                *stem,
-                Scenario::from_file(&opts.scenarios.join(format!("{stem}.toml")))?,
-            ))
-        })
-        .collect::<Result<_>>()?;
-    let refs: Vec<(&str, &Scenario)> = loaded.iter().map(|(a, b)| (*a, b)).collect();
-    let md = render(&runs, &refs);
+        .map(|stem| Source::file(opts.scenarios, stem))
+        .collect::<Result<Vec<_>>>()?;
+    let cases = kit::grid(&sources, &controllers(), &BACKENDS);
+    let run = kit::Options {
+        jobs: Some(opts.jobs),
+        progress: opts.progress,
+    };
+    let runs = kit::run(&cases, &run, measure)?;
+    let md = render(&sources, &cases, &runs)?;
     if let Some(dir) = opts.report.parent().filter(|d| !d.as_os_str().is_empty()) {
         swarmfind::record::atomic::prepare_dir(dir)?;
     }
@@ -420,23 +326,5 @@ mod tests {
         assert!(!c.connected(&Neighbours::from_rows(&[vec![], vec![]])));
         // a star through the last robot
         assert!(c.connected(&Neighbours::from_rows(&[vec![3], vec![3], vec![3], vec![0, 1, 2]])));
-    }
-
-    #[test]
-    fn settings_set_the_controller_and_its_scale() {
-        let text = "duration = 1.0\nrequire_no_contact = true\n[[robots]]\nposition = [0.0, 0.0]\n[[robots]]\nposition = [5.0, 0.0]\n[target]\nkind = \"linear\"\np0 = [0.0, 50.0]\n";
-        let s = Scenario::from_toml(text, "s.toml").unwrap();
-        let a = Setting::OlfatiSaberPaperScale.apply(s.clone());
-        assert_eq!(a.controller, ControllerKind::OlfatiSaber);
-        assert!(!a.require_no_contact);
-        // 7 * 20/7 = 20, 8.4 * 20/7 = 24, 4.2 * 20/7 = 12, 5.04 * 20/7 = 14.4
-        let p = a.olfati_saber;
-        assert!((p.d - 20.0).abs() < 1e-12 && (p.r - 24.0).abs() < 1e-12);
-        assert!((p.d_obstacle - 12.0).abs() < 1e-12 && (p.r_obstacle - 14.4).abs() < 1e-12);
-        assert_eq!(
-            Setting::OlfatiSaber.apply(s.clone()).olfati_saber,
-            OlfatiSaberParams::default()
-        );
-        assert_eq!(Setting::DangHorn.apply(a).controller, ControllerKind::DangHorn);
     }
 }

@@ -19,7 +19,7 @@ use std::path::Path;
 
 use rayon::prelude::*;
 
-use crate::controllers_report::Setting;
+use crate::kit::{Edit, edit};
 use swarmfind::backend::BackendKind;
 use swarmfind::control::stability::link_stiffness;
 use swarmfind::error::{Error, Result};
@@ -52,7 +52,9 @@ pub const REGIME_FAIL_AT: f64 = 60.0;
 
 /// The controllers compared: the paper's, and Olfati-Saber's Algorithm 3 scaled to
 /// the paper's desired distance (d = r0 = 20 m, as in docs/CONTROLLERS.md).
-pub const CONTROLLERS: [Setting; 2] = [Setting::DangHorn, Setting::OlfatiSaberPaperScale];
+pub fn controllers() -> [Edit; 2] {
+    [edit::dang_horn(), edit::olfati_saber_at(20.0)]
+}
 
 /// The scan whose rows [`Options::subset`] recomputes: every paper-run row of it...
 pub const SUBSET_SCAN: &str = "sensing.delay";
@@ -294,7 +296,7 @@ enum Set {
 }
 
 /// One run of the report: scan `scan` at its value `value`, on `set`, under
-/// controller `controller` (an index into [`CONTROLLERS`]), with `seed`.
+/// controller `controller` (an index into [`controllers`]), with `seed`.
 struct Job {
     scan: usize,
     value: usize,
@@ -316,8 +318,8 @@ fn jobs(scans: &[Scan], papers: &[(&str, String)], opts: &Options) -> Vec<Job> {
         }
         for (b, &x) in scan.values.iter().enumerate() {
             let handle = (scan.unicycles && x > 0.0).then_some(x);
-            for (k, setting) in CONTROLLERS.iter().enumerate() {
-                let on = |what: &str| format!("{what} + {} = {}, {}", scan.key, scan.cell(x), setting.label());
+            for (k, setting) in controllers().iter().enumerate() {
+                let on = |what: &str| format!("{what} + {} = {}, {}", scan.key, scan.cell(x), setting.label);
                 for (c, (stem, text)) in papers.iter().enumerate() {
                     for &seed in &SEEDS {
                         jobs.push(Job {
@@ -379,7 +381,8 @@ fn run_jobs(jobs: &[Job], opts: &Options) -> Result<Vec<Claims>> {
             if let Some(l) = j.handle {
                 s = s.with_unicycles(Some(l));
             }
-            let mut s = CONTROLLERS[j.controller].apply(s);
+            let mut s = s;
+            controllers()[j.controller].apply(&mut s);
             s.seed = j.seed;
             let c = run_one(&s);
             if let Some(p) = opts.progress {
@@ -506,7 +509,7 @@ fn figures_of(data: &Data) -> Vec<RobustnessFigure> {
         .enumerate()
         .map(|(a, scan)| {
             let mut series = Vec::new();
-            for (k, setting) in CONTROLLERS.iter().enumerate() {
+            for (k, setting) in controllers().iter().enumerate() {
                 for regime in [false, true] {
                     let sets: Vec<Vec<Claims>> = (0..scan.values.len())
                         .map(|b| {
@@ -517,7 +520,7 @@ fn figures_of(data: &Data) -> Vec<RobustnessFigure> {
                             }
                         })
                         .collect();
-                    let label = format!("{}, {}", if regime { "regime" } else { "paper runs" }, setting.label());
+                    let label = format!("{}, {}", if regime { "regime" } else { "paper runs" }, setting.label);
                     series.push(RobustnessSeries {
                         label,
                         holds: CHECKS.map(|f| sets.iter().map(|s| fraction(s, f)).collect()),
@@ -623,12 +626,12 @@ fn regime_table(md: &mut String, data: &Data, a: usize) {
     );
     md.push_str("|---|---|---|---|---|---|---|---|\n");
     for (b, &x) in scan.values.iter().enumerate() {
-        for (k, setting) in CONTROLLERS.iter().enumerate() {
+        for (k, setting) in controllers().iter().enumerate() {
             let set = data.set(a, b, Set::Regime, k);
             if set.is_empty() {
                 continue;
             }
-            let flagged = if *setting == Setting::DangHorn {
+            let flagged = if setting.name == "dang_horn" {
                 format!(
                     "{}/{}",
                     set.iter().filter(|c| c.unstable_since.is_some()).count(),
@@ -641,7 +644,7 @@ fn regime_table(md: &mut String, data: &Data, a: usize) {
                 md,
                 "| {} | {} | {} | {} | {} | {} | {} | {} |",
                 scan.cell(x),
-                setting.label(),
+                setting.label,
                 count(&set, Claims::no_contact),
                 count(&set, Claims::all_members),
                 count(&set, Claims::spacing),
@@ -659,7 +662,7 @@ fn regime_table(md: &mut String, data: &Data, a: usize) {
         "\nWhere the claims stop holding in the regime (the first value scanned at which fewer seeds hold \
          it than {REGIME_BREAK} of those holding it for the paper's robots; no contact: the first contact):\n\n"
     );
-    for (k, setting) in CONTROLLERS.iter().enumerate() {
+    for (k, setting) in controllers().iter().enumerate() {
         let sets: Vec<Vec<Claims>> = (0..scan.values.len()).map(|b| data.set(a, b, Set::Regime, k)).collect();
         let parts: Vec<String> = CLAIM_NAMES
             .iter()
@@ -688,7 +691,7 @@ fn regime_table(md: &mut String, data: &Data, a: usize) {
                 }
             })
             .collect();
-        let _ = writeln!(md, "- {}: {}.", setting.label(), parts.join("; "));
+        let _ = writeln!(md, "- {}: {}.", setting.label, parts.join("; "));
     }
 }
 
@@ -922,8 +925,8 @@ fn markdown(data: &Data, late: (f64, Claims)) -> String {
              `tests/robustness.rs` checks against this file.\n\n\
              A free robot added late and a failed robot left in the swarm's path, on both backends: the \
              last two sections (recomputed whole by `--subset` too).\n",
-            CONTROLLERS[0].label(),
-            CONTROLLERS[1].label(),
+            controllers()[0].label,
+            controllers()[1].label,
             n.saturating_sub(1),
             os_base.iter().filter(|c| c.all_members()).count(),
             os_base.iter().filter(|c| c.tracking()).count(),
@@ -940,8 +943,8 @@ fn markdown(data: &Data, late: (f64, Claims)) -> String {
         if !data.subset {
             let _ = write!(md, "![{}]({FIGURES}/{}.png)\n\n", scan.title, scan.figure);
         }
-        for (k, setting) in CONTROLLERS.iter().enumerate() {
-            let _ = write!(md, "### The paper's runs, {}\n\n", setting.label());
+        for (k, setting) in controllers().iter().enumerate() {
+            let _ = write!(md, "### The paper's runs, {}\n\n", setting.label);
             paper_table(&mut md, data, a, k);
             md.push('\n');
         }
