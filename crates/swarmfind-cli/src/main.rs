@@ -348,9 +348,7 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             let jobs = jobs
                 .map(|j| j.get())
                 .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-            let tell = |m: &swarmfind_studies::wheeled_report::Measured| {
-                eprintln!("ran {} under {:?} with {}", m.stem, m.controller, m.model.label())
-            };
+            let tell = |line: &str| eprintln!("ran {line}");
             swarmfind_studies::wheeled_report::write(&swarmfind_studies::wheeled_report::Options {
                 scenarios: &scenarios,
                 doc: &doc,

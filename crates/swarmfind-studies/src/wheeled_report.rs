@@ -12,13 +12,10 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use rayon::prelude::*;
-
+use crate::kit::{self, Case, Column, Edit, Number, Source, Table, edit};
 use swarmfind::backend::BackendKind;
-use swarmfind::control::ControllerKind;
 use swarmfind::error::{Error, Result};
 use swarmfind::record::Summary;
-use swarmfind::scenario::Scenario;
 
 /// The scenarios of the section, by file stem.
 pub const SCENARIOS: [&str; 3] = ["paper_fig6_7", "paper_fig8_9", "paper_fig10"];
@@ -26,118 +23,73 @@ pub const SCENARIOS: [&str; 3] = ["paper_fig6_7", "paper_fig8_9", "paper_fig10"]
 /// The hand distances of the unicycle runs, m (the robots' radius is 1 m).
 pub const HANDLES: [f64; 3] = [0.5, 1.0, 2.0];
 
-/// The controllers of the section.
-pub const CONTROLLERS: [ControllerKind; 2] = [ControllerKind::DangHorn, ControllerKind::OlfatiSaber];
-
 /// The line that opens the generated section.
 pub const BEGIN: &str = "<!-- swarmfind wheeled: generated from here; do not edit by hand -->";
 /// The line that closes it.
 pub const END: &str = "<!-- swarmfind wheeled: generated up to here -->";
 
-/// A robot model as the section runs it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Model {
-    /// The paper's point masses.
-    Point,
-    /// Unicycles with the hand this many metres ahead.
-    Unicycle(f64),
+/// The controllers of the section, as it names them: the paper's, and
+/// Olfati-Saber's at its defaults.
+pub fn controllers() -> [Edit; 2] {
+    [edit::dang_horn(), edit::olfati_saber().labelled("olfati_saber")]
 }
 
-impl Model {
-    /// Every model of the section, in its order.
-    pub fn all() -> Vec<Model> {
-        std::iter::once(Model::Point)
-            .chain(HANDLES.iter().map(|&l| Model::Unicycle(l)))
-            .collect()
-    }
-
-    /// The section's name for it.
-    pub fn label(self) -> String {
-        match self {
-            Model::Point => "point".to_string(),
-            Model::Unicycle(l) => format!("unicycle, L = {l} m"),
-        }
-    }
+/// The robots of the section, in its order: the paper's point masses, then
+/// unicycles with each hand of [`HANDLES`].
+pub fn robots() -> Vec<Edit> {
+    std::iter::once(Edit::none("point"))
+        .chain(HANDLES.map(edit::unicycles))
+        .collect()
 }
 
-/// One run of the section.
-#[derive(Debug, Clone)]
-pub struct Measured {
-    /// The scenario's file stem.
-    pub stem: &'static str,
-    /// The controller.
-    pub controller: ControllerKind,
-    /// The robots.
-    pub model: Model,
-    /// The run's summary.
-    pub summary: Summary,
-}
+/// Where a run is in the section: indices into the sources, [`controllers`] and [`robots`].
+pub type At = (usize, usize, usize);
 
-/// Runs `scenario` (`stem`) under `controller` with robots of `model`.
-pub fn measure(scenario: &Scenario, stem: &'static str, controller: ControllerKind, model: Model) -> Result<Measured> {
-    let mut s = scenario.clone();
-    if let Model::Unicycle(l) = model {
-        s = s.with_unicycles(Some(l));
-    }
-    s.controller = controller;
-    s.require_no_contact = false;
-    let outcome = swarmfind::sim::run(&s, BackendKind::Ideal, swarmfind::sim::RunOptions::default())?;
-    Ok(Measured {
-        stem,
-        controller,
-        model,
-        summary: outcome.summary,
-    })
-}
-
-/// Every run of the section, `jobs` at a time, in a fixed order.
-pub fn measure_all(
-    scenarios: &Path,
-    jobs: usize,
-    progress: Option<&(dyn Fn(&Measured) + Sync)>,
-) -> Result<Vec<Measured>> {
-    let loaded: Vec<(&'static str, Scenario)> = SCENARIOS
-        .iter()
-        .map(|stem| Ok((*stem, Scenario::from_file(&scenarios.join(format!("{stem}.toml")))?)))
-        .collect::<Result<_>>()?;
-    let mut work = Vec::new();
-    for (stem, s) in &loaded {
-        for controller in CONTROLLERS {
-            for model in Model::all() {
-                work.push((*stem, s, controller, model));
+/// Every run of the section: each scenario under each controller with each
+/// kind of robot, on the ideal backend.
+pub fn cases(sources: &[Source]) -> Vec<Case<'_, At>> {
+    let mut cases = Vec::new();
+    for (s, source) in sources.iter().enumerate() {
+        for (c, controller) in controllers().iter().enumerate() {
+            for (r, robots) in robots().iter().enumerate() {
+                cases.push(Case {
+                    at: (s, c, r),
+                    source,
+                    edit: controller.then(robots),
+                    backend: BackendKind::Ideal,
+                    seed: None,
+                });
             }
         }
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
-        .build()
-        .map_err(|e| Error::Backend {
-            backend: "wheeled".into(),
-            message: format!("cannot start {jobs} threads: {e}"),
-        })?;
-    pool.install(|| {
-        work.par_iter()
-            .map(|&(stem, s, controller, model)| {
-                let m = measure(s, stem, controller, model)?;
-                if let Some(p) = progress {
-                    p(&m);
-                }
-                Ok(m)
-            })
-            .collect()
-    })
+    cases
 }
 
-fn metres(x: Option<f64>) -> String {
-    x.map_or("-".to_string(), |x| format!("{x:.2}"))
+/// Runs one case of the section: its summary.
+pub fn measure(case: &Case<At>, scenario: &swarmfind::Scenario) -> Result<Summary> {
+    Ok(case.builder(scenario).start()?.run_to_end()?.summary)
 }
 
-fn seconds(x: Option<f64>) -> String {
-    x.map_or("never".to_string(), |x| format!("{x:.1}"))
-}
+const METRES: Number = Number::new(2);
+const SECONDS: Number = Number::new(1).none("never");
 
-/// The generated section (from [`BEGIN`] to [`END`], both lines included).
-pub fn render(runs: &[Measured]) -> String {
+/// The table's columns after the controller and the robots.
+const COLUMNS: [Column<Summary>; 7] = [
+    ("joins (s)", |s| {
+        let joins: Vec<String> = s.first_member_time.iter().map(|t| SECONDS.of(*t)).collect();
+        joins.join(", ")
+    }),
+    ("all (s)", |s| SECONDS.of(s.all_members_time)),
+    ("final spacing error (m)", |s| METRES.of(s.spacing_error)),
+    ("contacts", |s| s.contacts.to_string()),
+    ("closest pair (m)", |s| METRES.of(s.min_robot_distance)),
+    ("closest obstacle (m)", |s| METRES.of(s.min_obstacle_distance)),
+    ("final tracking error (m)", |s| METRES.of(s.tracking_error)),
+];
+
+/// The generated section (from [`BEGIN`] to [`END`], both lines included), from
+/// the runs of [`cases`] of `sources`.
+pub fn render(sources: &[Source], cases: &[Case<At>], runs: &[Summary]) -> String {
     let mut md = String::new();
     writeln!(md, "{BEGIN}").unwrap();
     writeln!(md).unwrap();
@@ -152,37 +104,25 @@ pub fn render(runs: &[Measured]) -> String {
          are those of the final state. A contact is an overlap of the bodies."
     )
     .unwrap();
-    for stem in SCENARIOS {
+    let (controllers, robots) = (controllers(), robots());
+    for (k, source) in sources.iter().enumerate() {
         writeln!(md).unwrap();
-        writeln!(md, "### `scenarios/{stem}.toml`").unwrap();
+        writeln!(md, "### `scenarios/{}.toml`", source.name).unwrap();
         writeln!(md).unwrap();
-        writeln!(
-            md,
-            "| controller | robots | joins (s) | all (s) | final spacing error (m) | contacts | closest pair (m) | closest obstacle (m) | final tracking error (m) |"
-        )
-        .unwrap();
-        writeln!(md, "|---|---|---|---|---|---|---|---|---|").unwrap();
-        for m in runs.iter().filter(|m| m.stem == stem) {
-            let s = &m.summary;
-            let joins: Vec<String> = s.first_member_time.iter().map(|t| seconds(*t)).collect();
-            writeln!(
-                md,
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-                match m.controller {
-                    ControllerKind::DangHorn => "dang_horn",
-                    ControllerKind::OlfatiSaber => "olfati_saber",
-                },
-                m.model.label(),
-                joins.join(", "),
-                seconds(s.all_members_time),
-                metres(s.spacing_error),
-                s.contacts,
-                metres(s.min_robot_distance),
-                metres(s.min_obstacle_distance),
-                metres(s.tracking_error),
-            )
-            .unwrap();
+        let mut table = Table::new(
+            ["controller", "robots"]
+                .into_iter()
+                .chain(COLUMNS.map(|(heading, _)| heading)),
+        );
+        for (case, summary) in cases.iter().zip(runs).filter(|(c, _)| c.at.0 == k) {
+            let (_, c, r) = case.at;
+            table.row(
+                [controllers[c].label.clone(), robots[r].label.clone()]
+                    .into_iter()
+                    .chain(COLUMNS.iter().map(|(_, cell)| cell(summary))),
+            );
         }
+        write!(md, "{table}").unwrap();
     }
     writeln!(md).unwrap();
     writeln!(md, "{END}").unwrap();
@@ -209,19 +149,28 @@ pub struct Options<'a> {
     pub doc: &'a Path,
     /// Runs at once.
     pub jobs: usize,
-    /// Called with each run as it finishes.
-    pub progress: Option<&'a (dyn Fn(&Measured) + Sync)>,
+    /// Called with a line per finished run.
+    pub progress: Option<&'a (dyn Fn(&str) + Sync)>,
 }
 
 /// Runs everything and rewrites the document's generated section atomically.
 pub fn write(opts: &Options) -> Result<()> {
-    let runs = measure_all(opts.scenarios, opts.jobs, opts.progress)?;
+    let sources = SCENARIOS
+        .iter()
+        .map(|stem| Source::file(opts.scenarios, stem))
+        .collect::<Result<Vec<_>>>()?;
+    let cases = cases(&sources);
+    let run = kit::Options {
+        jobs: Some(opts.jobs),
+        progress: opts.progress,
+    };
+    let runs = kit::run(&cases, &run, measure)?;
     let old = match std::fs::read_to_string(opts.doc) {
         Ok(text) => text,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
         Err(source) => return Err(Error::read(opts.doc, source)),
     };
-    let md = splice(&old, &render(&runs));
+    let md = splice(&old, &render(&sources, &cases, &runs));
     if let Some(dir) = opts.doc.parent().filter(|d| !d.as_os_str().is_empty()) {
         swarmfind::record::atomic::prepare_dir(dir)?;
     }
@@ -244,8 +193,8 @@ mod tests {
     }
 
     #[test]
-    fn models_in_order() {
-        let labels: Vec<String> = Model::all().into_iter().map(Model::label).collect();
+    fn robots_in_order() {
+        let labels: Vec<String> = robots().into_iter().map(|e| e.label).collect();
         assert_eq!(
             labels,
             ["point", "unicycle, L = 0.5 m", "unicycle, L = 1 m", "unicycle, L = 2 m"]
