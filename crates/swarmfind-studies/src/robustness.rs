@@ -5,28 +5,29 @@
 //! of the paper's claims stops holding; a figure per imperfection
 //! (`docs/robustness/`, drawn by [`swarmfind::plot::RobustnessFigure`]).
 //!
-//! Every run is a scenario file with one table appended (so the real parser and
-//! validator read it), on the ideal backend: the paper's runs for a few seeds (the
-//! seed drives the sensing noise and loss; the paper's runs have no other
-//! randomness), the regime for [`REGIME_SEEDS`] generator seeds. Runs that are the
-//! same (every scan's first value is the paper's robots) run once. The report holds
+//! Every value of an imperfection is a kit [`Edit`] of the scenarios: scenario
+//! keys set in the file's text (so the real parser and validator read them) or,
+//! for the unicycles, a change of the parsed scenario. Every run is on the ideal
+//! backend: the paper's runs for a few seeds (the seed drives the sensing noise
+//! and loss; the paper's runs have no other randomness), the regime for
+//! [`REGIME_SEEDS`] generator seeds. Runs that are the same (every
+//! imperfection's first value is the paper's robots) run once. The report holds
 //! no wall-clock time, so rerunning the command rewrites it byte for byte;
 //! [`Options::subset`] recomputes a few of its rows, for a test.
 
-use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use rayon::prelude::*;
-
-use crate::kit::{Edit, edit};
+use crate::kit::edit::event;
+use crate::kit::runner::first_contact;
+use crate::kit::table::{significant, trimmed};
+use crate::kit::{self, Case, Edit, Number, Source, Table, edit};
 use swarmfind::backend::BackendKind;
 use swarmfind::control::stability::link_stiffness;
 use swarmfind::error::{Error, Result};
 use swarmfind::plot::{RobustnessFigure, RobustnessSeries};
 use swarmfind::record::atomic;
 use swarmfind::scenario::Scenario;
-use swarmfind::sim::Run;
 
 mod events;
 pub mod regime;
@@ -56,117 +57,115 @@ pub fn controllers() -> [Edit; 2] {
     [edit::dang_horn(), edit::olfati_saber_at(20.0)]
 }
 
-/// The scan whose rows [`Options::subset`] recomputes: every paper-run row of it...
+/// The imperfection whose rows [`Options::subset`] recomputes: every paper-run row of it...
 pub const SUBSET_SCAN: &str = "sensing.delay";
 /// ... and the regime's rows at this value of it.
 pub const SUBSET_REGIME_VALUE: f64 = 0.5;
 
 /// One imperfection, scanned over its values.
-struct Scan {
+struct Imperfection {
     title: &'static str,
+    /// The scenario key it sets (or what it does, where no one key says it).
     key: &'static str,
     unit: &'static str,
     /// The file stem of its figure.
     figure: &'static str,
     values: &'static [f64],
-    /// The TOML appended for a value (empty: the paper's robots), given the time
-    /// at which failing robots fail.
-    toml: fn(f64, f64) -> String,
+    /// The change at a value (the first value: none, the paper's robots), given
+    /// the time at which failing robots fail.
+    change: fn(f64, f64) -> Edit,
     /// Whether a value above 0 makes every robot a unicycle with its hand that
-    /// far ahead ([`Scenario::with_unicycles`]; 0: the paper's point masses).
+    /// far ahead (0: the paper's point masses).
     unicycles: bool,
 }
 
-fn sensing(key: &'static str) -> impl Fn(f64) -> String {
-    move |x| {
-        if x == 0.0 {
-            String::new()
-        } else {
-            format!("\n[sensing]\n{key} = {x}\n")
-        }
+/// `sensing.<key> = x`; none at 0.
+fn sensing(key: &str, x: f64) -> Edit {
+    let key = format!("sensing.{key}");
+    if x == 0.0 {
+        Edit::none("")
+    } else {
+        Edit::new(format!("{key} = {x}"), "").set(&key, x)
     }
 }
 
-fn scans() -> Vec<Scan> {
+/// `actuation.<key> = x`; none when infinite.
+fn actuation(key: &str, x: f64) -> Edit {
+    let key = format!("actuation.{key}");
+    if x.is_finite() {
+        Edit::new(format!("{key} = {x}"), "").set(&key, x)
+    } else {
+        Edit::none("")
+    }
+}
+
+fn imperfections() -> Vec<Imperfection> {
     vec![
-        Scan {
+        Imperfection {
             title: "Position noise",
             key: "sensing.position_noise",
             unit: "m",
             figure: "position_noise",
             values: &[0.0, 0.5, 1.0, 2.0, 4.0, 8.0],
-            toml: |x, _| sensing("position_noise")(x),
+            change: |x, _| sensing("position_noise", x),
             unicycles: false,
         },
-        Scan {
+        Imperfection {
             title: "Sensing delay",
             key: "sensing.delay",
             unit: "s",
             figure: "delay",
             values: &[0.0, 0.05, 0.1, 0.25, 0.5, 1.0],
-            toml: |x, _| sensing("delay")(x),
+            change: |x, _| sensing("delay", x),
             unicycles: false,
         },
-        Scan {
+        Imperfection {
             title: "Observation loss",
             key: "sensing.drop_probability",
             unit: "",
             figure: "drop_probability",
             values: &[0.0, 0.1, 0.25, 0.5],
-            toml: |x, _| sensing("drop_probability")(x),
+            change: |x, _| sensing("drop_probability", x),
             unicycles: false,
         },
-        Scan {
+        Imperfection {
             title: "Force limit",
             key: "actuation.max_force",
             unit: "N",
             figure: "max_force",
             values: &[f64::INFINITY, 100.0, 20.0, 5.0, 1.0],
-            toml: |x, _| {
-                if x.is_finite() {
-                    format!("\n[actuation]\nmax_force = {x}\n")
-                } else {
-                    String::new()
-                }
-            },
+            change: |x, _| actuation("max_force", x),
             unicycles: false,
         },
-        Scan {
+        Imperfection {
             title: "Speed limit",
             key: "actuation.max_speed",
             unit: "m/s",
             figure: "max_speed",
             values: &[f64::INFINITY, 5.0, 2.0, 1.0, 0.5],
-            toml: |x, _| {
-                if x.is_finite() {
-                    format!("\n[actuation]\nmax_speed = {x}\n")
-                } else {
-                    String::new()
-                }
-            },
+            change: |x, _| actuation("max_speed", x),
             unicycles: false,
         },
-        Scan {
+        Imperfection {
             title: "Robots failing while the swarm forms",
             key: "[[events]] kind = \"fail\" for R1, R1-R2, R1-R3",
             unit: "robots",
             figure: "fail",
             values: &[0.0, 1.0, 2.0, 3.0],
-            toml: |k, at| {
-                (0..k as usize)
-                    .map(|r| format!("\n[[events]]\nt = {at:?}\nkind = \"fail\"\nrobot = {r}\n"))
-                    .collect()
+            change: |k, at| {
+                (0..k as usize).fold(Edit::new(format!("fail R1 to R{k} at {at} s"), ""), |e, r| {
+                    e.push("events", event(at, "fail", r))
+                })
             },
             unicycles: false,
         },
-        Scan {
+        Imperfection {
             title: "Wheeled robots (unicycles)",
             key: "[robot] model = \"unicycle\", hand L ahead",
             unit: "m",
             figure: "unicycle",
             values: &[0.0, 0.5, 1.0, 2.0],
-            // The model is set on the parsed scenario (`Job::handle`).
-            toml: |_, _| String::new(),
+            change: |x, _| if x > 0.0 { edit::unicycles(x) } else { Edit::none("") },
             unicycles: true,
         },
     ]
@@ -214,17 +213,12 @@ impl Claims {
     }
 }
 
-fn run_one(s: &Scenario) -> Result<Claims> {
-    let mut run = Run::builder(s).backend_kind(BackendKind::Ideal).start()?;
+/// Runs one case: what it shows of the claims.
+fn measure<At>(case: &Case<At>, s: &Scenario) -> Result<Claims> {
+    let mut run = case.builder(s).start()?;
     while run.tick()? {}
     let last = run.metrics().last;
-    let first_contact = run
-        .sim()
-        .backend()
-        .contacts()
-        .iter()
-        .map(|c| c.t_start)
-        .min_by(f64::total_cmp);
+    let first_contact = first_contact(&run);
     let out = run.finish()?;
     let last = last.ok_or_else(|| Error::Backend {
         backend: "ideal".into(),
@@ -244,14 +238,19 @@ fn run_one(s: &Scenario) -> Result<Claims> {
     })
 }
 
-impl Scan {
-    /// How a value of the scan reads in the tables and figures.
+impl Imperfection {
+    /// How a value of it reads in the tables and figures.
     fn cell(&self, x: f64) -> String {
         match (self.unicycles, x > 0.0) {
             (true, true) => format!("L = {x} m"),
             (true, false) => "point".to_string(),
             (false, _) => value_cell(x, self.unit),
         }
+    }
+
+    /// Its edit at value `x`, given when failing robots fail.
+    fn edit(&self, x: f64, fail_at: f64) -> Edit {
+        (self.change)(x, fail_at).labelled(format!("{} = {}", self.key, self.cell(x)))
     }
 }
 
@@ -282,7 +281,7 @@ pub struct Options<'a> {
     /// [`SUBSET_REGIME_VALUE`]) and draw no figures: a report whose table rows are
     /// rows of the full report.
     pub subset: bool,
-    /// Called with a line per finished setting.
+    /// Called with a line per finished run.
     pub progress: Option<&'a (dyn Fn(&str) + Sync)>,
 }
 
@@ -295,147 +294,114 @@ enum Set {
     Regime,
 }
 
-/// One run of the report: scan `scan` at its value `value`, on `set`, under
-/// controller `controller` (an index into [`controllers`]), with `seed`.
-struct Job {
-    scan: usize,
+/// Where a run is in the report: imperfection `imperfection` at its value
+/// `value`, on `set`, under controller `controller` (an index into [`controllers`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct At {
+    imperfection: usize,
     value: usize,
     set: Set,
     controller: usize,
-    seed: u64,
-    file: String,
-    text: String,
-    /// Every robot a unicycle with its hand this far ahead, m (none: as in `text`).
-    handle: Option<f64>,
 }
 
-/// Every (scan, value, set, controller, seed) of the report, in a fixed order.
-fn jobs(scans: &[Scan], papers: &[(&str, String)], opts: &Options) -> Vec<Job> {
-    let mut jobs = Vec::new();
-    for (a, scan) in scans.iter().enumerate() {
-        if opts.subset && scan.key != SUBSET_SCAN {
+/// Every run of the report, in a fixed order: each imperfection at each value,
+/// under each controller, on the paper's runs for each of [`SEEDS`], then on the
+/// regime's scenarios.
+fn cases<'a>(
+    imperfections: &[Imperfection],
+    papers: &'a [Source],
+    regime: &'a [Source],
+    opts: &Options,
+) -> Vec<Case<'a, At>> {
+    let mut cases = Vec::new();
+    for (a, imperfection) in imperfections.iter().enumerate() {
+        if opts.subset && imperfection.key != SUBSET_SCAN {
             continue;
         }
-        for (b, &x) in scan.values.iter().enumerate() {
-            let handle = (scan.unicycles && x > 0.0).then_some(x);
-            for (k, setting) in controllers().iter().enumerate() {
-                let on = |what: &str| format!("{what} + {} = {}, {}", scan.key, scan.cell(x), setting.label);
-                for (c, (stem, text)) in papers.iter().enumerate() {
+        for (b, &x) in imperfection.values.iter().enumerate() {
+            for (k, controller) in controllers().iter().enumerate() {
+                let at = |set| At {
+                    imperfection: a,
+                    value: b,
+                    set,
+                    controller: k,
+                };
+                let edit = imperfection.edit(x, FAIL_AT).then(controller);
+                for (c, source) in papers.iter().enumerate() {
                     for &seed in &SEEDS {
-                        jobs.push(Job {
-                            scan: a,
-                            value: b,
-                            set: Set::Paper(c),
-                            controller: k,
-                            seed,
-                            file: on(&format!("{stem}.toml")),
-                            text: format!("{text}{}", (scan.toml)(x, FAIL_AT)),
-                            handle,
+                        cases.push(Case {
+                            at: at(Set::Paper(c)),
+                            source,
+                            edit: edit.clone(),
+                            backend: BackendKind::Ideal,
+                            seed: Some(seed),
                         });
                     }
                 }
                 if opts.subset && x != SUBSET_REGIME_VALUE {
                     continue;
                 }
-                for seed in 0..opts.regime_seeds {
-                    jobs.push(Job {
-                        scan: a,
-                        value: b,
-                        set: Set::Regime,
-                        controller: k,
-                        seed,
-                        file: on(&format!("regime seed {seed}")),
-                        text: format!(
-                            "{}{}",
-                            regime::scenario_toml(seed, &regime::PAPER),
-                            (scan.toml)(x, REGIME_FAIL_AT)
-                        ),
-                        handle,
+                let edit = imperfection.edit(x, REGIME_FAIL_AT).then(controller);
+                for (seed, source) in (0..).zip(regime) {
+                    cases.push(Case {
+                        at: at(Set::Regime),
+                        source,
+                        edit: edit.clone(),
+                        backend: BackendKind::Ideal,
+                        seed: Some(seed),
                     });
                 }
             }
         }
     }
-    jobs
+    cases
 }
 
-/// Runs every job, each distinct (text, seed, controller, hand) once, on rayon's pool.
-fn run_jobs(jobs: &[Job], opts: &Options) -> Result<Vec<Claims>> {
-    let mut distinct: HashMap<(&str, u64, usize, Option<u64>), usize> = HashMap::new();
-    let mut runs: Vec<&Job> = Vec::new();
-    let index: Vec<usize> = jobs
-        .iter()
-        .map(|j| {
-            *distinct
-                .entry((j.text.as_str(), j.seed, j.controller, j.handle.map(f64::to_bits)))
-                .or_insert_with(|| {
-                    runs.push(j);
-                    runs.len() - 1
-                })
-        })
-        .collect();
-    let results: Vec<Result<Claims>> = runs
-        .par_iter()
-        .map(|j| {
-            let mut s = Scenario::from_toml(&j.text, &j.file)?;
-            if let Some(l) = j.handle {
-                s = s.with_unicycles(Some(l));
-            }
-            let mut s = s;
-            controllers()[j.controller].apply(&mut s);
-            s.seed = j.seed;
-            let c = run_one(&s);
-            if let Some(p) = opts.progress {
-                p(&format!("{}, seed {}", j.file, j.seed));
-            }
-            c
-        })
-        .collect();
-    let mut claims = Vec::with_capacity(results.len());
-    for r in results {
-        claims.push(r?);
-    }
-    Ok(index.into_iter().map(|i| claims[i]).collect())
-}
-
-/// Runs every scan and writes the report (and, unless [`Options::subset`], its
+/// Runs every imperfection and writes the report (and, unless [`Options::subset`], its
 /// figures); returns its text.
 pub fn write(opts: &Options) -> Result<String> {
-    let mut texts = Vec::new();
-    for stem in SCENARIOS {
-        let path = opts.scenarios.join(format!("{stem}.toml"));
-        let text = std::fs::read_to_string(&path).map_err(|source| Error::Read {
-            path: path.clone(),
-            source,
-        })?;
-        let base = Scenario::from_toml(&text, &path.display().to_string())?;
-        texts.push((stem, text, base));
-    }
-    let scans = scans();
-    let papers: Vec<(&str, String)> = texts.iter().map(|(stem, text, _)| (*stem, text.clone())).collect();
-    let jobs = jobs(&scans, &papers, opts);
-    let claims = run_jobs(&jobs, opts)?;
-    // R1 and R2 of Figs. 8-9 failing at mid-run, once the swarm tracks in formation.
-    let (_, text, base) = &texts[1];
-    let mid = (base.duration / 2.0 / base.dt).round() * base.dt;
-    let late: String = (0..2)
-        .map(|r| format!("\n[[events]]\nt = {mid:?}\nkind = \"fail\"\nrobot = {r}\n"))
+    let papers = SCENARIOS
+        .iter()
+        .map(|stem| Source::file(opts.scenarios, stem))
+        .collect::<Result<Vec<_>>>()?;
+    let regime: Vec<Source> = (0..opts.regime_seeds)
+        .map(|seed| {
+            Source::text(
+                format!("regime seed {seed}"),
+                regime::scenario_toml(seed, &regime::PAPER),
+            )
+        })
         .collect();
-    let late = run_one(&Scenario::from_toml(
-        &format!("{text}{late}"),
-        "paper_fig8_9.toml + late failures",
-    )?)?;
-    let stems: Vec<&str> = texts.iter().map(|t| t.0).collect();
+    let imperfections = imperfections();
+    let cases = cases(&imperfections, &papers, &regime, opts);
+    let run = kit::Options {
+        jobs: None,
+        progress: opts.progress,
+    };
+    let claims = kit::run(&cases, &run, measure)?;
+    // R1 and R2 of Figs. 8-9 failing at mid-run, once the swarm tracks in formation.
+    let base = papers[1].scenario()?;
+    let mid = (base.duration / 2.0 / base.dt).round() * base.dt;
+    let late = Case {
+        at: (),
+        source: &papers[1],
+        edit: (0..2).fold(Edit::new("fail R1 and R2 at mid-run", "late failures"), |e, r| {
+            e.push("events", event(mid, "fail", r))
+        }),
+        backend: BackendKind::Ideal,
+        seed: None,
+    };
+    let late = measure(&late, &late.scenario()?)?;
     let data = Data {
-        scans: &scans,
-        stems: &stems,
-        jobs: &jobs,
+        imperfections: &imperfections,
+        papers: &papers,
+        cases: &cases,
         claims: &claims,
         regime_seeds: opts.regime_seeds,
         subset: opts.subset,
     };
     let mut md = markdown(&data, (mid, late));
-    md.push_str(&events::section(&texts)?);
+    md.push_str(&events::section(&papers)?);
     let dir = opts.report.parent().filter(|d| !d.as_os_str().is_empty());
     if let Some(dir) = dir {
         atomic::prepare_dir(dir)?;
@@ -461,28 +427,34 @@ pub const FIGURES: &str = "robustness";
 
 /// Everything the report is written from.
 struct Data<'a> {
-    scans: &'a [Scan],
-    stems: &'a [&'a str],
-    jobs: &'a [Job],
+    imperfections: &'a [Imperfection],
+    papers: &'a [Source],
+    cases: &'a [Case<'a, At>],
     claims: &'a [Claims],
     regime_seeds: u64,
     subset: bool,
 }
 
 impl Data<'_> {
-    /// The claims of scan `a` at value `b` on `set` under controller `k`, in seed order.
+    /// The claims of imperfection `a` at value `b` on `set` under controller `k`, in seed order.
     fn set(&self, a: usize, b: usize, set: Set, k: usize) -> Vec<Claims> {
-        self.jobs
+        let at = At {
+            imperfection: a,
+            value: b,
+            set,
+            controller: k,
+        };
+        self.cases
             .iter()
             .zip(self.claims)
-            .filter(|(j, _)| (j.scan, j.value, j.set, j.controller) == (a, b, set, k))
+            .filter(|(case, _)| case.at == at)
             .map(|(_, c)| *c)
             .collect()
     }
 
-    /// The claims of scan `a` at value `b` on the paper's three runs under controller `k`.
-    fn papers(&self, a: usize, b: usize, k: usize) -> Vec<Claims> {
-        (0..self.stems.len())
+    /// The claims of imperfection `a` at value `b` on the paper's three runs under controller `k`.
+    fn paper_runs(&self, a: usize, b: usize, k: usize) -> Vec<Claims> {
+        (0..self.papers.len())
             .flat_map(|c| self.set(a, b, Set::Paper(c), k))
             .collect()
     }
@@ -501,26 +473,30 @@ fn fraction(set: &[Claims], f: fn(&Claims) -> bool) -> f64 {
     set.iter().filter(|c| f(c)).count() as f64 / set.len() as f64
 }
 
-/// One figure per scan: the fraction of runs holding each claim and the closest
+/// One figure per imperfection: the fraction of runs holding each claim and the closest
 /// approach against the value, for the paper's runs and the regime under both controllers.
 fn figures_of(data: &Data) -> Vec<RobustnessFigure> {
-    data.scans
+    data.imperfections
         .iter()
         .enumerate()
-        .map(|(a, scan)| {
+        .map(|(a, imperfection)| {
             let mut series = Vec::new();
             for (k, setting) in controllers().iter().enumerate() {
                 for regime in [false, true] {
-                    let sets: Vec<Vec<Claims>> = (0..scan.values.len())
+                    let sets: Vec<Vec<Claims>> = (0..imperfection.values.len())
                         .map(|b| {
                             if regime {
                                 data.set(a, b, Set::Regime, k)
                             } else {
-                                data.papers(a, b, k)
+                                data.paper_runs(a, b, k)
                             }
                         })
                         .collect();
-                    let label = format!("{}, {}", if regime { "regime" } else { "paper runs" }, setting.label);
+                    let label = format!(
+                        "{}, {}",
+                        if regime { "regime" } else { "paper runs" },
+                        setting.label.as_str()
+                    );
                     series.push(RobustnessSeries {
                         label,
                         holds: CHECKS.map(|f| sets.iter().map(|s| fraction(s, f)).collect()),
@@ -535,10 +511,10 @@ fn figures_of(data: &Data) -> Vec<RobustnessFigure> {
                 data.regime_seeds
             );
             RobustnessFigure::new(
-                scan.figure,
-                format!("Robustness: {}", scan.title.to_lowercase()),
-                scan.key.to_string(),
-                scan.values.iter().map(|&x| scan.cell(x)).collect(),
+                imperfection.figure,
+                format!("Robustness: {}", imperfection.title.to_lowercase()),
+                imperfection.key.to_string(),
+                imperfection.values.iter().map(|&x| imperfection.cell(x)).collect(),
                 CLAIM_NAMES,
                 series,
                 about,
@@ -547,26 +523,29 @@ fn figures_of(data: &Data) -> Vec<RobustnessFigure> {
         .collect()
 }
 
-fn num(x: f64) -> String {
-    if x.is_finite() {
-        format!("{x:.2}")
-    } else {
-        "-".to_string()
-    }
-}
+/// Distances, spacing and tracking errors, m.
+const METRES: Number = Number::new(2);
 
-/// The table of the paper's runs of scan `a` under controller `k`, and where each claim
+/// The table of the paper's runs of imperfection `a` under controller `k`, and where each claim
 /// first fails on each run.
 fn paper_table(md: &mut String, data: &Data, a: usize, k: usize) {
-    let scan = &data.scans[a];
-    md.push_str(
-        "| value | run | no contact | members | spacing | tracking | closest (m) | spacing (m) | tracking (m) |\n",
-    );
-    md.push_str("|---|---|---|---|---|---|---|---|---|\n");
+    let imperfection = &data.imperfections[a];
+    let mut table = Table::new([
+        "value",
+        "run",
+        "no contact",
+        "members",
+        "spacing",
+        "tracking",
+        "closest (m)",
+        "spacing (m)",
+        "tracking (m)",
+    ]);
     let mut breaks: Vec<String> = Vec::new();
-    for (c, stem) in data.stems.iter().enumerate() {
+    for (c, paper) in data.papers.iter().enumerate() {
+        let stem = &paper.name;
         let mut first_fail: [Option<f64>; 4] = [None; 4];
-        for (b, &x) in scan.values.iter().enumerate() {
+        for (b, &x) in imperfection.values.iter().enumerate() {
             let set = data.set(a, b, Set::Paper(c), k);
             for (f, first) in CHECKS.iter().zip(first_fail.iter_mut()) {
                 if first.is_none() && !set.iter().all(f) {
@@ -580,31 +559,30 @@ fn paper_table(md: &mut String, data: &Data, a: usize, k: usize) {
                     if e.is_nan() || m.is_nan() { f64::NAN } else { m.max(e) }
                 });
             let tracking = set.iter().map(|c| c.tracking_error).fold(f64::NEG_INFINITY, f64::max);
-            let _ = writeln!(
-                md,
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-                scan.cell(x),
-                stem,
+            table.row([
+                imperfection.cell(x),
+                stem.to_string(),
                 count(&set, Claims::no_contact),
                 count(&set, Claims::all_members),
                 count(&set, Claims::spacing),
                 count(&set, Claims::tracking),
-                num(closest(&set)),
-                num(spacing),
-                num(tracking),
-            );
+                METRES.of(closest(&set)),
+                METRES.of(spacing),
+                METRES.of(tracking),
+            ]);
         }
         let parts: Vec<String> = CLAIM_NAMES
             .iter()
             .zip(first_fail)
             .map(|(n, f)| match f {
-                Some(x) if x == scan.values[0] => format!("{n} fails already for the paper's robots"),
-                Some(x) => format!("{n} first fails at {}", scan.cell(x)),
+                Some(x) if x == imperfection.values[0] => format!("{n} fails already for the paper's robots"),
+                Some(x) => format!("{n} first fails at {}", imperfection.cell(x)),
                 None => format!("{n} holds throughout"),
             })
             .collect();
         breaks.push(format!("- {stem}: {}.", parts.join("; ")));
     }
+    let _ = write!(md, "{table}");
     md.push_str("\nWhere the claims stop holding (the first value scanned at which a seed fails it):\n\n");
     for b in breaks {
         md.push_str(&b);
@@ -617,15 +595,21 @@ fn paper_table(md: &mut String, data: &Data, a: usize, k: usize) {
 /// the first contact).
 const REGIME_BREAK: f64 = 0.9;
 
-/// The regime's table of scan `a`: both controllers at each value, and (for the whole
+/// The regime's table of imperfection `a`: both controllers at each value, and (for the whole
 /// report) where each claim stops holding.
 fn regime_table(md: &mut String, data: &Data, a: usize) {
-    let scan = &data.scans[a];
-    md.push_str(
-        "| value | controller | no contact | members | spacing | tracking | closest (m) | flagged unstable |\n",
-    );
-    md.push_str("|---|---|---|---|---|---|---|---|\n");
-    for (b, &x) in scan.values.iter().enumerate() {
+    let imperfection = &data.imperfections[a];
+    let mut table = Table::new([
+        "value",
+        "controller",
+        "no contact",
+        "members",
+        "spacing",
+        "tracking",
+        "closest (m)",
+        "flagged unstable",
+    ]);
+    for (b, &x) in imperfection.values.iter().enumerate() {
         for (k, setting) in controllers().iter().enumerate() {
             let set = data.set(a, b, Set::Regime, k);
             if set.is_empty() {
@@ -640,20 +624,19 @@ fn regime_table(md: &mut String, data: &Data, a: usize) {
             } else {
                 "-".to_string()
             };
-            let _ = writeln!(
-                md,
-                "| {} | {} | {} | {} | {} | {} | {} | {} |",
-                scan.cell(x),
-                setting.label,
+            table.row([
+                imperfection.cell(x),
+                setting.label.clone(),
                 count(&set, Claims::no_contact),
                 count(&set, Claims::all_members),
                 count(&set, Claims::spacing),
                 count(&set, Claims::tracking),
-                num(closest(&set)),
+                METRES.of(closest(&set)),
                 flagged,
-            );
+            ]);
         }
     }
+    let _ = write!(md, "{table}");
     if data.subset {
         return;
     }
@@ -663,7 +646,9 @@ fn regime_table(md: &mut String, data: &Data, a: usize) {
          it than {REGIME_BREAK} of those holding it for the paper's robots; no contact: the first contact):\n\n"
     );
     for (k, setting) in controllers().iter().enumerate() {
-        let sets: Vec<Vec<Claims>> = (0..scan.values.len()).map(|b| data.set(a, b, Set::Regime, k)).collect();
+        let sets: Vec<Vec<Claims>> = (0..imperfection.values.len())
+            .map(|b| data.set(a, b, Set::Regime, k))
+            .collect();
         let parts: Vec<String> = CLAIM_NAMES
             .iter()
             .zip(CHECKS)
@@ -678,11 +663,11 @@ fn regime_table(md: &mut String, data: &Data, a: usize) {
                         (held(s) as f64) < REGIME_BREAK * base as f64
                     }
                 };
-                match sets.iter().zip(scan.values).position(|(s, _)| broken(s)) {
+                match sets.iter().zip(imperfection.values).position(|(s, _)| broken(s)) {
                     Some(0) => format!("{n} fails already for the paper's robots ({base}/{})", sets[0].len()),
                     Some(b) => format!(
                         "{n} at {} ({}/{}; {base}/{} for the paper's robots)",
-                        scan.cell(scan.values[b]),
+                        imperfection.cell(imperfection.values[b]),
                         held(&sets[b]),
                         sets[b].len(),
                         sets[0].len()
@@ -698,23 +683,31 @@ fn regime_table(md: &mut String, data: &Data, a: usize) {
 /// The section on the delay and the stability monitor: how often the monitor flags a
 /// run, and whether it flags the runs that touch before they touch.
 fn delay_section(md: &mut String, data: &Data) {
-    let Some(a) = data.scans.iter().position(|s| s.key == "sensing.delay") else {
+    let Some(a) = data.imperfections.iter().position(|s| s.key == "sensing.delay") else {
         return;
     };
-    let scan = &data.scans[a];
+    let imperfection = &data.imperfections[a];
     md.push_str(
         "\n## Delay and the stability monitor\n\n\
          `check` and `run` give no delay warning (why: below). The step-size bound of the stability \
          monitor (docs/RELIABILITY.md, \"Stability bound\") linearises the force laws without a delay; \
          how it fares on the delayed runs above under the paper's controller (`flagged`: the monitor's \
-         `unstable_since` is set; `before the contact`: it is set before the first contact):\n\n\
-         | delay | set | runs | with a contact | flagged | flagged, with a contact | flagged before the contact | closest (m) |\n\
-         |---|---|---|---|---|---|---|---|\n",
+         `unstable_since` is set; `before the contact`: it is set before the first contact):\n\n",
     );
+    let mut table = Table::new([
+        "delay",
+        "set",
+        "runs",
+        "with a contact",
+        "flagged",
+        "flagged, with a contact",
+        "flagged before the contact",
+        "closest (m)",
+    ]);
     let mut first_contact: [Option<f64>; 2] = [None; 2];
-    for (b, &x) in scan.values.iter().enumerate() {
+    for (b, &x) in imperfection.values.iter().enumerate() {
         for (r, (label, set)) in [
-            ("paper runs", data.papers(a, b, 0)),
+            ("paper runs", data.paper_runs(a, b, 0)),
             ("regime", data.set(a, b, Set::Regime, 0)),
         ]
         .into_iter()
@@ -733,21 +726,24 @@ fn delay_section(md: &mut String, data: &Data) {
                 .iter()
                 .filter(|c| matches!((c.unstable_since, c.first_contact), (Some(u), Some(t)) if u < t))
                 .count();
-            let _ = writeln!(
-                md,
-                "| {} | {label} | {} | {} | {flagged} | {both} | {before} | {} |",
-                scan.cell(x),
-                set.len(),
-                touched.len(),
-                num(closest(&set)),
-            );
+            table.row([
+                imperfection.cell(x),
+                label.to_string(),
+                set.len().to_string(),
+                touched.len().to_string(),
+                flagged.to_string(),
+                both.to_string(),
+                before.to_string(),
+                METRES.of(closest(&set)),
+            ]);
         }
     }
+    let _ = write!(md, "{table}");
     if data.subset {
         return;
     }
     let at = |x: Option<f64>| match x {
-        Some(x) => format!("first at a delay of {}", scan.cell(x)),
+        Some(x) => format!("first at a delay of {}", imperfection.cell(x)),
         None => "at no delay scanned".to_string(),
     };
     let p = swarmfind::control::Params::default();
@@ -765,29 +761,28 @@ fn delay_section(md: &mut String, data: &Data) {
          cross the imaginary axis first at w^2 = 2k/m - (c/m)^2 - 2 c k_v/m^2 (none if w^2 <= 0: \
          stable for every delay), at the delay tau* = -arg(z)/w (mod 2 pi/w) with \
          z = -(k/m - w^2 + i (c + k_v) w/m)/(k/m + i k_v w/m) (`swarmfind::robustness::delay_margin`). \
-         At Table I gains:\n\n\
-         | pair distance d (m) | k (N/m) | tau* (s) |\n|---|---|---|\n",
+         At Table I gains:\n\n",
         at(first_contact[0]),
         at(first_contact[1]),
     );
+    let mut table = Table::new(["pair distance d (m)", "k (N/m)", "tau* (s)"]);
     for d in [3.0, 5.0, 8.0, 12.0, l.desired_distance] {
-        let _ = writeln!(
-            md,
-            "| {}{} | {:.1} | {} |",
-            tick_number(d),
-            if d == l.desired_distance {
-                " (r0: the formation)"
-            } else {
-                ""
-            },
-            link_stiffness(d, l),
+        let formation = if d == l.desired_distance {
+            " (r0: the formation)"
+        } else {
+            ""
+        };
+        table.row([
+            format!("{}{formation}", trimmed(d, 3)),
+            Number::new(1).of(link_stiffness(d, l)),
             sig(margin(d)),
-        );
+        ]);
     }
+    let _ = write!(md, "{table}");
     // The smallest delay scanned, and how the regime's runs fared there and over all delays.
     let touched = |b: usize, k: usize| data.set(a, b, Set::Regime, k).iter().filter(|c| c.contacts > 0).count();
     let runs = data.set(a, 1, Set::Regime, 0).len();
-    let os_touched: usize = (1..scan.values.len()).map(|b| touched(b, 1)).sum();
+    let os_touched: usize = (1..imperfection.values.len()).map(|b| touched(b, 1)).sum();
     let _ = writeln!(
         md,
         "\nThe regime's robots start at least 3 m apart, where tau* = {} s is below one step (dt = {} s): \
@@ -800,32 +795,24 @@ fn delay_section(md: &mut String, data: &Data) {
          regime runs with a contact over all the delays scanned ({} runs).",
         sig(margin(3.0)),
         regime::PAPER.dt,
-        scan.cell(scan.values[1]),
+        imperfection.cell(imperfection.values[1]),
         touched(1, 0),
         sig(margin(l.desired_distance)),
-        touched(scan.values.len() - 1, 0),
-        scan.cell(scan.values[scan.values.len() - 1]),
+        touched(imperfection.values.len() - 1, 0),
+        imperfection.cell(imperfection.values[imperfection.values.len() - 1]),
         os_touched,
-        runs * (scan.values.len() - 1),
+        runs * (imperfection.values.len() - 1),
     );
 }
 
-/// `x` as a table writes a distance: `3`, `12.5`.
-fn tick_number(x: f64) -> String {
-    let s = format!("{x:.3}");
-    s.trim_end_matches('0').trim_end_matches('.').to_string()
-}
-
-/// Three significant digits: `0.000953`, `0.0270`, `4.71`; `inf` for an infinite margin.
+/// A delay margin, s, to three significant digits: `0.000953`, `0.0270`, `4.71`;
+/// in words when infinite.
 fn sig(x: f64) -> String {
-    if !x.is_finite() {
-        return "none (stable at every delay)".to_string();
+    if x.is_finite() {
+        significant(x, 3)
+    } else {
+        "none (stable at every delay)".to_string()
     }
-    if x == 0.0 {
-        return "0".to_string();
-    }
-    let digits = (2 - x.abs().log10().floor() as i32).max(0) as usize;
-    format!("{x:.digits$}")
 }
 
 /// The delay margin of a robot pair's linearised link mode, s: the smallest delay
@@ -935,16 +922,20 @@ fn markdown(data: &Data, late: (f64, Claims)) -> String {
             late.1.spacing_error.unwrap_or(f64::NAN),
         );
     }
-    for (a, scan) in data.scans.iter().enumerate() {
-        if !data.jobs.iter().any(|j| j.scan == a) {
+    for (a, imperfection) in data.imperfections.iter().enumerate() {
+        if !data.cases.iter().any(|c| c.at.imperfection == a) {
             continue;
         }
-        let _ = write!(md, "\n## {}\n\n`{}`\n\n", scan.title, scan.key);
+        let _ = write!(md, "\n## {}\n\n`{}`\n\n", imperfection.title, imperfection.key);
         if !data.subset {
-            let _ = write!(md, "![{}]({FIGURES}/{}.png)\n\n", scan.title, scan.figure);
+            let _ = write!(
+                md,
+                "![{}]({FIGURES}/{}.png)\n\n",
+                imperfection.title, imperfection.figure
+            );
         }
         for (k, setting) in controllers().iter().enumerate() {
-            let _ = write!(md, "### The paper's runs, {}\n\n", setting.label);
+            let _ = write!(md, "### The paper's runs, {}\n\n", setting.label.as_str());
             paper_table(&mut md, data, a, k);
             md.push('\n');
         }
@@ -1014,7 +1005,6 @@ mod tests {
         assert_eq!(sig(0.0270004), "0.0270");
         assert_eq!(sig(4.713981), "4.71");
         assert_eq!(sig(144.18), "144");
-        assert_eq!(tick_number(20.0), "20");
-        assert_eq!(tick_number(12.5), "12.5");
+        assert_eq!(sig(f64::INFINITY), "none (stable at every delay)");
     }
 }

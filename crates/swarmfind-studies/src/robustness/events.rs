@@ -11,16 +11,14 @@
 //!   failed robot's place at the speed of the paper's Figs. 6-7: how close do
 //!   the others come to it, and does anything touch.
 
-use std::fmt::Write as _;
-
 use nalgebra::Vector2;
-use rayon::prelude::*;
 
+use crate::kit::edit::{event, table};
+use crate::kit::{self, Case, Edit, Number, Source, Table};
 use swarmfind::backend::BackendKind;
 use swarmfind::error::Result;
 use swarmfind::record::observer::{Observer, View};
 use swarmfind::scenario::Scenario;
-use swarmfind::sim::Run;
 
 /// When the late robot is added, as a fraction of the run.
 const LATE: f64 = 0.5;
@@ -29,10 +27,11 @@ const LATE_OFFSET: f64 = 150.0;
 /// The path scenario's duration, s.
 const PATH_DURATION: f64 = 300.0;
 
-/// One row's run: its label, its scenario text, and the robot the row is about.
-struct Job {
+/// One row's run: its label, its scenario and edit, and the robot the row is about.
+struct Row<'a> {
     label: String,
-    text: String,
+    source: &'a Source,
+    edit: Edit,
     robot: usize,
     /// For an added robot, when it appears, s.
     added_at: Option<f64>,
@@ -85,17 +84,14 @@ impl Observer for Closest {
     }
 }
 
-fn run_job(job: &Job, kind: BackendKind) -> Result<Seen> {
-    let s = Scenario::from_toml(&job.text, &job.label)?;
+/// Runs one case: what it showed of robot `robot`.
+fn measure(case: &Case<usize>, s: &Scenario, robot: usize) -> Result<Seen> {
     let mut closest = Closest {
-        robot: job.robot,
+        robot,
         d: f64::INFINITY,
         end: (f64::NAN, f64::NAN),
     };
-    let mut run = Run::builder(&s)
-        .backend_kind(kind)
-        .observer(Box::new(&mut closest))
-        .start()?;
+    let mut run = case.builder(s).observer(Box::new(&mut closest)).start()?;
     while run.tick()? {}
     let last = run.metrics().last;
     let out = run.finish()?;
@@ -104,7 +100,7 @@ fn run_job(job: &Job, kind: BackendKind) -> Result<Seen> {
         end: closest.end,
         closest: out.summary.min_robot_distance.unwrap_or(f64::INFINITY),
         contacts: out.summary.contacts,
-        joined: out.summary.first_member_time.get(job.robot).copied().flatten(),
+        joined: out.summary.first_member_time.get(robot).copied().flatten(),
         members_at_end: last.map_or(0, |l| l.members),
         robots: out.summary.robots,
         spacing: last.and_then(|l| l.spacing_error),
@@ -113,21 +109,15 @@ fn run_job(job: &Job, kind: BackendKind) -> Result<Seen> {
     })
 }
 
-fn num(x: f64) -> String {
-    if x.is_finite() {
-        format!("{x:.2}")
-    } else {
-        "-".to_string()
-    }
-}
+const METRES: Number = Number::new(2);
 
 /// A table row; `joined` adds the column of the time to join, else the two
 /// columns of where the others end up.
-fn row(job: &Job, kind: BackendKind, s: &Seen, joined: bool) -> String {
-    let mut cells = vec![job.label.clone(), kind.to_string()];
+fn cells(row: &Row, kind: BackendKind, s: &Seen, joined: bool) -> Vec<String> {
+    let mut cells = vec![row.label.clone(), kind.to_string()];
     if joined {
-        cells.push(match (s.joined, job.added_at) {
-            (Some(j), Some(t)) => num(j - t),
+        cells.push(match (s.joined, row.added_at) {
+            (Some(j), Some(t)) => METRES.of(j - t),
             _ => "never".to_string(),
         });
     }
@@ -138,76 +128,102 @@ fn row(job: &Job, kind: BackendKind, s: &Seen, joined: bool) -> String {
         } else {
             format!("no ({} contacts)", s.contacts)
         },
-        num(s.closest_to),
-        num(s.closest),
-        s.spacing.map_or("-".to_string(), num),
-        num(s.tracking),
+        METRES.of(s.closest_to),
+        METRES.of(s.closest),
+        METRES.of(s.spacing),
+        METRES.of(s.tracking),
     ]);
     if !joined {
-        cells.extend([num(s.end.0), num(s.end.1)]);
+        cells.extend([METRES.of(s.end.0), METRES.of(s.end.1)]);
     }
-    format!("| {} |\n", cells.join(" | "))
+    cells
 }
 
 /// A paper scenario with one robot added, at rest, `LATE_OFFSET` m to the -x
 /// side of the target, at `LATE` of the run.
-fn late_job(stem: &str, text: &str, base: &Scenario) -> Job {
+fn late_row(source: &Source) -> Result<Row<'_>> {
+    let base = source.scenario()?;
     let t = (base.duration * LATE / base.dt).round() * base.dt;
     let p = base.target.state(t).position - Vector2::new(LATE_OFFSET, 0.0);
-    Job {
-        label: format!("{stem}.toml + a robot added at t = {t} s"),
-        text: format!(
-            "{text}\n[[events]]\nt = {t:?}\nkind = \"add\"\nposition = [{:?}, {:?}]\n",
-            p.x, p.y
-        ),
+    let added = table([
+        ("t", t.into()),
+        ("kind", "add".into()),
+        ("position", vec![p.x, p.y].into()),
+    ]);
+    Ok(Row {
+        label: format!("{}.toml + a robot added at t = {t} s", source.name),
+        source,
+        edit: Edit::new(format!("add a robot at t = {t} s"), "a robot added late").push("events", added),
         robot: base.robots.len(),
         added_at: Some(t),
-    }
+    })
 }
 
 /// Four robots at rest, a rhombus of side r0 = 20 m (every robot a member at
 /// t = 0) whose long diagonal lies along the target's velocity, the paper's
-/// (0.3, -0.2) m/s; the target starts at the centre; the front robot, R1,
-/// fails at t = 0.
-fn path_job() -> Job {
+/// (0.3, -0.2) m/s; the target starts at the centre.
+fn path_scenario() -> Source {
     let c = Vector2::new(100.0, 100.0);
     let v = Vector2::new(0.3, -0.2);
     let d = v.normalize();
     let n = Vector2::new(-d.y, d.x);
     let half = 20.0 * 3f64.sqrt() / 2.0;
-    let robots = [c + d * half, c + n * 10.0, c - n * 10.0, c - d * half];
-    let mut text = format!(
-        "name = \"A failed robot left in the swarm's path\"\nduration = {PATH_DURATION:?}\ndt = 0.01\nsubsteps = 4\n"
-    );
-    for p in robots {
-        let _ = write!(text, "[[robots]]\nposition = [{:?}, {:?}]\n", p.x, p.y);
-    }
-    let _ = write!(
-        text,
-        "[target]\nkind = \"linear\"\np0 = [{:?}, {:?}]\nvelocity = [{:?}, {:?}]\n\
-         [[events]]\nt = 0.0\nkind = \"fail\"\nrobot = 0\n",
-        c.x, c.y, v.x, v.y
-    );
-    Job {
-        label: "a failed robot left in the swarm's path".into(),
-        text,
-        robot: 0,
-        added_at: None,
-    }
+    let robots: Vec<toml::Value> = [c + d * half, c + n * 10.0, c - n * 10.0, c - d * half]
+        .into_iter()
+        .map(|p| table([("position", vec![p.x, p.y].into())]).into())
+        .collect();
+    let target = table([
+        ("kind", "linear".into()),
+        ("p0", vec![c.x, c.y].into()),
+        ("velocity", vec![v.x, v.y].into()),
+    ]);
+    let scenario = table([
+        ("name", "A failed robot left in the swarm's path".into()),
+        ("duration", PATH_DURATION.into()),
+        ("dt", 0.01.into()),
+        ("substeps", 4.into()),
+        ("robots", robots.into()),
+        ("target", target.into()),
+    ]);
+    Source::text(
+        "the swarm's path",
+        toml::to_string(&scenario).expect("a TOML table always serializes"),
+    )
 }
 
 /// Runs the rows on both backends and writes their section of the report.
-/// `papers` are the paper's runs: (file stem, text, scenario).
-pub(super) fn section(papers: &[(&str, String, Scenario)]) -> Result<String> {
-    let mut jobs: Vec<Job> = papers
+/// `papers` are the paper's runs.
+pub(super) fn section(papers: &[Source]) -> Result<String> {
+    let mut rows: Vec<Row> = papers
         .iter()
-        .filter(|(stem, _, _)| *stem != "paper_fig6_7")
-        .map(|(stem, text, base)| late_job(stem, text, base))
-        .collect();
-    jobs.push(path_job());
-    let kinds = [BackendKind::Ideal, BackendKind::Rapier];
-    let work: Vec<(usize, BackendKind)> = (0..jobs.len()).flat_map(|j| kinds.map(|k| (j, k))).collect();
-    let seen: Vec<Result<Seen>> = work.par_iter().map(|&(j, k)| run_job(&jobs[j], k)).collect();
+        .filter(|p| p.name != "paper_fig6_7")
+        .map(late_row)
+        .collect::<Result<_>>()?;
+    let path = path_scenario();
+    rows.push(Row {
+        label: "a failed robot left in the swarm's path".into(),
+        source: &path,
+        // R1, the front robot, fails at t = 0.
+        edit: Edit::new("fail R1 at 0 s", "R1 failing at once").push("events", event(0.0, "fail", 0)),
+        robot: 0,
+        added_at: None,
+    });
+    let mut cases = Vec::new();
+    for (at, row) in rows.iter().enumerate() {
+        for backend in [BackendKind::Ideal, BackendKind::Rapier] {
+            cases.push(Case {
+                at,
+                source: row.source,
+                edit: row.edit.clone(),
+                backend,
+                seed: None,
+            });
+        }
+    }
+    let seen = kit::run(&cases, &kit::Options::default(), |case, s| {
+        measure(case, s, rows[case.at].robot)
+    })?;
+    let mut results = cases.iter().zip(&seen).map(|(case, s)| (&rows[case.at], (case, s)));
     let mut md = String::new();
     md.push_str(
         "\n## A free robot added late: swarm-finding on demand\n\n\
@@ -216,14 +232,23 @@ pub(super) fn section(papers: &[(&str, String, Scenario)]) -> Result<String> {
          robots\"). The membership rule sees the robots present (N grows by one); the VAP, the centroid \
          of the robots present, pulls the newcomer in. On both backends (contacts on rapier are real \
          collisions). `joins after` is the time from its appearance to its first instant as a member; \
-         `closest to it` the smallest distance between it and any other robot.\n\n\
-         | run | backend | joins after (s) | members at end | no contact | closest to it (m) | closest (m) | spacing (m) | tracking (m) |\n\
-         |---|---|---|---|---|---|---|---|---|\n",
+         `closest to it` the smallest distance between it and any other robot.\n\n",
     );
-    let mut results = work.iter().zip(seen);
-    for ((j, k), s) in results.by_ref().take(2 * (jobs.len() - 1)) {
-        md.push_str(&row(&jobs[*j], *k, &s?, true));
+    let mut table = Table::new([
+        "run",
+        "backend",
+        "joins after (s)",
+        "members at end",
+        "no contact",
+        "closest to it (m)",
+        "closest (m)",
+        "spacing (m)",
+        "tracking (m)",
+    ]);
+    for (row, (case, s)) in results.by_ref().take(2 * (rows.len() - 1)) {
+        table.row(cells(row, case.backend, s, true));
     }
+    md.push_str(&table.to_string());
     md.push_str(
         "\n## A failed robot left in the swarm's path\n\n\
          Not one of the paper's runs: four robots at rest in formation, a rhombus of side r0 = 20 m (every \
@@ -235,12 +260,23 @@ pub(super) fn section(papers: &[(&str, String, Scenario)]) -> Result<String> {
          failed robot too; `tracking` is the centroid of all four, the failed one included; `closest to it` \
          is the smallest distance between the failed robot and any other (the bodies touch at 2 m); \
          `others from it` and `others from target` are the distances of the other three's centroid, at the \
-         end, from the failed robot and from the target.\n\n\
-         | run | backend | members at end | no contact | closest to it (m) | closest (m) | spacing (m) | tracking (m) | others from it (m) | others from target (m) |\n\
-         |---|---|---|---|---|---|---|---|---|---|\n",
+         end, from the failed robot and from the target.\n\n",
     );
-    for ((j, k), s) in results {
-        md.push_str(&row(&jobs[*j], *k, &s?, false));
+    let mut table = Table::new([
+        "run",
+        "backend",
+        "members at end",
+        "no contact",
+        "closest to it (m)",
+        "closest (m)",
+        "spacing (m)",
+        "tracking (m)",
+        "others from it (m)",
+        "others from target (m)",
+    ]);
+    for (row, (case, s)) in results {
+        table.row(cells(row, case.backend, s, false));
     }
+    md.push_str(&table.to_string());
     Ok(md)
 }
