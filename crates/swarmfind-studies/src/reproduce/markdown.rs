@@ -5,22 +5,22 @@ use std::fmt::Write;
 
 use super::claims::{Claim, OBSTACLE_MARGIN, Row, Runs, SETTLE_TOLERANCE, Value, find, rows};
 use super::paper::PaperRun;
-use super::runs::{PaperRuns, RunGrid, VARIANTS, Variant};
+use super::runs::{CHOICES, Choice, PaperRuns, RunGrid};
 use swarmfind::backend::BackendKind::{Ideal, Rapier};
 use swarmfind::scenario::{ObstacleShape, Params, Scenario, Target};
 
-/// The rows of one paper scenario's table, per variant and backend.
+/// The rows of one paper scenario's table, per choice and backend.
 type Tables = RunGrid<Vec<Row>>;
 
 /// The base run on rapier: the report's main column, verdicts and summaries.
-const BASE: (Variant, swarmfind::backend::BackendKind) = (Variant::Base, Rapier);
+const BASE: (Choice, swarmfind::backend::BackendKind) = (Choice::Base, Rapier);
 
 /// A table cell: `|` escaped.
 fn cell(s: &str) -> String {
     s.replace('|', "\\|")
 }
 
-/// The rows of one paper scenario, per variant and backend.
+/// The rows of one paper scenario, per choice and backend.
 fn tables(p: &PaperRuns) -> Tables {
     p.runs.map(|m| {
         rows(
@@ -56,9 +56,9 @@ fn metres(rows: &[Row], key: &str) -> Option<f64> {
     }
 }
 
-/// The ideal and rapier cells of a row of `variant`: one value if they agree, both otherwise.
-fn both(t: &Tables, variant: Variant, key: &str) -> String {
-    let (i, r) = (get(&t[(variant, Ideal)], key), get(&t[(variant, Rapier)], key));
+/// The ideal and rapier cells of a row of `choice`: one value if they agree, both otherwise.
+fn both(t: &Tables, choice: Choice, key: &str) -> String {
+    let (i, r) = (get(&t[(choice, Ideal)], key), get(&t[(choice, Rapier)], key));
     if i == r {
         i
     } else {
@@ -147,7 +147,7 @@ fn times(v: &Value) -> Vec<Option<f64>> {
     }
 }
 
-/// Ratios variant/base of the event times of two tables, where both happen; only the
+/// Ratios choice/base of the event times of two tables, where both happen; only the
 /// events the paper gives a time for if `paper_timed`.
 fn event_ratios(base: &[Row], other: &[Row], paper_timed: bool) -> Vec<f64> {
     let mut out = Vec::new();
@@ -208,7 +208,7 @@ fn header(w: &mut String, papers: &[PaperRuns], all: &[Tables]) {
         .map(|m| m.full.end() * (1 + m.without.is_some() as usize) as f64)
         .sum();
     let identical = papers.iter().all(|p| {
-        VARIANTS.iter().all(|&v| {
+        CHOICES.iter().all(|&v| {
             let (i, r) = (&p.runs[(v, Ideal)], &p.runs[(v, Rapier)]);
             i.full == r.full && i.without == r.without && i.summary.contacts == r.summary.contacts
         })
@@ -228,7 +228,7 @@ fn header(w: &mut String, papers: &[PaperRuns], all: &[Tables]) {
          as shipped (the *base*: Table I, continuous VAP far field, 1 kg) and in {} variants of the \
          interpretation choices, and each of these runs of Figs. 8-9 and Fig. 10 again without its free \
          robots.\n",
-        VARIANTS.len() - 1
+        CHOICES.len() - 1
     );
     let _ = writeln!(w, "## In short\n");
     // Qualitative claims with a yes/no answer in the paper, on the base runs.
@@ -340,7 +340,7 @@ fn paper_section(w: &mut String, p: &PaperRuns, t: &Tables, figures_link: &str) 
             "| {} | {} | {} | {} | {} |",
             cell(&r.claim),
             cell(&r.paper),
-            cell(&get(&t[(Variant::Base, Ideal)], r.key)),
+            cell(&get(&t[(Choice::Base, Ideal)], r.key)),
             cell(&r.value.cell()),
             r.verdict()
         );
@@ -422,32 +422,32 @@ fn choices(w: &mut String, papers: &[PaperRuns], all: &[Tables]) {
         "The same rows, with one choice changed at a time (the variants are built by editing the parsed \
          scenario; the files are not changed):\n"
     );
-    for v in &VARIANTS[1..] {
+    for v in &CHOICES[1..] {
         let text = match v {
-            Variant::Base => String::new(),
-            Variant::PrintedFarField => "eq. 10's far field as printed, `-(r_delta/d)(p - p_vap)` of magnitude \
+            Choice::Base => String::new(),
+            Choice::PrintedFarField => "eq. 10's far field as printed, `-(r_delta/d)(p - p_vap)` of magnitude \
                  r_delta = 10 N outside r_delta, instead of the continuous `-2 k_vap (p - p_vap)/d` of magnitude \
                  2 k_vap = 4.8 N (README, interpretation note 1);"
                 .into(),
-            Variant::Heavy => format!(
+            Choice::Heavy => format!(
                 "every robot {m:.0} kg instead of {:.0} kg: the paper gives no mass (README, interpretation \
                  note 3), and {m:.0} kg is a plausible small ground robot;",
                 base.robots[0].mass,
-                m = Variant::HEAVY_MASS
+                m = Choice::HEAVY_MASS
             ),
-            Variant::CoarseStep => format!(
+            Choice::CoarseStep => format!(
                 "a step of {dt} s with {substeps} substep{} ({}) instead of {} s with {}: the paper gives \
                  neither its integrator nor its step.",
-                if Variant::COARSE_SUBSTEPS == 1 { "" } else { "s" },
-                if Variant::COARSE_SUBSTEPS == 1 {
+                if Choice::COARSE_SUBSTEPS == 1 { "" } else { "s" },
+                if Choice::COARSE_SUBSTEPS == 1 {
                     "the textbook symplectic Euler scheme"
                 } else {
                     "substepped symplectic Euler"
                 },
                 base.dt,
                 base.substeps,
-                dt = Variant::COARSE_DT,
-                substeps = Variant::COARSE_SUBSTEPS
+                dt = Choice::COARSE_DT,
+                substeps = Choice::COARSE_SUBSTEPS
             ),
         };
         let _ = writeln!(w, "- **{}**: {text}", v.label());
@@ -460,24 +460,24 @@ fn choices(w: &mut String, papers: &[PaperRuns], all: &[Tables]) {
     );
     for (p, t) in papers.iter().zip(all) {
         let _ = writeln!(w, "### {}\n", p.paper.figures());
-        let heads: Vec<String> = VARIANTS.iter().map(|v| v.label()).collect();
+        let heads: Vec<String> = CHOICES.iter().map(|v| v.label()).collect();
         let _ = writeln!(w, "| claim | paper | {} |", heads.join(" | "));
         let _ = writeln!(w, "|---|---|{}", "---|".repeat(heads.len()));
         for r in &t[BASE] {
-            let cells: Vec<String> = VARIANTS.iter().map(|&v| cell(&both(t, v, r.key))).collect();
+            let cells: Vec<String> = CHOICES.iter().map(|&v| cell(&both(t, v, r.key))).collect();
             let _ = writeln!(w, "| {} | {} | {} |", cell(&r.claim), cell(&r.paper), cells.join(" | "));
         }
         let _ = writeln!(w);
     }
     let _ = writeln!(w, "### What the choices change\n");
-    for &variant in &VARIANTS[1..] {
+    for &choice in &CHOICES[1..] {
         let mut ratios = Vec::new();
         let mut nevers = Vec::new();
         let mut flips = Vec::new();
         let mut moved = Vec::new();
         let mut shapes = Vec::new();
         for (p, t) in papers.iter().zip(all) {
-            let (base, other) = (&t[BASE], &t[(variant, Rapier)]);
+            let (base, other) = (&t[BASE], &t[(choice, Rapier)]);
             ratios.extend(event_ratios(base, other, false));
             nevers.extend(event_nevers(p.paper.figures(), base, other));
             let (a, b) = (get(base, "end_links"), get(other, "end_links"));
@@ -505,7 +505,7 @@ fn choices(w: &mut String, papers: &[PaperRuns], all: &[Tables]) {
                 }
             }
         }
-        let _ = writeln!(w, "**{}** (against the base, rapier):\n", variant.label());
+        let _ = writeln!(w, "**{}** (against the base, rapier):\n", choice.label());
         let _ = writeln!(
             w,
             "- event times (links, joins, settling, obstacle passages), where both happen: {} of the base's;",
@@ -571,18 +571,18 @@ fn differences(w: &mut String, papers: &[PaperRuns], all: &[Tables]) {
     let (t, vap) = (&params.target, &params.vap);
     let member = t.gain / t.damping;
     let free = |far: f64| (t.gain + far) / (t.damping + vap.damping);
-    let ratio_of = |variant: Variant| {
+    let ratio_of = |choice: Choice| {
         let mut r = Vec::new();
         for t in all {
-            r.extend(event_ratios(&t[BASE], &t[(variant, Rapier)], true));
+            r.extend(event_ratios(&t[BASE], &t[(choice, Rapier)], true));
         }
         r
     };
-    let printed = span(&ratio_of(Variant::PrintedFarField));
-    let faster = ratio_of(Variant::PrintedFarField).iter().all(|&r| r <= 1.0);
-    let mass = span(&ratio_of(Variant::Heavy));
-    let step = span(&ratio_of(Variant::CoarseStep));
-    let step_label = Variant::CoarseStep.label();
+    let printed = span(&ratio_of(Choice::PrintedFarField));
+    let faster = ratio_of(Choice::PrintedFarField).iter().all(|&r| r <= 1.0);
+    let mass = span(&ratio_of(Choice::Heavy));
+    let step = span(&ratio_of(Choice::CoarseStep));
+    let step_label = Choice::CoarseStep.label();
     let base_mass = papers[0].runs[BASE].scenario.robots[0].mass;
     let _ = writeln!(
         w,
@@ -642,7 +642,7 @@ fn differences(w: &mut String, papers: &[PaperRuns], all: &[Tables]) {
         );
     }
     if let Some(k) = fig(PaperRun::Fig8_9) {
-        let between = VARIANTS
+        let between = CHOICES
             .iter()
             .filter(|&&v| flag(&all[k][(v, Rapier)], "between"))
             .count();
@@ -655,7 +655,7 @@ fn differences(w: &mut String, papers: &[PaperRuns], all: &[Tables]) {
              the basic swarm moves toward the target, so this too likely depends on the time axis.\n",
             get(rows, "closest_1"),
             get(rows, "closest_2"),
-            VARIANTS.len()
+            CHOICES.len()
         );
     }
     let _ = writeln!(

@@ -3,11 +3,10 @@
 
 use nalgebra::Vector2;
 
-use swarmfind::backend::BackendKind;
 use swarmfind::error::Result;
 use swarmfind::record::Summary;
 use swarmfind::scenario::Scenario;
-use swarmfind::sim::{Run, time_at};
+use swarmfind::sim::{RunBuilder, time_at};
 
 /// A neighbour pair that separated beyond `r_alpha`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -300,18 +299,16 @@ impl swarmfind::record::Observer for Measurer<'_> {
     }
 }
 
-/// Runs `scenario` on `kind`, measuring every step; writes the usual output files
-/// into `out_dir` if given. The basic swarm is the first `core` robots.
+/// Runs `scenario` as `run` (a run of it) says, measuring every step; writes the
+/// usual output files into `out_dir` if given. The basic swarm is the first `core` robots.
 pub fn measure(
+    run: RunBuilder<'_>,
     scenario: &Scenario,
-    kind: BackendKind,
     core: usize,
     out_dir: Option<&std::path::Path>,
 ) -> Result<(Measures, Summary)> {
     let mut measurer = Measurer::new(scenario, core);
-    let mut run = Run::builder(scenario)
-        .backend_kind(kind)
-        .observer(Box::new(&mut measurer));
+    let mut run = run.observer(Box::new(&mut measurer));
     if let Some(dir) = out_dir {
         run = run.out_dir(dir);
     }

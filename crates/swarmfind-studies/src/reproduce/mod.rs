@@ -19,5 +19,5 @@ pub mod timeaxis;
 mod write;
 
 pub use paper::PaperRun;
-pub use runs::Variant;
+pub use runs::Choice;
 pub use write::{Options, Written, report, write};

@@ -1,103 +1,107 @@
-//! Every run the report needs: the three paper scenarios, each in every variant, on
-//! both backends, with and without its free robots.
+//! Every run the report needs: the three paper scenarios, each under every
+//! interpretation choice, on both backends, with and without its free robots.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use rayon::prelude::*;
-
 use super::measure::{Measures, measure};
 use super::paper::PaperRun;
+use crate::kit::{self, Case, Edit, Source};
 use swarmfind::backend::BackendKind;
 use swarmfind::error::Result;
 use swarmfind::record::Summary;
 use swarmfind::scenario::{FarField, Scenario};
 
-/// An interpretation choice the report measures (README, interpretation notes 1 and 3).
+/// An interpretation choice the report varies (README, interpretation notes 1
+/// and 3): a column of its tables, made by an edit of the scenarios.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Variant {
+pub enum Choice {
     /// The scenario files as shipped: continuous VAP far field, 1 kg.
     Base,
     /// Eq. 10's far field exactly as printed (magnitude r_delta outside r_delta).
     PrintedFarField,
-    /// Every robot of [`Variant::HEAVY_MASS`] (the paper gives no mass).
+    /// Every robot of [`Choice::HEAVY_MASS`] (the paper gives no mass).
     Heavy,
-    /// A step of [`Variant::COARSE_DT`] with [`Variant::COARSE_SUBSTEPS`] (the paper gives
+    /// A step of [`Choice::COARSE_DT`] with [`Choice::COARSE_SUBSTEPS`] (the paper gives
     /// neither its step nor its integrator).
     CoarseStep,
 }
 
-/// The variants of the report, the base first.
-pub const VARIANTS: [Variant; 4] = [
-    Variant::Base,
-    Variant::PrintedFarField,
-    Variant::Heavy,
-    Variant::CoarseStep,
-];
+/// The choices of the report, the base first.
+pub const CHOICES: [Choice; 4] = [Choice::Base, Choice::PrintedFarField, Choice::Heavy, Choice::CoarseStep];
 
-impl Variant {
-    /// The robots' mass in [`Variant::Heavy`], kg.
+impl Choice {
+    /// The robots' mass in [`Choice::Heavy`], kg.
     pub const HEAVY_MASS: f64 = 10.0;
-    /// The step of [`Variant::CoarseStep`], s.
+    /// The step of [`Choice::CoarseStep`], s.
     pub const COARSE_DT: f64 = 0.05;
-    /// The substeps per step of [`Variant::CoarseStep`].
+    /// The substeps per step of [`Choice::CoarseStep`].
     pub const COARSE_SUBSTEPS: u32 = 1;
 
-    /// A short column heading.
-    pub fn label(&self) -> String {
+    /// The edit of the scenarios, written as the column's heading.
+    pub fn edit(self) -> Edit {
         match self {
-            Variant::Base => "base".into(),
-            Variant::PrintedFarField => "far field printed".into(),
-            Variant::Heavy => format!("mass {:.0} kg", Variant::HEAVY_MASS),
-            Variant::CoarseStep => {
-                let (dt, substeps) = (Variant::COARSE_DT, Variant::COARSE_SUBSTEPS);
-                format!("dt {dt} s, {substeps} substep{}", if substeps == 1 { "" } else { "s" })
+            Choice::Base => Edit::none("base"),
+            Choice::PrintedFarField => Edit::new("printed far field", "far field printed")
+                .change(|s| s.params.vap.far_field = FarField::Printed),
+            Choice::Heavy => {
+                let m = Choice::HEAVY_MASS;
+                Edit::new(format!("mass {m}"), format!("mass {m:.0} kg")).change(move |s| {
+                    for r in &mut s.robots {
+                        r.mass = m;
+                    }
+                })
+            }
+            Choice::CoarseStep => {
+                let (dt, substeps) = (Choice::COARSE_DT, Choice::COARSE_SUBSTEPS);
+                let label = format!("dt {dt} s, {substeps} substep{}", if substeps == 1 { "" } else { "s" });
+                Edit::new(format!("dt {dt}, substeps {substeps}"), label).change(move |s| {
+                    s.dt = dt;
+                    s.substeps = substeps;
+                })
             }
         }
     }
 
-    /// Changes `scenario` into this variant.
-    pub fn apply(&self, scenario: &mut Scenario) {
-        match self {
-            Variant::Base => {}
-            Variant::PrintedFarField => scenario.params.vap.far_field = FarField::Printed,
-            Variant::Heavy => {
-                for r in &mut scenario.robots {
-                    r.mass = Variant::HEAVY_MASS;
-                }
-            }
-            Variant::CoarseStep => {
-                scenario.dt = Variant::COARSE_DT;
-                scenario.substeps = Variant::COARSE_SUBSTEPS;
-            }
-        }
+    /// A short column heading.
+    pub fn label(self) -> String {
+        self.edit().label
     }
+}
+
+/// The run of a paper scenario without its free robots: only the basic swarm's
+/// first `core` robots.
+fn without_free_robots(core: usize) -> Edit {
+    Edit::new(format!("robots R1-R{core} only"), "without the free robots").change(move |s| {
+        s.robots.truncate(core);
+        s.name = format!("{} (without the free robots)", s.name);
+    })
 }
 
 /// The backends, in the order of the report's columns.
 pub const BACKENDS: [BackendKind; 2] = [BackendKind::Ideal, BackendKind::Rapier];
 
-/// One `T` per variant and backend of a paper run ([`VARIANTS`] x [`BACKENDS`]),
-/// indexed by `(Variant, BackendKind)`.
+/// One `T` per choice and backend of a paper run ([`CHOICES`] x [`BACKENDS`]),
+/// indexed by `(Choice, BackendKind)`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunGrid<T> {
-    /// Variant-major, in the order of [`VARIANTS`] and [`BACKENDS`].
+    /// Choice-major, in the order of [`CHOICES`] and [`BACKENDS`].
     cells: Vec<T>,
 }
 
 impl<T> RunGrid<T> {
-    /// The position of `(variant, backend)` in variant-major order.
-    fn slot(variant: Variant, backend: BackendKind) -> usize {
+    /// The position of `(choice, backend)` in choice-major order.
+    fn slot(choice: Choice, backend: BackendKind) -> usize {
         let b = match backend {
             BackendKind::Ideal => 0,
             BackendKind::Rapier => 1,
         };
-        variant as usize * BACKENDS.len() + b
+        choice as usize * BACKENDS.len() + b
     }
 
-    /// The grid of `f(variant, backend)`, called in variant-major order.
-    pub fn from_fn(mut f: impl FnMut(Variant, BackendKind) -> T) -> Self {
-        let cells = VARIANTS
+    /// The grid of `f(choice, backend)`, called in choice-major order.
+    pub fn from_fn(mut f: impl FnMut(Choice, BackendKind) -> T) -> Self {
+        let cells = CHOICES
             .iter()
             .flat_map(|&v| BACKENDS.map(|b| (v, b)))
             .map(|(v, b)| f(v, b))
@@ -112,26 +116,26 @@ impl<T> RunGrid<T> {
         }
     }
 
-    /// Every cell, in variant-major order.
+    /// Every cell, in choice-major order.
     pub fn values(&self) -> impl Iterator<Item = &T> {
         self.cells.iter()
     }
 }
 
-impl<T> std::ops::Index<(Variant, BackendKind)> for RunGrid<T> {
+impl<T> std::ops::Index<(Choice, BackendKind)> for RunGrid<T> {
     type Output = T;
-    fn index(&self, (variant, backend): (Variant, BackendKind)) -> &T {
-        &self.cells[Self::slot(variant, backend)]
+    fn index(&self, (choice, backend): (Choice, BackendKind)) -> &T {
+        &self.cells[Self::slot(choice, backend)]
     }
 }
 
-impl<T> std::ops::IndexMut<(Variant, BackendKind)> for RunGrid<T> {
-    fn index_mut(&mut self, (variant, backend): (Variant, BackendKind)) -> &mut T {
-        &mut self.cells[Self::slot(variant, backend)]
+impl<T> std::ops::IndexMut<(Choice, BackendKind)> for RunGrid<T> {
+    fn index_mut(&mut self, (choice, backend): (Choice, BackendKind)) -> &mut T {
+        &mut self.cells[Self::slot(choice, backend)]
     }
 }
 
-/// One paper scenario in one variant on one backend.
+/// One paper scenario in one choice on one backend.
 #[derive(Debug, Clone)]
 pub struct Measured {
     /// The scenario as run.
@@ -144,7 +148,7 @@ pub struct Measured {
     pub without: Option<Measures>,
 }
 
-/// All runs of one paper scenario, one per variant and backend.
+/// All runs of one paper scenario, one per choice and backend.
 #[derive(Debug, Clone)]
 pub struct PaperRuns {
     /// Which run of the paper.
@@ -153,27 +157,14 @@ pub struct PaperRuns {
     pub runs: RunGrid<Measured>,
 }
 
-/// One simulation to do.
-struct Job {
-    paper: PaperRun,
-    variant: Variant,
-    backend: BackendKind,
-    without: bool,
-    scenario: Scenario,
-    out: Option<PathBuf>,
-}
-
-/// A simulation done.
-struct Done {
-    job: Job,
-    measures: Measures,
-    summary: Summary,
-}
-
 /// The directory the base run of `stem` on `kind` writes its outputs to, under `runs_dir`.
 pub fn run_dir(runs_dir: &Path, stem: &str, kind: BackendKind) -> PathBuf {
     runs_dir.join(format!("{stem}-{kind}"))
 }
+
+/// Where a run is in the report: which paper run, under which choice, on
+/// which backend, and whether without the free robots.
+type At = (PaperRun, Choice, BackendKind, bool);
 
 /// Runs everything (in parallel), with the scenario files read from `scenarios`.
 /// The full base runs write their output files under `runs_dir` (see [`run_dir`]) if
@@ -183,78 +174,58 @@ pub fn run_all(
     runs_dir: Option<&Path>,
     progress: Option<&(dyn Fn(&str) + Sync)>,
 ) -> Result<Vec<PaperRuns>> {
-    let mut jobs = Vec::new();
-    for paper in PaperRun::ALL {
-        let base = Scenario::from_file(&scenarios.join(paper.scenario_file()))?;
-        for variant in VARIANTS {
-            let mut s = base.clone();
-            variant.apply(&mut s);
-            for kind in BACKENDS {
-                let out = match (variant, runs_dir) {
-                    (Variant::Base, Some(dir)) => Some(run_dir(dir, paper.stem(), kind)),
-                    _ => None,
+    let sources = PaperRun::ALL
+        .iter()
+        .map(|p| Source::file(scenarios, p.stem()))
+        .collect::<Result<Vec<_>>>()?;
+    let mut cases: Vec<Case<At>> = Vec::new();
+    for (paper, source) in PaperRun::ALL.into_iter().zip(&sources) {
+        let free_robots = paper.core() < source.scenario()?.robots.len();
+        for choice in CHOICES {
+            for backend in BACKENDS {
+                let case = |without: bool, edit: Edit| Case {
+                    at: (paper, choice, backend, without),
+                    source,
+                    edit,
+                    backend,
+                    seed: None,
                 };
-                let job = |without: bool, scenario: Scenario, out: Option<PathBuf>| Job {
-                    paper,
-                    variant,
-                    backend: kind,
-                    without,
-                    scenario,
-                    out,
-                };
-                if paper.core() < s.robots.len() {
-                    let mut w = s.clone();
-                    w.robots.truncate(paper.core());
-                    w.name = format!("{} (without the free robots)", w.name);
-                    jobs.push(job(true, w, None));
+                if free_robots {
+                    cases.push(case(true, choice.edit().then(&without_free_robots(paper.core()))));
                 }
-                jobs.push(job(false, s.clone(), out));
+                cases.push(case(false, choice.edit()));
             }
         }
     }
-    // Longest first, so that the parallel runs end together.
-    jobs.sort_by_key(|j| std::cmp::Reverse(j.scenario.steps() * j.scenario.robots.len() as u64));
-    let done: Vec<Done> = jobs
-        .into_par_iter()
-        .map(|j| {
-            let clock = std::time::Instant::now();
-            let (measures, summary) = measure(&j.scenario, j.backend, j.paper.core(), j.out.as_deref())?;
-            if let Some(p) = progress {
-                p(&format!(
-                    "{} {}{} on {}: {:.2} s wall",
-                    j.paper.stem(),
-                    j.variant.label(),
-                    if j.without { ", without the free robots" } else { "" },
-                    j.backend,
-                    clock.elapsed().as_secs_f64()
-                ));
-            }
-            Ok(Done {
-                job: j,
-                measures,
-                summary,
-            })
-        })
-        .collect::<Result<_>>()?;
+    let opts = kit::Options { jobs: None, progress };
+    let done = kit::run(&cases, &opts, |case, scenario| {
+        let (paper, choice, backend, without) = case.at;
+        let out = match (choice, without, runs_dir) {
+            (Choice::Base, false, Some(dir)) => Some(run_dir(dir, paper.stem(), backend)),
+            _ => None,
+        };
+        let (measures, summary) = measure(case.builder(scenario), scenario, paper.core(), out.as_deref())?;
+        Ok((scenario.clone(), measures, summary))
+    })?;
     // Into the report's grid: the full runs, then the runs without the free robots beside them.
-    let (full, without): (Vec<Done>, Vec<Done>) = done.into_iter().partition(|d| !d.job.without);
-    let mut cells: HashMap<(PaperRun, Variant, BackendKind), Measured> = full
-        .into_iter()
-        .map(|d| {
-            let key = (d.job.paper, d.job.variant, d.job.backend);
+    let mut cells: HashMap<(PaperRun, Choice, BackendKind), Measured> = HashMap::new();
+    let mut without: HashMap<(PaperRun, Choice, BackendKind), Measures> = HashMap::new();
+    for (case, (scenario, full, summary)) in cases.iter().zip(done) {
+        let (paper, choice, backend, is_without) = case.at;
+        if is_without {
+            without.insert((paper, choice, backend), full);
+        } else {
             let m = Measured {
-                scenario: d.job.scenario,
-                full: d.measures,
-                summary: d.summary,
+                scenario,
+                full,
+                summary,
                 without: None,
             };
-            (key, m)
-        })
-        .collect();
-    for d in without {
-        if let Some(m) = cells.get_mut(&(d.job.paper, d.job.variant, d.job.backend)) {
-            m.without = Some(d.measures);
+            cells.insert((paper, choice, backend), m);
         }
+    }
+    for (key, m) in &mut cells {
+        m.without = without.remove(key);
     }
     Ok(PaperRun::ALL
         .into_iter()
@@ -270,24 +241,24 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_grid_is_indexed_by_variant_and_backend() {
-        // VARIANTS lists the variants in declaration order: `variant as usize` is its position.
-        for (i, v) in VARIANTS.iter().enumerate() {
+    fn the_grid_is_indexed_by_choice_and_backend() {
+        // CHOICES lists the choices in declaration order: `choice as usize` is its position.
+        for (i, v) in CHOICES.iter().enumerate() {
             assert_eq!(*v as usize, i);
         }
         let g = RunGrid::from_fn(|v, b| format!("{} on {b}", v.label()));
-        assert_eq!(g.values().count(), VARIANTS.len() * BACKENDS.len());
-        assert_eq!(g[(Variant::Base, BackendKind::Ideal)], "base on ideal");
-        assert_eq!(g[(Variant::Base, BackendKind::Rapier)], "base on rapier");
+        assert_eq!(g.values().count(), CHOICES.len() * BACKENDS.len());
+        assert_eq!(g[(Choice::Base, BackendKind::Ideal)], "base on ideal");
+        assert_eq!(g[(Choice::Base, BackendKind::Rapier)], "base on rapier");
         assert_eq!(
-            g[(Variant::CoarseStep, BackendKind::Rapier)],
+            g[(Choice::CoarseStep, BackendKind::Rapier)],
             "dt 0.05 s, 1 substep on rapier"
         );
-        assert_eq!(g[(Variant::Heavy, BackendKind::Ideal)], "mass 10 kg on ideal");
-        // Variant-major, as the report reads them.
+        assert_eq!(g[(Choice::Heavy, BackendKind::Ideal)], "mass 10 kg on ideal");
+        // Choice-major, as the report reads them.
         let order: Vec<&str> = g.values().map(String::as_str).take(3).collect();
         assert_eq!(order, ["base on ideal", "base on rapier", "far field printed on ideal"]);
         let lengths = g.map(String::len);
-        assert_eq!(lengths[(Variant::Base, BackendKind::Ideal)], 13);
+        assert_eq!(lengths[(Choice::Base, BackendKind::Ideal)], 13);
     }
 }

@@ -3,10 +3,10 @@
 //! (R4 joins at 650 s, Figs. 8-9) and then checked on every other event the paper
 //! times or describes.
 //!
-//! The speed and force caps are controller wrappers ([`Capped`]) around the paper's
-//! controller, built through the library's extension points; the time unit, the mass
-//! and the damping factor are edits of the parsed scenario. Every run is on the ideal
-//! backend.
+//! Each reading at a value is a kit [`Edit`] ([`Hypothesis::edit`]): the speed and
+//! force caps run the paper's controller in a wrapper ([`Capped`]), built through the
+//! library's extension points; the time unit, the mass and the damping factor change
+//! the parsed scenario. Every run is on the ideal backend.
 
 use std::fmt::Write;
 
@@ -14,9 +14,10 @@ use nalgebra::Vector2;
 use rayon::prelude::*;
 
 use super::claims::{Claim, Row, Runs, Value, find, rows};
-use super::measure::{Measurer, Measures};
+use super::measure::{Measures, measure};
 use super::paper::PaperRun;
-use super::runs::{PaperRuns, Variant};
+use super::runs::{Choice, PaperRuns};
+use crate::kit::{self, Case, Edit, Source};
 use swarmfind::backend::BackendKind;
 use swarmfind::control::{Controller, DangHorn, SensingRanges, Snapshot};
 use swarmfind::error::Result;
@@ -122,50 +123,47 @@ impl Hypothesis {
         }
     }
 
-    /// Changes `scenario` (as shipped) into its reading under this hypothesis with
-    /// parameter `x`; the caps change the controller instead (see [`Hypothesis::controller`]).
-    /// A time unit also shortens the run to the paper's duration in simulated seconds.
-    pub fn apply(self, scenario: &mut Scenario, x: f64) {
+    /// The edit of a scenario (as shipped) into its reading under this hypothesis
+    /// with parameter `x`: the paper's controller wrapped in [`Capped`] for the caps
+    /// (a) and (b), a change of the scenario for the others. A time unit also
+    /// shortens the run to the paper's duration in simulated seconds.
+    pub fn edit(self, x: f64) -> Edit {
+        let edit = Edit::new(
+            format!("({}) {} = {x}", self.letter(), self.symbol()),
+            format!("({}) {}", self.letter(), value_text(self, x)),
+        );
         match self {
-            Hypothesis::SpeedCap | Hypothesis::ForceCap => {}
-            Hypothesis::TimeUnit => {
-                match &mut scenario.target {
+            Hypothesis::SpeedCap => edit.controller(move |s| {
+                let cap = Cap::Speed {
+                    max: x,
+                    dt: s.dt,
+                    masses: s.robots.iter().map(|r| r.mass).collect(),
+                };
+                Box::new(Capped::new(DangHorn::new(s.params.clone()), cap))
+            }),
+            Hypothesis::ForceCap => {
+                edit.controller(move |s| Box::new(Capped::new(DangHorn::new(s.params.clone()), Cap::Force(x))))
+            }
+            Hypothesis::TimeUnit => edit.change(move |s| {
+                match &mut s.target {
                     Target::Linear { velocity, .. } => *velocity /= x,
                     Target::Waypoints { speed, .. } => *speed /= x,
                     Target::Circle { angular_speed, .. } => *angular_speed /= x,
                 }
-                *scenario = scenario.clone().with_duration(scenario.duration / x);
-            }
-            Hypothesis::Mass => {
-                for r in &mut scenario.robots {
+                *s = s.clone().with_duration(s.duration / x);
+            }),
+            Hypothesis::Mass => edit.change(move |s| {
+                for r in &mut s.robots {
                     r.mass = x;
                 }
-            }
-            Hypothesis::Damping => {
-                let p = &mut scenario.params;
+            }),
+            Hypothesis::Damping => edit.change(move |s| {
+                let p = &mut s.params;
                 p.vap.damping *= x;
                 p.link.damping *= x;
                 p.obstacle.damping *= x;
                 p.target.damping *= x;
-            }
-        }
-    }
-
-    /// The controller of `scenario` (already [applied](Hypothesis::apply)) under this
-    /// hypothesis with parameter `x`: the paper's, capped for (a) and (b).
-    pub fn controller(self, scenario: &Scenario, x: f64) -> Box<dyn Controller> {
-        let inner = DangHorn::new(scenario.params.clone());
-        match self {
-            Hypothesis::SpeedCap => Box::new(Capped::new(
-                inner,
-                Cap::Speed {
-                    max: x,
-                    dt: scenario.dt,
-                    masses: scenario.robots.iter().map(|r| r.mass).collect(),
-                },
-            )),
-            Hypothesis::ForceCap => Box::new(Capped::new(inner, Cap::Force(x))),
-            _ => Box::new(inner),
+            }),
         }
     }
 }
@@ -259,25 +257,22 @@ impl<C: Controller> Controller for Capped<C> {
     }
 }
 
-/// Runs `scenario` (already applied) under `h` with parameter `x` on [`BACKEND`].
-fn simulate(h: Hypothesis, scenario: &Scenario, x: f64, core: usize) -> Result<(Measures, Summary)> {
-    let mut measurer = Measurer::new(scenario, core);
-    let outcome = Run::builder(scenario)
+/// Runs `scenario` (already edited by `edit`) under `edit`'s controller on [`BACKEND`].
+fn simulate(edit: &Edit, scenario: &Scenario, core: usize) -> Result<(Measures, Summary)> {
+    let run = Run::builder(scenario)
         .backend_kind(BACKEND)
-        .controller(h.controller(scenario, x))
-        .observer(Box::new(&mut measurer))
-        .start()?
-        .run_to_end()?;
-    Ok((measurer.finish(), outcome.summary))
+        .controller(edit.controller_of(scenario));
+    measure(run, scenario, core, None)
 }
 
 /// One evaluation of the fit: the run of Figs. 8-9 up to the paper's 650 s.
 fn r4_by_fit_time(h: Hypothesis, base: &Scenario, x: f64) -> Result<Option<f64>> {
+    let edit = h.edit(x);
     let mut s = base.clone();
-    h.apply(&mut s, x);
+    edit.apply(&mut s);
     let scale = h.time_scale(x);
     let s = s.with_duration(FIT_TIME / scale);
-    let (m, _) = simulate(h, &s, x, FIT_PAPER.core())?;
+    let (m, _) = simulate(&edit, &s, FIT_PAPER.core())?;
     Ok(m.first_member[FIT_ROBOT].map(|t| t * scale).filter(|&t| t <= FIT_TIME))
 }
 
@@ -394,15 +389,14 @@ impl Tested {
     }
 }
 
-/// The whole run of `paper` under `h` at `x`, as the report's rows.
-fn check(h: Hypothesis, paper: PaperRun, base: &Scenario, x: f64) -> Result<Checked> {
-    let mut s = base.clone();
-    h.apply(&mut s, x);
-    let (full, summary) = simulate(h, &s, x, paper.core())?;
+/// The whole run of `paper` under `h` at `x` (a case of [`run`]), as the report's rows.
+fn check(h: Hypothesis, case: &Case<(PaperRun, f64)>, s: &Scenario) -> Result<Checked> {
+    let (paper, x) = case.at;
+    let (full, summary) = measure(case.builder(s), s, paper.core(), None)?;
     let rows = rows(
         paper,
         &Runs {
-            scenario: &s,
+            scenario: s,
             full: &full,
             summary: &summary,
             without: None,
@@ -419,30 +413,38 @@ fn check(h: Hypothesis, paper: PaperRun, base: &Scenario, x: f64) -> Result<Chec
 /// Fits every hypothesis and checks it on the three paper runs, in parallel; the scenario
 /// files are read from `scenarios`. `progress` hears of every hypothesis done.
 pub fn run(scenarios: &std::path::Path, progress: Option<&(dyn Fn(&str) + Sync)>) -> Result<Vec<Tested>> {
-    let bases = PaperRun::ALL
+    let sources = PaperRun::ALL
         .iter()
-        .map(|p| Ok((*p, Scenario::from_file(&scenarios.join(p.scenario_file()))?)))
-        .collect::<Result<Vec<(PaperRun, Scenario)>>>()?;
-    let base_of = |paper: PaperRun| &bases.iter().find(|(p, _)| *p == paper).expect("all three read").1;
+        .map(|p| Source::file(scenarios, p.stem()))
+        .collect::<Result<Vec<_>>>()?;
+    let source_of = |paper: PaperRun| {
+        &sources[PaperRun::ALL
+            .iter()
+            .position(|p| *p == paper)
+            .expect("one of the three")]
+    };
+    let fit_base = source_of(FIT_PAPER).scenario()?;
     Hypothesis::ALL
         .par_iter()
         .map(|&h| {
             let clock = std::time::Instant::now();
-            let fit = fit(h, base_of(FIT_PAPER))?;
+            let fit = fit(h, &fit_base)?;
             let (checks, other_join) = match (fit.value, fit.other) {
                 (Some(x), Some(y)) => {
-                    let (checks, other) = rayon::join(
-                        || {
-                            PaperRun::ALL
-                                .par_iter()
-                                .map(|&paper| check(h, paper, base_of(paper), x))
-                                .collect::<Result<Vec<_>>>()
-                        },
-                        || check(h, FIT_PAPER, base_of(FIT_PAPER), y),
-                    );
-                    let other = other?;
+                    // The three paper runs at the fitted value, and Figs. 8-9 at the late end.
+                    let case = |paper: PaperRun, x: f64| Case {
+                        at: (paper, x),
+                        source: source_of(paper),
+                        edit: h.edit(x),
+                        backend: BACKEND,
+                        seed: None,
+                    };
+                    let mut cases: Vec<_> = PaperRun::ALL.iter().map(|&paper| case(paper, x)).collect();
+                    cases.push(case(FIT_PAPER, y));
+                    let mut checks = kit::run(&cases, &kit::Options::default(), |case, s| check(h, case, s))?;
+                    let other = checks.pop().expect("the run at the late end");
                     let join = find(&other.rows, "free_join_1").and_then(|r| r.value.latest());
-                    (checks?, join.map(|t| t * other.scale))
+                    (checks, join.map(|t| t * other.scale))
                 }
                 _ => (Vec::new(), None),
             };
@@ -600,7 +602,7 @@ impl Base<'_> {
         self.papers
             .iter()
             .find(|p| p.paper == paper)
-            .map(|p| &p.runs[(Variant::Base, BACKEND)])
+            .map(|p| &p.runs[(Choice::Base, BACKEND)])
     }
 
     /// The report's rows of the base run of `paper` on [`BACKEND`].
@@ -634,8 +636,8 @@ impl Base<'_> {
     fn backends_identical(&self) -> bool {
         self.papers.iter().all(|p| {
             let (i, r) = (
-                &p.runs[(Variant::Base, BackendKind::Ideal)],
-                &p.runs[(Variant::Base, BackendKind::Rapier)],
+                &p.runs[(Choice::Base, BackendKind::Ideal)],
+                &p.runs[(Choice::Base, BackendKind::Rapier)],
             );
             i.full == r.full && i.summary.contacts == r.summary.contacts
         })
@@ -1164,7 +1166,7 @@ mod tests {
     fn the_scenario_edits_change_one_thing_each() {
         let base = scenario();
         let mut s = base.clone();
-        Hypothesis::TimeUnit.apply(&mut s, 4.0);
+        Hypothesis::TimeUnit.edit(4.0).apply(&mut s);
         assert_eq!(
             s.target,
             Target::Linear {
@@ -1175,11 +1177,11 @@ mod tests {
         assert_eq!(s.steps(), 500);
         assert_eq!(Hypothesis::TimeUnit.time_scale(4.0), 4.0);
         let mut s = base.clone();
-        Hypothesis::Mass.apply(&mut s, 30.0);
+        Hypothesis::Mass.edit(30.0).apply(&mut s);
         assert!(s.robots.iter().all(|r| r.mass == 30.0));
         assert_eq!((s.steps(), Hypothesis::Mass.time_scale(30.0)), (2000, 1.0));
         let mut s = base.clone();
-        Hypothesis::Damping.apply(&mut s, 2.0);
+        Hypothesis::Damping.edit(2.0).apply(&mut s);
         let p = &s.params;
         assert_eq!(
             (p.vap.damping, p.link.damping, p.obstacle.damping, p.target.damping),
@@ -1189,15 +1191,15 @@ mod tests {
         // The caps leave the scenario alone and wrap the controller.
         for h in [Hypothesis::SpeedCap, Hypothesis::ForceCap] {
             let mut s = base.clone();
-            h.apply(&mut s, 1.0);
+            h.edit(1.0).apply(&mut s);
             assert_eq!(s.robots, base.robots);
             assert_eq!(s.params, base.params);
         }
         assert_eq!(
-            Hypothesis::SpeedCap.controller(&base, 1.0).name(),
+            Hypothesis::SpeedCap.edit(1.0).controller_of(&base).name(),
             "dang_horn+speed_cap"
         );
-        assert_eq!(Hypothesis::Mass.controller(&base, 1.0).name(), "dang_horn");
+        assert_eq!(Hypothesis::Mass.edit(1.0).controller_of(&base).name(), "dang_horn");
         let letters: String = Hypothesis::ALL.iter().map(|h| h.letter()).collect();
         assert_eq!(letters, "abcde");
     }
@@ -1205,10 +1207,10 @@ mod tests {
     #[test]
     fn a_capped_run_never_exceeds_the_speed_cap() {
         let s = scenario();
-        let (free, _) = simulate(Hypothesis::Mass, &s, 1.0, 2).unwrap();
+        let (free, _) = simulate(&Hypothesis::Mass.edit(1.0), &s, 2).unwrap();
         // Without the cap the robots are faster than 1 m/s; with it, never.
         assert!(free.peak_speed > 1.5, "{}", free.peak_speed);
-        let (capped, _) = simulate(Hypothesis::SpeedCap, &s, 1.0, 2).unwrap();
+        let (capped, _) = simulate(&Hypothesis::SpeedCap.edit(1.0), &s, 2).unwrap();
         assert!(capped.peak_speed <= 1.0 + 1e-12, "{}", capped.peak_speed);
         assert!(capped.peak_speed > 0.99, "{}", capped.peak_speed);
     }
