@@ -2,6 +2,8 @@
 
 use super::measure::{Measures, path_gap, path_gap_after};
 use super::paper::PaperRun;
+use crate::kit::Number;
+use crate::kit::table::yes_no;
 use swarmfind::record::Summary;
 use swarmfind::scenario::Scenario;
 
@@ -30,23 +32,26 @@ pub enum Value {
     Text(String),
 }
 
-fn time(t: Option<f64>) -> String {
-    t.map(|t| format!("{t:.2}")).unwrap_or_else(|| "never".into())
-}
+/// Times: 2 decimals (the step is 0.01 s).
+const SECONDS: Number = Number::new(2).unit("s").none("never");
+/// Distances: 2 decimals.
+const METRES: Number = Number::new(2).unit("m");
+/// Speeds: 2 decimals.
+const SPEED: Number = Number::new(2).unit("m/s");
 
 impl Value {
-    /// The cell text: times with 2 decimals (the step is 0.01 s), distances with 2.
+    /// The cell text: times and distances with 2 decimals.
     pub fn cell(&self) -> String {
         match self {
-            Value::Time(t) => match t {
-                Some(_) => format!("{} s", time(*t)),
-                None => "never".into(),
-            },
-            Value::Times(ts) => format!("{} s", ts.iter().map(|t| time(*t)).collect::<Vec<_>>().join(", ")),
-            Value::Metres(d) => d.map(|d| format!("{d:.2} m")).unwrap_or_else(|| "-".into()),
-            Value::Speed(v) => format!("{v:.2} m/s"),
+            Value::Time(t) => SECONDS.of(*t),
+            Value::Times(ts) => {
+                let times: Vec<String> = ts.iter().map(|t| Number::new(2).none("never").of(*t)).collect();
+                format!("{} s", times.join(", "))
+            }
+            Value::Metres(d) => METRES.of(*d),
+            Value::Speed(v) => SPEED.of(*v),
             Value::Count(n) => n.to_string(),
-            Value::Flag(b) => if *b { "yes" } else { "no" }.into(),
+            Value::Flag(b) => yes_no(*b).into(),
             Value::Text(s) => s.clone(),
         }
     }

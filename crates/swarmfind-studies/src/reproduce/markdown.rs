@@ -6,6 +6,7 @@ use std::fmt::Write;
 use super::claims::{Claim, OBSTACLE_MARGIN, Row, Runs, SETTLE_TOLERANCE, Value, find, rows};
 use super::paper::PaperRun;
 use super::runs::{CHOICES, Choice, PaperRuns, RunGrid};
+use crate::kit::{Number, Table};
 use swarmfind::backend::BackendKind::{Ideal, Rapier};
 use swarmfind::scenario::{ObstacleShape, Params, Scenario, Target};
 
@@ -14,11 +15,6 @@ type Tables = RunGrid<Vec<Row>>;
 
 /// The base run on rapier: the report's main column, verdicts and summaries.
 const BASE: (Choice, swarmfind::backend::BackendKind) = (Choice::Base, Rapier);
-
-/// A table cell: `|` escaped.
-fn cell(s: &str) -> String {
-    s.replace('|', "\\|")
-}
 
 /// The rows of one paper scenario, per choice and backend.
 fn tables(p: &PaperRuns) -> Tables {
@@ -332,20 +328,17 @@ fn paper_section(w: &mut String, p: &PaperRuns, t: &Tables, figures_link: &str) 
     let s = &base.scenario;
     let _ = writeln!(w, "## {}\n", s.name);
     let _ = writeln!(w, "{}\n", setup(p.paper, s));
-    let _ = writeln!(w, "| claim | paper | ideal | rapier | rapier vs paper |");
-    let _ = writeln!(w, "|---|---|---|---|---|");
+    let mut table = Table::new(["claim", "paper", "ideal", "rapier", "rapier vs paper"]);
     for r in &t[BASE] {
-        let _ = writeln!(
-            w,
-            "| {} | {} | {} | {} | {} |",
-            cell(&r.claim),
-            cell(&r.paper),
-            cell(&get(&t[(Choice::Base, Ideal)], r.key)),
-            cell(&r.value.cell()),
-            r.verdict()
-        );
+        table.row([
+            r.claim.clone(),
+            r.paper.clone(),
+            get(&t[(Choice::Base, Ideal)], r.key),
+            r.value.cell(),
+            r.verdict(),
+        ]);
     }
-    let _ = writeln!(w);
+    let _ = writeln!(w, "{table}");
     for (name, caption) in p.paper.plots() {
         let _ = writeln!(
             w,
@@ -460,14 +453,13 @@ fn choices(w: &mut String, papers: &[PaperRuns], all: &[Tables]) {
     );
     for (p, t) in papers.iter().zip(all) {
         let _ = writeln!(w, "### {}\n", p.paper.figures());
-        let heads: Vec<String> = CHOICES.iter().map(|v| v.label()).collect();
-        let _ = writeln!(w, "| claim | paper | {} |", heads.join(" | "));
-        let _ = writeln!(w, "|---|---|{}", "---|".repeat(heads.len()));
+        let heads = CHOICES.iter().map(|v| v.label());
+        let mut table = Table::new(["claim".to_string(), "paper".to_string()].into_iter().chain(heads));
         for r in &t[BASE] {
-            let cells: Vec<String> = CHOICES.iter().map(|&v| cell(&both(t, v, r.key))).collect();
-            let _ = writeln!(w, "| {} | {} | {} |", cell(&r.claim), cell(&r.paper), cells.join(" | "));
+            let cells = CHOICES.iter().map(|&v| both(t, v, r.key));
+            table.row([r.claim.clone(), r.paper.clone()].into_iter().chain(cells));
         }
-        let _ = writeln!(w);
+        let _ = writeln!(w, "{table}");
     }
     let _ = writeln!(w, "### What the choices change\n");
     for &choice in &CHOICES[1..] {
@@ -551,22 +543,21 @@ fn differences(w: &mut String, papers: &[PaperRuns], all: &[Tables]) {
         w,
         "**The time axis.** Every event the paper times happens sooner in swarmfind (base, rapier):\n"
     );
-    let _ = writeln!(w, "| run | event | paper | swarmfind | paper / swarmfind |");
-    let _ = writeln!(w, "|---|---|---|---|---|");
+    let mut table = Table::new(["run", "event", "paper", "swarmfind", "paper / swarmfind"]);
     for (p, t) in papers.iter().zip(all) {
         for r in &t[BASE] {
             if let (Claim::Time(paper), Some(got)) = (r.paper_value, r.value.latest()) {
-                let _ = writeln!(
-                    w,
-                    "| {} | {} | {paper:.0} s | {got:.2} s | {:.1} |",
-                    p.paper.figures(),
-                    cell(&r.claim),
-                    paper / got
-                );
+                table.row([
+                    p.paper.figures().to_string(),
+                    r.claim.clone(),
+                    Number::new(0).unit("s").of(paper),
+                    Number::new(2).unit("s").of(got),
+                    Number::new(1).of(paper / got),
+                ]);
             }
         }
     }
-    let _ = writeln!(w);
+    let _ = writeln!(w, "{table}");
     let params = &papers[0].runs[BASE].scenario.params;
     let (t, vap) = (&params.target, &params.vap);
     let member = t.gain / t.damping;

@@ -17,7 +17,8 @@ use super::claims::{Claim, Row, Runs, Value, find, rows};
 use super::measure::{Measures, measure};
 use super::paper::PaperRun;
 use super::runs::{Choice, PaperRuns};
-use crate::kit::{self, Case, Edit, Source};
+use crate::kit::table::{significant, yes_no};
+use crate::kit::{self, Case, Edit, Number, Source, Table};
 use swarmfind::backend::BackendKind;
 use swarmfind::control::{Controller, DangHorn, SensingRanges, Snapshot};
 use swarmfind::error::Result;
@@ -276,16 +277,9 @@ fn r4_by_fit_time(h: Hypothesis, base: &Scenario, x: f64) -> Result<Option<f64>>
     Ok(m.first_member[FIT_ROBOT].map(|t| t * scale).filter(|&t| t <= FIT_TIME))
 }
 
-/// `x` (> 0) rounded to [`DIGITS`] significant digits, as text.
-pub fn significant(x: f64) -> String {
-    let magnitude = x.abs().log10().floor() as i64;
-    let decimals = (DIGITS as i64 - 1 - magnitude).max(0) as usize;
-    format!("{x:.decimals$}")
-}
-
 /// `x` (> 0) rounded to [`DIGITS`] significant digits.
 fn round_significant(x: f64) -> f64 {
-    significant(x).parse().unwrap_or(x)
+    significant(x, DIGITS).parse().unwrap_or(x)
 }
 
 /// The fit of one hypothesis.
@@ -576,21 +570,13 @@ fn flag_of(c: Option<&Checked>, key: &str) -> Option<bool> {
 }
 
 fn value_text(h: Hypothesis, x: f64) -> String {
-    format!("{} = {}{}", h.symbol(), significant(x), h.unit())
+    format!("{} = {}{}", h.symbol(), significant(x, DIGITS), h.unit())
 }
 
-fn ratio_text(r: Option<f64>) -> String {
-    r.map_or("never".into(), |r| format!("{r:.2}"))
-}
-
-fn time_text(t: Option<f64>) -> String {
-    t.map_or("never".into(), |t| format!("{t:.2} s"))
-}
-
-/// A table cell: `|` escaped.
-fn cell(s: &str) -> String {
-    s.replace('|', "\\|")
-}
+/// A ratio prediction / paper (none: the event never happens).
+const RATIO: Number = Number::new(2).none("never");
+/// A time, s.
+const SECONDS: Number = Number::new(2).unit("s").none("never");
 
 /// What the section needs of the base runs.
 struct Base<'a> {
@@ -780,11 +766,15 @@ pub fn render(papers: &[PaperRuns], tested: &[Tested]) -> String {
     );
 
     // The summary table.
-    let _ = writeln!(
-        w,
-        "| hypothesis | bracket | fitted | R4 becomes a member (paper: {FIT_TIME:.0} s) | timed events within x{TOLERANCE} | worst timed event: prediction / paper | joins in the paper's order |"
-    );
-    let _ = writeln!(w, "|---|---|---|---|---|---|---|");
+    let mut table = Table::new([
+        "hypothesis".to_string(),
+        "bracket".into(),
+        "fitted".into(),
+        format!("R4 becomes a member (paper: {FIT_TIME:.0} s)"),
+        format!("timed events within x{TOLERANCE}"),
+        "worst timed event: prediction / paper".into(),
+        "joins in the paper's order".into(),
+    ]);
     for t in tested {
         let h = t.hypothesis;
         let (lo, hi) = t.fit.bracket;
@@ -793,35 +783,32 @@ pub fn render(papers: &[PaperRuns], tested: &[Tested]) -> String {
             .iter()
             .find(|e| e.paper == FIT_PAPER && e.at == FIT_TIME)
             .and_then(|e| e.predicted);
-        let _ = writeln!(
-            w,
-            "| ({}) {} | {lo} to {hi}{} | {} | {} | {} | {} | {} |",
-            h.letter(),
-            cell(h.title()),
-            h.unit(),
+        table.row([
+            format!("({}) {}", h.letter(), h.title()),
+            format!("{lo} to {hi}{}", h.unit()),
             t.fit.value.map_or("none in the bracket".into(), |x| value_text(h, x)),
-            if t.checks.is_empty() { "-".into() } else { time_text(r4) },
+            if t.checks.is_empty() {
+                "-".into()
+            } else {
+                SECONDS.of(r4)
+            },
             if events.is_empty() {
                 "-".into()
             } else {
                 format!("{} of {}", within_count(t), events.len())
             },
-            worst(t).map_or("-".into(), |e| format!(
-                "{} ({}: {})",
-                ratio_text(e.ratio()),
-                e.paper.figures(),
-                cell(&e.claim)
-            )),
+            worst(t).map_or("-".into(), |e| {
+                format!("{} ({}: {})", RATIO.of(e.ratio()), e.paper.figures(), e.claim)
+            }),
             if t.checks.is_empty() {
                 "-"
-            } else if order_holds(t) {
-                "yes"
             } else {
-                "no"
-            },
-        );
+                yes_no(order_holds(t))
+            }
+            .to_string(),
+        ]);
     }
-    let _ = writeln!(w);
+    let _ = writeln!(w, "{table}");
 
     for t in tested {
         hypothesis_section(w, t, &base);
@@ -878,7 +865,7 @@ fn hypothesis_section(w: &mut String, t: &Tested, base: &Base) {
                 format!(
                     ": R4's join time jumps there (from {} at the fitted value), so the fit sits on a \
                      discontinuity, not on a smooth crossing of {FIT_TIME:.0} s.",
-                    time_text(fitted_join)
+                    SECONDS.of(fitted_join)
                 )
             } else {
                 ": the join time is continuous there.".into()
@@ -886,14 +873,17 @@ fn hypothesis_section(w: &mut String, t: &Tested, base: &Base) {
         );
     }
     let _ = writeln!(w);
-    let _ = writeln!(
-        w,
-        "| run | claim | paper | base ({BACKEND}) | under ({}) | prediction / paper | within x{TOLERANCE} |",
-        h.letter()
-    );
-    let _ = writeln!(w, "|---|---|---|---|---|---|---|");
+    let mut table = Table::new([
+        "run".to_string(),
+        "claim".into(),
+        "paper".into(),
+        format!("base ({BACKEND})"),
+        format!("under ({})", h.letter()),
+        "prediction / paper".into(),
+        format!("within x{TOLERANCE}"),
+    ]);
     // The fitting event first, then the rest in the report's order.
-    let mut lines: Vec<(bool, String)> = Vec::new();
+    let mut lines: Vec<(bool, [String; 7])> = Vec::new();
     for c in &t.checks {
         let base_rows = base.rows(c.paper);
         for r in c.rows.iter().filter(|r| listed(c.paper, r)) {
@@ -902,7 +892,7 @@ fn hypothesis_section(w: &mut String, t: &Tested, base: &Base) {
             let (ratio, ok) = match (r.paper_value, &pred) {
                 (Claim::Time(at), v) => {
                     let ratio = v.latest().map(|p| p / at);
-                    (ratio_text(ratio), if ratio.is_some_and(within) { "yes" } else { "no" })
+                    (RATIO.of(ratio), yes_no(ratio.is_some_and(within)))
                 }
                 (Claim::Flag(p), Value::Flag(got)) => (if p == *got { "agrees" } else { "differs" }.into(), "-"),
                 _ => ("-".into(), "-"),
@@ -912,23 +902,23 @@ fn hypothesis_section(w: &mut String, t: &Tested, base: &Base) {
             let claim = b.map_or(&r.claim, |b| &b.claim);
             lines.push((
                 fitting,
-                format!(
-                    "| {} | {}{} | {} | {} | {} | {ratio} | {ok} |",
-                    c.paper.figures(),
-                    cell(claim),
-                    if fitting { " (**the fitting event**)" } else { "" },
-                    cell(&r.paper),
-                    cell(&b.map_or("-".into(), |b| b.value.cell())),
-                    cell(&pred.cell()),
-                ),
+                [
+                    c.paper.figures().to_string(),
+                    format!("{claim}{}", if fitting { " (**the fitting event**)" } else { "" }),
+                    r.paper.clone(),
+                    b.map_or("-".into(), |b| b.value.cell()),
+                    pred.cell(),
+                    ratio,
+                    ok.to_string(),
+                ],
             ));
         }
     }
     lines.sort_by_key(|(fitting, _)| !fitting);
     for (_, line) in lines {
-        let _ = writeln!(w, "{line}");
+        table.row(line);
     }
-    let _ = writeln!(w);
+    let _ = writeln!(w, "{table}");
 }
 
 fn verdict(w: &mut String, base: &Base, tested: &[Tested]) {
@@ -978,9 +968,9 @@ fn verdict(w: &mut String, base: &Base, tested: &[Tested]) {
             timed(t).len(),
             e.claim,
             e.paper.figures(),
-            time_text(e.predicted),
+            SECONDS.of(e.predicted),
             e.at,
-            ratio_text(e.ratio()),
+            RATIO.of(e.ratio()),
             yes_no("window_break", PaperRun::Fig6_7, "breaks", "does not break"),
             yes_no("between", PaperRun::Fig8_9, "passes", "does not pass"),
         );
@@ -1124,11 +1114,11 @@ mod tests {
 
     #[test]
     fn values_are_written_with_five_significant_digits() {
-        assert_eq!(significant(0.543_249_9), "0.54325");
-        assert_eq!(significant(337.0199), "337.02");
-        assert_eq!(significant(0.001_256_71), "0.0012567");
-        assert_eq!(significant(6.3), "6.3000");
-        assert_eq!(significant(12_345.6), "12346");
+        assert_eq!(significant(0.543_249_9, DIGITS), "0.54325");
+        assert_eq!(significant(337.0199, DIGITS), "337.02");
+        assert_eq!(significant(0.001_256_71, DIGITS), "0.0012567");
+        assert_eq!(significant(6.3, DIGITS), "6.3000");
+        assert_eq!(significant(12_345.6, DIGITS), "12346");
         assert_eq!(round_significant(6.303_349), 6.3033);
     }
 
