@@ -530,17 +530,11 @@ const METRES: Number = Number::new(2);
 /// first fails on each run.
 fn paper_table(md: &mut String, data: &Data, a: usize, k: usize) {
     let imperfection = &data.imperfections[a];
-    let mut table = Table::new([
-        "value",
-        "run",
-        "no contact",
-        "members",
-        "spacing",
-        "tracking",
+    let mut table = Table::new(["value", "run"].into_iter().chain(CLAIM_NAMES).chain([
         "closest (m)",
         "spacing (m)",
         "tracking (m)",
-    ]);
+    ]));
     let mut breaks: Vec<String> = Vec::new();
     for (c, paper) in data.papers.iter().enumerate() {
         let stem = &paper.name;
@@ -559,17 +553,12 @@ fn paper_table(md: &mut String, data: &Data, a: usize, k: usize) {
                     if e.is_nan() || m.is_nan() { f64::NAN } else { m.max(e) }
                 });
             let tracking = set.iter().map(|c| c.tracking_error).fold(f64::NEG_INFINITY, f64::max);
-            table.row([
-                imperfection.cell(x),
-                stem.to_string(),
-                count(&set, Claims::no_contact),
-                count(&set, Claims::all_members),
-                count(&set, Claims::spacing),
-                count(&set, Claims::tracking),
-                METRES.of(closest(&set)),
-                METRES.of(spacing),
-                METRES.of(tracking),
-            ]);
+            table.row(
+                [imperfection.cell(x), stem.to_string()]
+                    .into_iter()
+                    .chain(CHECKS.map(|f| count(&set, f)))
+                    .chain([closest(&set), spacing, tracking].map(|d| METRES.of(d))),
+            );
         }
         let parts: Vec<String> = CLAIM_NAMES
             .iter()
@@ -599,16 +588,12 @@ const REGIME_BREAK: f64 = 0.9;
 /// report) where each claim stops holding.
 fn regime_table(md: &mut String, data: &Data, a: usize) {
     let imperfection = &data.imperfections[a];
-    let mut table = Table::new([
-        "value",
-        "controller",
-        "no contact",
-        "members",
-        "spacing",
-        "tracking",
-        "closest (m)",
-        "flagged unstable",
-    ]);
+    let mut table = Table::new(
+        ["value", "controller"]
+            .into_iter()
+            .chain(CLAIM_NAMES)
+            .chain(["closest (m)", "flagged unstable"]),
+    );
     for (b, &x) in imperfection.values.iter().enumerate() {
         for (k, setting) in controllers().iter().enumerate() {
             let set = data.set(a, b, Set::Regime, k);
@@ -624,16 +609,12 @@ fn regime_table(md: &mut String, data: &Data, a: usize) {
             } else {
                 "-".to_string()
             };
-            table.row([
-                imperfection.cell(x),
-                setting.label.clone(),
-                count(&set, Claims::no_contact),
-                count(&set, Claims::all_members),
-                count(&set, Claims::spacing),
-                count(&set, Claims::tracking),
-                METRES.of(closest(&set)),
-                flagged,
-            ]);
+            table.row(
+                [imperfection.cell(x), setting.label.clone()]
+                    .into_iter()
+                    .chain(CHECKS.map(|f| count(&set, f)))
+                    .chain([METRES.of(closest(&set)), flagged]),
+            );
         }
     }
     let _ = write!(md, "{table}");

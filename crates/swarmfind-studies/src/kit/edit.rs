@@ -56,16 +56,15 @@ impl Source {
             .map_or_else(|| self.name.clone(), |p| p.display().to_string())
     }
 
-    /// `text` (this source's, perhaps edited) parsed as if it were this source.
+    /// `text` (this source's, perhaps edited) parsed as if it were this source:
+    /// from a file, the scenario names the file, and is named by its stem if
+    /// it has no name.
     fn parse(&self, text: &str, file: &str) -> Result<Scenario> {
         let mut s = Scenario::from_toml(text, file)?;
-        if let Some(path) = &self.path {
-            s.source = Some(path.clone());
+        if self.path.is_some() {
+            s.source.clone_from(&self.path);
             if s.name.is_empty() {
-                s.name = path
-                    .file_stem()
-                    .map(|x| x.to_string_lossy().into_owned())
-                    .unwrap_or_default();
+                s.name.clone_from(&self.name);
             }
         }
         Ok(s)

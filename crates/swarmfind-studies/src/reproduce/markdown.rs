@@ -3,7 +3,7 @@
 
 use std::fmt::Write;
 
-use super::claims::{Claim, OBSTACLE_MARGIN, Row, Runs, SETTLE_TOLERANCE, Value, find, rows};
+use super::claims::{Claim, OBSTACLE_MARGIN, Row, SETTLE_TOLERANCE, Value, find};
 use super::paper::PaperRun;
 use super::runs::{CHOICES, Choice, PaperRuns, RunGrid};
 use crate::kit::{Number, Table};
@@ -18,17 +18,7 @@ const BASE: (Choice, swarmfind::backend::BackendKind) = (Choice::Base, Rapier);
 
 /// The rows of one paper scenario, per choice and backend.
 fn tables(p: &PaperRuns) -> Tables {
-    p.runs.map(|m| {
-        rows(
-            p.paper,
-            &Runs {
-                scenario: &m.scenario,
-                full: &m.full,
-                summary: &m.summary,
-                without: m.without.as_ref(),
-            },
-        )
-    })
+    p.runs.map(|m| m.rows(p.paper))
 }
 
 /// The value of row `key`, as a cell.

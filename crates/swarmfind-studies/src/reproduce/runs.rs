@@ -4,6 +4,7 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
+use super::claims::{Row, Runs, rows};
 use super::measure::{Measures, measure};
 use super::paper::PaperRun;
 use crate::kit::{self, Case, Edit, Source};
@@ -146,6 +147,21 @@ pub struct Measured {
     pub summary: Summary,
     /// The run without the free robots (none for Figs. 6-7).
     pub without: Option<Measures>,
+}
+
+impl Measured {
+    /// The rows of `paper`'s table, measured on this run.
+    pub fn rows(&self, paper: PaperRun) -> Vec<Row> {
+        rows(
+            paper,
+            &Runs {
+                scenario: &self.scenario,
+                full: &self.full,
+                summary: &self.summary,
+                without: self.without.as_ref(),
+            },
+        )
+    }
 }
 
 /// All runs of one paper scenario, one per choice and backend.

@@ -593,17 +593,7 @@ impl Base<'_> {
 
     /// The report's rows of the base run of `paper` on [`BACKEND`].
     fn rows(&self, paper: PaperRun) -> Vec<Row> {
-        self.run(paper).map_or_else(Vec::new, |m| {
-            rows(
-                paper,
-                &Runs {
-                    scenario: &m.scenario,
-                    full: &m.full,
-                    summary: &m.summary,
-                    without: m.without.as_ref(),
-                },
-            )
-        })
+        self.run(paper).map_or_else(Vec::new, |m| m.rows(paper))
     }
 
     /// The ratios paper / swarmfind of the events the paper times, on the base runs.

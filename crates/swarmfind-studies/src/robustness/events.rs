@@ -111,6 +111,26 @@ fn measure(case: &Case<usize>, s: &Scenario, robot: usize) -> Result<Seen> {
 
 const METRES: Number = Number::new(2);
 
+/// The headings of [`cells`].
+fn headings(joined: bool) -> Vec<&'static str> {
+    let mut headings = vec!["run", "backend"];
+    if joined {
+        headings.push("joins after (s)");
+    }
+    headings.extend([
+        "members at end",
+        "no contact",
+        "closest to it (m)",
+        "closest (m)",
+        "spacing (m)",
+        "tracking (m)",
+    ]);
+    if !joined {
+        headings.extend(["others from it (m)", "others from target (m)"]);
+    }
+    headings
+}
+
 /// A table row; `joined` adds the column of the time to join, else the two
 /// columns of where the others end up.
 fn cells(row: &Row, kind: BackendKind, s: &Seen, joined: bool) -> Vec<String> {
@@ -234,17 +254,7 @@ pub(super) fn section(papers: &[Source]) -> Result<String> {
          collisions). `joins after` is the time from its appearance to its first instant as a member; \
          `closest to it` the smallest distance between it and any other robot.\n\n",
     );
-    let mut table = Table::new([
-        "run",
-        "backend",
-        "joins after (s)",
-        "members at end",
-        "no contact",
-        "closest to it (m)",
-        "closest (m)",
-        "spacing (m)",
-        "tracking (m)",
-    ]);
+    let mut table = Table::new(headings(true));
     for (row, (case, s)) in results.by_ref().take(2 * (rows.len() - 1)) {
         table.row(cells(row, case.backend, s, true));
     }
@@ -262,18 +272,7 @@ pub(super) fn section(papers: &[Source]) -> Result<String> {
          `others from it` and `others from target` are the distances of the other three's centroid, at the \
          end, from the failed robot and from the target.\n\n",
     );
-    let mut table = Table::new([
-        "run",
-        "backend",
-        "members at end",
-        "no contact",
-        "closest to it (m)",
-        "closest (m)",
-        "spacing (m)",
-        "tracking (m)",
-        "others from it (m)",
-        "others from target (m)",
-    ]);
+    let mut table = Table::new(headings(false));
     for (row, (case, s)) in results {
         table.row(cells(row, case.backend, s, false));
     }

@@ -43,13 +43,7 @@ fn run_seed(seed: u64, c: &Config) -> Outcome {
     // `swarmfind::run`, step by step, to read the contacts' times before the summary.
     let mut run = swarmfind::sim::Run::start(&s, BackendKind::Rapier, None, false).unwrap();
     while run.tick().unwrap() {}
-    let first_contact = run
-        .sim()
-        .backend()
-        .contacts()
-        .iter()
-        .map(|c| c.t_start)
-        .min_by(f64::total_cmp);
+    let first_contact = swarmfind_studies::kit::runner::first_contact(&run);
     let o = run.finish().unwrap();
     Outcome {
         seed,
