@@ -150,8 +150,8 @@ fn cells(m: &Measured) -> Vec<String> {
 pub fn render(sources: &[Source], cases: &[Case<Point>], runs: &[Measured]) -> Result<String> {
     let find = |at: Point| cases.iter().zip(runs).find(|(c, _)| c.at == at).map(|(_, m)| m);
     let rapier_and_ideal = |source: usize, edit: usize| {
-        let at = |backend: usize| Point { source, edit, backend };
-        Some((find(at(0))?, find(at(1))?))
+        let at = |backend| Point { source, edit, backend };
+        Some((find(at(BackendKind::Rapier))?, find(at(BackendKind::Ideal))?))
     };
     let mut md = String::new();
     let w = &mut md;

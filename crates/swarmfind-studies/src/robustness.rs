@@ -41,10 +41,10 @@ pub const SCENARIOS: [&str; 3] = ["paper_fig6_7", "paper_fig8_9", "paper_fig10"]
 /// claim of the paper's runs.)
 pub const FAIL_AT: f64 = 100.0;
 
-/// Seeds of every setting (the noise and the loss differ between them).
+/// Seeds of every paper run under every edit (the noise and the loss differ between them).
 pub const SEEDS: [u64; 3] = [1, 2, 3];
 
-/// Generator seeds (0, 1, ...) of every setting of the regime, by default.
+/// Generator seeds (0, 1, ...) of the regime under every edit, by default.
 pub const REGIME_SEEDS: u64 = 200;
 
 /// When the failing robots fail in the regime's 120 s runs, s: mid-run, when
@@ -274,7 +274,7 @@ pub struct Options<'a> {
     pub scenarios: &'a Path,
     /// The report to write. The figures go to `robustness/` beside it.
     pub report: &'a Path,
-    /// Generator seeds of every setting of the regime ([`REGIME_SEEDS`] for the
+    /// Generator seeds of the regime under every edit ([`REGIME_SEEDS`] for the
     /// committed report).
     pub regime_seeds: u64,
     /// Recompute only the rows of [`SUBSET_SCAN`] (the regime's at
@@ -481,7 +481,7 @@ fn figures_of(data: &Data) -> Vec<RobustnessFigure> {
         .enumerate()
         .map(|(a, imperfection)| {
             let mut series = Vec::new();
-            for (k, setting) in controllers().iter().enumerate() {
+            for (k, controller) in controllers().iter().enumerate() {
                 for regime in [false, true] {
                     let sets: Vec<Vec<Claims>> = (0..imperfection.values.len())
                         .map(|b| {
@@ -492,11 +492,7 @@ fn figures_of(data: &Data) -> Vec<RobustnessFigure> {
                             }
                         })
                         .collect();
-                    let label = format!(
-                        "{}, {}",
-                        if regime { "regime" } else { "paper runs" },
-                        setting.label.as_str()
-                    );
+                    let label = format!("{}, {}", if regime { "regime" } else { "paper runs" }, controller.label);
                     series.push(RobustnessSeries {
                         label,
                         holds: CHECKS.map(|f| sets.iter().map(|s| fraction(s, f)).collect()),
@@ -595,12 +591,12 @@ fn regime_table(md: &mut String, data: &Data, a: usize) {
             .chain(["closest (m)", "flagged unstable"]),
     );
     for (b, &x) in imperfection.values.iter().enumerate() {
-        for (k, setting) in controllers().iter().enumerate() {
+        for (k, controller) in controllers().iter().enumerate() {
             let set = data.set(a, b, Set::Regime, k);
             if set.is_empty() {
                 continue;
             }
-            let flagged = if setting.name == "dang_horn" {
+            let flagged = if controller.name == "dang_horn" {
                 format!(
                     "{}/{}",
                     set.iter().filter(|c| c.unstable_since.is_some()).count(),
@@ -610,7 +606,7 @@ fn regime_table(md: &mut String, data: &Data, a: usize) {
                 "-".to_string()
             };
             table.row(
-                [imperfection.cell(x), setting.label.clone()]
+                [imperfection.cell(x), controller.label.clone()]
                     .into_iter()
                     .chain(CHECKS.map(|f| count(&set, f)))
                     .chain([METRES.of(closest(&set)), flagged]),
@@ -626,7 +622,7 @@ fn regime_table(md: &mut String, data: &Data, a: usize) {
         "\nWhere the claims stop holding in the regime (the first value scanned at which fewer seeds hold \
          it than {REGIME_BREAK} of those holding it for the paper's robots; no contact: the first contact):\n\n"
     );
-    for (k, setting) in controllers().iter().enumerate() {
+    for (k, controller) in controllers().iter().enumerate() {
         let sets: Vec<Vec<Claims>> = (0..imperfection.values.len())
             .map(|b| data.set(a, b, Set::Regime, k))
             .collect();
@@ -657,7 +653,7 @@ fn regime_table(md: &mut String, data: &Data, a: usize) {
                 }
             })
             .collect();
-        let _ = writeln!(md, "- {}: {}.", setting.label, parts.join("; "));
+        let _ = writeln!(md, "- {}: {}.", controller.label, parts.join("; "));
     }
 }
 
@@ -915,8 +911,8 @@ fn markdown(data: &Data, late: (f64, Claims)) -> String {
                 imperfection.title, imperfection.figure
             );
         }
-        for (k, setting) in controllers().iter().enumerate() {
-            let _ = write!(md, "### The paper's runs, {}\n\n", setting.label.as_str());
+        for (k, controller) in controllers().iter().enumerate() {
+            let _ = write!(md, "### The paper's runs, {}\n\n", controller.label);
             paper_table(&mut md, data, a, k);
             md.push('\n');
         }

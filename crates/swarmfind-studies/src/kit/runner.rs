@@ -67,15 +67,15 @@ impl<At> Case<'_, At> {
     }
 }
 
-/// Where a case of [`grid`] is: indices into its lists.
+/// Where a case of [`grid`] is: indices into its sources and edits, and its backend.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Point {
     /// Into the sources.
     pub source: usize,
     /// Into the edits.
     pub edit: usize,
-    /// Into the backends.
-    pub backend: usize,
+    /// The backend.
+    pub backend: BackendKind,
 }
 
 /// Every case of `sources` x `edits` x `backends`, the sources varying slowest
@@ -84,12 +84,12 @@ pub fn grid<'a>(sources: &'a [Source], edits: &[Edit], backends: &[BackendKind])
     let mut cases = Vec::with_capacity(sources.len() * edits.len() * backends.len());
     for (s, source) in sources.iter().enumerate() {
         for (e, edit) in edits.iter().enumerate() {
-            for (b, &backend) in backends.iter().enumerate() {
+            for &backend in backends {
                 cases.push(Case {
                     at: Point {
                         source: s,
                         edit: e,
-                        backend: b,
+                        backend,
                     },
                     source,
                     edit: edit.clone(),
@@ -210,12 +210,12 @@ mod tests {
                 Point {
                     source: 0,
                     edit: 0,
-                    backend: 1
+                    backend: BackendKind::Rapier
                 },
                 Point {
                     source: 0,
                     edit: 1,
-                    backend: 0
+                    backend: BackendKind::Ideal
                 }
             )
         );

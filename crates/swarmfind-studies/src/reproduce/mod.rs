@@ -8,7 +8,9 @@
 //! The modules import one way: `write` (the files) -> `markdown` (the text) and
 //! `timeaxis` (the "Time axis" section: its own runs and text) -> `runs`
 //! (the simulations) -> `claims` (the rows) -> `measure` (the per-step measurements);
-//! `paper` (the three runs) is below them all.
+//! `paper` (the three runs) is below them all. The runs are cases of the study kit
+//! ([`crate::kit`]): each interpretation choice ([`Choice`]) and each reading of the
+//! time axis at a value ([`timeaxis::Hypothesis::edit`]) is a kit edit.
 
 mod claims;
 mod markdown;
