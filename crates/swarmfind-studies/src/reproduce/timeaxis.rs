@@ -3,10 +3,10 @@
 //! (R4 joins at 650 s, Figs. 8-9) and then checked on every other event the paper
 //! times or describes.
 //!
-//! The speed and force caps are controller wrappers ([`Capped`]) around the paper's
-//! controller, built through the library's extension points; the time unit, the mass
-//! and the damping factor are edits of the parsed scenario. Every run is on the ideal
-//! backend.
+//! Each reading at a value is a kit [`Edit`] ([`Hypothesis::edit`]): the speed and
+//! force caps run the paper's controller in a wrapper ([`Capped`]), built through the
+//! library's extension points; the time unit, the mass and the damping factor change
+//! the parsed scenario. Every run is on the ideal backend.
 
 use std::fmt::Write;
 
@@ -14,13 +14,15 @@ use nalgebra::Vector2;
 use rayon::prelude::*;
 
 use super::claims::{Claim, Row, Runs, Value, find, rows};
-use super::measure::{Measurer, Measures};
+use super::measure::{Measures, measure};
 use super::paper::PaperRun;
-use super::runs::{PaperRuns, Variant};
-use swarmfind::Result;
+use super::runs::{Choice, PaperRuns};
+use crate::kit::table::{significant, yes_no};
+use crate::kit::{self, Case, Edit, Number, Source, Table};
 use swarmfind::backend::BackendKind;
 use swarmfind::control::dang_horn::DangHorn;
 use swarmfind::control::{Controller, SensingRanges, Snapshot};
+use swarmfind::Result;
 use swarmfind::record::Summary;
 use swarmfind::scenario::{Scenario, Target};
 use swarmfind::sim::Run;
@@ -123,50 +125,47 @@ impl Hypothesis {
         }
     }
 
-    /// Changes `scenario` (as shipped) into its reading under this hypothesis with
-    /// parameter `x`; the caps change the controller instead (see [`Hypothesis::controller`]).
-    /// A time unit also shortens the run to the paper's duration in simulated seconds.
-    pub fn apply(self, scenario: &mut Scenario, x: f64) {
+    /// The edit of a scenario (as shipped) into its reading under this hypothesis
+    /// with parameter `x`: the paper's controller wrapped in [`Capped`] for the caps
+    /// (a) and (b), a change of the scenario for the others. A time unit also
+    /// shortens the run to the paper's duration in simulated seconds.
+    pub fn edit(self, x: f64) -> Edit {
+        let edit = Edit::new(
+            format!("({}) {} = {x}", self.letter(), self.symbol()),
+            format!("({}) {}", self.letter(), value_text(self, x)),
+        );
         match self {
-            Hypothesis::SpeedCap | Hypothesis::ForceCap => {}
-            Hypothesis::TimeUnit => {
-                match &mut scenario.target {
+            Hypothesis::SpeedCap => edit.controller(move |s| {
+                let cap = Cap::Speed {
+                    max: x,
+                    dt: s.dt,
+                    masses: s.robots.iter().map(|r| r.mass).collect(),
+                };
+                Box::new(Capped::new(DangHorn::new(s.params.clone()), cap))
+            }),
+            Hypothesis::ForceCap => {
+                edit.controller(move |s| Box::new(Capped::new(DangHorn::new(s.params.clone()), Cap::Force(x))))
+            }
+            Hypothesis::TimeUnit => edit.change(move |s| {
+                match &mut s.target {
                     Target::Linear { velocity, .. } => *velocity /= x,
                     Target::Waypoints { speed, .. } => *speed /= x,
                     Target::Circle { angular_speed, .. } => *angular_speed /= x,
                 }
-                *scenario = scenario.clone().with_duration(scenario.duration / x);
-            }
-            Hypothesis::Mass => {
-                for r in &mut scenario.robots {
+                *s = s.clone().with_duration(s.duration / x);
+            }),
+            Hypothesis::Mass => edit.change(move |s| {
+                for r in &mut s.robots {
                     r.mass = x;
                 }
-            }
-            Hypothesis::Damping => {
-                let p = &mut scenario.params;
+            }),
+            Hypothesis::Damping => edit.change(move |s| {
+                let p = &mut s.params;
                 p.vap.damping *= x;
                 p.link.damping *= x;
                 p.obstacle.damping *= x;
                 p.target.damping *= x;
-            }
-        }
-    }
-
-    /// The controller of `scenario` (already [applied](Hypothesis::apply)) under this
-    /// hypothesis with parameter `x`: the paper's, capped for (a) and (b).
-    pub fn controller(self, scenario: &Scenario, x: f64) -> Box<dyn Controller> {
-        let inner = DangHorn::new(scenario.params.clone());
-        match self {
-            Hypothesis::SpeedCap => Box::new(Capped::new(
-                inner,
-                Cap::Speed {
-                    max: x,
-                    dt: scenario.dt,
-                    masses: scenario.robots.iter().map(|r| r.mass).collect(),
-                },
-            )),
-            Hypothesis::ForceCap => Box::new(Capped::new(inner, Cap::Force(x))),
-            _ => Box::new(inner),
+            }),
         }
     }
 }
@@ -260,38 +259,28 @@ impl<C: Controller> Controller for Capped<C> {
     }
 }
 
-/// Runs `scenario` (already applied) under `h` with parameter `x` on [`BACKEND`].
-fn simulate(h: Hypothesis, scenario: &Scenario, x: f64, core: usize) -> Result<(Measures, Summary)> {
-    let mut measurer = Measurer::new(scenario, core);
-    let outcome = Run::builder(scenario)
+/// Runs `scenario` (already edited by `edit`) under `edit`'s controller on [`BACKEND`].
+fn simulate(edit: &Edit, scenario: &Scenario, core: usize) -> Result<(Measures, Summary)> {
+    let run = Run::builder(scenario)
         .backend_kind(BACKEND)
-        .controller(h.controller(scenario, x))
-        .observer(Box::new(&mut measurer))
-        .start()?
-        .run_to_end()?;
-    Ok((measurer.finish(), outcome.summary))
+        .controller(edit.controller_of(scenario));
+    measure(run, scenario, core, None)
 }
 
 /// One evaluation of the fit: the run of Figs. 8-9 up to the paper's 650 s.
 fn r4_by_fit_time(h: Hypothesis, base: &Scenario, x: f64) -> Result<Option<f64>> {
+    let edit = h.edit(x);
     let mut s = base.clone();
-    h.apply(&mut s, x);
+    edit.apply(&mut s);
     let scale = h.time_scale(x);
     let s = s.with_duration(FIT_TIME / scale);
-    let (m, _) = simulate(h, &s, x, FIT_PAPER.core())?;
+    let (m, _) = simulate(&edit, &s, FIT_PAPER.core())?;
     Ok(m.first_member[FIT_ROBOT].map(|t| t * scale).filter(|&t| t <= FIT_TIME))
-}
-
-/// `x` (> 0) rounded to [`DIGITS`] significant digits, as text.
-pub fn significant(x: f64) -> String {
-    let magnitude = x.abs().log10().floor() as i64;
-    let decimals = (DIGITS as i64 - 1 - magnitude).max(0) as usize;
-    format!("{x:.decimals$}")
 }
 
 /// `x` (> 0) rounded to [`DIGITS`] significant digits.
 fn round_significant(x: f64) -> f64 {
-    significant(x).parse().unwrap_or(x)
+    significant(x, DIGITS).parse().unwrap_or(x)
 }
 
 /// The fit of one hypothesis.
@@ -395,15 +384,14 @@ impl Tested {
     }
 }
 
-/// The whole run of `paper` under `h` at `x`, as the report's rows.
-fn check(h: Hypothesis, paper: PaperRun, base: &Scenario, x: f64) -> Result<Checked> {
-    let mut s = base.clone();
-    h.apply(&mut s, x);
-    let (full, summary) = simulate(h, &s, x, paper.core())?;
+/// The whole run of `paper` under `h` at `x` (a case of [`run`]), as the report's rows.
+fn check(h: Hypothesis, case: &Case<(PaperRun, f64)>, s: &Scenario) -> Result<Checked> {
+    let (paper, x) = case.at;
+    let (full, summary) = measure(case.builder(s), s, paper.core(), None)?;
     let rows = rows(
         paper,
         &Runs {
-            scenario: &s,
+            scenario: s,
             full: &full,
             summary: &summary,
             without: None,
@@ -420,30 +408,38 @@ fn check(h: Hypothesis, paper: PaperRun, base: &Scenario, x: f64) -> Result<Chec
 /// Fits every hypothesis and checks it on the three paper runs, in parallel; the scenario
 /// files are read from `scenarios`. `progress` hears of every hypothesis done.
 pub fn run(scenarios: &std::path::Path, progress: Option<&(dyn Fn(&str) + Sync)>) -> Result<Vec<Tested>> {
-    let bases = PaperRun::ALL
+    let sources = PaperRun::ALL
         .iter()
-        .map(|p| Ok((*p, Scenario::from_file(&scenarios.join(p.scenario_file()))?)))
-        .collect::<Result<Vec<(PaperRun, Scenario)>>>()?;
-    let base_of = |paper: PaperRun| &bases.iter().find(|(p, _)| *p == paper).expect("all three read").1;
+        .map(|p| Source::file(scenarios, p.stem()))
+        .collect::<Result<Vec<_>>>()?;
+    let source_of = |paper: PaperRun| {
+        &sources[PaperRun::ALL
+            .iter()
+            .position(|p| *p == paper)
+            .expect("one of the three")]
+    };
+    let fit_base = source_of(FIT_PAPER).scenario()?;
     Hypothesis::ALL
         .par_iter()
         .map(|&h| {
             let clock = std::time::Instant::now();
-            let fit = fit(h, base_of(FIT_PAPER))?;
+            let fit = fit(h, &fit_base)?;
             let (checks, other_join) = match (fit.value, fit.other) {
                 (Some(x), Some(y)) => {
-                    let (checks, other) = rayon::join(
-                        || {
-                            PaperRun::ALL
-                                .par_iter()
-                                .map(|&paper| check(h, paper, base_of(paper), x))
-                                .collect::<Result<Vec<_>>>()
-                        },
-                        || check(h, FIT_PAPER, base_of(FIT_PAPER), y),
-                    );
-                    let other = other?;
+                    // The three paper runs at the fitted value, and Figs. 8-9 at the late end.
+                    let case = |paper: PaperRun, x: f64| Case {
+                        at: (paper, x),
+                        source: source_of(paper),
+                        edit: h.edit(x),
+                        backend: BACKEND,
+                        seed: None,
+                    };
+                    let mut cases: Vec<_> = PaperRun::ALL.iter().map(|&paper| case(paper, x)).collect();
+                    cases.push(case(FIT_PAPER, y));
+                    let mut checks = kit::run(&cases, &kit::Options::default(), |case, s| check(h, case, s))?;
+                    let other = checks.pop().expect("the run at the late end");
                     let join = find(&other.rows, "free_join_1").and_then(|r| r.value.latest());
-                    (checks?, join.map(|t| t * other.scale))
+                    (checks, join.map(|t| t * other.scale))
                 }
                 _ => (Vec::new(), None),
             };
@@ -575,21 +571,13 @@ fn flag_of(c: Option<&Checked>, key: &str) -> Option<bool> {
 }
 
 fn value_text(h: Hypothesis, x: f64) -> String {
-    format!("{} = {}{}", h.symbol(), significant(x), h.unit())
+    format!("{} = {}{}", h.symbol(), significant(x, DIGITS), h.unit())
 }
 
-fn ratio_text(r: Option<f64>) -> String {
-    r.map_or("never".into(), |r| format!("{r:.2}"))
-}
-
-fn time_text(t: Option<f64>) -> String {
-    t.map_or("never".into(), |t| format!("{t:.2} s"))
-}
-
-/// A table cell: `|` escaped.
-fn cell(s: &str) -> String {
-    s.replace('|', "\\|")
-}
+/// A ratio prediction / paper (none: the event never happens).
+const RATIO: Number = Number::new(2).none("never");
+/// A time, s.
+const SECONDS: Number = Number::new(2).unit("s").none("never");
 
 /// What the section needs of the base runs.
 struct Base<'a> {
@@ -601,22 +589,12 @@ impl Base<'_> {
         self.papers
             .iter()
             .find(|p| p.paper == paper)
-            .map(|p| &p.runs[(Variant::Base, BACKEND)])
+            .map(|p| &p.runs[(Choice::Base, BACKEND)])
     }
 
     /// The report's rows of the base run of `paper` on [`BACKEND`].
     fn rows(&self, paper: PaperRun) -> Vec<Row> {
-        self.run(paper).map_or_else(Vec::new, |m| {
-            rows(
-                paper,
-                &Runs {
-                    scenario: &m.scenario,
-                    full: &m.full,
-                    summary: &m.summary,
-                    without: m.without.as_ref(),
-                },
-            )
-        })
+        self.run(paper).map_or_else(Vec::new, |m| m.rows(paper))
     }
 
     /// The ratios paper / swarmfind of the events the paper times, on the base runs.
@@ -635,8 +613,8 @@ impl Base<'_> {
     fn backends_identical(&self) -> bool {
         self.papers.iter().all(|p| {
             let (i, r) = (
-                &p.runs[(Variant::Base, BackendKind::Ideal)],
-                &p.runs[(Variant::Base, BackendKind::Rapier)],
+                &p.runs[(Choice::Base, BackendKind::Ideal)],
+                &p.runs[(Choice::Base, BackendKind::Rapier)],
             );
             i.full == r.full && i.summary.contacts == r.summary.contacts
         })
@@ -779,11 +757,15 @@ pub fn render(papers: &[PaperRuns], tested: &[Tested]) -> String {
     );
 
     // The summary table.
-    let _ = writeln!(
-        w,
-        "| hypothesis | bracket | fitted | R4 becomes a member (paper: {FIT_TIME:.0} s) | timed events within x{TOLERANCE} | worst timed event: prediction / paper | joins in the paper's order |"
-    );
-    let _ = writeln!(w, "|---|---|---|---|---|---|---|");
+    let mut table = Table::new([
+        "hypothesis".to_string(),
+        "bracket".into(),
+        "fitted".into(),
+        format!("R4 becomes a member (paper: {FIT_TIME:.0} s)"),
+        format!("timed events within x{TOLERANCE}"),
+        "worst timed event: prediction / paper".into(),
+        "joins in the paper's order".into(),
+    ]);
     for t in tested {
         let h = t.hypothesis;
         let (lo, hi) = t.fit.bracket;
@@ -792,35 +774,32 @@ pub fn render(papers: &[PaperRuns], tested: &[Tested]) -> String {
             .iter()
             .find(|e| e.paper == FIT_PAPER && e.at == FIT_TIME)
             .and_then(|e| e.predicted);
-        let _ = writeln!(
-            w,
-            "| ({}) {} | {lo} to {hi}{} | {} | {} | {} | {} | {} |",
-            h.letter(),
-            cell(h.title()),
-            h.unit(),
+        table.row([
+            format!("({}) {}", h.letter(), h.title()),
+            format!("{lo} to {hi}{}", h.unit()),
             t.fit.value.map_or("none in the bracket".into(), |x| value_text(h, x)),
-            if t.checks.is_empty() { "-".into() } else { time_text(r4) },
+            if t.checks.is_empty() {
+                "-".into()
+            } else {
+                SECONDS.of(r4)
+            },
             if events.is_empty() {
                 "-".into()
             } else {
                 format!("{} of {}", within_count(t), events.len())
             },
-            worst(t).map_or("-".into(), |e| format!(
-                "{} ({}: {})",
-                ratio_text(e.ratio()),
-                e.paper.figures(),
-                cell(&e.claim)
-            )),
+            worst(t).map_or("-".into(), |e| {
+                format!("{} ({}: {})", RATIO.of(e.ratio()), e.paper.figures(), e.claim)
+            }),
             if t.checks.is_empty() {
                 "-"
-            } else if order_holds(t) {
-                "yes"
             } else {
-                "no"
-            },
-        );
+                yes_no(order_holds(t))
+            }
+            .to_string(),
+        ]);
     }
-    let _ = writeln!(w);
+    let _ = writeln!(w, "{table}");
 
     for t in tested {
         hypothesis_section(w, t, &base);
@@ -877,7 +856,7 @@ fn hypothesis_section(w: &mut String, t: &Tested, base: &Base) {
                 format!(
                     ": R4's join time jumps there (from {} at the fitted value), so the fit sits on a \
                      discontinuity, not on a smooth crossing of {FIT_TIME:.0} s.",
-                    time_text(fitted_join)
+                    SECONDS.of(fitted_join)
                 )
             } else {
                 ": the join time is continuous there.".into()
@@ -885,14 +864,17 @@ fn hypothesis_section(w: &mut String, t: &Tested, base: &Base) {
         );
     }
     let _ = writeln!(w);
-    let _ = writeln!(
-        w,
-        "| run | claim | paper | base ({BACKEND}) | under ({}) | prediction / paper | within x{TOLERANCE} |",
-        h.letter()
-    );
-    let _ = writeln!(w, "|---|---|---|---|---|---|---|");
+    let mut table = Table::new([
+        "run".to_string(),
+        "claim".into(),
+        "paper".into(),
+        format!("base ({BACKEND})"),
+        format!("under ({})", h.letter()),
+        "prediction / paper".into(),
+        format!("within x{TOLERANCE}"),
+    ]);
     // The fitting event first, then the rest in the report's order.
-    let mut lines: Vec<(bool, String)> = Vec::new();
+    let mut lines: Vec<(bool, [String; 7])> = Vec::new();
     for c in &t.checks {
         let base_rows = base.rows(c.paper);
         for r in c.rows.iter().filter(|r| listed(c.paper, r)) {
@@ -901,7 +883,7 @@ fn hypothesis_section(w: &mut String, t: &Tested, base: &Base) {
             let (ratio, ok) = match (r.paper_value, &pred) {
                 (Claim::Time(at), v) => {
                     let ratio = v.latest().map(|p| p / at);
-                    (ratio_text(ratio), if ratio.is_some_and(within) { "yes" } else { "no" })
+                    (RATIO.of(ratio), yes_no(ratio.is_some_and(within)))
                 }
                 (Claim::Flag(p), Value::Flag(got)) => (if p == *got { "agrees" } else { "differs" }.into(), "-"),
                 _ => ("-".into(), "-"),
@@ -911,23 +893,23 @@ fn hypothesis_section(w: &mut String, t: &Tested, base: &Base) {
             let claim = b.map_or(&r.claim, |b| &b.claim);
             lines.push((
                 fitting,
-                format!(
-                    "| {} | {}{} | {} | {} | {} | {ratio} | {ok} |",
-                    c.paper.figures(),
-                    cell(claim),
-                    if fitting { " (**the fitting event**)" } else { "" },
-                    cell(&r.paper),
-                    cell(&b.map_or("-".into(), |b| b.value.cell())),
-                    cell(&pred.cell()),
-                ),
+                [
+                    c.paper.figures().to_string(),
+                    format!("{claim}{}", if fitting { " (**the fitting event**)" } else { "" }),
+                    r.paper.clone(),
+                    b.map_or("-".into(), |b| b.value.cell()),
+                    pred.cell(),
+                    ratio,
+                    ok.to_string(),
+                ],
             ));
         }
     }
     lines.sort_by_key(|(fitting, _)| !fitting);
     for (_, line) in lines {
-        let _ = writeln!(w, "{line}");
+        table.row(line);
     }
-    let _ = writeln!(w);
+    let _ = writeln!(w, "{table}");
 }
 
 fn verdict(w: &mut String, base: &Base, tested: &[Tested]) {
@@ -977,9 +959,9 @@ fn verdict(w: &mut String, base: &Base, tested: &[Tested]) {
             timed(t).len(),
             e.claim,
             e.paper.figures(),
-            time_text(e.predicted),
+            SECONDS.of(e.predicted),
             e.at,
-            ratio_text(e.ratio()),
+            RATIO.of(e.ratio()),
             yes_no("window_break", PaperRun::Fig6_7, "breaks", "does not break"),
             yes_no("between", PaperRun::Fig8_9, "passes", "does not pass"),
         );
@@ -1123,11 +1105,11 @@ mod tests {
 
     #[test]
     fn values_are_written_with_five_significant_digits() {
-        assert_eq!(significant(0.543_249_9), "0.54325");
-        assert_eq!(significant(337.0199), "337.02");
-        assert_eq!(significant(0.001_256_71), "0.0012567");
-        assert_eq!(significant(6.3), "6.3000");
-        assert_eq!(significant(12_345.6), "12346");
+        assert_eq!(significant(0.543_249_9, DIGITS), "0.54325");
+        assert_eq!(significant(337.0199, DIGITS), "337.02");
+        assert_eq!(significant(0.001_256_71, DIGITS), "0.0012567");
+        assert_eq!(significant(6.3, DIGITS), "6.3000");
+        assert_eq!(significant(12_345.6, DIGITS), "12346");
         assert_eq!(round_significant(6.303_349), 6.3033);
     }
 
@@ -1165,7 +1147,7 @@ mod tests {
     fn the_scenario_edits_change_one_thing_each() {
         let base = scenario();
         let mut s = base.clone();
-        Hypothesis::TimeUnit.apply(&mut s, 4.0);
+        Hypothesis::TimeUnit.edit(4.0).apply(&mut s);
         assert_eq!(
             s.target,
             Target::Linear {
@@ -1176,11 +1158,11 @@ mod tests {
         assert_eq!(s.steps(), 500);
         assert_eq!(Hypothesis::TimeUnit.time_scale(4.0), 4.0);
         let mut s = base.clone();
-        Hypothesis::Mass.apply(&mut s, 30.0);
+        Hypothesis::Mass.edit(30.0).apply(&mut s);
         assert!(s.robots.iter().all(|r| r.mass == 30.0));
         assert_eq!((s.steps(), Hypothesis::Mass.time_scale(30.0)), (2000, 1.0));
         let mut s = base.clone();
-        Hypothesis::Damping.apply(&mut s, 2.0);
+        Hypothesis::Damping.edit(2.0).apply(&mut s);
         let p = &s.params;
         assert_eq!(
             (p.vap.damping, p.link.damping, p.obstacle.damping, p.target.damping),
@@ -1190,15 +1172,15 @@ mod tests {
         // The caps leave the scenario alone and wrap the controller.
         for h in [Hypothesis::SpeedCap, Hypothesis::ForceCap] {
             let mut s = base.clone();
-            h.apply(&mut s, 1.0);
+            h.edit(1.0).apply(&mut s);
             assert_eq!(s.robots, base.robots);
             assert_eq!(s.params, base.params);
         }
         assert_eq!(
-            Hypothesis::SpeedCap.controller(&base, 1.0).name(),
+            Hypothesis::SpeedCap.edit(1.0).controller_of(&base).name(),
             "dang_horn+speed_cap"
         );
-        assert_eq!(Hypothesis::Mass.controller(&base, 1.0).name(), "dang_horn");
+        assert_eq!(Hypothesis::Mass.edit(1.0).controller_of(&base).name(), "dang_horn");
         let letters: String = Hypothesis::ALL.iter().map(|h| h.letter()).collect();
         assert_eq!(letters, "abcde");
     }
@@ -1206,10 +1188,10 @@ mod tests {
     #[test]
     fn a_capped_run_never_exceeds_the_speed_cap() {
         let s = scenario();
-        let (free, _) = simulate(Hypothesis::Mass, &s, 1.0, 2).unwrap();
+        let (free, _) = simulate(&Hypothesis::Mass.edit(1.0), &s, 2).unwrap();
         // Without the cap the robots are faster than 1 m/s; with it, never.
         assert!(free.peak_speed > 1.5, "{}", free.peak_speed);
-        let (capped, _) = simulate(Hypothesis::SpeedCap, &s, 1.0, 2).unwrap();
+        let (capped, _) = simulate(&Hypothesis::SpeedCap.edit(1.0), &s, 2).unwrap();
         assert!(capped.peak_speed <= 1.0 + 1e-12, "{}", capped.peak_speed);
         assert!(capped.peak_speed > 0.99, "{}", capped.peak_speed);
     }
