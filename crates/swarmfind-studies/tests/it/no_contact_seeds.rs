@@ -6,15 +6,18 @@
 //!
 //! The scenarios are TOML text from a seeded generator
 //! (`swarmfind_studies::robustness::regime`, which the robustness report shares), loaded
-//! by `Scenario::from_toml`, so the real parser and validator are exercised.
+//! by `Scenario::from_toml`, so the real parser and validator are exercised, and
+//! run two at a time by the study kit's runner (`swarmfind_studies::kit::run`).
 //! `where_the_guarantee_stops` (ignored; run it by hand, see docs/RELIABILITY.md)
 //! sweeps dt, the initial spacing and the gains, and counts how often the
 //! stability monitor's flag (`unstable_since`) and a contact go together.
 
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::ops::Range;
 
-use swarmfind::{BackendKind, Scenario};
+use swarmfind::control::ControllerKind;
+use swarmfind::{BackendKind, Result, Scenario};
+use swarmfind_studies::kit::runner::first_contact;
+use swarmfind_studies::kit::{self, Case, Edit, Source};
 use swarmfind_studies::robustness::regime::{Config, PAPER, scenario_toml};
 
 /// What one scenario did.
@@ -37,16 +40,15 @@ struct Outcome {
     spacing_error: Option<f64>,
 }
 
-fn run_seed(seed: u64, c: &Config) -> Outcome {
-    let text = scenario_toml(seed, c);
-    let s = Scenario::from_toml(&text, &format!("seed-{seed}.toml")).unwrap_or_else(|e| panic!("{e}\n{text}"));
-    // `swarmfind::run`, step by step, to read the contacts' times before the summary.
-    let mut run = swarmfind::sim::Run::start(&s, BackendKind::Rapier, None, false).unwrap();
-    while run.tick().unwrap() {}
-    let first_contact = swarmfind_studies::kit::runner::first_contact(&run);
-    let o = run.finish().unwrap();
-    Outcome {
-        seed,
+/// Runs one case (its `at`: the generator seed) step by step, to read the
+/// contacts' times before the summary.
+fn outcome(case: &Case<u64>, s: &Scenario) -> Result<Outcome> {
+    let mut run = case.builder(s).start()?;
+    while run.tick()? {}
+    let first_contact = first_contact(&run);
+    let o = run.finish()?;
+    Ok(Outcome {
+        seed: case.at,
         robots: s.robots.len(),
         obstacles: s.obstacles.len(),
         contacts: o.summary.contacts,
@@ -58,30 +60,35 @@ fn run_seed(seed: u64, c: &Config) -> Outcome {
         unstable_since: o.summary.unstable_since,
         first_contact,
         spacing_error: o.summary.spacing_error,
-    }
+    })
 }
 
-/// Runs `seeds` on two threads.
-fn run_all(seeds: std::ops::Range<u64>, c: &Config) -> Vec<Outcome> {
-    let next = AtomicU64::new(seeds.start);
-    let out = Mutex::new(Vec::new());
-    std::thread::scope(|scope| {
-        for _ in 0..2 {
-            scope.spawn(|| {
-                loop {
-                    let seed = next.fetch_add(1, Ordering::Relaxed);
-                    if seed >= seeds.end {
-                        break;
-                    }
-                    let o = run_seed(seed, c);
-                    out.lock().unwrap().push(o);
-                }
-            });
-        }
-    });
-    let mut v = out.into_inner().unwrap();
-    v.sort_by_key(|o| o.seed);
-    v
+/// The regime's scenarios `seeds` under `edit` on `backend`, on two threads, in seed order.
+fn run_edited(seeds: Range<u64>, c: &Config, edit: &Edit, backend: BackendKind) -> Vec<Outcome> {
+    let sources: Vec<Source> = seeds
+        .clone()
+        .map(|seed| Source::text(format!("seed-{seed}.toml"), scenario_toml(seed, c)))
+        .collect();
+    let cases: Vec<Case<u64>> = seeds
+        .zip(&sources)
+        .map(|(seed, source)| Case {
+            at: seed,
+            source,
+            edit: edit.clone(),
+            backend,
+            seed: None,
+        })
+        .collect();
+    let two = kit::Options {
+        jobs: Some(2),
+        progress: None,
+    };
+    kit::run(&cases, &two, outcome).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The regime's scenarios `seeds` as generated, on rapier.
+fn run_all(seeds: Range<u64>, c: &Config) -> Vec<Outcome> {
+    run_edited(seeds, c, &Edit::none(""), BackendKind::Rapier)
 }
 
 #[test]
@@ -247,35 +254,13 @@ fn where_the_guarantee_stops() {
     }
 }
 
-/// One seed of the regime with every robot a unicycle (`Scenario::with_unicycles`:
-/// heading along the initial velocity, hand `handle` m ahead, `None`: the radius),
-/// under `controller`, on `backend`.
-fn run_unicycle_seed(
-    seed: u64,
-    handle: Option<f64>,
-    controller: swarmfind::control::ControllerKind,
-    backend: BackendKind,
-) -> Outcome {
-    let text = scenario_toml(seed, &PAPER);
-    let mut s = Scenario::from_toml(&text, &format!("seed-{seed}.toml"))
-        .unwrap_or_else(|e| panic!("{e}\n{text}"))
-        .with_unicycles(handle);
-    s.controller = controller;
-    let o = swarmfind::run(&s, backend, swarmfind::RunOptions::default()).unwrap();
-    Outcome {
-        seed,
-        robots: s.robots.len(),
-        obstacles: s.obstacles.len(),
-        contacts: o.summary.contacts,
-        all_members: o.summary.all_members_time,
-        min_robot: o.summary.min_robot_distance.unwrap_or(f64::NAN),
-        min_obstacle: o.summary.min_obstacle_distance,
-        status: o.summary.status,
-        warned: false,
-        unstable_since: o.summary.unstable_since,
-        first_contact: None,
-        spacing_error: o.summary.spacing_error,
-    }
+/// Every robot a unicycle (`Scenario::with_unicycles`: heading along the
+/// initial velocity, hand `handle` m ahead, `None`: the radius), under `controller`.
+fn unicycles(handle: Option<f64>, controller: ControllerKind) -> Edit {
+    Edit::new(format!("unicycles {handle:?} under {controller:?}"), "").change(move |s| {
+        *s = s.clone().with_unicycles(handle);
+        s.controller = controller;
+    })
 }
 
 /// The regime on unicycles (docs/WHEELED.md): the first 100 seeds, every robot
@@ -285,24 +270,8 @@ fn run_unicycle_seed(
 /// and controller).
 #[test]
 fn unicycles_in_the_regime_never_touch() {
-    let next = AtomicU64::new(0);
-    let out = Mutex::new(Vec::new());
-    std::thread::scope(|scope| {
-        for _ in 0..2 {
-            scope.spawn(|| {
-                loop {
-                    let seed = next.fetch_add(1, Ordering::Relaxed);
-                    if seed >= 100 {
-                        break;
-                    }
-                    let kind = swarmfind::control::ControllerKind::DangHorn;
-                    let o = run_unicycle_seed(seed, None, kind, BackendKind::Rapier);
-                    out.lock().unwrap().push(o);
-                }
-            });
-        }
-    });
-    let all = out.into_inner().unwrap();
+    let edit = unicycles(None, ControllerKind::DangHorn);
+    let all = run_edited(0..100, &PAPER, &edit, BackendKind::Rapier);
     assert_eq!(all.len(), 100);
     let touched: Vec<&Outcome> = all.iter().filter(|o| o.contacts > 0 || o.status != "ok").collect();
     assert!(touched.is_empty(), "contacts: {touched:#?}");
@@ -319,32 +288,16 @@ fn unicycle_regime_sweep() {
     let seeds: u64 = std::env::var("SEEDS").ok().and_then(|s| s.parse().ok()).unwrap_or(200);
     let handles = std::env::var("HANDLES").unwrap_or_else(|_| "radius".into());
     let controller = match std::env::var("CONTROLLER").as_deref() {
-        Ok("olfati_saber") => swarmfind::control::ControllerKind::OlfatiSaber,
-        _ => swarmfind::control::ControllerKind::DangHorn,
+        Ok("olfati_saber") => ControllerKind::OlfatiSaber,
+        _ => ControllerKind::DangHorn,
     };
     let backend = match std::env::var("BACKEND").as_deref() {
         Ok("rapier") => BackendKind::Rapier,
         _ => BackendKind::Ideal,
     };
     for h in handles.split(',') {
-        let handle = h.parse::<f64>().ok();
-        let next = AtomicU64::new(0);
-        let out = Mutex::new(Vec::new());
-        std::thread::scope(|scope| {
-            for _ in 0..2 {
-                scope.spawn(|| {
-                    loop {
-                        let seed = next.fetch_add(1, Ordering::Relaxed);
-                        if seed >= seeds {
-                            break;
-                        }
-                        let o = run_unicycle_seed(seed, handle, controller, backend);
-                        out.lock().unwrap().push(o);
-                    }
-                });
-            }
-        });
-        let all = out.into_inner().unwrap();
+        let edit = unicycles(h.parse::<f64>().ok(), controller);
+        let all = run_edited(0..seeds, &PAPER, &edit, backend);
         let touched = all.iter().filter(|o| o.contacts > 0).count();
         let failed = all.iter().filter(|o| o.status != "ok").count();
         let formed = all.iter().filter(|o| o.all_members.is_some()).count();
