@@ -278,7 +278,7 @@ pub fn render(sources: &[Source], cases: &[Case<Point>], runs: &[Measured]) -> R
     Ok(md)
 }
 
-/// Options of [`write`].
+/// Options of [`write()`].
 pub struct Options<'a> {
     /// Where the scenario files are.
     pub scenarios: &'a Path,

@@ -268,7 +268,7 @@ fn count(claims: &[Claims], f: fn(&Claims) -> bool) -> String {
     format!("{}/{}", claims.iter().filter(|c| f(c)).count(), claims.len())
 }
 
-/// Options of [`write`].
+/// Options of [`write()`].
 pub struct Options<'a> {
     /// Where the paper's scenario files are.
     pub scenarios: &'a Path,

@@ -141,7 +141,7 @@ pub fn splice(doc: &str, section: &str) -> String {
     }
 }
 
-/// Options of [`write`].
+/// Options of [`write()`].
 pub struct Options<'a> {
     /// Where the scenario files are.
     pub scenarios: &'a Path,

@@ -23,7 +23,7 @@ pub struct Options<'a> {
     pub progress: Option<&'a (dyn Fn(&str) + Sync)>,
 }
 
-/// What [`write`] wrote.
+/// What [`write()`] wrote.
 #[derive(Debug, Clone)]
 pub struct Written {
     /// The report.
