@@ -6,21 +6,38 @@
 //! linked to their neighbours by attractive/repulsive potential fields, while
 //! free robots are pulled into their swarm by a virtual attraction point.
 //!
-//! - [`scenario`]: TOML scenario files, validated with located errors.
-//! - [`model`]: the parameters (Table I), point masses and unicycles, their
-//!   imperfections and fault events.
-//! - [`control`]: the [`Controller`](control::Controller) seam, the paper's
-//!   controller ([`DangHorn`](control::dang_horn::DangHorn), one module per force
-//!   term), extra [`ForceTerm`](control::ForceTerm)s, Olfati-Saber's flocking,
-//!   and membership rules.
-//! - [`backend`]: rapier2d rigid bodies with real collisions, or the idealised
-//!   integrator; any [`Backend`](backend::Backend) of your own.
-//! - [`sim`]: the loop ([`sim::Run`]): sense, classify, observe, control, guard, step.
-//! - [`record`]: [`Observer`](record::Observer)s and the output files, all written atomically.
-//! - [`compare`]: both backends in lockstep, and their divergence.
-//! - [`sweep`]: parameter sweeps over a grid and seeds, sharded, resumable, merged.
-//! - `plot` (cargo feature `figures`): figures (SVG and PNG) from a run's output files.
-//! - [`replay`]: one self-contained HTML page that animates a run.
+//! ## Layers
+//!
+//! Bottom-up; a module imports only modules of the layers below its own
+//! (`tests/it/layers.rs` reads the sources and checks it, and that no files
+//! import each other in a circle; docs/ARCHITECTURE.md explains the layers):
+//!
+//! 0. [`Error`], [`Result`], [`StopReason`]: the error type (its module is private).
+//! 1. [`model`]: the parameters (Table I, Olfati-Saber's), point masses and
+//!    unicycles, their imperfections and fault events; [`threads`]: thread pools.
+//! 2. [`control`]: the [`Controller`](control::Controller) seam, the paper's
+//!    controller ([`DangHorn`](control::dang_horn::DangHorn), one module per
+//!    force term), extra [`ForceTerm`](control::ForceTerm)s, Olfati-Saber's
+//!    flocking, and membership rules. It knows nothing of scenario files.
+//! 3. [`scenario`]: TOML scenario files, validated with located errors; a
+//!    scenario builds its own controller; the stability bound of its step.
+//! 4. [`backend`]: rapier2d rigid bodies with real collisions, or the idealised
+//!    integrator; any [`Backend`](backend::Backend) of your own.
+//! 5. [`record`]: [`Observer`](record::Observer)s, the metrics and the output
+//!    files, all written atomically, and read back.
+//! 6. [`sim`]: the loop ([`sim::Run`]): sense, classify, observe, control,
+//!    guard, step; the stability monitor.
+//! 7. [`compare`]: both backends in lockstep, and their divergence; [`sweep`]:
+//!    parameter sweeps over a grid and seeds, sharded, resumable, merged.
+//! 8. `plot` (cargo feature `figures`): figures (SVG and PNG) from output files;
+//!    [`replay`]: one self-contained HTML page that animates a run.
+//!
+//! Every public item has one path: a layer's root re-exports the items of its
+//! private files (`swarmfind::control::Snapshot`, `swarmfind::model::Params`);
+//! a public submodule — a controller, a force term, a backend, a collection
+//! of formulas — is the one path to what it defines
+//! (`swarmfind::control::dang_horn::DangHorn`, `swarmfind::control::link::force`).
+//! The crate root re-exports only the error type.
 //!
 //! ## As a library
 //!

@@ -4,6 +4,7 @@
 //! back ([`RunOutput`]) for figures and replays.
 
 pub mod atomic;
+pub mod columns;
 pub mod contacts;
 pub mod events;
 pub mod json;

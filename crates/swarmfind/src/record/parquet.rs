@@ -13,8 +13,13 @@ use arrow_array::{ArrayRef, RecordBatch};
 use arrow_schema::{DataType, Field, Schema, SchemaRef};
 
 use super::atomic::AtomicFile;
-use super::table::{BATCH_ROWS, Cell, Column, Kind, ROW_GROUP_ROWS, mismatch};
+use super::columns::{Cell, Column, Kind, mismatch};
 use crate::error::{Error, Result};
+
+/// Rows per Parquet row group (2^20: about 100 instants of a 10,000-robot trajectory).
+pub const ROW_GROUP_ROWS: usize = 1 << 20;
+/// Rows gathered before they are handed to the Parquet encoder.
+pub const BATCH_ROWS: usize = 1 << 16;
 
 fn pq(path: &Path) -> impl Fn(::parquet::errors::ParquetError) -> Error + '_ {
     move |e| Error::Write {

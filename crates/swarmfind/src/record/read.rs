@@ -386,7 +386,7 @@ impl RunOutput {
     /// that they describe the same robots. The trajectory is `trajectory.csv`, or
     /// `trajectory.parquet` when `scenario.json` says `"record_format": "parquet"`.
     pub fn read(dir: &Path) -> Result<Self> {
-        let scenario = ScenarioRecord::read(&dir.join("scenario.json"))?;
+        let scenario: ScenarioRecord = super::json::read(&dir.join("scenario.json"), None)?;
         if scenario.imperfect.changes_presence() {
             // Robots come and go: the frames do not all hold every robot.
             return Err(Error::bad_output(

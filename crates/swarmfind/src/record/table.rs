@@ -1,17 +1,17 @@
-//! A table streamed row by row into CSV or Parquet: the columns (name and type)
-//! once, then rows of [`Cell`]s. `trajectory` and `metrics` are such tables
+//! A table streamed row by row into CSV or Parquet: the columns (name and type,
+//! [`super::columns`]) once, then rows of [`Cell`]s. `trajectory` and `metrics` are such tables
 //! ([`super::trajectory`] says what their rows are); the sink decides the format.
 //!
-//! | [`Kind`] | CSV cell | Arrow type in Parquet | pandas dtype |
+//! | [`Kind`](super::columns::Kind) | CSV cell | Arrow type in Parquet | pandas dtype |
 //! |---|---|---|---|
 //! | `Float` | `{}` of the `f64` (Rust's shortest round trip) | `Float64`, not null | `float64` |
 //! | `OptFloat` | empty when undefined or not finite | `Float64`, null when the CSV cell is empty | `float64`, NaN there |
 //! | `Int` | decimal | `Int64`, not null | `int64` |
 //! | `Bool` | `0` / `1` | `Boolean`, not null | `bool` |
 //!
-//! Parquet files are written in row groups of [`ROW_GROUP_ROWS`] rows (the sink
-//! holds at most one row group, encoded, plus [`BATCH_ROWS`] rows not yet
-//! encoded), compressed with Snappy (the state columns byte-stream-split:
+//! Parquet files are written in row groups of `record::parquet::ROW_GROUP_ROWS`
+//! rows (the sink holds at most one row group, encoded, plus
+//! `record::parquet::BATCH_ROWS` rows not yet encoded), compressed with Snappy (the state columns byte-stream-split:
 //! `record::parquet::writer_properties`), and, like the CSV files, into a hidden
 //! temporary file that is renamed into place only when the table is complete
 //! ([`super::atomic`]): an error or a crash leaves no torn file.
@@ -20,6 +20,7 @@ use std::io::Write;
 use std::path::Path;
 
 use super::atomic::AtomicFile;
+use super::columns::{Cell, Column};
 #[cfg(feature = "parquet")]
 use super::parquet::ParquetSink;
 use crate::error::{Error, Result};
@@ -27,68 +28,10 @@ use crate::scenario::RecordFormat;
 #[cfg(feature = "parquet")]
 use ::parquet::file::properties::WriterProperties;
 
-/// Rows per Parquet row group (2^20: about 100 instants of a 10,000-robot trajectory).
-pub const ROW_GROUP_ROWS: usize = 1 << 20;
-/// Rows gathered before they are handed to the Parquet encoder.
-pub const BATCH_ROWS: usize = 1 << 16;
-
-/// The type of a column.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Kind {
-    /// A number, always written (NaN and infinities as they are).
-    Float,
-    /// A number that may be undefined: an empty CSV cell, a Parquet null.
-    OptFloat,
-    /// An index or a count.
-    Int,
-    /// A flag.
-    Bool,
-}
-
-/// A column: its name (the CSV header's) and type.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Column {
-    /// Header name.
-    pub name: &'static str,
-    /// Type.
-    pub kind: Kind,
-}
-
-impl Column {
-    /// A column named `name` of type `kind`.
-    pub const fn new(name: &'static str, kind: Kind) -> Self {
-        Column { name, kind }
-    }
-}
-
-/// One cell of a row, of its column's [`Kind`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Cell {
-    /// For [`Kind::Float`].
-    Float(f64),
-    /// For [`Kind::OptFloat`]: `None`, or a value that is not finite, is undefined.
-    OptFloat(Option<f64>),
-    /// For [`Kind::Int`].
-    Int(i64),
-    /// For [`Kind::Bool`].
-    Bool(bool),
-}
-
 fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
     move |source| Error::Write {
         path: path.to_path_buf(),
         source,
-    }
-}
-
-#[cfg(feature = "parquet")]
-pub(super) fn mismatch(path: &Path, column: &Column, cell: &Cell) -> Error {
-    Error::Write {
-        path: path.to_path_buf(),
-        source: std::io::Error::other(format!(
-            "column `{}` ({:?}) got the cell {cell:?}",
-            column.name, column.kind
-        )),
     }
 }
 
@@ -198,6 +141,7 @@ impl CsvSink {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use crate::record::columns::Kind;
     use std::path::PathBuf;
 
     pub(crate) const COLS: [Column; 4] = [

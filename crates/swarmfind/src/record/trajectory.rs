@@ -8,8 +8,9 @@ use std::path::Path;
 
 use nalgebra::Vector2;
 
+use super::columns::{Cell, Column, Kind};
 use super::step_metrics::Instant;
-use super::table::{Cell, Column, Kind, TableWriter};
+use super::table::TableWriter;
 use crate::error::Result;
 use crate::scenario::RecordFormat;
 

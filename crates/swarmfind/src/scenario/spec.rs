@@ -305,11 +305,6 @@ pub struct ScenarioRecord {
 }
 
 impl ScenarioRecord {
-    /// Reads `scenario.json`.
-    pub fn read(path: &std::path::Path) -> crate::Result<Self> {
-        crate::record::json::read(path, None)
-    }
-
     /// The ranges the run's controller sensed with: Table I's `r_alpha` and
     /// `r_beta` for `dang_horn`, `r` and `r'` of `[params.olfati_saber]` for
     /// `olfati_saber`.

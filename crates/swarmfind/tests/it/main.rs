@@ -9,6 +9,7 @@ mod determinism;
 mod examples;
 mod fuzz_regressions;
 mod imperfect;
+mod layers;
 mod paper_claims;
 mod physics;
 mod properties;

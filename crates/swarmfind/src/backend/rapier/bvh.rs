@@ -9,7 +9,7 @@ use rapier2d_f64::parry::bounding_volume::Aabb;
 use rapier2d_f64::prelude::*;
 use rayon::prelude::*;
 
-use super::world::to_glam;
+use super::convert::to_glam;
 use crate::backend::Body;
 use crate::backend::grid::CellGrid;
 use crate::backend::sensing::{chunk_shift, fill_obstacle_rows, fill_rows_binned, neighbour_distance_sq, obstacle_hit};

@@ -3,9 +3,15 @@
 //!
 //! - `world`: building the world from a scenario, forces, stepping, state and contacts;
 //! - `bvh`: the default sensing, candidate lists from the broad phase's BVH;
-//! - `sensors`: the alternative sensing, through sensor colliders.
+//! - `sensors`: the alternative sensing, through sensor colliders;
+//! - `convert`: what they share (nalgebra to glam and back, the bodies in a
+//!   collider's user data).
+//!
+//! `world` uses `bvh` and `sensors`, and all three use `convert`; none of them
+//! imports one above it (the layer test, `tests/it/layers.rs`, checks it).
 
 mod bvh;
+mod convert;
 mod sensors;
 mod world;
 

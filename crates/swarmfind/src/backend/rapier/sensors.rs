@@ -6,7 +6,7 @@
 use nalgebra::Vector2;
 use rapier2d_f64::prelude::*;
 
-use super::world::body_of;
+use super::convert::body_of;
 use crate::backend::Body;
 use crate::backend::sensing::{fill_obstacle_rows, neighbour_distance_sq};
 use crate::control::Sensing;

@@ -1,8 +1,8 @@
 //! The rapier backend's world: building it from a scenario, applying the
 //! controller's forces, stepping, reading the state and the contacts back.
 //!
-//! rapier 0.36 speaks glam (`DVec2`, `Pose2`); this module is the only place that
-//! converts between it and the nalgebra vectors of the rest of swarmfind.
+//! rapier 0.36 speaks glam (`DVec2`, `Pose2`); the conversions to and from the
+//! nalgebra vectors of the rest of swarmfind are in `convert.rs`, and nowhere else.
 //! rapier2d-f64 is used (not the f32 build) so that, contact-free, the physics
 //! run and the ideal integrator agree to rounding (README, "Parity").
 
@@ -10,6 +10,7 @@ use nalgebra::Vector2;
 use rapier2d_f64::prelude::*;
 
 use super::bvh::{BvhLists, QueryCounts, View};
+use super::convert::{OBSTACLE_TAG, SENSOR_TAG, body_of, from_glam, to_glam};
 use super::sensors::{self, SENSOR_MARGIN, SensorScratch};
 use crate::backend::api::Backend;
 use crate::backend::{Body, Contact, ContactTracker};
@@ -17,9 +18,6 @@ use crate::control::{Sensing, SensingRanges};
 use crate::error::{Error, Result};
 use crate::model::unicycle::{self, Unicycle};
 use crate::scenario::{Obstacle, RobotInit, Scenario};
-
-const OBSTACLE_TAG: u128 = 1 << 64;
-const SENSOR_TAG: u128 = 1 << 65;
 
 /// How the rapier backend finds neighbours and obstacles.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -65,24 +63,6 @@ fn set_leaf(table: &mut Vec<Option<Body>>, h: ColliderHandle, body: Body) {
 
 fn groups(memberships: Group, filter: Group) -> InteractionGroups {
     InteractionGroups::new(memberships, filter, InteractionTestMode::And)
-}
-
-/// nalgebra to glam, at the backend's boundary.
-pub(super) fn to_glam(v: Vector2<f64>) -> Vector {
-    Vector::new(v.x, v.y)
-}
-
-fn from_glam(v: Vector) -> Vector2<f64> {
-    Vector2::new(v.x, v.y)
-}
-
-/// The body a collider's user data names.
-pub(super) fn body_of(user_data: u128) -> Body {
-    if user_data & OBSTACLE_TAG != 0 {
-        Body::Obstacle(user_data as u32)
-    } else {
-        Body::Robot(user_data as u32)
-    }
 }
 
 /// A unicycle robot's body: rotation free, its mass and moment of inertia
