@@ -15,13 +15,13 @@ use std::path::{Path, PathBuf};
 
 use crate::kit::table::yes_no;
 use crate::kit::{self, Case, Column, Edit, Number, Point, Source, Table, edit};
+use swarmfind::Result;
+use swarmfind::StopReason;
 use swarmfind::backend::BackendKind;
 use swarmfind::control::Neighbours;
-use swarmfind::Result;
 use swarmfind::record::Summary;
 use swarmfind::record::{Observer, View};
 use swarmfind::scenario::Scenario;
-use swarmfind::sim::StopReason;
 
 /// The scenarios of the report, by file stem.
 pub const SCENARIOS: [&str; 4] = ["paper_fig6_7", "paper_fig8_9", "paper_fig10", "olfati_saber_flock"];

@@ -23,11 +23,11 @@ use crate::kit::runner::first_contact;
 use crate::kit::table::{significant, trimmed};
 use crate::kit::{self, Case, Edit, Number, Source, Table, edit};
 use swarmfind::backend::BackendKind;
-use swarmfind::scenario::stability_bound::link_stiffness;
-use swarmfind::{Error, Result};
 use swarmfind::plot::{RobustnessFigure, RobustnessSeries};
 use swarmfind::record::atomic;
 use swarmfind::scenario::Scenario;
+use swarmfind::scenario::stability_bound::link_stiffness;
+use swarmfind::{Error, Result};
 
 mod events;
 pub mod regime;

@@ -14,8 +14,8 @@ use std::path::Path;
 
 use crate::kit::{self, Case, Column, Edit, Number, Source, Table, edit};
 use swarmfind::backend::BackendKind;
-use swarmfind::{Error, Result};
 use swarmfind::record::Summary;
+use swarmfind::{Error, Result};
 
 /// The scenarios of the section, by file stem.
 pub const SCENARIOS: [&str; 3] = ["paper_fig6_7", "paper_fig8_9", "paper_fig10"];
@@ -66,7 +66,7 @@ pub fn cases(sources: &[Source]) -> Vec<Case<'_, At>> {
 }
 
 /// Runs one case of the section: its summary.
-pub fn measure(case: &Case<At>, scenario: &swarmfind::Scenario) -> Result<Summary> {
+pub fn measure(case: &Case<At>, scenario: &swarmfind::scenario::Scenario) -> Result<Summary> {
     Ok(case.builder(scenario).start()?.run_to_end()?.summary)
 }
 

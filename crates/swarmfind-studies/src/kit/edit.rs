@@ -5,9 +5,10 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use swarmfind::control::{Controller, ControllerKind, OlfatiSaberParams};
-use swarmfind::{Error, Result};
+use swarmfind::control::{Controller, ControllerKind};
+use swarmfind::model::OlfatiSaberParams;
 use swarmfind::scenario::Scenario;
+use swarmfind::{Error, Result};
 
 /// A scenario before it is parsed: the name a report gives it, its TOML text,
 /// and the file it was read from, if any.

@@ -12,9 +12,9 @@ use std::collections::HashMap;
 use rayon::prelude::*;
 
 use super::edit::{Edit, Source};
+use swarmfind::Result;
 use swarmfind::backend::BackendKind;
 use swarmfind::control::Controller;
-use swarmfind::{Error, Result};
 use swarmfind::scenario::Scenario;
 use swarmfind::sim::{Run, RunBuilder};
 

@@ -8,10 +8,10 @@ use super::claims::{Row, Runs, rows};
 use super::measure::{Measures, measure};
 use super::paper::PaperRun;
 use crate::kit::{self, Case, Edit, Source};
-use swarmfind::backend::BackendKind;
 use swarmfind::Result;
-use swarmfind::record::Summary;
+use swarmfind::backend::BackendKind;
 use swarmfind::model::FarField;
+use swarmfind::record::Summary;
 use swarmfind::scenario::Scenario;
 
 /// An interpretation choice the report varies (README, interpretation notes 1

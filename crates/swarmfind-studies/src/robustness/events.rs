@@ -15,8 +15,8 @@ use nalgebra::Vector2;
 
 use crate::kit::edit::{event, table};
 use crate::kit::{self, Case, Edit, Number, Source, Table};
-use swarmfind::backend::BackendKind;
 use swarmfind::Result;
+use swarmfind::backend::BackendKind;
 use swarmfind::record::{Observer, View};
 use swarmfind::scenario::Scenario;
 

@@ -14,9 +14,9 @@
 
 use std::ops::Range;
 
-use swarmfind::control::ControllerKind;
 use swarmfind::Result;
 use swarmfind::backend::BackendKind;
+use swarmfind::control::ControllerKind;
 use swarmfind::scenario::Scenario;
 use swarmfind_studies::kit::runner::first_contact;
 use swarmfind_studies::kit::{self, Case, Edit, Source};
