@@ -21,6 +21,7 @@ use swarmfind::Result;
 use swarmfind::backend::BackendKind;
 use swarmfind::control::dang_horn::DangHorn;
 use swarmfind::control::{Controller, SensingRanges, Snapshot};
+use swarmfind::model::actuation::limit_force;
 use swarmfind::record::Summary;
 use swarmfind::scenario::{Scenario, Target};
 use swarmfind::sim::Run;
@@ -171,12 +172,6 @@ impl Hypothesis {
     }
 }
 
-/// `u` scaled down to norm `max` if it is longer.
-pub fn cap_force(u: Vector2<f64>, max: f64) -> Vector2<f64> {
-    let n = u.norm();
-    if n > max { u * (max / n) } else { u }
-}
-
 /// The force closest to `u`'s effect that keeps the speed within `max`: with the force
 /// held over a step of `dt`, the velocity after it is `w = v + dt u / m`; if `|w| > max`,
 /// `w` is scaled down to norm `max` and the force that gives it is returned.
@@ -184,6 +179,11 @@ pub fn cap_force(u: Vector2<f64>, max: f64) -> Vector2<f64> {
 /// The substeps of a step add equal parts of `dt u / m`, so their velocities lie on the
 /// segment from `v` to `w`: if both ends are within the cap (a disc, convex), so is every
 /// substep's velocity.
+///
+/// The library's [`limit_speed`](swarmfind::model::actuation::limit_speed) (`[actuation]
+/// max_speed`) takes the inverse mass and divides by `dt / m` where this multiplies by
+/// `m / dt`: the two differ in the last bit for about one capped force in eight, and the
+/// committed reproduction was computed with this one, so it stays.
 pub fn cap_speed(u: Vector2<f64>, v: Vector2<f64>, m: f64, dt: f64, max: f64) -> Vector2<f64> {
     let w = v + u * (dt / m);
     let n = w.norm();
@@ -206,7 +206,7 @@ pub enum Cap {
     },
 }
 
-/// A controller whose forces are saturated: the force by its norm ([`cap_force`]) or
+/// A controller whose forces are saturated: the force by its norm ([`limit_force`]) or
 /// so that the speed stays within a cap ([`cap_speed`]).
 #[derive(Debug)]
 pub struct Capped<C> {
@@ -248,7 +248,7 @@ impl<C: Controller> Controller for Capped<C> {
         match &self.cap {
             Cap::Force(max) => {
                 for u in out.iter_mut() {
-                    *u = cap_force(*u, *max);
+                    *u = limit_force(*u, *max);
                 }
             }
             Cap::Speed { max, dt, masses } => {
@@ -1020,13 +1020,6 @@ mod tests {
 
     fn v(x: f64, y: f64) -> Vector2<f64> {
         Vector2::new(x, y)
-    }
-
-    #[test]
-    fn the_force_cap_scales_long_forces_down_to_the_cap() {
-        assert!((cap_force(v(3.0, 4.0), 1.0) - v(0.6, 0.8)).norm() < 1e-15);
-        assert_eq!(cap_force(v(0.3, 0.4), 1.0), v(0.3, 0.4));
-        assert_eq!(cap_force(v(0.0, 0.0), 1.0), v(0.0, 0.0));
     }
 
     #[test]

@@ -93,6 +93,7 @@ mod tests {
         assert_eq!(limit_force(f, 10.0), Vector2::new(6.0, 8.0));
         assert_eq!(limit_force(f, 50.0), f);
         assert_eq!(limit_force(f, 60.0), f);
+        assert_eq!(limit_force(Vector2::zeros(), 1.0), Vector2::zeros());
     }
 
     #[test]
