@@ -172,7 +172,7 @@ impl fmt::Display for StopReason {
 }
 
 impl Error {
-    /// The process exit code DESIGN.md section 4 assigns: 1 for a failed simulation, 2 for bad input.
+    /// The process exit code: 1 for a failed simulation, 2 for bad input.
     pub fn exit_code(&self) -> i32 {
         match self {
             Error::Simulation { .. } => 1,

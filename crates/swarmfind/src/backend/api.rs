@@ -68,7 +68,7 @@ pub trait Backend: Send {
     fn contacts(&self) -> &[Contact];
 
     /// Appends a robot (the next index) that is not in the world yet
-    /// (`add` events, DESIGN.md section 8): it has no body, is not sensed, does
+    /// (`add` events, docs/MODEL.md, "Imperfect robots"): it has no body, is not sensed, does
     /// not move and is in no contact until [`Backend::set_present`] puts it in.
     /// [`create`](super::create) appends the scenario's added robots before the
     /// first step. The default refuses: a backend of your own runs scenarios

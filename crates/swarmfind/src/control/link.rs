@@ -1,7 +1,7 @@
 //! Swarm connection: attraction/repulsion between neighbours, eqs. 13-15.
 //!
 //! Eq. 15 is implemented as printed, with the squared factor `(r0+k2)^2/(d+k2)^2`;
-//! it is not the exact gradient of eq. 14 (README, interpretation note 2).
+//! it is not the exact gradient of eq. 14 (docs/MODEL.md, "How the paper's print is read", note 2).
 
 use nalgebra::Vector2;
 use rayon::prelude::*;

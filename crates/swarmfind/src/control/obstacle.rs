@@ -1,6 +1,6 @@
 //! Obstacle avoidance: repulsion from every obstacle within `r_beta`, eqs. 16-19.
 //!
-//! Eq. 19 is implemented as printed (README, interpretation note 2). The distance
+//! Eq. 19 is implemented as printed (docs/MODEL.md, "How the paper's print is read", note 2). The distance
 //! is from the robot's centre to the obstacle's surface (note 4).
 
 use nalgebra::Vector2;

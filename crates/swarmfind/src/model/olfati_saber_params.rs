@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 /// The parameters of [`OlfatiSaber`](crate::control::olfati_saber::OlfatiSaber); `Default` gives
-/// DESIGN.md section 7's values (Olfati-Saber 2006, section VIII, with gains
+/// the values of docs/MODEL.md, "Olfati-Saber" (Olfati-Saber 2006, section VIII, with gains
 /// that keep his ordering `c1_alpha < c1_gamma < c1_beta` and `c2 = 2 sqrt(c1)`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

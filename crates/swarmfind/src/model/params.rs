@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// How the VAP field continues outside `r_delta` (see README, interpretation note 1).
+/// How the VAP field continues outside `r_delta` (docs/MODEL.md, "How the paper's print is read", note 1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum FarField {

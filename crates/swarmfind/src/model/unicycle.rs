@@ -1,6 +1,6 @@
 //! Unicycle (wheeled, differential-drive) robots: the model's parameter types
 //! and the hand-point feedback linearisation that lets any controller of point
-//! masses drive them (docs/WHEELED.md has the derivation).
+//! masses drive them (docs/MODEL.md, "Wheeled robots", has the derivation).
 //!
 //! A unicycle has a centre `p`, a heading `θ` with `e = (cos θ, sin θ)` and
 //! `e⊥ = (−sin θ, cos θ)`, a forward speed `v` and a turn rate `ω`, and no

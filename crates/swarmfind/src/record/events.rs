@@ -1,4 +1,4 @@
-//! `events.csv`: the fault events of a run (`[[events]]`, DESIGN.md section 8),
+//! `events.csv`: the fault events of a run (`[[events]]`; docs/OUTPUTS.md),
 //! `t,kind,robot`, one row per event the run reached, in time order.
 //!
 //! An [`Observer`]: an event at step s happened once the run takes in the state of

@@ -73,7 +73,7 @@ pub const STATE_COLUMNS: [&str; 4] = ["x", "y", "vx", "vy"];
 /// The writer's properties: Snappy, row groups of [`ROW_GROUP_ROWS`] rows,
 /// [`STATE_COLUMNS`] byte-stream-split; the other columns (`t`, `robot`, ...,
 /// whose values repeat) keep Parquet's default dictionary encoding. Measured
-/// against other settings in benches/record_format.rs (README, "Parquet output").
+/// against other settings in benches/record_format.rs (docs/PERFORMANCE.md).
 pub fn writer_properties() -> WriterProperties {
     let mut b = WriterProperties::builder()
         .set_compression(Compression::SNAPPY)

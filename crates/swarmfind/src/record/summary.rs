@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, StopReason};
 
-/// The contents of `summary.json` (DESIGN.md section 4, plus a few extras).
+/// The contents of `summary.json` (docs/OUTPUTS.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// The scenario's name.

@@ -66,7 +66,7 @@ pub struct Scenario {
     pub controller: ControllerKind,
     /// The parameters of the `olfati_saber` controller (`[params.olfati_saber]`).
     pub olfati_saber: OlfatiSaberParams,
-    /// Imperfect robots: actuation limits, sensing errors, fault events (DESIGN.md section 8).
+    /// Imperfect robots: actuation limits, sensing errors, fault events (docs/MODEL.md, "Imperfect robots").
     pub imperfect: Imperfections,
     /// For each of `imperfect.events`, where its `position` field is in the file
     /// (an error with an empty message): the run locates with it the errors only
@@ -220,7 +220,7 @@ pub enum RecordFormat {
     /// Comma-separated text (the default).
     #[default]
     Csv,
-    /// Apache Parquet, one row group per 2^20 rows (README, "Parquet output").
+    /// Apache Parquet, one row group per 2^20 rows (docs/OUTPUTS.md).
     Parquet,
 }
 

@@ -1,4 +1,4 @@
-//! The imperfect-sensing layer (`[sensing]`, DESIGN.md section 8), a stage
+//! The imperfect-sensing layer (`[sensing]`; docs/MODEL.md, "Imperfect robots"), a stage
 //! between the backend's sensing and membership + controller.
 //!
 //! The backend senses with the controller's ranges widened by

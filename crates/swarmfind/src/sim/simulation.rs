@@ -31,7 +31,7 @@ pub struct Simulation<'s> {
     forces: Vec<Vector2<f64>>,
     inv_mass: Vec<f64>,
     step: u64,
-    // Imperfect robots (DESIGN.md section 8); unused for the paper's.
+    // Imperfect robots (docs/MODEL.md, "Imperfect robots"); unused for the paper's.
     layer: Option<SensingLayer>,
     perceived: Sensing,
     failed: Vec<bool>,
@@ -41,7 +41,7 @@ pub struct Simulation<'s> {
     present: Option<Vec<bool>>,
     next_presence: usize,
     radius: Vec<f64>,
-    // Unicycle robots (docs/WHEELED.md); unused for point masses.
+    // Unicycle robots (docs/MODEL.md, "Wheeled robots"); unused for point masses.
     hand: Option<HandLayer>,
     scratch: Sensing,
     /// Threads for the checks (none: this thread).

@@ -1,4 +1,4 @@
-//! Unicycle robots in the loop (`[robot] model = "unicycle"`; docs/WHEELED.md):
+//! Unicycle robots in the loop (`[robot] model = "unicycle"`; docs/MODEL.md, "Wheeled robots"):
 //! what the controller sees of them, their hand points, and how its forces
 //! become their forward forces and torques.
 //!

@@ -1,4 +1,4 @@
-//! Imperfect robots (DESIGN.md section 8): actuation limits on both backends,
+//! Imperfect robots (docs/MODEL.md, "Imperfect robots"): actuation limits on both backends,
 //! failing robots, imperfect sensing (parity, reruns, seeds, loss), and sweeps
 //! over the new keys.
 

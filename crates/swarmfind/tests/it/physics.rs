@@ -50,7 +50,7 @@ fn rapier_bodies_have_the_scenario_mass() {
 }
 
 /// Parity, measured: on each paper scenario the two backends agree to the last
-/// bit over the whole run (measured maximum deviation: 0 m, see README), so the
+/// bit over the whole run (measured maximum deviation: 0 m, docs/MODEL.md, "Parity"), so the
 /// bound is 0.
 #[test]
 fn paper_scenarios_agree_exactly_on_both_backends() {

@@ -1,4 +1,4 @@
-//! Unicycle (wheeled) robots, `[robot] model = "unicycle"` (docs/WHEELED.md):
+//! Unicycle (wheeled) robots, `[robot] model = "unicycle"` (docs/MODEL.md, "Wheeled robots"):
 //! the bodies, parity of the two backends, the no-slip constraint, the limits,
 //! the trajectory's columns and the located errors.
 
@@ -86,7 +86,7 @@ p0 = [0.0, 50.0]
 
 /// Parity, measured: contact-free, the backends agree to the last bit on the
 /// paper runs with unicycles, under both controllers and several hand
-/// distances (README, "Wheeled robots"): every trajectory.csv, headings and
+/// distances (docs/MODEL.md, "Wheeled robots"): every trajectory.csv, headings and
 /// turn rates included, is byte for byte the same.
 #[test]
 fn paper_runs_on_unicycles_agree_exactly_on_both_backends() {

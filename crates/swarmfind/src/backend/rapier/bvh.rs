@@ -1,5 +1,5 @@
 //! The rapier backend's default sensing: candidate lists from queries over the
-//! broad phase's BVH (DESIGN 2), kept across steps while they provably hold
+//! broad phase's BVH (docs/MODEL.md, "Backends"), kept across steps while they provably hold
 //! every pair, and filtered each step by the exact tests of `backend::sensing`.
 
 use std::sync::Arc;

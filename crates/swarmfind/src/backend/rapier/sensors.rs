@@ -1,7 +1,7 @@
 //! The rapier backend's alternative sensing: sensor colliders (a ball of radius
 //! `r_alpha/2 + margin` per robot, each obstacle grown by `r_beta + margin`) in
 //! their own collision groups, whose intersection pairs in the narrow phase are
-//! the candidates (measured slower than the BVH lists: README, "Performance").
+//! the candidates (measured slower than the BVH lists: docs/PERFORMANCE.md).
 
 use nalgebra::Vector2;
 use rapier2d_f64::prelude::*;

@@ -4,7 +4,7 @@
 //! rapier 0.36 speaks glam (`DVec2`, `Pose2`); the conversions to and from the
 //! nalgebra vectors of the rest of swarmfind are in `convert.rs`, and nowhere else.
 //! rapier2d-f64 is used (not the f32 build) so that, contact-free, the physics
-//! run and the ideal integrator agree to rounding (README, "Parity").
+//! run and the ideal integrator agree to rounding (docs/MODEL.md, "Parity").
 
 use nalgebra::Vector2;
 use rapier2d_f64::prelude::*;

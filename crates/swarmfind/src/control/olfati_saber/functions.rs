@@ -1,5 +1,5 @@
 //! The scalar and vector functions of Olfati-Saber (2006), section II and
-//! Algorithm 3, as DESIGN.md section 7 gives them.
+//! Algorithm 3, as docs/MODEL.md, "Olfati-Saber", gives them.
 
 use nalgebra::Vector2;
 

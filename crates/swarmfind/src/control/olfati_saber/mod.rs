@@ -1,6 +1,6 @@
 //! Olfati-Saber (2006) flocking, Algorithm 3: α-agents (the robots), β-agents
 //! (their projections on the obstacles) and a γ-agent (the target), as
-//! DESIGN.md section 7 gives them.
+//! docs/MODEL.md, "Olfati-Saber", gives them.
 //!
 //! R. Olfati-Saber, "Flocking for multi-agent dynamic systems: algorithms and
 //! theory", IEEE Transactions on Automatic Control 51(3), 2006.

@@ -1,4 +1,4 @@
-//! The optional tables of imperfect robots (DESIGN.md section 8): `[actuation]`,
+//! The optional tables of imperfect robots (docs/MODEL.md, "Imperfect robots"; the keys in docs/SCENARIOS.md): `[actuation]`,
 //! `[sensing]` and `[[events]]`, their defaults (the paper's perfect robots) and
 //! their validation, every error located at a file, line, column and field.
 //!
