@@ -6,12 +6,14 @@ use std::collections::HashMap;
 use nalgebra::Vector2;
 use serde::Deserialize;
 
-use super::MAX_ROBOTS;
 use super::check::Check;
 use super::raw::{P2, RawScenario, v};
 use crate::model::unicycle::{self, Unicycle};
 use crate::scenario::generators::{self, Region};
 use crate::scenario::spec::RobotInit;
+
+/// The most robots one scenario may hold (about 1 KiB each while running).
+pub const MAX_ROBOTS: usize = 4_000_000;
 
 /// The tag of a group table.
 #[derive(Deserialize)]
