@@ -1,12 +1,12 @@
 //! `swarmfind controllers`: the paper's three runs and the flocking scenario,
 //! each under both built-in controllers side by side, written as
-//! `docs/CONTROLLERS.md`.
+//! `docs/reports/CONTROLLERS.md`.
 //!
 //! Each scenario runs under the paper's controller (`dang_horn`), under
 //! Olfati-Saber's Algorithm 3 at its own default scale (`d` = 7 m) and under
 //! Olfati-Saber scaled to the paper's desired distance (`d` = r0 = 20 m: every
 //! distance of `[params.olfati_saber]` times 20/7, gains unchanged), on both
-//! backends. Like `docs/REPRODUCTION.md`, the report is a deterministic
+//! backends. Like `docs/reports/REPRODUCTION.md`, the report is a deterministic
 //! function of the simulations (no wall times or paths; fixed precision), so a
 //! test checks that the committed file is what the command writes.
 
@@ -159,13 +159,13 @@ pub fn render(sources: &[Source], cases: &[Case<Point>], runs: &[Measured]) -> R
     let _ = writeln!(
         w,
         "Written by `swarmfind controllers` (`cargo run --release -- controllers`); \
-         `tests/controllers.rs` fails when this file is not what the command writes. \
+         `crates/swarmfind-studies/tests/it/controllers.rs` fails when this file is not what the command writes. \
          Do not edit it by hand.\n"
     );
     let _ = writeln!(
         w,
         "The paper's three runs and the flocking scenario `scenarios/olfati_saber_flock.toml`, \
-         each under both built-in controllers (DESIGN.md section 7), on the rapier backend; \
+         each under both built-in controllers (docs/MODEL.md), on the rapier backend; \
          the ideal backend runs too, and its column says whether its numbers are the same.\n"
     );
     let _ = writeln!(
@@ -174,7 +174,7 @@ pub fn render(sources: &[Source], cases: &[Case<Point>], runs: &[Measured]) -> R
     );
     let _ = writeln!(
         w,
-        "- **olfati_saber, d = 7 m**: Olfati-Saber (2006), Algorithm 3, with DESIGN.md section 7's defaults \
+        "- **olfati_saber, d = 7 m**: Olfati-Saber (2006), Algorithm 3, with the defaults of docs/SCENARIOS.md \
          (d = 7 m, r = 8.4 m, d' = 4.2 m, r' = 5.04 m)."
     );
     let _ = writeln!(

@@ -1,9 +1,9 @@
-//! The robustness report (`swarmfind robustness`, docs/ROBUSTNESS.md): the paper's
+//! The robustness report (`swarmfind robustness`, docs/reports/ROBUSTNESS.md): the paper's
 //! three runs and the random scenarios of the no-contact test ([`regime`]) under
-//! each imperfection of DESIGN.md section 8, one at a time, under the paper's
+//! each imperfection of docs/MODEL.md, "Imperfect robots", one at a time, under the paper's
 //! controller and Olfati-Saber's (at the paper's desired distance), and where each
 //! of the paper's claims stops holding; a figure per imperfection
-//! (`docs/robustness/`, drawn by [`swarmfind::plot::RobustnessFigure`]).
+//! (`docs/reports/robustness/`, drawn by [`swarmfind::plot::RobustnessFigure`]).
 //!
 //! Every value of an imperfection is a kit [`Edit`] of the scenarios: scenario
 //! keys set in the file's text (so the real parser and validator read them) or,
@@ -52,7 +52,7 @@ pub const REGIME_SEEDS: u64 = 200;
 pub const REGIME_FAIL_AT: f64 = 60.0;
 
 /// The controllers compared: the paper's, and Olfati-Saber's Algorithm 3 scaled to
-/// the paper's desired distance (d = r0 = 20 m, as in docs/CONTROLLERS.md).
+/// the paper's desired distance (d = r0 = 20 m, as in docs/reports/CONTROLLERS.md).
 pub fn controllers() -> [Edit; 2] {
     [edit::dang_horn(), edit::olfati_saber_at(20.0)]
 }
@@ -737,7 +737,7 @@ fn delay_section(md: &mut String, data: &Data) {
          m x'' = -k (x + x(t - tau)) - k_v (x' + x'(t - tau)) - c x', stable at tau = 0; its roots \
          cross the imaginary axis first at w^2 = 2k/m - (c/m)^2 - 2 c k_v/m^2 (none if w^2 <= 0: \
          stable for every delay), at the delay tau* = -arg(z)/w (mod 2 pi/w) with \
-         z = -(k/m - w^2 + i (c + k_v) w/m)/(k/m + i k_v w/m) (`swarmfind::robustness::delay_margin`). \
+         z = -(k/m - w^2 + i (c + k_v) w/m)/(k/m + i k_v w/m) (`swarmfind_studies::robustness::delay_margin`). \
          At Table I gains:\n\n",
         at(first_contact[0]),
         at(first_contact[1]),
@@ -835,15 +835,15 @@ fn markdown(data: &Data, late: (f64, Claims)) -> String {
             md,
             "# Robustness: the paper's claims under imperfect robots\n\n\
              Written by `swarmfind robustness` (`cargo run --release -- robustness`; do not edit). Each \
-             imperfection (README, \"Imperfect robots\") is scanned on its own, on the ideal backend, under \
-             two controllers (DESIGN.md section 7; docs/CONTROLLERS.md): **{}**, the paper's, with Table I \
+             imperfection (docs/MODEL.md, \"Imperfect robots\") is scanned on its own, on the ideal backend, under \
+             two controllers (docs/MODEL.md; docs/reports/CONTROLLERS.md): **{}**, the paper's, with Table I \
              gains, and **{}**, Olfati-Saber's Algorithm 3 with every distance scaled to the paper's desired \
              distance (d = r0 = 20 m, r = 24 m; its gains unchanged), on two sets of scenarios:\n\n\
              - **the paper's runs**: `scenarios/paper_fig6_7.toml`, `paper_fig8_9.toml`, `paper_fig10.toml`, \
              their full durations, seeds {seeds} (the seed drives the sensing noise and loss; the other \
              settings are deterministic, so their seeds agree);\n\
-             - **the regime**: the random scenarios of the no-contact test (`tests/no_contact_seeds.rs`, \
-             docs/RELIABILITY.md; generator `swarmfind::robustness::regime`): 4-30 robots in one or two \
+             - **the regime**: the random scenarios of the no-contact test (`crates/swarmfind-studies/tests/it/no_contact_seeds.rs`, \
+             docs/RELIABILITY.md; generator `swarmfind_studies::robustness::regime`): 4-30 robots in one or two \
              groups 60-200 m apart (swarm-finding), 0-6 obstacles on the way, linear or waypoint targets \
              100-400 m away, 120 s, generator seeds 0 to {} ({n} per setting; the test runs 1000 on \
              rapier, this report runs {n} per setting, to stay within minutes).\n\n\
@@ -864,7 +864,7 @@ fn markdown(data: &Data, late: (f64, Claims)) -> String {
              spacing and tracking claims fail in many (the swarm is still on its way: docs/RELIABILITY.md); \
              what counts there is how the counts fall from the first row. Olfati-Saber's controller forms \
              far more slowly (its graph is first connected after about 800 s in the paper's runs: \
-             docs/CONTROLLERS.md) and has no swarm-finding term, so in the regime's 120 s its members and \
+             docs/reports/CONTROLLERS.md) and has no swarm-finding term, so in the regime's 120 s its members and \
              tracking claims hold in few scenarios even for the paper's robots ({} and {} of {n}); its \
              contacts and closest approach compare directly.\n\n\
              Robots that fail once a swarm tracks its (linear) target in formation change nothing measured \
@@ -875,18 +875,18 @@ fn markdown(data: &Data, late: (f64, Claims)) -> String {
              off at the velocity it had, and the tracking error (the centroid of all robots, failed ones \
              included) follows it; the VAP, the centroid of all N robots, keeps pulling the free robots \
              after it too.\n\n\
-             Each imperfection has a figure (`docs/{FIGURES}/`): the fraction of runs holding each claim, and \
+             Each imperfection has a figure (`docs/reports/{FIGURES}/`): the fraction of runs holding each claim, and \
              the closest approach, against its value, for both sets and both controllers.\n\n\
              The last scan, **wheeled robots**, makes every robot a unicycle (`Scenario::with_unicycles`; \
-             docs/WHEELED.md: heading along its initial velocity, 0 at rest, inertia m r²/2, no sideways \
+             docs/reports/WHEELED.md: heading along its initial velocity, 0 at rest, inertia m r²/2, no sideways \
              slip), driven through its hand point L ahead of the axle (L = 0.5, 1 and 2 m), which sensing \
-             and the controllers see; the bodies, centred on the axle, are what touch. docs/WHEELED.md has \
+             and the controllers see; the bodies, centred on the axle, are what touch. docs/reports/WHEELED.md has \
              the model, the joins of each robot in the paper's runs, and the 1000-seed regime of the \
-             no-contact test on unicycles (`tests/no_contact_seeds.rs`, `unicycle_regime_sweep`).\n\n\
+             no-contact test on unicycles (`crates/swarmfind-studies/tests/it/no_contact_seeds.rs`, `unicycle_regime_sweep`).\n\n\
              Commands: `swarmfind robustness` (this file and its figures; `--seeds N` for another number \
              of regime seeds, `--report FILE`, `--scenarios DIR`); `swarmfind robustness --subset --report \
              FILE` recomputes the rows of `{SUBSET_SCAN}` (the regime's at {SUBSET_REGIME_VALUE}), which \
-             `tests/robustness.rs` checks against this file.\n\n\
+             `crates/swarmfind-studies/tests/it/robustness.rs` checks against this file.\n\n\
              A free robot added late and a failed robot left in the swarm's path, on both backends: the \
              last two sections (recomputed whole by `--subset` too).\n",
             controllers()[0].label,

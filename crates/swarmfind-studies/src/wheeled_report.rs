@@ -1,10 +1,10 @@
 //! `swarmfind wheeled`: the paper's three runs on unicycle robots
 //! (`[robot] model = "unicycle"`), under both built-in controllers and several
 //! hand distances, beside the paper's point masses: the generated section of
-//! `docs/WHEELED.md`.
+//! `docs/reports/WHEELED.md`.
 //!
 //! Every run is on the ideal backend (contact-free the rapier backend gives the
-//! same runs to the bit: `tests/wheeled.rs`), and the section is a
+//! same runs to the bit: the library's `wheeled` tests), and the section is a
 //! deterministic function of the runs (fixed precision, no wall times or
 //! paths), so a test checks that the committed section is what the command
 //! writes. Only the text between [`BEGIN`] and [`END`] is rewritten.

@@ -8,7 +8,7 @@
 //!
 //! ```no_run
 //! # fn main() -> swarmfind::Result<()> {
-//! use swarmfind::BackendKind;
+//! use swarmfind::backend::BackendKind;
 //! use swarmfind_studies::kit::{self, Number, Source, Table, edit};
 //!
 //! let sources = [Source::file("scenarios".as_ref(), "paper_fig8_9")?];

@@ -205,9 +205,9 @@ fn header(w: &mut String, papers: &[PaperRuns], all: &[Tables]) {
         w,
         "This file is written by `swarmfind reproduce` (`cargo run --release -- reproduce`), \
          which runs the paper's three simulations and writes this report and the figures in \
-         `docs/reproduction/`. `tests/reproduce.rs` runs the command again and fails if its report \
+         `docs/reports/reproduction/`. `crates/swarmfind-studies/tests/it/reproduce.rs` runs the command again and fails if its report \
          differs from this file, so every number below is what the current code computes. \
-         Do not edit it by hand; change `src/reproduce/` and rerun the command.\n"
+         Do not edit it by hand; change `crates/swarmfind-studies/src/reproduce/` and rerun the command.\n"
     );
     let _ = writeln!(
         w,
@@ -293,7 +293,7 @@ fn header(w: &mut String, papers: &[PaperRuns], all: &[Tables]) {
     let _ = writeln!(
         w,
         "Every quantity is measured at every step (dt = {dt} s in the base runs) from the states \
-         the controller sees, by `src/reproduce/measure.rs`:\n\n\
+         the controller sees, by `crates/swarmfind-studies/src/reproduce/measure.rs`:\n\n\
          - a *link* is a pair of robots within r_alpha = {r_alpha:.0} m of each other (the neighbour set of eq. 2); \
          a link *breaks* when the pair drifts beyond r_alpha. *Members* are classified as the controller \
          classifies them (section IV.A; for seven robots, swarmfind's `majority` reading of the \
@@ -411,10 +411,10 @@ fn choices(w: &mut String, papers: &[PaperRuns], all: &[Tables]) {
             Choice::Base => String::new(),
             Choice::PrintedFarField => "eq. 10's far field as printed, `-(r_delta/d)(p - p_vap)` of magnitude \
                  r_delta = 10 N outside r_delta, instead of the continuous `-2 k_vap (p - p_vap)/d` of magnitude \
-                 2 k_vap = 4.8 N (README, interpretation note 1);"
+                 2 k_vap = 4.8 N (docs/MODEL.md, interpretation note 1);"
                 .into(),
             Choice::Heavy => format!(
-                "every robot {m:.0} kg instead of {:.0} kg: the paper gives no mass (README, interpretation \
+                "every robot {m:.0} kg instead of {:.0} kg: the paper gives no mass (docs/MODEL.md, interpretation \
                  note 3), and {m:.0} kg is a plausible small ground robot;",
                 base.robots[0].mass,
                 m = Choice::HEAVY_MASS
@@ -652,7 +652,7 @@ fn differences(w: &mut String, papers: &[PaperRuns], all: &[Tables]) {
     let _ = writeln!(
         w,
         "**Fig. 4 is illegible**, so membership in the seven-robot run (Fig. 10) follows swarmfind's \
-         `majority` reconstruction (README). The runs without the free robots have N = 3 and N = 5 and \
+         `majority` reconstruction (docs/MODEL.md). The runs without the free robots have N = 3 and N = 5 and \
          use the printed rules.\n"
     );
 }

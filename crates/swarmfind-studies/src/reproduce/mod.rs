@@ -1,5 +1,5 @@
 //! `swarmfind reproduce`: the paper's section V, claim by claim, measured on both
-//! backends, with the interpretation choices varied, written as `docs/REPRODUCTION.md`.
+//! backends, with the interpretation choices varied, written as `docs/reports/REPRODUCTION.md`.
 //!
 //! The report is a deterministic function of the simulations (no wall times, dates or
 //! paths in it; numbers with fixed precision), so a test can check that the committed

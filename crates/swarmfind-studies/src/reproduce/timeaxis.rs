@@ -727,7 +727,7 @@ pub fn render(papers: &[PaperRuns], tested: &[Tested]) -> String {
     let _ = writeln!(
         w,
         "- **(a) a speed cap** |v| <= v_max: the paper's controller wrapped in `Capped` \
-         (`src/reproduce/timeaxis.rs`, a `Controller` around `DangHorn`). With the force held over the step, \
+         (`crates/swarmfind-studies/src/reproduce/timeaxis.rs`, a `Controller` around `DangHorn`). With the force held over the step, \
          the velocity after it is w = v + dt u / m; if |w| > v_max, w is scaled down to v_max and u replaced \
          by the force that gives it. The substeps of a step add equal parts of dt u / m, so their velocities \
          lie on the segment from v to w, inside the disc |v| <= v_max as well;\n\

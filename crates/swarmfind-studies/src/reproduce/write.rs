@@ -13,9 +13,9 @@ use swarmfind::{Error, Result};
 pub struct Options<'a> {
     /// The directory holding the paper's scenario files (`scenarios/`).
     pub scenarios: &'a Path,
-    /// The report (`docs/REPRODUCTION.md`).
+    /// The report (`docs/reports/REPRODUCTION.md`).
     pub report: &'a Path,
-    /// The report's figures (`docs/reproduction/`).
+    /// The report's figures (`docs/reports/reproduction/`).
     pub figures: &'a Path,
     /// The base runs' output files, plotted for the figures (`out/reproduce/`).
     pub runs: &'a Path,

@@ -1,5 +1,5 @@
 //! The report's rows of robots that join or fail in the swarm's way
-//! (`remove`/`add`/`fail` events, DESIGN.md section 8), on both backends:
+//! (`remove`/`add`/`fail` events, docs/MODEL.md, "Events"), on both backends:
 //!
 //! - **a free robot added late**, the paper's swarm-finding on demand: a robot
 //!   appears at rest mid-run, 150 m from the target (and the swarm tracking it),
@@ -248,7 +248,7 @@ pub(super) fn section(papers: &[Source]) -> Result<String> {
     md.push_str(
         "\n## A free robot added late: swarm-finding on demand\n\n\
          `[[events]] kind = \"add\"`: a new robot appears at rest, 150 m to the -x side of the target, \
-         half-way through the paper's run (the swarm tracks the target by then; README, \"Imperfect \
+         half-way through the paper's run (the swarm tracks the target by then; docs/MODEL.md, \"Imperfect \
          robots\"). The membership rule sees the robots present (N grows by one); the VAP, the centroid \
          of the robots present, pulls the newcomer in. On both backends (contacts on rapier are real \
          collisions). `joins after` is the time from its appearance to its first instant as a member; \

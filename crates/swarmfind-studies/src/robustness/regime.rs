@@ -1,4 +1,4 @@
-//! The regime of the no-contact test (tests/no_contact_seeds.rs, docs/RELIABILITY.md):
+//! The regime of the no-contact test (the studies' no_contact_seeds test, docs/RELIABILITY.md):
 //! seeded random scenarios of 4-30 robots in one or two groups (swarm-finding), 0-6
 //! obstacles on the way, linear and waypoint targets, Table I gains. The generator
 //! lives here so that the test and the robustness report draw the same scenarios.

@@ -6,6 +6,7 @@ mod common;
 mod sweeps;
 
 mod determinism;
+mod docs;
 mod examples;
 mod fuzz_regressions;
 mod imperfect;
