@@ -1,25 +1,7 @@
 //! A bad `[[events]]` entry: `swarmfind check` exits 2 and names the location.
 
 use crate::bin;
-
-const FOUR: &str = r#"
-name = "imperfect test"
-duration = 40.0
-dt = 0.05
-seed = 3
-[[robots]]
-position = [0.0, 0.0]
-[[robots]]
-position = [18.0, 0.0]
-[[robots]]
-position = [0.0, 18.0]
-[[robots]]
-position = [20.0, 22.0]
-[target]
-kind = "linear"
-p0 = [300.0, 300.0]
-velocity = [0.3, -0.2]
-"#;
+use crate::common::FOUR;
 
 #[test]
 fn bad_events_exit_2_with_a_location() {

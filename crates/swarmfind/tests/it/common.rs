@@ -160,3 +160,23 @@ pub fn assert_committed(doc: &str, fresh: &str, refresh: &str) {
         );
     }
 }
+
+/// Four robots (the imperfect-robot tests of the library and the command line), a far target that drives them fast, no obstacle in reach.
+pub const FOUR: &str = r#"
+name = "imperfect test"
+duration = 40.0
+dt = 0.05
+seed = 3
+[[robots]]
+position = [0.0, 0.0]
+[[robots]]
+position = [18.0, 0.0]
+[[robots]]
+position = [0.0, 18.0]
+[[robots]]
+position = [20.0, 22.0]
+[target]
+kind = "linear"
+p0 = [300.0, 300.0]
+velocity = [0.3, -0.2]
+"#;

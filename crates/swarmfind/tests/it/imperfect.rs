@@ -2,30 +2,11 @@
 //! failing robots, imperfect sensing (parity, reruns, seeds, loss), and sweeps
 //! over the new keys.
 
+use crate::common::FOUR;
 use nalgebra::Vector2;
 use swarmfind::backend::BackendKind;
 use swarmfind::scenario::Scenario;
 use swarmfind::sim::Run;
-
-/// Four robots, a far target that drives them fast, no obstacle in reach.
-const FOUR: &str = r#"
-name = "imperfect test"
-duration = 40.0
-dt = 0.05
-seed = 3
-[[robots]]
-position = [0.0, 0.0]
-[[robots]]
-position = [18.0, 0.0]
-[[robots]]
-position = [0.0, 18.0]
-[[robots]]
-position = [20.0, 22.0]
-[target]
-kind = "linear"
-p0 = [300.0, 300.0]
-velocity = [0.3, -0.2]
-"#;
 
 fn scenario(extra: &str) -> Scenario {
     Scenario::from_toml(&format!("{FOUR}{extra}"), "imperfect.toml").unwrap()
