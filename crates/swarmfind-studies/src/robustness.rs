@@ -220,19 +220,16 @@ fn measure<At>(case: &Case<At>, s: &Scenario) -> Result<Claims> {
     let last = run.metrics().last;
     let first_contact = first_contact(&run);
     let out = run.finish()?;
-    let last = last.ok_or_else(|| Error::Backend {
-        backend: "ideal".into(),
-        message: "a run without a recorded state".into(),
-    })?;
+    // A run that failed before its first recorded state shows none of the claims.
     Ok(Claims {
         contacts: out.summary.contacts,
         min_distance: out.summary.min_robot_distance.unwrap_or(f64::INFINITY),
-        members_at_end: last.members,
+        members_at_end: last.as_ref().map_or(0, |l| l.members),
         robots: s.robots.len(),
-        spacing_error: last.spacing_error,
-        tracking_error: last.tracking_error,
+        spacing_error: last.as_ref().and_then(|l| l.spacing_error),
+        tracking_error: last.as_ref().map_or(f64::INFINITY, |l| l.tracking_error),
         r_tau: s.params.target.range,
-        ok: out.failure.is_none(),
+        ok: out.failure.is_none() && last.is_some(),
         unstable_since: out.summary.unstable_since,
         first_contact,
     })
