@@ -32,6 +32,77 @@ impl fmt::Display for InputError {
 #[derive(Debug, Clone, PartialEq)]
 pub struct InputErrors(pub Vec<InputError>);
 
+impl InputErrors {
+    /// How many errors of one kind (one field, whatever its indices) are listed
+    /// before the rest of that kind are only counted.
+    pub const SHOWN_PER_KIND: usize = 5;
+
+    /// The errors in file order, without repeats, each kind cut to its first
+    /// [`InputErrors::SHOWN_PER_KIND`] and then one error that counts the rest: a
+    /// file with 100,000 robots on one spot gets a message a reader can read.
+    pub fn in_file_order(mut errors: Vec<InputError>) -> Self {
+        errors.sort_by_key(|e| (e.line, e.column));
+        errors.dedup();
+        let mut shown: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
+        // Per kind, in order of first appearance: (the kind, the first error left out, how many).
+        let mut cut: Vec<(String, usize, usize)> = Vec::new();
+        let mut kept = Vec::with_capacity(errors.len().min(64));
+        for (i, e) in errors.iter().enumerate() {
+            if e.field.contains("[*") {
+                // A count made by an earlier cut: it stays, and counts as none.
+                kept.push(e.clone());
+                continue;
+            }
+            let kind = field_kind(&e.field);
+            let n = shown.entry(kind.clone()).or_insert(0);
+            *n += 1;
+            if *n <= Self::SHOWN_PER_KIND {
+                kept.push(e.clone());
+            } else if *n == Self::SHOWN_PER_KIND + 1 {
+                cut.push((kind, i, 1));
+            } else if let Some(c) = cut.iter_mut().find(|c| c.0 == kind) {
+                c.2 += 1;
+            }
+        }
+        for (kind, first, more) in cut {
+            let e = &errors[first];
+            kept.push(InputError {
+                file: e.file.clone(),
+                line: e.line,
+                column: e.column,
+                field: kind,
+                message: format!(
+                    "{more} more error{} of this field, from here on, not listed (the first {} are above)",
+                    if more == 1 { "" } else { "s" },
+                    Self::SHOWN_PER_KIND
+                ),
+            });
+        }
+        InputErrors(kept)
+    }
+}
+
+/// `events[12].position` -> `events[*].position`: one kind for every index.
+fn field_kind(field: &str) -> String {
+    let mut kind = String::with_capacity(field.len());
+    let mut in_index = false;
+    for ch in field.chars() {
+        match ch {
+            '[' => {
+                in_index = true;
+                kind.push_str("[*");
+            }
+            ']' => {
+                in_index = false;
+                kind.push(']');
+            }
+            _ if in_index => {}
+            _ => kind.push(ch),
+        }
+    }
+    kind
+}
+
 impl fmt::Display for InputErrors {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         for (k, e) in self.0.iter().enumerate() {
@@ -248,5 +319,56 @@ mod tests {
         assert_eq!(e.to_string(), "x/summary.json: no rows");
         assert_eq!(Error::plot("f.svg", "boom").to_string(), "f.svg: cannot draw: boom");
         assert_eq!(e.exit_code(), 2);
+    }
+
+    fn at(line: usize, field: &str) -> InputError {
+        InputError {
+            file: "s.toml".into(),
+            line,
+            column: 1,
+            field: field.into(),
+            message: format!("bad {field}"),
+        }
+    }
+
+    #[test]
+    fn a_flood_of_one_kind_is_cut_to_the_first_and_a_count() {
+        // 12 errors of events[*].position, given out of order and one twice, and two others.
+        let mut errors: Vec<InputError> = (0..12)
+            .rev()
+            .map(|k| at(10 + k, &format!("events[{k}].position")))
+            .collect();
+        errors.push(at(10, "events[0].position"));
+        errors.push(at(1, "dt"));
+        errors.push(at(30, "robots[3].radius"));
+        let cut = InputErrors::in_file_order(errors).0;
+        let fields: Vec<&str> = cut.iter().map(|e| e.field.as_str()).collect();
+        assert_eq!(
+            fields,
+            [
+                "dt",
+                "events[0].position",
+                "events[1].position",
+                "events[2].position",
+                "events[3].position",
+                "events[4].position",
+                "robots[3].radius",
+                "events[*].position",
+            ]
+        );
+        let count = &cut[7];
+        assert_eq!((count.line, count.column), (15, 1), "at the first left out, events[5]");
+        assert_eq!(
+            count.message,
+            "7 more errors of this field, from here on, not listed (the first 5 are above)"
+        );
+        // Cutting again changes nothing: the count is kept and counts as none.
+        assert_eq!(InputErrors::in_file_order(cut.clone()).0.len(), cut.len());
+    }
+
+    #[test]
+    fn a_field_kind_forgets_its_indices() {
+        assert_eq!(field_kind("robots[12].position[0]"), "robots[*].position[*]");
+        assert_eq!(field_kind("params.link.k1"), "params.link.k1");
     }
 }

@@ -181,6 +181,52 @@ fn overlapping_robots() {
     rejects("overlap", &t, 6, 12, "robots[1].position", "overlaps robot 0");
 }
 
+/// 20,000 robots on one spot, placed or added: the check is linear (it took
+/// minutes when it compared every pair) and lists the first errors and a count.
+#[test]
+fn a_flood_of_overlaps_is_cut_to_the_first_and_a_count() {
+    let n = 20_000;
+    let added: String = (0..n)
+        .map(|_| "[[events]]\nt = 1.0\nkind = \"add\"\nposition = [50.0, 50.0]\n")
+        .collect();
+    let placed: String = (0..n).map(|_| "[[robots]]\nposition = [0.0, 0.0]\n").collect();
+    // GOOD has 9 lines. events[k].position is on line 13 + 4k; events[0] adds
+    // robot 2, events[1] to [5] overlap it, and the count stands at events[6].
+    // The placed robot 2 + i has its position on line 11 + 2i.
+    for (name, text, field, line, phrase) in [
+        (
+            "added",
+            format!("{GOOD}{added}"),
+            "events",
+            13 + 4 * 6,
+            "would overlap robot 2",
+        ),
+        (
+            "placed",
+            format!("{GOOD}{placed}"),
+            "robots",
+            11 + 2 * 5,
+            "overlaps robot 0",
+        ),
+    ] {
+        let dir = temp_dir(&format!("flood-{name}"));
+        let file = dir.join("flood.toml");
+        std::fs::write(&file, &text).unwrap();
+        let out = bin().arg("check").arg(&file).output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
+        let lines: Vec<&str> = stderr.lines().filter(|l| l.contains("field `")).collect();
+        assert_eq!(lines.len(), 6, "{name}: five errors and a count:\n{stderr}");
+        assert!(lines[..5].iter().all(|l| l.contains(phrase)), "{name}:\n{stderr}");
+        let more = n - 5 - usize::from(name == "added");
+        let count = format!(
+            "{}:{line}:12: field `{field}[*].position`: {more} more errors of this field",
+            file.display()
+        );
+        assert!(lines[5].contains(&count), "{name}: expected `{count}` in\n{stderr}");
+    }
+}
+
 #[test]
 fn robot_inside_an_obstacle() {
     let t = format!("{GOOD}[[obstacles]]\nshape = \"circle\"\ncenter = [10.0, 0.5]\nradius = 2.0\n");

@@ -12,6 +12,9 @@ pub struct SourceMap<'a> {
     file: String,
     text: &'a str,
     root: Spanned<DeTable<'a>>,
+    /// The byte offset of every line's start, so that locating an error costs
+    /// O(log lines), not a scan of the text: a file of many errors stays linear.
+    line_starts: Vec<usize>,
 }
 
 /// One step of a dotted field path.
@@ -48,6 +51,9 @@ impl<'a> SourceMap<'a> {
                 file: file.to_string(),
                 text,
                 root,
+                line_starts: std::iter::once(0)
+                    .chain(text.match_indices('\n').map(|(i, _)| i + 1))
+                    .collect(),
             }),
             Err(e) => {
                 let offset = e.span().map(|s| s.start).unwrap_or(0);
@@ -71,6 +77,14 @@ impl<'a> SourceMap<'a> {
     /// The file name used in messages.
     pub fn file(&self) -> &str {
         &self.file
+    }
+
+    /// 1-based line and column (in characters) of a byte offset, as [`line_col`].
+    fn line_col(&self, offset: usize) -> (usize, usize) {
+        let offset = floor_char_boundary(self.text, offset.min(self.text.len()));
+        let line = self.line_starts.partition_point(|&start| start <= offset);
+        let start = self.line_starts[line - 1];
+        (line, self.text[start..offset].chars().count() + 1)
     }
 
     /// The span of the value at `path`, or of its closest existing ancestor.
@@ -231,7 +245,7 @@ impl<'a> SourceMap<'a> {
 
     /// An error at an explicit span.
     pub fn error_span(&self, span: Range<usize>, path: &str, message: impl Into<String>) -> InputError {
-        let (line, column) = line_col(self.text, span.start);
+        let (line, column) = self.line_col(span.start);
         InputError {
             file: self.file.clone(),
             line,
@@ -325,6 +339,16 @@ mod tests {
         let off = text.find("[3.0").unwrap() + 1;
         assert_eq!(m.path_at(off), "robots[1].position[0]");
         assert_eq!(line_col(text, 0), (1, 1));
+    }
+
+    #[test]
+    fn indexed_lines_locate_as_the_scan_does() {
+        let text = "a = 1\n\nname = \"r\u{e9}seau \u{3b1}\"\n# \u{e9}\u{e9}\nb = 2";
+        let m = SourceMap::parse("s.toml", text).unwrap();
+        for offset in 0..=text.len() + 3 {
+            assert_eq!(m.line_col(offset), line_col(text, offset), "offset {offset}");
+        }
+        assert_eq!(m.line_col(text.len()), (5, 6));
     }
 
     #[test]

@@ -42,9 +42,7 @@ impl Scenario {
             .map_err(|e| Error::input(src.serde_error(&e)))?;
         let mut check = Check::new(&src);
         let scenario = build(raw, &mut check);
-        let Check {
-            mut errors, mut fatal, ..
-        } = check;
+        let Check { errors, mut fatal, .. } = check;
         if !fatal.is_empty() {
             // What serde could not read is reported alone, the first in the file.
             fatal.sort_by_key(|e| (e.line, e.column));
@@ -56,9 +54,7 @@ impl Scenario {
         {
             return Ok(s);
         }
-        errors.sort_by_key(|e| (e.line, e.column));
-        errors.dedup();
-        Err(Error::Input(InputErrors(errors)))
+        Err(Error::Input(InputErrors::in_file_order(errors)))
     }
 }
 

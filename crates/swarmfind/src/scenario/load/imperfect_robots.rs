@@ -4,6 +4,8 @@
 //!
 //! They parse into the types of [`crate::model`].
 
+use std::collections::HashMap;
+
 use serde::Deserialize;
 
 use nalgebra::Vector2;
@@ -321,7 +323,8 @@ fn events(
         .collect();
     let mut state: Vec<Presence> = vec![Presence::Here(None); n0];
     let mut sites = Vec::new();
-    for (q, p) in parsed.iter().enumerate() {
+    let mut same_step = AddedAtStep::new(2.0 * raw.radius);
+    for p in &parsed {
         let (k, e) = (p.k, &raw.events[p.k]);
         let path = format!("events[{k}]");
         let at = |step: u64| (step as f64 * dt * 1e9).round() / 1e9; // as crate::sim::time_at
@@ -395,7 +398,13 @@ fn events(
             }
         });
         if let Some(b) = &body {
-            added_overlaps(robot, b, k, q, &parsed, &out.events, raw.obstacles, &mut err);
+            same_step.clear_unless(p.step);
+            // A robot that overlaps one of its step is not kept in the grid, so its
+            // cells hold only robots apart (at most four a cell) even in a file
+            // of many robots on one spot: the check stays O(1) a robot.
+            if !added_overlaps(robot, b, k, &same_step, &out.events, raw.obstacles, &mut err) {
+                same_step.insert(b.position, out.events.len());
+            }
         }
         out.events.push(Event {
             step: p.step,
@@ -409,20 +418,70 @@ fn events(
     sites
 }
 
+/// The robots added at one step, in a hash grid of cells one robot diameter
+/// wide, so that checking each added robot against the others of its step costs
+/// O(1) (the robots must not overlap, so a cell holds a few of them, unless the
+/// file is wrong), not O(robots added at that step).
+struct AddedAtStep {
+    step: u64,
+    cell: f64,
+    /// Cell -> indices into the events built so far.
+    cells: HashMap<(i64, i64), Vec<usize>>,
+}
+
+impl AddedAtStep {
+    fn new(cell: f64) -> Self {
+        AddedAtStep {
+            step: 0,
+            cell: if cell.is_finite() && cell > 0.0 { cell } else { 1.0 },
+            cells: HashMap::new(),
+        }
+    }
+
+    fn key(&self, p: Vector2<f64>) -> (i64, i64) {
+        ((p.x / self.cell).floor() as i64, (p.y / self.cell).floor() as i64)
+    }
+
+    /// Forgets the robots of an earlier step.
+    fn clear_unless(&mut self, step: u64) {
+        if step != self.step {
+            self.cells.clear();
+            self.step = step;
+        }
+    }
+
+    fn insert(&mut self, p: Vector2<f64>, event: usize) {
+        let key = self.key(p);
+        self.cells.entry(key).or_default().push(event);
+    }
+
+    /// The events that add a robot in a cell next to `p`'s, latest first.
+    fn near(&self, p: Vector2<f64>) -> Vec<usize> {
+        let (kx, ky) = self.key(p);
+        let mut found: Vec<usize> = (-1..=1)
+            .flat_map(|dx| (-1..=1).map(move |dy| (kx + dx, ky + dy)))
+            .filter_map(|c| self.cells.get(&c))
+            .flatten()
+            .copied()
+            .collect();
+        found.sort_unstable_by(|a, b| b.cmp(a));
+        found
+    }
+}
+
 /// The overlaps of the robot `robot` that `events[k]` adds which can be decided
 /// before the run: with an obstacle (they stand still), or with a robot added
-/// at the same step before it.
-#[allow(clippy::too_many_arguments)]
+/// at the same step before it (`same_step`, indices into `before`). Whether it
+/// overlaps such a robot.
 fn added_overlaps(
     robot: usize,
     b: &AddedRobot,
     k: usize,
-    q: usize,
-    parsed: &[Parsed],
+    same_step: &AddedAtStep,
     before: &[Event],
     obstacles: &[Obstacle],
     err: &mut impl FnMut(&str, String),
-) {
+) -> bool {
     let path = format!("events[{k}].position");
     let p = b.position;
     for (o, ob) in obstacles.iter().enumerate() {
@@ -437,10 +496,12 @@ fn added_overlaps(
             );
         }
     }
-    for e in before.iter().rev().take_while(|e| e.step == parsed[q].step) {
+    let mut overlaps = false;
+    for e in same_step.near(p).into_iter().map(|i| &before[i]) {
         if let Some(other) = &e.body {
             let d = (other.position - p).norm();
             if d < other.radius + b.radius {
+                overlaps = true;
                 err(
                     &path,
                     format!(
@@ -456,6 +517,7 @@ fn added_overlaps(
             }
         }
     }
+    overlaps
 }
 
 #[cfg(test)]

@@ -418,14 +418,18 @@ fn random(
 }
 
 /// No two robots may overlap at t = 0 (hash grid, O(N)).
+///
+/// A robot that overlaps an earlier one is reported and left out of the grid,
+/// so its cells hold only robots apart, a few a cell, even when a file puts
+/// many robots on one spot: each robot costs O(1).
 pub(super) fn overlaps(robots: &[RobotInit], origin_of: &[String], c: &mut Check) {
     let rmax = robots.iter().map(|r| r.radius).fold(0.0, f64::max);
     let cell = 2.0 * rmax;
     let key = |p: Vector2<f64>| ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64);
     let mut cells: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
-    let mut reported = 0;
     for (i, r) in robots.iter().enumerate() {
         let (kx, ky) = key(r.position);
+        let mut apart = true;
         for dx in -1..=1 {
             for dy in -1..=1 {
                 let Some(list) = cells.get(&(kx + dx, ky + dy)) else {
@@ -433,8 +437,8 @@ pub(super) fn overlaps(robots: &[RobotInit], origin_of: &[String], c: &mut Check
                 };
                 for &j in list {
                     let d = (robots[j].position - r.position).norm();
-                    if d < r.radius + robots[j].radius && reported < 10 {
-                        reported += 1;
+                    if d < r.radius + robots[j].radius {
+                        apart = false;
                         c.err(
                             &origin_of[i],
                             format!(
@@ -446,6 +450,8 @@ pub(super) fn overlaps(robots: &[RobotInit], origin_of: &[String], c: &mut Check
                 }
             }
         }
-        cells.entry((kx, ky)).or_default().push(i);
+        if apart {
+            cells.entry((kx, ky)).or_default().push(i);
+        }
     }
 }

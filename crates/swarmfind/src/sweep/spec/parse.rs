@@ -258,8 +258,7 @@ impl Sweep {
                 return Ok(sweep);
             }
         }
-        errors.sort_by_key(|e| (e.line, e.column));
-        Err(Error::Input(InputErrors(errors)))
+        Err(Error::Input(InputErrors::in_file_order(errors)))
     }
 
     /// Each grid key must name a scenario key: the base scenario with the key's
