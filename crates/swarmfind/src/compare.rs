@@ -1,5 +1,7 @@
-//! `swarmfind compare`: the same scenario on both backends in lockstep, and how
-//! far their trajectories drift apart.
+//! `swarmfind compare`: the same scenario on both backends, step for step, and
+//! how far their trajectories drift apart. With two threads the two runs go at
+//! once, the rapier run handing each state it takes in to the ideal run's
+//! comparison through a bounded channel.
 
 use std::path::Path;
 
@@ -7,6 +9,8 @@ use serde::{Deserialize, Serialize};
 
 use std::cell::RefCell;
 use std::rc::Rc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 
 use nalgebra::Vector2;
 
@@ -73,7 +77,21 @@ fn side(o: &Outcome) -> BackendSide {
     }
 }
 
-/// The state one run has just taken in, shared with the other run's [`Deviation`].
+/// The states the rapier run took in, as the ideal run's [`Deviation`] reads them.
+enum Feed {
+    /// Lockstep on one thread: the last state the rapier run took in.
+    Lockstep(Rc<RefCell<Shared>>),
+    /// The runs on two threads: every state the rapier run takes in, in step
+    /// order and in batches, with a channel that hands the batches back for reuse.
+    Channel {
+        batches: Receiver<Batch>,
+        spent: SyncSender<Batch>,
+        /// The batch being read.
+        current: Option<Batch>,
+    },
+}
+
+/// The last state one run took in.
 #[derive(Default)]
 struct Shared {
     /// Step index of `positions` (`None`: nothing yet).
@@ -81,23 +99,155 @@ struct Shared {
     positions: Vec<Vector2<f64>>,
 }
 
-/// Observer of the first run: keeps the state it took in for [`Deviation`].
-struct Mirror(Rc<RefCell<Shared>>);
+/// Consecutive states of the rapier run, from step `first` on: one handoff
+/// between the threads for many steps, as a hand-off costs more than a small
+/// swarm's step.
+#[derive(Default)]
+struct Batch {
+    first: u64,
+    /// Where each state's positions end in `positions`.
+    ends: Vec<usize>,
+    positions: Vec<Vector2<f64>>,
+}
+
+impl Batch {
+    fn clear(&mut self) {
+        self.ends.clear();
+        self.positions.clear();
+    }
+
+    /// The positions at `step`, if this batch holds it.
+    fn at(&self, step: u64) -> Option<&[Vector2<f64>]> {
+        let k = usize::try_from(step.checked_sub(self.first)?).ok()?;
+        let end = *self.ends.get(k)?;
+        let start = if k == 0 { 0 } else { self.ends[k - 1] };
+        Some(&self.positions[start..end])
+    }
+
+    fn next_step(&self) -> u64 {
+        self.first + self.ends.len() as u64
+    }
+}
+
+/// How many positions a batch holds before it is sent: a few steps of a large
+/// swarm, many of a small one.
+const BATCH_POSITIONS: usize = 16_384;
+/// The most steps in a batch.
+const BATCH_STEPS: usize = 256;
+/// How many batches the rapier run may be ahead of the ideal run's comparison.
+const BATCHES_AHEAD: usize = 4;
+
+impl Feed {
+    /// Calls `f` with the rapier run's positions at `step` if it took that step in.
+    fn at(&mut self, step: u64, f: impl FnOnce(&[Vector2<f64>])) {
+        match self {
+            Feed::Lockstep(shared) => {
+                let other = shared.borrow();
+                if other.step == Some(step) {
+                    f(&other.positions);
+                }
+            }
+            Feed::Channel {
+                batches,
+                spent,
+                current,
+            } => loop {
+                // The rapier run sends every step in order: a batch that ends
+                // before `step` is done with; one that starts after it is kept.
+                if let Some(b) = current.as_ref() {
+                    if let Some(p) = b.at(step) {
+                        f(p);
+                        return;
+                    }
+                    if step < b.first {
+                        return;
+                    }
+                }
+                if let Some(done) = current.take() {
+                    let _ = spent.try_send(done);
+                }
+                match batches.recv() {
+                    Ok(b) => *current = Some(b),
+                    // The rapier run is over: it takes in no more steps.
+                    Err(_) => return,
+                }
+            },
+        }
+    }
+}
+
+/// Observer of the rapier run: hands each state it takes in to [`Deviation`].
+enum Mirror {
+    Lockstep(Rc<RefCell<Shared>>),
+    Channel {
+        batches: SyncSender<Batch>,
+        spent: Receiver<Batch>,
+        filling: Batch,
+        /// Set when the ideal run has stopped reading.
+        closed: bool,
+    },
+}
+
+impl Mirror {
+    /// Sends the batch being filled, if it holds anything.
+    fn flush(&mut self) {
+        if let Mirror::Channel {
+            batches,
+            spent,
+            filling,
+            closed,
+        } = self
+            && !*closed
+            && !filling.ends.is_empty()
+        {
+            let mut next = spent.try_recv().unwrap_or_default();
+            next.clear();
+            next.first = filling.next_step();
+            let full = std::mem::replace(filling, next);
+            *closed = batches.send(full).is_err();
+        }
+    }
+}
 
 impl Observer for Mirror {
     fn step(&mut self, v: &View) -> Result<()> {
-        let mut s = self.0.borrow_mut();
-        s.step = Some(v.step);
-        s.positions.clear();
-        s.positions.extend_from_slice(v.positions);
+        match self {
+            Mirror::Lockstep(shared) => {
+                let mut s = shared.borrow_mut();
+                s.step = Some(v.step);
+                s.positions.clear();
+                s.positions.extend_from_slice(v.positions);
+            }
+            Mirror::Channel { filling, closed, .. } => {
+                if *closed {
+                    return Ok(());
+                }
+                if filling.ends.is_empty() {
+                    filling.first = v.step;
+                } else if v.step != filling.next_step() {
+                    self.flush();
+                    return self.step(v);
+                }
+                filling.positions.extend_from_slice(v.positions);
+                filling.ends.push(filling.positions.len());
+                if filling.positions.len() >= BATCH_POSITIONS || filling.ends.len() >= BATCH_STEPS {
+                    self.flush();
+                }
+            }
+        }
         Ok(())
     }
 }
 
-/// Observer of the second run: each robot's deviation from the first run's state
-/// of the same step, over every step after the initial one that both took in.
-struct Deviation {
-    other: Rc<RefCell<Shared>>,
+impl Drop for Mirror {
+    /// The last states, however the run ended.
+    fn drop(&mut self) {
+        self.flush();
+    }
+}
+
+/// How far the runs drifted apart, per robot, over the steps compared.
+struct Drift {
     max: Vec<f64>,
     sum_sq: Vec<f64>,
     first_cm: Option<f64>,
@@ -105,25 +255,49 @@ struct Deviation {
     compared: u64,
 }
 
-impl Observer for Deviation {
-    fn step(&mut self, v: &View) -> Result<()> {
-        let other = self.other.borrow();
-        // The initial states are the same; a step the other run did not take in is skipped.
-        if v.step == 0 || other.step != Some(v.step) {
-            return Ok(());
+impl Drift {
+    fn new(n: usize) -> Self {
+        Drift {
+            max: vec![0.0; n],
+            sum_sq: vec![0.0; n],
+            first_cm: None,
+            first_m: None,
+            compared: 0,
         }
+    }
+
+    /// The rapier run's positions `a` against the ideal run's `b` at time `t`.
+    fn add(&mut self, a: &[Vector2<f64>], b: &[Vector2<f64>], t: f64) {
         self.compared += 1;
-        for (i, (a, b)) in other.positions.iter().zip(v.positions).enumerate() {
+        for (i, (a, b)) in a.iter().zip(b).enumerate() {
             let d = (a - b).norm();
             self.max[i] = self.max[i].max(d);
             self.sum_sq[i] += d * d;
             if d > 0.01 && self.first_cm.is_none() {
-                self.first_cm = Some(v.t);
+                self.first_cm = Some(t);
             }
             if d > 1.0 && self.first_m.is_none() {
-                self.first_m = Some(v.t);
+                self.first_m = Some(t);
             }
         }
+    }
+}
+
+/// Observer of the ideal run: each robot's deviation from the rapier run's state
+/// of the same step, over every step after the initial one that both took in.
+struct Deviation {
+    other: Feed,
+    drift: Drift,
+}
+
+impl Observer for Deviation {
+    fn step(&mut self, v: &View) -> Result<()> {
+        // The initial states are the same; a step the other run did not take in is skipped.
+        if v.step == 0 {
+            return Ok(());
+        }
+        let drift = &mut self.drift;
+        self.other.at(v.step, |other| drift.add(other, v.positions, v.t));
         Ok(())
     }
 }
@@ -139,73 +313,32 @@ pub fn compare(
     compare_threaded(scenario, out, require_no_contact, progress, 1)
 }
 
-/// [`compare`] with `threads` threads within each run (`crate::run_threaded`).
+/// [`compare`] with `threads` threads. With 2 or more, the two runs go on two
+/// threads at once (the rapier run gets the larger half of the threads, the
+/// ideal run the rest), so the comparison takes about as long as its slower
+/// run; with 1 they go in lockstep on the calling thread. Every output is the
+/// same, to the bit, for any number of threads.
 pub fn compare_threaded(
     scenario: &Scenario,
     out: &Path,
     require_no_contact: bool,
-    mut progress: Option<&mut dyn FnMut(Progress)>,
+    progress: Option<&mut dyn FnMut(Progress)>,
     threads: usize,
 ) -> Result<(CompareReport, Outcome, Outcome)> {
     atomic::prepare_dir(out)?;
     let n = scenario.total_robots();
-    let shared = Rc::new(RefCell::new(Shared::default()));
-    let mut deviation = Deviation {
-        other: shared.clone(),
-        max: vec![0.0; n],
-        sum_sq: vec![0.0; n],
-        first_cm: None,
-        first_m: None,
-        compared: 0,
+    let (drift, oa, ob) = if threads >= 2 {
+        concurrent(scenario, out, require_no_contact, progress, threads)?
+    } else {
+        lockstep(scenario, out, require_no_contact, progress)?
     };
-    fn start<'a>(
-        scenario: &'a Scenario,
-        out: &Path,
-        kind: BackendKind,
-        (require_no_contact, threads): (bool, usize),
-        observer: Box<dyn Observer + 'a>,
-    ) -> Result<Run<'a>> {
-        Run::builder(scenario)
-            .backend_kind(kind)
-            .threads(threads)
-            .out_dir(out.join(kind.name()))
-            .require_no_contact(require_no_contact)
-            .observer(observer)
-            .start()
-    }
-    let how = (require_no_contact, threads);
-    let mirror = Box::new(Mirror(shared.clone()));
-    let mut a = start(scenario, out, BackendKind::Rapier, how, mirror)?;
-    let mut b = start(scenario, out, BackendKind::Ideal, how, Box::new(&mut deviation))?;
-    // Lockstep: a takes in step k, then b compares its own step k with it.
-    let steps = scenario.steps();
-    let mut step = 0u64;
-    loop {
-        let (alive_a, alive_b) = (a.tick()?, b.tick()?);
-        if !(alive_a && alive_b) {
-            break;
-        }
-        step += 1;
-        if let Some(p) = progress.as_mut()
-            && (step.is_multiple_of(64) || step == steps)
-        {
-            p(Progress {
-                step,
-                steps,
-                t: a.sim().time(),
-            });
-        }
-    }
-    // One of them has stopped: the other runs on alone.
-    let (oa, ob) = (a.run_to_end()?, b.run_to_end()?);
-    let Deviation {
+    let Drift {
         max,
         sum_sq,
         first_cm,
         first_m,
         compared,
-        ..
-    } = deviation;
+    } = drift;
     let robots: Vec<RobotDeviation> = (0..n)
         .map(|i| RobotDeviation {
             robot: i,
@@ -226,4 +359,134 @@ pub fn compare_threaded(
     };
     crate::record::json::write(&out.join("compare.json"), &report)?;
     Ok((report, oa, ob))
+}
+
+/// One side of the comparison, started.
+fn start<'a>(
+    scenario: &'a Scenario,
+    out: &Path,
+    kind: BackendKind,
+    require_no_contact: bool,
+    threads: usize,
+    observer: Box<dyn Observer + 'a>,
+) -> Result<Run<'a>> {
+    Run::builder(scenario)
+        .backend_kind(kind)
+        .threads(threads)
+        .out_dir(out.join(kind.name()))
+        .require_no_contact(require_no_contact)
+        .observer(observer)
+        .start()
+}
+
+/// Calls `progress` every 64 steps of the rapier run, and at its last.
+fn report_progress(progress: &mut Option<&mut dyn FnMut(Progress)>, step: u64, steps: u64, t: f64) {
+    if let Some(p) = progress.as_mut()
+        && (step.is_multiple_of(64) || step == steps)
+    {
+        p(Progress { step, steps, t });
+    }
+}
+
+/// Both runs on the calling thread: the rapier run takes in step k, then the
+/// ideal run compares its own step k with it.
+fn lockstep(
+    scenario: &Scenario,
+    out: &Path,
+    require_no_contact: bool,
+    mut progress: Option<&mut dyn FnMut(Progress)>,
+) -> Result<(Drift, Outcome, Outcome)> {
+    let shared = Rc::new(RefCell::new(Shared::default()));
+    let mut deviation = Deviation {
+        other: Feed::Lockstep(shared.clone()),
+        drift: Drift::new(scenario.total_robots()),
+    };
+    let mirror = Box::new(Mirror::Lockstep(shared));
+    let mut a = start(scenario, out, BackendKind::Rapier, require_no_contact, 1, mirror)?;
+    let mut b = start(scenario, out, BackendKind::Ideal, require_no_contact, 1, Box::new(&mut deviation))?;
+    let steps = scenario.steps();
+    let mut step = 0u64;
+    loop {
+        let (alive_a, alive_b) = (a.tick()?, b.tick()?);
+        if !(alive_a && alive_b) {
+            break;
+        }
+        step += 1;
+        report_progress(&mut progress, step, steps, a.sim().time());
+    }
+    // One of them has stopped: the other runs on alone.
+    let (oa, ob) = (a.run_to_end()?, b.run_to_end()?);
+    Ok((deviation.drift, oa, ob))
+}
+
+/// The rapier run on the calling thread, the ideal run on another, at once.
+/// Each stops early when the other fails with an error (a bad event, an output
+/// that cannot be written); the rapier run's error comes first, as in lockstep.
+fn concurrent(
+    scenario: &Scenario,
+    out: &Path,
+    require_no_contact: bool,
+    mut progress: Option<&mut dyn FnMut(Progress)>,
+    threads: usize,
+) -> Result<(Drift, Outcome, Outcome)> {
+    let (to_ideal, batches) = sync_channel(BATCHES_AHEAD);
+    let (spent_tx, spent_rx) = sync_channel(BATCHES_AHEAD + 2);
+    let abort = AtomicBool::new(false);
+    let (threads_a, threads_b) = (threads - threads / 2, threads / 2);
+    // Each side: its outcome, or none if it stopped because the other side
+    // failed with an error (then dropped unfinished, as in lockstep).
+    std::thread::scope(|scope| {
+        let ideal = scope.spawn(|| {
+            let feed = Feed::Channel {
+                batches,
+                spent: spent_tx,
+                current: None,
+            };
+            let mut deviation = Deviation {
+                other: feed,
+                drift: Drift::new(scenario.total_robots()),
+            };
+            let result = (|| {
+                let mut b = start(scenario, out, BackendKind::Ideal, require_no_contact, threads_b, Box::new(&mut deviation))?;
+                while b.tick()? {
+                    if abort.load(Ordering::Relaxed) {
+                        return Ok(None);
+                    }
+                }
+                b.finish().map(Some)
+            })();
+            if result.is_err() {
+                abort.store(true, Ordering::Relaxed);
+            }
+            // Closing the channel (the feed goes) lets a waiting rapier run go on.
+            result.map(|ob| ob.map(|ob| (deviation.drift, ob)))
+        });
+        let result = (|| {
+            let mirror = Box::new(Mirror::Channel {
+                batches: to_ideal,
+                spent: spent_rx,
+                filling: Batch::default(),
+                closed: false,
+            });
+            let mut a = start(scenario, out, BackendKind::Rapier, require_no_contact, threads_a, mirror)?;
+            let steps = scenario.steps();
+            let mut step = 0u64;
+            while a.tick()? {
+                if abort.load(Ordering::Relaxed) {
+                    return Ok(None);
+                }
+                step += 1;
+                report_progress(&mut progress, step, steps, a.sim().time());
+            }
+            a.finish().map(Some)
+        })();
+        if result.is_err() {
+            abort.store(true, Ordering::Relaxed);
+        }
+        let ideal = ideal.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        match (result?, ideal?) {
+            (Some(oa), Some((drift, ob))) => Ok((drift, oa, ob)),
+            _ => unreachable!("a side stops early only when the other fails, and that failure returned"),
+        }
+    })
 }

@@ -163,3 +163,58 @@ fn rapier_bvh_queries_on_threads_find_the_serial_sets_through_turbulence() {
     assert!(q.exact > 0, "queries without margins: {q:?}");
     assert!(q.alone > 0, "robots queried from their group's box: {q:?}");
 }
+
+/// `compare` on 2 and 3 threads runs its two backends at once, the rapier run
+/// handing its states to the ideal run's comparison in batches: the report and
+/// both runs' outputs are those of lockstep on 1 thread, to the byte. Under
+/// `require_no_contact` the runs stop at their first contacts, so fewer steps
+/// are compared.
+#[test]
+fn compare_is_byte_identical_on_1_2_and_3_threads() {
+    let s = turbulent_lattice(24, 8.0, &[(-20.0, 80.0), (170.0, 50.0)]);
+    for forbid in [false, true] {
+        let mut seen: Option<(String, Vec<(String, String)>)> = None;
+        for threads in [1, 2, 3] {
+            let dir = temp_dir(&format!("compare-threads-{threads}-{forbid}"));
+            let (report, _, _) = swarmfind::compare::compare_threaded(&s, &dir, forbid, None, threads).unwrap();
+            if forbid {
+                assert!(report.rapier.status.contains("requires none"), "{}", report.rapier.status);
+                assert!(report.steps_compared < s.steps(), "{}", report.steps_compared);
+            } else {
+                assert_eq!(report.steps_compared, s.steps());
+                assert!(report.max_deviation > 1.0, "the backends part ways in turbulence");
+            }
+            let mut json: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(dir.join("compare.json")).unwrap()).unwrap();
+            for side in ["rapier", "ideal"] {
+                json[side].as_object_mut().unwrap().remove("wall_seconds");
+            }
+            let mut files = outputs(&dir.join("rapier"));
+            files.extend(outputs(&dir.join("ideal")));
+            let got = (json.to_string(), files);
+            match &seen {
+                None => seen = Some(got),
+                Some(first) => assert!(*first == got, "threads {threads}, require_no_contact {forbid}"),
+            }
+        }
+    }
+}
+
+/// A run-time input error (a robot added on top of one already in the world)
+/// ends `compare` with that error on any number of threads, without waiting
+/// for the other run to end.
+#[test]
+fn compare_ends_with_a_run_time_input_error_on_1_and_2_threads() {
+    let s = scenario_text(
+        "duration = 100.0\ndt = 0.01\n[[robots]]\nposition = [0.0, 0.0]\n[[robots]]\nposition = [10.0, 0.0]\n\
+         [target]\nkind = \"linear\"\np0 = [0.0, 50.0]\n\
+         [[events]]\nt = 0.01\nkind = \"add\"\nposition = [10.0, 0.5]\n",
+    );
+    for threads in [1, 2] {
+        let dir = temp_dir(&format!("compare-bad-event-{threads}"));
+        let e = swarmfind::compare::compare_threaded(&s, &dir, false, None, threads).unwrap_err();
+        assert!(matches!(e, swarmfind::Error::Input(_)), "threads {threads}: {e}");
+        assert!(e.to_string().contains("overlap"), "threads {threads}: {e}");
+        assert!(!dir.join("compare.json").exists());
+    }
+}
