@@ -52,6 +52,13 @@ pub trait Controller: Send {
         None
     }
 
+    /// Whether its forces are the paper's force laws, so that the stability bound
+    /// of those laws ([`crate::scenario::stability_bound`]) holds for it and a
+    /// run watches it step by step (`summary.unstable_since`). The default: no.
+    fn has_paper_stability_bound(&self) -> bool {
+        false
+    }
+
     /// Threads the controller may use for its per-robot work (none: the calling
     /// thread); [`Run`](crate::sim::Run) hands it the run's pool (`--threads`).
     /// The default ignores them. A controller that uses them must give the same

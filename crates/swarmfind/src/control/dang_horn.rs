@@ -152,6 +152,10 @@ impl Controller for DangHorn {
         "dang_horn"
     }
 
+    fn has_paper_stability_bound(&self) -> bool {
+        true
+    }
+
     fn ranges(&self) -> SensingRanges {
         ranges(&self.params)
     }

@@ -162,8 +162,9 @@ impl<'a> RunBuilder<'a> {
             }
         };
         let metrics = Metrics::new(scenario.total_robots(), controller.desired_distance());
-        // The bound is that of the paper's force laws: it watches the paper's controller only.
-        let monitor = (controller.name() == "dang_horn").then(|| StabilityMonitor::for_scenario(scenario));
+        let monitor = controller
+            .has_paper_stability_bound()
+            .then(|| StabilityMonitor::for_scenario(scenario));
         Ok(Run {
             scenario,
             sim: {
