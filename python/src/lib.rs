@@ -11,7 +11,7 @@ use std::sync::{Arc, Mutex};
 
 use nalgebra::Vector2;
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -223,8 +223,8 @@ impl PyScenario {
     #[pyo3(signature = (positions, velocities = None))]
     fn with_initial_state(
         &self,
-        positions: PyReadonlyArray2<f64>,
-        velocities: Option<PyReadonlyArray2<f64>>,
+        positions: Bound<'_, PyAny>,
+        velocities: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let n = self.inner.robots.len();
         let pos = read_vec2(&positions, n, "positions")?;
@@ -265,12 +265,35 @@ fn vec2_array<'py>(py: Python<'py>, v: &[Vector2<f64>]) -> Bound<'py, PyArray2<f
         .into_pyarray(py)
 }
 
-fn read_vec2(a: &PyReadonlyArray2<f64>, n: usize, what: &str) -> PyResult<Vec<Vector2<f64>>> {
+/// An (n, 2) array of floats from any array-like of numbers (any float or int
+/// dtype, a list of pairs, ...), converted by `numpy.asarray(..., float64)`.
+fn read_vec2(a: &Bound<'_, PyAny>, n: usize, what: &str) -> PyResult<Vec<Vector2<f64>>> {
+    let expected = || format!("{what}: expected an array of shape ({n}, 2) of numbers");
+    let converted;
+    let a = match a.cast::<PyArray2<f64>>() {
+        Ok(a) => a.readonly(),
+        Err(_) => {
+            let py = a.py();
+            let kwargs = PyDict::new(py);
+            kwargs.set_item("dtype", "float64")?;
+            converted = py
+                .import("numpy")?
+                .getattr("asarray")?
+                .call((a,), Some(&kwargs))
+                .map_err(|e| PyValueError::new_err(format!("{}: {e}", expected())))?;
+            match converted.cast::<PyArray2<f64>>() {
+                Ok(a) => a.readonly(),
+                Err(_) => {
+                    let shape = converted.getattr("shape")?;
+                    return Err(PyValueError::new_err(format!("{}, got shape {shape}", expected())));
+                }
+            }
+        }
+    };
     let shape = a.shape();
     if shape != [n, 2] {
-        return Err(PyValueError::new_err(format!(
-            "{what}: expected an array of shape ({n}, 2), got {shape:?}"
-        )));
+        let (rows, cols) = (shape[0], shape[1]);
+        return Err(PyValueError::new_err(format!("{}, got shape ({rows}, {cols})", expected())));
     }
     let v = a.as_array();
     Ok((0..n).map(|i| Vector2::new(v[[i, 0]], v[[i, 1]])).collect())
@@ -557,13 +580,7 @@ impl Composite {
         Python::attach(|py| {
             let state = Py::new(py, PyState::from_snapshot(snap, imperfect))?;
             let r = f.bind(py).call1((state,))?;
-            let a: PyReadonlyArray2<f64> = r.extract().map_err(|e| {
-                PyValueError::new_err(format!(
-                    "the controller must return an (N, 2) float64 array of forces: {}",
-                    PyErr::from(e)
-                ))
-            })?;
-            let v = read_vec2(&a, out.len(), "the controller's forces")?;
+            let v = read_vec2(&r, out.len(), "the controller's forces")?;
             out.copy_from_slice(&v);
             Ok(())
         })
@@ -577,6 +594,10 @@ impl Controller for Composite {
             Base::Python(_) => "python",
             Base::Zero => "none",
         }
+    }
+
+    fn has_paper_stability_bound(&self) -> bool {
+        matches!(&self.base, Base::Builtin(c) if c.has_paper_stability_bound())
     }
 
     fn ranges(&self) -> SensingRanges {
@@ -656,6 +677,30 @@ fn composite(
 
 /// Steps run between two looks at Python's signals (Ctrl-C): about a million
 /// robot-steps, some milliseconds.
+/// The most steps a simulation takes: its time is the step count times `dt`, and
+/// counts beyond 2^53 are not whole in an f64.
+const MAX_STEPS: u64 = 1 << 53;
+
+/// `n` of `Simulation.step(n)`: a whole number, 0 or more, that keeps the step
+/// count within [`MAX_STEPS`].
+fn step_count(n: &Bound<'_, PyAny>, done: u64) -> PyResult<u64> {
+    let bad = |why: &str| PyValueError::new_err(format!("step(n): n must be {why}, got {}", n.repr().map_or_else(|_| "?".to_string(), |r| r.to_string())));
+    if n.is_instance_of::<pyo3::types::PyBool>() || !n.hasattr("__index__")? {
+        return Err(bad("a whole number of steps (an int)"));
+    }
+    let k: i128 = n
+        .call_method0("__index__")?
+        .extract()
+        .map_err(|_| bad("a whole number of steps that fits in 64 bits"))?;
+    if k < 0 {
+        return Err(bad("0 or more"));
+    }
+    if k > i128::from(MAX_STEPS - done.min(MAX_STEPS)) {
+        return Err(bad(&format!("at most {} more steps (2^53 in all)", MAX_STEPS - done.min(MAX_STEPS))));
+    }
+    Ok(k as u64)
+}
+
 fn chunk_steps(robots: usize) -> u64 {
     (1_000_000 / robots.max(1) as u64).clamp(1, 10_000)
 }
@@ -908,14 +953,21 @@ impl PySimulation {
     }
 
     /// Advances `n` steps (the GIL is released unless a Python controller must be
-    /// called). With `extra_force` ((N, 2), N), that force is added to the
+    /// called); `n` (default 1) is a whole number, 0 or more (`ValueError` otherwise). With
+    /// `extra_force` ((N, 2), N, any float dtype or array-like), that force is added to the
     /// controller's on every robot during these steps. Raises `SimulationError`
     /// (and every later call does) if the simulation fails.
-    #[pyo3(signature = (n = 1, extra_force = None))]
-    fn step(&mut self, py: Python<'_>, n: u64, extra_force: Option<PyReadonlyArray2<f64>>) -> PyResult<()> {
+    #[pyo3(signature = (n = None, extra_force = None))]
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        n: Option<&Bound<'_, PyAny>>,
+        extra_force: Option<Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
         if let Some(f) = &self.failed {
             return Err(SimulationError::new_err(format!("the simulation failed earlier: {f}")));
         }
+        let n = n.map_or(Ok(1), |n| step_count(n, self.sim.steps_done()))?;
         let extra = extra_force
             .map(|a| read_vec2(&a, self.scenario.robots.len(), "extra_force"))
             .transpose()?;

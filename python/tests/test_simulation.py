@@ -158,6 +158,68 @@ def test_extra_force_adds_to_the_builtin_controller():
     assert b.forces == pytest.approx(a.forces + extra, abs=1e-12)
 
 
+def test_extra_force_takes_any_float_dtype_and_array_likes():
+    # float32 (what a Box action space gives), float16, ints and nested lists
+    # all give the float64 run, to the bit, where the value is exact in them.
+    f64 = np.array([[3.0, -1.0], [0.5, 0.25]])
+    runs = {}
+    for name, f in {
+        "float64": f64,
+        "float32": f64.astype(np.float32),
+        "float16": f64.astype(np.float16),
+        "list": f64.tolist(),
+        "tuple": tuple(map(tuple, f64.tolist())),
+        "fortran": np.asfortranarray(f64),
+    }.items():
+        sim = swarmfind.Simulation(FREE, backend="ideal", controller="none")
+        sim.step(3, extra_force=f)
+        runs[name] = sim.positions
+    for name, p in runs.items():
+        assert np.array_equal(p, runs["float64"]), name
+    ints = swarmfind.Simulation(FREE, backend="ideal", controller="none")
+    ints.step(1, extra_force=np.array([[3, -1], [0, 0]], dtype=np.int32))
+    assert ints.velocities[0].tolist() == [0.01 * 3.0 / 2.0, 0.01 * -1.0 / 2.0]
+
+
+@pytest.mark.parametrize(
+    "bad, phrase",
+    [
+        (np.zeros((3, 2)), "expected an array of shape (2, 2) of numbers, got shape (3, 2)"),
+        (np.zeros(4), "got shape (4,)"),
+        ([["a", "b"], ["c", "d"]], "expected an array of shape (2, 2) of numbers"),
+    ],
+)
+def test_a_bad_extra_force_says_what_is_expected(bad, phrase):
+    sim = swarmfind.Simulation(FREE, backend="ideal", controller="none")
+    with pytest.raises(ValueError) as e:
+        sim.step(1, extra_force=bad)
+    assert phrase in str(e.value)
+    assert sim.steps_done == 0
+
+
+@pytest.mark.parametrize(
+    "n, phrase",
+    [
+        (-1, "n must be 0 or more, got -1"),
+        (10**30, "n must be at most"),
+        (2**53 + 1, "n must be at most 9007199254740992 more steps"),
+        (1.5, "n must be a whole number of steps (an int), got 1.5"),
+        ("3", "n must be a whole number of steps (an int)"),
+        (True, "n must be a whole number of steps (an int), got True"),
+    ],
+)
+def test_a_bad_step_count_raises_value_error(n, phrase):
+    sim = swarmfind.Simulation(FREE, backend="ideal", controller="none")
+    with pytest.raises(ValueError) as e:
+        sim.step(n)
+    assert phrase in str(e.value)
+    assert sim.steps_done == 0
+    sim.step(np.int64(2))
+    sim.step(0)
+    sim.step()
+    assert sim.steps_done == 3
+
+
 def test_controller_errors_propagate():
     def boom(state):
         raise KeyError("from the controller")
@@ -168,7 +230,7 @@ def test_controller_errors_propagate():
     with pytest.raises(swarmfind.SimulationError, match="failed earlier"):
         sim.step()
     wrong = swarmfind.Simulation(scenario("paper_fig6_7.toml"), controller=lambda s: np.zeros((3, 2)))
-    with pytest.raises(ValueError, match=r"expected an array of shape \(4, 2\), got \[3, 2\]"):
+    with pytest.raises(ValueError, match=r"expected an array of shape \(4, 2\) of numbers, got shape \(3, 2\)"):
         wrong.step()
     with pytest.raises(KeyError):
         swarmfind.run(scenario("paper_fig6_7.toml"), duration=1.0, controller=boom)
