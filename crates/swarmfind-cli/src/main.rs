@@ -11,7 +11,7 @@ use swarmfind::Error;
 use swarmfind::backend::BackendKind;
 use swarmfind::scenario::Scenario;
 use swarmfind::sim::Progress;
-use swarmfind::sim::RunOptions;
+use swarmfind::sim::Run;
 
 #[derive(Parser)]
 #[command(
@@ -526,16 +526,13 @@ fn run_one(s: &Scenario, backend: BackendKind, out: &Path, sim: &SimArgs) -> any
             b.set_message(format!("t = {:.0}/{:.0} s", p.t, s.duration));
         }
     };
-    let outcome = swarmfind::sim::run_threaded(
-        s,
-        backend,
-        RunOptions {
-            out_dir: Some(out),
-            require_no_contact: sim.require_no_contact,
-            progress: Some(&mut tick),
-        },
-        sim.threads.get(),
-    )?;
+    let outcome = Run::builder(s)
+        .backend_kind(backend)
+        .out_dir(out)
+        .require_no_contact(sim.require_no_contact)
+        .threads(sim.threads.get())
+        .progress(&mut tick)
+        .run()?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }

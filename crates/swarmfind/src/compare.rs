@@ -403,7 +403,14 @@ fn lockstep(
     };
     let mirror = Box::new(Mirror::Lockstep(shared));
     let mut a = start(scenario, out, BackendKind::Rapier, require_no_contact, 1, mirror)?;
-    let mut b = start(scenario, out, BackendKind::Ideal, require_no_contact, 1, Box::new(&mut deviation))?;
+    let mut b = start(
+        scenario,
+        out,
+        BackendKind::Ideal,
+        require_no_contact,
+        1,
+        Box::new(&mut deviation),
+    )?;
     let steps = scenario.steps();
     let mut step = 0u64;
     loop {
@@ -447,7 +454,14 @@ fn concurrent(
                 drift: Drift::new(scenario.total_robots()),
             };
             let result = (|| {
-                let mut b = start(scenario, out, BackendKind::Ideal, require_no_contact, threads_b, Box::new(&mut deviation))?;
+                let mut b = start(
+                    scenario,
+                    out,
+                    BackendKind::Ideal,
+                    require_no_contact,
+                    threads_b,
+                    Box::new(&mut deviation),
+                )?;
                 while b.tick()? {
                     if abort.load(Ordering::Relaxed) {
                         return Ok(None);
@@ -468,7 +482,14 @@ fn concurrent(
                 filling: Batch::default(),
                 closed: false,
             });
-            let mut a = start(scenario, out, BackendKind::Rapier, require_no_contact, threads_a, mirror)?;
+            let mut a = start(
+                scenario,
+                out,
+                BackendKind::Rapier,
+                require_no_contact,
+                threads_a,
+                mirror,
+            )?;
             let steps = scenario.steps();
             let mut step = 0u64;
             while a.tick()? {

@@ -10,16 +10,12 @@ both_backends!(paper_runs_never_touch, |kind: BackendKind| {
         let s = scenario(stem);
         let radius = s.robots[0].radius;
         let dir = temp_dir(&format!("nocontact-{stem}-{kind}"));
-        let o = swarmfind::sim::run(
-            &s,
-            kind,
-            swarmfind::sim::RunOptions {
-                out_dir: Some(&dir),
-                require_no_contact: true,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let o = swarmfind::sim::Run::builder(&s)
+            .backend_kind(kind)
+            .out_dir(&dir)
+            .require_no_contact(true)
+            .run()
+            .unwrap();
         assert!(o.failure.is_none(), "{stem} on {kind}: {:?}", o.failure);
         assert_eq!(o.summary.contacts, 0, "{stem} on {kind}");
         let rr = o.summary.min_robot_distance.unwrap();

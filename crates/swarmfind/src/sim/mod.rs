@@ -11,5 +11,5 @@ mod simulation;
 pub mod stability_monitor;
 mod unicycle_hands;
 
-pub use run::{Outcome, Progress, Run, RunBuilder, RunOptions, run, run_threaded};
+pub use run::{Outcome, Progress, Run, RunBuilder};
 pub use simulation::{Simulation, time_at};

@@ -24,17 +24,6 @@ pub struct Progress {
     pub t: f64,
 }
 
-/// Options of [`run`].
-#[derive(Default)]
-pub struct RunOptions<'a> {
-    /// Where to write the output files (none: only the summary comes back).
-    pub out_dir: Option<&'a Path>,
-    /// End the run at the first contact (also set by the scenario's `require_no_contact`).
-    pub require_no_contact: bool,
-    /// Called now and then with the progress.
-    pub progress: Option<&'a mut dyn FnMut(Progress)>,
-}
-
 /// What a run produced: its summary, why it stopped, and the failure that ended
 /// it early, if any.
 #[derive(Debug)]
@@ -80,6 +69,7 @@ pub struct RunBuilder<'a> {
     out_dir: Option<PathBuf>,
     require_no_contact: bool,
     threads: usize,
+    progress: Option<Box<dyn FnMut(Progress) + 'a>>,
 }
 
 impl<'a> RunBuilder<'a> {
@@ -136,6 +126,34 @@ impl<'a> RunBuilder<'a> {
         self
     }
 
+    /// Calls `progress` every 64 steps, and at the last, while [`RunBuilder::run`] runs.
+    pub fn progress(mut self, progress: impl FnMut(Progress) + 'a) -> Self {
+        self.progress = Some(Box::new(progress));
+        self
+    }
+
+    /// Starts the run and runs it to its end, or to its first failure (then
+    /// [`Outcome::failure`]): [`RunBuilder::start`], then [`Run::run_to_end`],
+    /// reporting to [`RunBuilder::progress`].
+    pub fn run(mut self) -> Result<Outcome> {
+        let mut progress = self.progress.take();
+        let steps = self.scenario.steps();
+        let mut run = self.start()?;
+        while run.tick()? {
+            let step = run.sim().steps_done();
+            if let Some(p) = progress.as_mut()
+                && (step.is_multiple_of(64) || step == steps)
+            {
+                p(Progress {
+                    step,
+                    steps,
+                    t: run.sim().time(),
+                });
+            }
+        }
+        run.finish()
+    }
+
     /// Starts the observers (`scenario.json` is written now), then builds the backend.
     pub fn start(self) -> Result<Run<'a>> {
         let scenario = self.scenario;
@@ -184,7 +202,7 @@ impl<'a> RunBuilder<'a> {
 }
 
 /// A run in progress: a [`Simulation`] with its metrics and observers.
-/// [`run`] drives one to the end; `compare` drives two in lockstep.
+/// [`RunBuilder::run`] drives one to the end; `compare` drives two, step for step.
 pub struct Run<'a> {
     scenario: &'a Scenario,
     sim: Simulation<'a>,
@@ -210,36 +228,8 @@ impl<'a> Run<'a> {
             out_dir: None,
             require_no_contact: false,
             threads: 1,
+            progress: None,
         }
-    }
-
-    /// The scenario's own controller on backend `kind`, with the output files in
-    /// `out_dir` if given.
-    pub fn start(
-        scenario: &'a Scenario,
-        kind: BackendKind,
-        out_dir: Option<&Path>,
-        require_no_contact: bool,
-    ) -> Result<Self> {
-        Self::start_threaded(scenario, kind, out_dir, require_no_contact, 1)
-    }
-
-    /// Like [`Run::start`], on `threads` threads (see [`RunBuilder::threads`]).
-    pub fn start_threaded(
-        scenario: &'a Scenario,
-        kind: BackendKind,
-        out_dir: Option<&Path>,
-        require_no_contact: bool,
-        threads: usize,
-    ) -> Result<Self> {
-        let mut b = Self::builder(scenario)
-            .backend_kind(kind)
-            .require_no_contact(require_no_contact)
-            .threads(threads);
-        if let Some(dir) = out_dir {
-            b = b.out_dir(dir);
-        }
-        b.start()
     }
 
     /// The simulation (its backend, controller, sensing and membership).
@@ -391,31 +381,4 @@ impl<'a> Run<'a> {
             unstable: self.monitor.as_ref().and_then(|m| m.departure()).copied(),
         })
     }
-}
-
-/// Runs `scenario` on `kind` to the end (or to its first failure), writing the
-/// output files into `opts.out_dir`.
-pub fn run(scenario: &Scenario, kind: BackendKind, opts: RunOptions) -> Result<Outcome> {
-    run_threaded(scenario, kind, opts, 1)
-}
-
-/// [`run`] on `threads` threads within the run (0 or 1: none beside the
-/// caller's): the controller and the ideal backend's sensing and integration
-/// split over the robots; the outputs are the same to the byte for any number.
-pub fn run_threaded(scenario: &Scenario, kind: BackendKind, mut opts: RunOptions, threads: usize) -> Result<Outcome> {
-    let mut run = Run::start_threaded(scenario, kind, opts.out_dir, opts.require_no_contact, threads)?;
-    let steps = scenario.steps();
-    while run.tick()? {
-        let step = run.sim().steps_done();
-        if let Some(p) = opts.progress.as_mut()
-            && (step.is_multiple_of(64) || step == steps)
-        {
-            p(Progress {
-                step,
-                steps,
-                t: run.sim().time(),
-            });
-        }
-    }
-    run.finish()
 }

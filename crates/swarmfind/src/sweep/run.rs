@@ -19,7 +19,7 @@ use super::table::{Row, Table};
 use crate::backend::BackendKind;
 use crate::error::{Error, Result};
 use crate::record::{Summary, atomic};
-use crate::sim::RunOptions;
+use crate::sim::Run;
 
 /// How far a sweep has got, for progress bars.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -141,15 +141,11 @@ fn run_one(ctx: &Ctx, id: usize) -> Result<(Row, bool)> {
         Ok(s) => s,
         Err(e) => return Ok((Row::failed(id, point.seed, cells, &e.to_string()), true)),
     };
-    let outcome = crate::sim::run(
-        &scenario,
-        ctx.backend,
-        RunOptions {
-            out_dir: ctx.keep_runs.then_some(dir.as_path()),
-            require_no_contact: false,
-            progress: None,
-        },
-    );
+    let mut run = Run::builder(&scenario).backend_kind(ctx.backend);
+    if ctx.keep_runs {
+        run = run.out_dir(&dir);
+    }
+    let outcome = run.run();
     match outcome {
         Ok(o) => {
             if !ctx.keep_runs {

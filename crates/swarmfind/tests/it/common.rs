@@ -7,7 +7,7 @@ use swarmfind::backend::BackendKind;
 
 use swarmfind::scenario::Scenario;
 
-use swarmfind::sim::{Outcome, RunOptions};
+use swarmfind::sim::{Outcome, Run};
 
 /// Runs the same scenario-level test on both backends: `both_backends!(name, |kind| { ... })`
 /// makes `name::rapier` and `name::ideal`.
@@ -61,20 +61,16 @@ pub fn temp_dir(name: &str) -> PathBuf {
 
 /// Runs to the end without output files.
 pub fn run(s: &Scenario, kind: BackendKind) -> Outcome {
-    swarmfind::sim::run(s, kind, RunOptions::default()).expect("the run starts")
+    Run::builder(s).backend_kind(kind).run().expect("the run starts")
 }
 
 /// Runs into `dir`.
 pub fn run_into(s: &Scenario, kind: BackendKind, dir: &Path) -> Outcome {
-    swarmfind::sim::run(
-        s,
-        kind,
-        RunOptions {
-            out_dir: Some(dir),
-            ..RunOptions::default()
-        },
-    )
-    .expect("the run starts")
+    Run::builder(s)
+        .backend_kind(kind)
+        .out_dir(dir)
+        .run()
+        .expect("the run starts")
 }
 
 /// One row of trajectory.csv.

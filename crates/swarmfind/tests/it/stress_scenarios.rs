@@ -5,21 +5,17 @@
 
 use swarmfind::backend::BackendKind;
 
-use swarmfind::sim::RunOptions;
+use swarmfind::sim::Run;
 
 #[test]
 fn stress_scenarios_are_contact_free_over_their_duration() {
     for stem in ["stress_1k", "stress_10k", "stress_100k"] {
         let s = crate::common::scenario(stem);
-        let o = swarmfind::sim::run(
-            &s,
-            BackendKind::Ideal,
-            RunOptions {
-                require_no_contact: true,
-                ..RunOptions::default()
-            },
-        )
-        .unwrap();
+        let o = Run::builder(&s)
+            .backend_kind(BackendKind::Ideal)
+            .require_no_contact(true)
+            .run()
+            .unwrap();
         assert!(o.failure.is_none(), "{stem}: {:?}", o.failure);
         assert_eq!(o.summary.contacts, 0, "{stem}");
         assert_eq!(o.summary.steps, s.steps(), "{stem} ran to its end");

@@ -3,7 +3,7 @@
 
 use crate::common::{scenario_text, temp_dir};
 use swarmfind::backend::BackendKind;
-use swarmfind::sim::RunOptions;
+use swarmfind::sim::Run;
 
 /// A `side` x `side` lattice at 7 m spacing under Table I at dt 0.1 s for
 /// `duration` s: the links fling the robots apart and they collide, beside
@@ -66,11 +66,12 @@ fn same_outputs_on_1_2_and_3_threads(s: &swarmfind::scenario::Scenario, tag: &st
         let mut first: Option<Vec<(String, String)>> = None;
         for threads in [1, 2, 3] {
             let dir = temp_dir(&format!("threads-{tag}-{kind}-{threads}"));
-            let opts = RunOptions {
-                out_dir: Some(&dir),
-                ..RunOptions::default()
-            };
-            let o = swarmfind::sim::run_threaded(&s, kind, opts, threads).unwrap();
+            let o = Run::builder(&s)
+                .backend_kind(kind)
+                .out_dir(&dir)
+                .threads(threads)
+                .run()
+                .unwrap();
             assert!(o.failure.is_none(), "{kind}: {:?}", o.failure);
             assert!(o.summary.contacts > 0, "{kind}: the robots collide");
             let files = outputs(&dir);
@@ -178,7 +179,11 @@ fn compare_is_byte_identical_on_1_2_and_3_threads() {
             let dir = temp_dir(&format!("compare-threads-{threads}-{forbid}"));
             let (report, _, _) = swarmfind::compare::compare_threaded(&s, &dir, forbid, None, threads).unwrap();
             if forbid {
-                assert!(report.rapier.status.contains("requires none"), "{}", report.rapier.status);
+                assert!(
+                    report.rapier.status.contains("requires none"),
+                    "{}",
+                    report.rapier.status
+                );
                 assert!(report.steps_compared < s.steps(), "{}", report.steps_compared);
             } else {
                 assert_eq!(report.steps_compared, s.steps());

@@ -302,11 +302,12 @@ fn wheeled_runs_are_the_same_on_two_threads() {
     let mut files = Vec::new();
     for threads in [1, 2] {
         let dir = temp_dir(&format!("wheeled-threads-{threads}"));
-        let opts = swarmfind::sim::RunOptions {
-            out_dir: Some(&dir),
-            ..Default::default()
-        };
-        let o = swarmfind::sim::run_threaded(&s, BackendKind::Ideal, opts, threads).unwrap();
+        let o = swarmfind::sim::Run::builder(&s)
+            .backend_kind(BackendKind::Ideal)
+            .out_dir(&dir)
+            .threads(threads)
+            .run()
+            .unwrap();
         assert!(o.failure.is_none());
         files.push(std::fs::read(dir.join("trajectory.csv")).unwrap());
     }
