@@ -218,14 +218,18 @@ impl PyScenario {
         })
     }
 
+    /// The same scenario with another seed: its `[sensing]` noise and loss
+    /// streams (the robots it generated at load stay where they are).
+    fn with_seed(&self, seed: u64) -> Self {
+        let mut s = (*self.inner).clone();
+        s.seed = seed;
+        PyScenario { inner: Arc::new(s) }
+    }
+
     /// The same scenario starting from other initial positions (and velocities),
     /// (N, 2) arrays. Overlaps are not checked: the physics resolves them.
     #[pyo3(signature = (positions, velocities = None))]
-    fn with_initial_state(
-        &self,
-        positions: Bound<'_, PyAny>,
-        velocities: Option<Bound<'_, PyAny>>,
-    ) -> PyResult<Self> {
+    fn with_initial_state(&self, positions: Bound<'_, PyAny>, velocities: Option<Bound<'_, PyAny>>) -> PyResult<Self> {
         let n = self.inner.robots.len();
         let pos = read_vec2(&positions, n, "positions")?;
         let vel = velocities.map(|v| read_vec2(&v, n, "velocities")).transpose()?;
@@ -293,7 +297,10 @@ fn read_vec2(a: &Bound<'_, PyAny>, n: usize, what: &str) -> PyResult<Vec<Vector2
     let shape = a.shape();
     if shape != [n, 2] {
         let (rows, cols) = (shape[0], shape[1]);
-        return Err(PyValueError::new_err(format!("{}, got shape ({rows}, {cols})", expected())));
+        return Err(PyValueError::new_err(format!(
+            "{}, got shape ({rows}, {cols})",
+            expected()
+        )));
     }
     let v = a.as_array();
     Ok((0..n).map(|i| Vector2::new(v[[i, 0]], v[[i, 1]])).collect())
@@ -684,7 +691,12 @@ const MAX_STEPS: u64 = 1 << 53;
 /// `n` of `Simulation.step(n)`: a whole number, 0 or more, that keeps the step
 /// count within [`MAX_STEPS`].
 fn step_count(n: &Bound<'_, PyAny>, done: u64) -> PyResult<u64> {
-    let bad = |why: &str| PyValueError::new_err(format!("step(n): n must be {why}, got {}", n.repr().map_or_else(|_| "?".to_string(), |r| r.to_string())));
+    let bad = |why: &str| {
+        PyValueError::new_err(format!(
+            "step(n): n must be {why}, got {}",
+            n.repr().map_or_else(|_| "?".to_string(), |r| r.to_string())
+        ))
+    };
     if n.is_instance_of::<pyo3::types::PyBool>() || !n.hasattr("__index__")? {
         return Err(bad("a whole number of steps (an int)"));
     }
@@ -696,7 +708,10 @@ fn step_count(n: &Bound<'_, PyAny>, done: u64) -> PyResult<u64> {
         return Err(bad("0 or more"));
     }
     if k > i128::from(MAX_STEPS - done.min(MAX_STEPS)) {
-        return Err(bad(&format!("at most {} more steps (2^53 in all)", MAX_STEPS - done.min(MAX_STEPS))));
+        return Err(bad(&format!(
+            "at most {} more steps (2^53 in all)",
+            MAX_STEPS - done.min(MAX_STEPS)
+        )));
     }
     Ok(k as u64)
 }

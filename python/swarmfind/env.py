@@ -35,9 +35,17 @@ scenario's duration); terminated for every agent if the simulation fails (a
 non-finite state; with ``require_no_contact=True`` also the first contact).
 
 Seeding: ``reset(seed=s)`` seeds the env's ``np_random`` (Gymnasium's
-``seeding.np_random``) and every action space; ``reset_jitter`` (m, default 0:
+``seeding.np_random``), every action space, and the scenario's ``[sensing]``
+noise and loss streams (a seed drawn from ``s`` and the episode number, so the
+resets after it differ and replay the same); ``reset_jitter`` (m, default 0:
 the scenario's own start, deterministic) adds uniform noise in
 ``[-reset_jitter, reset_jitter]`` from ``np_random`` to every initial coordinate.
+An env never seeded runs its first episode on the scenario's own seed.
+
+``state()`` (``state_space``, ``Box(-inf, inf, (4 N,), float64)``): every
+robot's ``(x, y, vx, vy)``, true, flattened. ``env()`` and ``raw_env()`` give the
+same env in PettingZoo's AEC form (``raw_env``: ``parallel_to_aec``; ``env``:
+with PettingZoo's order-enforcing wrapper), as PettingZoo's own envs do.
 The other options: ``backend`` ("rapier"), ``require_no_contact`` (False).
 """
 
@@ -52,6 +60,8 @@ try:
     from gymnasium import spaces
     from gymnasium.utils import seeding
     from pettingzoo import ParallelEnv
+    from pettingzoo.utils import wrappers
+    from pettingzoo.utils.conversions import parallel_to_aec
 except ImportError as e:  # pragma: no cover - exercised only without the extras
     raise ImportError(
         "swarmfind.env needs pettingzoo and gymnasium: pip install 'swarmfind[env]'"
@@ -117,9 +127,13 @@ class SwarmEnv(ParallelEnv):
         self._act_spaces = {
             a: spaces.Box(-self.max_force, self.max_force, (2,), np.float32) for a in self.possible_agents
         }
+        self.state_space = spaces.Box(-np.inf, np.inf, (4 * n,), np.float64)
         self.np_random, _ = seeding.np_random(None)
         self.sim: Optional[Simulation] = None
         self._cycles = 0
+        # The seed of the [sensing] noise and loss streams: (base, episode).
+        self._sensing_base: Optional[int] = None
+        self._episode = 0
 
     @functools.lru_cache(maxsize=None)
     def observation_space(self, agent):
@@ -135,11 +149,20 @@ class SwarmEnv(ParallelEnv):
             self.np_random, _ = seeding.np_random(seed)
             for k, a in enumerate(self.possible_agents):
                 self._act_spaces[a].seed(seed + 1 + k)
+            self._sensing_base, self._episode = int(seed), 0
         scenario = self.scenario
         if self.reset_jitter > 0:
             p = scenario.initial_positions
             p = p + self.np_random.uniform(-self.reset_jitter, self.reset_jitter, p.shape)
             scenario = scenario.with_initial_state(p)
+        if self._sensing_base is not None or self._episode > 0:
+            # Every episode its own sensing streams, a function of the reset seed
+            # (or of the scenario's seed before any) and the episode number; the
+            # first episode of an env never seeded keeps the scenario's own.
+            base = self.scenario.seed if self._sensing_base is None else self._sensing_base
+            entropy = [base % 2**64, self._episode]
+            scenario = scenario.with_seed(int(np.random.SeedSequence(entropy).generate_state(1, np.uint64)[0]))
+        self._episode += 1
         controller = "none" if self.action_mode == "force" else None
         self.sim = Simulation(
             scenario,
@@ -246,3 +269,14 @@ def parallel_env(scenario_or_path, **options) -> SwarmEnv:
     ``options`` are :class:`SwarmEnv`'s keyword arguments (see the module's
     documentation for the observation, action and reward)."""
     return SwarmEnv(scenario_or_path, **options)
+
+
+def raw_env(scenario_or_path, **options):
+    """The env of :func:`parallel_env` as a PettingZoo AEC env (agents act in turn)."""
+    return parallel_to_aec(parallel_env(scenario_or_path, **options))
+
+
+def env(scenario_or_path, **options):
+    """:func:`raw_env` inside PettingZoo's ``OrderEnforcingWrapper``, PettingZoo's
+    usual ``env()``."""
+    return wrappers.OrderEnforcingWrapper(raw_env(scenario_or_path, **options))

@@ -29,6 +29,60 @@ def test_seeded_resets_are_reproducible():
     assert not all(np.array_equal(a[k], c[k]) for k in a)
 
 
+def noisy_fig8_9() -> str:
+    text = open(scenario("paper_fig8_9.toml")).read()
+    return text + "\n[sensing]\nposition_noise = 0.5\ndrop_probability = 0.2\n"
+
+
+def test_the_reset_seed_seeds_the_sensing_noise_and_loss():
+    env = parallel_env(noisy_fig8_9(), backend="ideal")
+    zero = {a: np.zeros(2, dtype=np.float32) for a in env.possible_agents}
+
+    def episode(seed):
+        env.reset(seed=seed)
+        return [env.step(zero)[0] for _ in range(5)]
+
+    def same(a, b):
+        return all(np.array_equal(x[k], y[k]) for x, y in zip(a, b) for k in x)
+
+    s0, s0_again, s1 = episode(0), episode(0), episode(1)
+    assert same(s0, s0_again)
+    assert not same(s0, s1), "seeds 0 and 1 must sense differently"
+    # The resets after a seeded one go on with new streams, the same each time.
+    env.reset(seed=0)
+    env.reset()
+    second = [env.step(zero)[0] for _ in range(5)]
+    env.reset(seed=0)
+    env.reset()
+    assert same(second, [env.step(zero)[0] for _ in range(5)])
+    assert not same(second, s0)
+    # Never seeded: the first episode senses as a plain Simulation of the scenario.
+    fresh = parallel_env(noisy_fig8_9(), backend="ideal", steps_per_action=1)
+    fresh.reset()
+    sim = swarmfind.Simulation(noisy_fig8_9(), backend="ideal")
+    fresh.step({a: np.zeros(2, dtype=np.float32) for a in fresh.agents})
+    sim.step(1)
+    assert np.array_equal(fresh.sim.state().neighbour_positions, sim.state().neighbour_positions)
+
+
+def test_state_space_and_the_aec_constructors():
+    from pettingzoo.test import api_test
+
+    from swarmfind.env import env as aec_env
+    from swarmfind.env import raw_env
+
+    e = parallel_env(scenario("paper_fig10.toml"), backend="ideal")
+    e.reset(seed=0)
+    st = e.state()
+    assert st.shape == e.state_space.shape == (4 * e.scenario.n_robots,)
+    assert e.state_space.contains(st)
+    assert np.array_equal(st[:2], e.sim.positions[0]) and np.array_equal(st[2:4], e.sim.velocities[0])
+    api_test(aec_env(scenario("paper_fig10.toml"), backend="ideal", max_cycles=5), num_cycles=20)
+    raw = raw_env(scenario("paper_fig10.toml"), backend="ideal")
+    raw.reset(seed=1)
+    assert raw.agents == e.possible_agents
+
+
 def test_zero_extra_actions_follow_the_builtin_controller():
     env = parallel_env(scenario("paper_fig8_9.toml"), steps_per_action=10, backend="ideal")
     env.reset(seed=0)
