@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::Vector2;
 use swarmfind::backend::BackendKind;
 use swarmfind::control::dang_horn::DangHorn;
-use swarmfind::control::{ForceTerm, Snapshot};
+use swarmfind::control::{Controller, ForceTerm, Snapshot};
 use swarmfind::scenario::Scenario;
 use swarmfind::sim::Run;
 

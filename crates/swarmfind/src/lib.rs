@@ -49,8 +49,8 @@
 //! ```
 //! use nalgebra::Vector2;
 //! use swarmfind::backend::BackendKind;
-//! use swarmfind::control::Snapshot;
 //! use swarmfind::control::dang_horn::DangHorn;
+//! use swarmfind::control::{Controller, Snapshot};
 //! use swarmfind::record::{Observer, View};
 //! use swarmfind::scenario::Scenario;
 //! use swarmfind::sim::Run;

@@ -1,5 +1,5 @@
 //! The controller seam: what a controller sees, what it must declare, and how a
-//! force term is added to the paper's controller.
+//! force term is added to any controller.
 //!
 //! A controller is given a [`Snapshot`] of the sensed state each step and
 //! writes one force per robot. It declares the sensing ranges it needs
@@ -11,6 +11,7 @@
 use nalgebra::Vector2;
 
 use super::snapshot::Snapshot;
+use super::with_terms::WithTerms;
 
 /// How far a robot senses other robots and obstacles, m.
 ///
@@ -76,10 +77,19 @@ pub trait Controller: Send {
     /// Writes the force (N) on every robot into `out` (`out.len()` = number of robots;
     /// its previous contents are unspecified).
     fn forces(&mut self, snap: &Snapshot, out: &mut [Vector2<f64>]);
+
+    /// This controller with `term` added after its own forces (and after the
+    /// terms added before, by [`WithTerms::with_term`]).
+    fn with_term(self, term: impl ForceTerm + 'static) -> WithTerms<Self>
+    where
+        Self: Sized,
+    {
+        WithTerms::new(self).with_term(term)
+    }
 }
 
-/// An extra force term, added on top of another controller's forces
-/// (see [`DangHorn::with_term`](super::dang_horn::DangHorn::with_term)).
+/// An extra force term, added on top of any controller's forces
+/// ([`Controller::with_term`]).
 ///
 /// One call per step for the whole swarm, so a term can keep its own buffers and
 /// loop over robots without a virtual call per robot.

@@ -6,7 +6,7 @@
 
 use nalgebra::Vector2;
 
-use super::controller::{Controller, ForceTerm, SensingRanges};
+use super::controller::{Controller, SensingRanges};
 use super::snapshot::Snapshot;
 use super::{link, obstacle, target, vap};
 use crate::model::Params;
@@ -108,13 +108,12 @@ pub fn ranges(params: &Params) -> SensingRanges {
     }
 }
 
-/// The controller of Dang & Horn (2014), the default: eq. 8, plus any extra
-/// terms added with [`DangHorn::with_term`] (summed after the paper's four, in
-/// the order they were added).
+/// The controller of Dang & Horn (2014), the default: eq. 8. Extra terms go on
+/// with [`Controller::with_term`] (summed after the paper's four, in the order
+/// they were added).
 pub struct DangHorn {
     /// Table I and the interpretation choices.
     pub params: Params,
-    terms: Vec<Box<dyn ForceTerm>>,
     pool: Option<std::sync::Arc<rayon::ThreadPool>>,
     /// Which robots are in the world, once a `remove`/`add` event has said so.
     present: Option<Vec<bool>>,
@@ -125,25 +124,15 @@ impl DangHorn {
     pub fn new(params: Params) -> Self {
         DangHorn {
             params,
-            terms: Vec::new(),
             pool: None,
             present: None,
         }
-    }
-
-    /// Adds a force term after the paper's four (and after those added before).
-    pub fn with_term(mut self, term: impl ForceTerm + 'static) -> Self {
-        self.terms.push(Box::new(term));
-        self
     }
 }
 
 impl std::fmt::Debug for DangHorn {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("DangHorn")
-            .field("params", &self.params)
-            .field("extra_terms", &self.terms.len())
-            .finish()
+        f.debug_struct("DangHorn").field("params", &self.params).finish()
     }
 }
 
@@ -182,9 +171,6 @@ impl Controller for DangHorn {
         match &self.pool {
             Some(pool) => forces_par_with_vap(&self.params, snap, vap, out, pool),
             None => forces_with_vap(&self.params, snap, vap, out),
-        }
-        for term in &mut self.terms {
-            term.add(snap, out);
         }
     }
 }
