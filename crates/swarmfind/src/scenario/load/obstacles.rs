@@ -121,7 +121,8 @@ fn polygon(pts: &[P2], path: &str, c: &mut Check) -> Option<ObstacleShape> {
 
 /// No robot may start inside (or touching) an obstacle.
 pub(super) fn inside_obstacles(robots: &[RobotInit], origin_of: &[String], obstacles: &[Obstacle], c: &mut Check) {
-    let mut reported = 0;
+    // Every robot that overlaps is reported; a flood of them is cut to the
+    // first few and a count where the errors are gathered (InputErrors::in_file_order).
     for (k, o) in obstacles.iter().enumerate() {
         let (lo, hi) = o.aabb();
         for (i, r) in robots.iter().enumerate() {
@@ -130,8 +131,7 @@ pub(super) fn inside_obstacles(robots: &[RobotInit], origin_of: &[String], obsta
                 continue;
             }
             let hit = o.surface(p);
-            if hit.distance < r.radius && reported < 10 {
-                reported += 1;
+            if hit.distance < r.radius {
                 let how = if hit.distance < 0.0 {
                     "starts inside"
                 } else {
