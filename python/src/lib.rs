@@ -1089,6 +1089,62 @@ impl PySimulation {
         self.sim.backend().contacts().len()
     }
 
+    /// The current state drawn as an (height, width, 3) uint8 RGB image: robots
+    /// at their size (members blue, free orange), links between sensed
+    /// neighbours, obstacles, the target (a red ring). `view` is
+    /// `(xmin, ymin, xmax, ymax)` in m; by default everything is in view.
+    #[pyo3(signature = (width = 640, height = 480, view = None))]
+    fn render<'py>(
+        &self,
+        py: Python<'py>,
+        width: u32,
+        height: u32,
+        view: Option<(f64, f64, f64, f64)>,
+    ) -> PyResult<Bound<'py, numpy::PyArray3<u8>>> {
+        use swarmfind::plot::frame::{self, Frame, View};
+        let sim = &self.sim;
+        let positions = sim.backend().positions();
+        let neighbours = &sim.sensing().neighbours;
+        let links: Vec<(u32, u32)> = (0..neighbours.len())
+            .flat_map(|i| {
+                neighbours
+                    .of(i)
+                    .iter()
+                    .filter(move |&&j| (i as u32) < j)
+                    .map(move |&j| (i as u32, j))
+            })
+            .collect();
+        let default_radius = self.scenario.robots.first().map_or(1.0, |r| r.radius);
+        let radii: Vec<f64> = (0..positions.len())
+            .map(|i| self.scenario.robots.get(i).map_or(default_radius, |r| r.radius))
+            .collect();
+        let f = Frame {
+            positions,
+            radii: &radii,
+            members: sim.members(),
+            present: sim.present(),
+            links: &links,
+            target: sim.target().position,
+            obstacles: &self.scenario.obstacles,
+        };
+        let view = match view {
+            Some((x0, y0, x1, y1)) if x1 > x0 && y1 > y0 => View {
+                min: Vector2::new(x0, y0),
+                max: Vector2::new(x1, y1),
+            },
+            Some(v) => {
+                return Err(PyValueError::new_err(format!(
+                    "view must be (xmin, ymin, xmax, ymax) with xmax > xmin and ymax > ymin, got {v:?}"
+                )));
+            }
+            None => View::fit(&f),
+        };
+        let rgb = frame::draw(&f, view, width, height).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let image = numpy::ndarray::Array3::from_shape_vec((height as usize, width as usize, 3), rgb)
+            .expect("draw gives height x width x 3 bytes");
+        Ok(image.into_pyarray(py))
+    }
+
     /// The current sensed state, as a controller sees it: under imperfect sensing
     /// (`[sensing]`) the sensed sets and observations, as the built-in controller
     /// gets them (`state().sensed` is then True).

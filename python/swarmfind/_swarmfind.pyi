@@ -83,6 +83,9 @@ class Simulation:
         sensing_ranges: Optional[Tuple[float, float]] = None,
     ) -> Simulation: ...
     def step(self, n: int = 1, extra_force: Optional[npt.ArrayLike] = None) -> None: ...
+    def render(
+        self, width: int = 640, height: int = 480, view: Optional[Tuple[float, float, float, float]] = None
+    ) -> npt.NDArray[np.uint8]: ...
     time: float
     steps_done: int
     scenario: Scenario

@@ -42,6 +42,11 @@ the scenario's own start, deterministic) adds uniform noise in
 ``[-reset_jitter, reset_jitter]`` from ``np_random`` to every initial coordinate.
 An env never seeded runs its first episode on the scenario's own seed.
 
+Rendering: ``render_mode="rgb_array"`` makes ``render()`` return the current
+state as an (H, W, 3) uint8 frame of ``render_size`` (default (640, 480)):
+robots (members blue, free orange), links, obstacles and the target, drawn in
+Rust (``Simulation.render``).
+
 ``state()`` (``state_space``, ``Box(-inf, inf, (4 N,), float64)``): every
 robot's ``(x, y, vx, vy)``, true, flattened. ``env()`` and ``raw_env()`` give the
 same env in PettingZoo's AEC form (``raw_env``: ``parallel_to_aec``; ``env``:
@@ -52,7 +57,7 @@ The other options: ``backend`` ("rapier"), ``require_no_contact`` (False).
 from __future__ import annotations
 
 import functools
-from typing import Any, Dict, Optional
+from typing import Any, Dict, Optional, Tuple
 
 import numpy as np
 
@@ -76,7 +81,7 @@ OBS_PER_NEIGHBOUR = 5
 class SwarmEnv(ParallelEnv):
     """See the module's documentation."""
 
-    metadata = {"name": "swarmfind_v0", "render_modes": [], "is_parallelizable": True}
+    metadata = {"name": "swarmfind_v0", "render_modes": ["rgb_array"], "is_parallelizable": True}
 
     def __init__(
         self,
@@ -94,6 +99,7 @@ class SwarmEnv(ParallelEnv):
         reset_jitter: float = 0.0,
         require_no_contact: bool = False,
         render_mode: Optional[str] = None,
+        render_size: Tuple[int, int] = (640, 480),
     ):
         if action_mode not in ("extra", "force"):
             raise ValueError(f"action_mode must be 'extra' or 'force', got {action_mode!r}")
@@ -101,8 +107,11 @@ class SwarmEnv(ParallelEnv):
             raise ValueError(f"max_force must be a positive number, got {max_force}")
         if k_neighbours < 0 or steps_per_action < 1:
             raise ValueError("k_neighbours must be >= 0 and steps_per_action >= 1")
-        if render_mode is not None:
-            raise ValueError("swarmfind's env does not render; use swarmfind.run(out=...) and `swarmfind replay`")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        width, height = render_size
+        if not (int(width) >= 1 and int(height) >= 1):
+            raise ValueError(f"render_size must be (width, height) of 1 pixel or more, got {render_size!r}")
         self.scenario = _scenario(scenario_or_path)
         self.backend = backend
         self.action_mode = action_mode
@@ -117,7 +126,8 @@ class SwarmEnv(ParallelEnv):
         self.contact_penalty = float(contact_penalty)
         self.reset_jitter = float(reset_jitter)
         self.require_no_contact = bool(require_no_contact)
-        self.render_mode = None
+        self.render_mode = render_mode
+        self.render_size = (int(width), int(height))
         self.r0 = self.scenario.desired_distance
         n = self.scenario.n_robots
         self.possible_agents = [f"robot_{i}" for i in range(n)]
@@ -203,7 +213,14 @@ class SwarmEnv(ParallelEnv):
         return obs, rewards, terminations, truncations, infos
 
     def render(self):
-        return None
+        """With ``render_mode="rgb_array"``, the current state as an (H, W, 3)
+        uint8 frame (``Simulation.render``); otherwise None."""
+        if self.render_mode != "rgb_array":
+            return None
+        if self.sim is None:
+            raise RuntimeError("render() before reset()")
+        width, height = self.render_size
+        return self.sim.render(width, height)
 
     def close(self):
         self.sim = None

@@ -149,3 +149,38 @@ def test_bad_options_are_rejected():
         parallel_env(scenario("paper_fig8_9.toml"), action_mode="torque")
     with pytest.raises(TypeError):
         parallel_env(scenario("paper_fig8_9.toml"), no_such_option=1)
+
+
+def test_rgb_array_frames_show_the_robots_where_they_are():
+    env = parallel_env(scenario("paper_fig10.toml"), backend="ideal", render_mode="rgb_array", render_size=(400, 300))
+    env.reset(seed=0)
+    zero = {a: np.zeros(2, dtype=np.float32) for a in env.agents}
+    for _ in range(30):
+        env.step(zero)
+    frame = env.render()
+    assert frame.shape == (300, 400, 3) and frame.dtype == np.uint8
+    # Drawn in a view of our own: the robots and the target, 50 m around,
+    # fitted and centred, y up.
+    p, target = env.sim.positions, env.sim.state().target_position
+    pts = np.vstack([p, target[None, :]])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    view = (*(lo - 50.0), *(hi + 50.0))
+    frame = env.sim.render(400, 300, view=view)
+    size = np.array([view[2] - view[0], view[3] - view[1]])
+    scale = min(400 / size[0], 300 / size[1])
+    offset = (np.array([400, 300]) - size * scale) / 2
+    member, free = np.array([31, 119, 180]), np.array([255, 127, 14])
+    for i, pos in enumerate(p):
+        col, row = offset[0] + (pos[0] - view[0]) * scale, 300 - (offset[1] + (pos[1] - view[1]) * scale)
+        colour = frame[int(round(row)), int(round(col))]
+        expected = member if env.sim.members[i] else free
+        assert np.array_equal(colour, expected), (i, colour)
+    # a corner of the view is background
+    assert frame[0, 0].tolist() == [255, 255, 255]
+    plain = parallel_env(scenario("paper_fig10.toml"), backend="ideal")
+    plain.reset(seed=0)
+    assert plain.render() is None
+    with pytest.raises(ValueError, match="render_mode"):
+        parallel_env(scenario("paper_fig10.toml"), render_mode="human")
+    with pytest.raises(ValueError, match="view"):
+        env.sim.render(10, 10, view=(1.0, 0.0, 0.0, 1.0))

@@ -9,6 +9,8 @@
 //! - `sweep-<key>` (for a whole sweep, unsharded or merged): every metric against each grid
 //!   key, the mean over seeds with its min-to-max spread, one panel per metric (`sweep`
 //!   for a sweep without grid keys);
+//! - [`frame`]: one instant drawn as RGB pixels (a learning environment's
+//!   `render()`, an animation's frames);
 //! - the robustness report's figures (`swarmfind robustness`, docs/robustness/): the
 //!   fraction of runs holding each claim and the closest approach against the level of
 //!   one imperfection.
@@ -23,6 +25,7 @@
 mod compare;
 mod dir;
 mod distances;
+pub mod frame;
 mod membership;
 mod robustness;
 mod style;
