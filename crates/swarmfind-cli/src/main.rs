@@ -80,6 +80,27 @@ enum Command {
         /// The output directory of `swarmfind run`.
         dir: PathBuf,
     },
+    /// Write a run as an animation: an animated GIF, or an MP4 through ffmpeg
+    /// (which must be installed), its recorded frames in one fixed view.
+    Video {
+        /// The output directory of `swarmfind run`.
+        dir: PathBuf,
+        /// The file to write: NAME.gif or NAME.mp4.
+        #[arg(long)]
+        out: PathBuf,
+        /// Frames per second.
+        #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=100))]
+        fps: u32,
+        /// Width in pixels.
+        #[arg(long, default_value_t = 640, value_parser = clap::value_parser!(u32).range(16..=4096))]
+        width: u32,
+        /// Height in pixels.
+        #[arg(long, default_value_t = 480, value_parser = clap::value_parser!(u32).range(16..=4096))]
+        height: u32,
+        /// The most frames drawn: the recorded instants are thinned evenly to at most this many.
+        #[arg(long, default_value_t = 600, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+        max_frames: u64,
+    },
     /// Run a scenario on both backends side by side and report how far they diverge
     /// (OUT holds rapier/, ideal/ and compare.json; default out/<scenario file stem>-compare).
     Compare {
@@ -248,6 +269,21 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
         Command::Replay { dir } => {
             report(vec![swarmfind::replay::write_replay(&dir)?]);
             Ok(ExitCode::SUCCESS)
+        }
+        Command::Video {
+            dir,
+            out,
+            fps,
+            width,
+            height,
+            max_frames,
+        } => {
+            let opts = swarmfind::plot::video::VideoOptions {
+                size: (width, height),
+                fps,
+                max_frames: max_frames as usize,
+            };
+            video(&dir, &out, opts)
         }
         Command::Compare { sim } => {
             let s = load_sim(&sim)?;
@@ -459,6 +495,74 @@ fn run_sweep(
 }
 
 /// Prints the files written, one a line.
+/// `swarmfind video`: a GIF by the library, an MP4 by piping raw frames to ffmpeg.
+fn video(dir: &Path, out: &Path, opts: swarmfind::plot::video::VideoOptions) -> anyhow::Result<ExitCode> {
+    use swarmfind::plot::video;
+    let ext = out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    if !matches!(ext.as_deref(), Some("gif" | "mp4")) {
+        anyhow::bail!("--out {}: the file must end in .gif or .mp4", out.display());
+    }
+    let run = swarmfind::record::RunOutput::read(dir)?;
+    let frames = if ext.as_deref() == Some("gif") {
+        video::write_gif(&run, out, opts)?
+    } else {
+        mp4(&run, out, opts)?
+    };
+    println!("wrote {} ({frames} frames at {} fps)", out.display(), opts.fps);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Pipes the frames to `ffmpeg`, which writes a temporary file beside `out`;
+/// that is renamed onto `out` only once ffmpeg has succeeded.
+fn mp4(
+    run: &swarmfind::record::RunOutput,
+    out: &Path,
+    opts: swarmfind::plot::video::VideoOptions,
+) -> anyhow::Result<usize> {
+    use std::io::Write;
+    use std::process::{Command, Stdio};
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = out.with_file_name(format!(".{name}.tmp.{}.mp4", std::process::id()));
+    let (w, h) = opts.size;
+    let mut child = match Command::new("ffmpeg")
+        .args(["-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24"])
+        .args(["-s", &format!("{w}x{h}"), "-r", &opts.fps.to_string(), "-i", "-"])
+        .args(["-pix_fmt", "yuv420p", "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2"])
+        .arg(&tmp)
+        .stdin(Stdio::piped())
+        .spawn()
+    {
+        Ok(c) => c,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            anyhow::bail!(
+                "--out {}: an MP4 needs ffmpeg, which is not installed (apt-get install ffmpeg); write a .gif instead",
+                out.display()
+            );
+        }
+        Err(e) => return Err(anyhow::anyhow!("cannot start ffmpeg: {e}")),
+    };
+    let mut stdin = child.stdin.take().expect("stdin was piped");
+    let drawn = swarmfind::plot::video::draw_frames(run, opts, |rgb| {
+        stdin.write_all(rgb).map_err(|e| swarmfind::Error::write(&tmp, e))
+    });
+    drop(stdin);
+    let status = child.wait()?;
+    match (drawn, status.success()) {
+        (Ok(frames), true) => {
+            std::fs::rename(&tmp, out).map_err(|e| swarmfind::Error::write(out, e))?;
+            Ok(frames)
+        }
+        (drawn, _) => {
+            let _ = std::fs::remove_file(&tmp);
+            drawn?;
+            Err(anyhow::anyhow!("ffmpeg failed ({status}) writing {}", out.display()))
+        }
+    }
+}
+
 fn report(files: Vec<PathBuf>) {
     for f in files {
         println!("wrote {}", f.display());

@@ -22,6 +22,7 @@ mod stability;
 mod stability_monitor;
 mod sweep;
 mod sweep_plot;
+mod video;
 mod wheeled_input;
 
 use crate::common::temp_dir;

@@ -10,7 +10,8 @@
 //!   key, the mean over seeds with its min-to-max spread, one panel per metric (`sweep`
 //!   for a sweep without grid keys);
 //! - [`frame`]: one instant drawn as RGB pixels (a learning environment's
-//!   `render()`, an animation's frames);
+//!   `render()`, an animation's frames); [`video`]: a run's frames as an
+//!   animated GIF (`swarmfind video`);
 //! - the robustness report's figures (`swarmfind robustness`, docs/robustness/): the
 //!   fraction of runs holding each claim and the closest approach against the level of
 //!   one imperfection.
@@ -31,6 +32,7 @@ mod robustness;
 mod style;
 mod sweep;
 mod trajectories;
+pub mod video;
 
 pub use compare::{Compare, Deviation};
 pub use dir::{plot_dir, plot_run, plot_sweep};
