@@ -250,6 +250,9 @@ mod tests {
         for k in 0..3 {
             assert_eq!(u3[k], u[k] + Vector2::new(0.25, 0.0));
         }
+        // With a term it is still the paper's controller, watched by the monitor.
+        assert!(c.has_paper_stability_bound());
+        assert_eq!((c.name(), c.desired_distance()), ("dang_horn", Some(20.0)));
         assert_eq!(
             c.ranges(),
             SensingRanges {

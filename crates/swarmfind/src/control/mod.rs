@@ -16,8 +16,6 @@ pub mod olfati_saber;
 mod snapshot;
 pub mod target;
 pub mod vap;
-mod with_terms;
 
-pub use controller::{Controller, ControllerKind, ForceTerm, SensingRanges};
+pub use controller::{Controller, ControllerKind, ForceTerm, SensingRanges, WithTerms};
 pub use snapshot::{Neighbours, Observation, ObstacleHit, ObstacleHits, Sensing, Snapshot, TargetState};
-pub use with_terms::WithTerms;
