@@ -117,6 +117,34 @@ enum Command {
         #[arg(long, short)]
         quiet: bool,
     },
+    /// Search a box of scenario values with an optimiser (CMA-ES with restarts) for the run
+    /// with the smallest gap between two bodies; write DIR/worst.toml, falsify.json,
+    /// history.csv and DIR/figures/. Exit code 1 when a contact was found, 0 when none.
+    Falsify {
+        /// The falsification file (TOML; see docs/FALSIFY.md).
+        file: PathBuf,
+        /// Output directory.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Runs at once [default: the number of cores]; the result is the same for any number.
+        #[arg(long, value_name = "J")]
+        jobs: Option<std::num::NonZeroUsize>,
+        /// Backend for every run, overriding the file's `backend` [default: rapier].
+        #[arg(long)]
+        backend: Option<BackendKind>,
+        /// Spend the whole budget even after a contact (without it a contact ends the search).
+        #[arg(long)]
+        full: bool,
+        /// Also draw the same budget uniformly at random, for the convergence figure.
+        #[arg(long)]
+        compare_random: bool,
+        /// Leave a found contact as found (without it, it is shrunk toward the base values).
+        #[arg(long)]
+        no_shrink: bool,
+        /// No progress bar.
+        #[arg(long, short)]
+        quiet: bool,
+    },
     /// Run the paper's three scenarios on both backends (and variants) and write the
     /// reproduction report (docs/reports/REPRODUCTION.md) with its figures.
     #[cfg(feature = "studies")]
@@ -295,6 +323,28 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             allow_large,
             quiet,
         ),
+        Command::Falsify {
+            file,
+            out,
+            jobs,
+            backend,
+            full,
+            compare_random,
+            no_shrink,
+            quiet,
+        } => falsify(
+            &file,
+            &out,
+            &swarmfind::falsify::SearchOptions {
+                backend,
+                jobs: jobs.map(|j| j.get()),
+                full,
+                compare_random,
+                no_shrink,
+                progress: None,
+            },
+            quiet,
+        ),
         #[cfg(feature = "studies")]
         Command::Reproduce {
             out,
@@ -456,6 +506,78 @@ fn run_sweep(
         out.join("sweep.csv").display()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+fn falsify(file: &Path, out: &Path, opts: &swarmfind::falsify::SearchOptions, quiet: bool) -> anyhow::Result<ExitCode> {
+    use swarmfind::falsify::{FalsifyProgress, Phase};
+    let f = swarmfind::falsify::Falsification::from_file(file)?;
+    let bar = progress_bar(f.budget as u64, quiet, "falsify");
+    let tick = |p: FalsifyProgress| {
+        if let Some(b) = &bar {
+            b.set_length(p.total as u64);
+            b.set_position(p.done as u64);
+            b.set_prefix(p.phase.name());
+            b.set_message(format!(
+                "{}/{} runs, smallest {} {:.3} m",
+                p.done, p.total, f.objective, p.best
+            ));
+        }
+    };
+    let found = swarmfind::falsify::search(
+        &f,
+        &swarmfind::falsify::SearchOptions {
+            progress: Some(&tick),
+            ..*opts
+        },
+    )?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let mut files = swarmfind::falsify::write(&f, &found, out)?;
+    files.extend(swarmfind::plot::plot_falsify(out)?);
+    report(files);
+    let e = found.counterexample();
+    let random = found
+        .random_worst
+        .as_ref()
+        .map(|r| {
+            format!(
+                "; random sampling's smallest {:.6} m in {} runs",
+                r.objective,
+                found.runs(Phase::Random)
+            )
+        })
+        .unwrap_or_default();
+    println!(
+        "{}: {} on {}: smallest {} {:.6} m in {} runs of the optimiser{random}; {}",
+        out.display(),
+        file.display(),
+        found.backend,
+        f.objective,
+        found.worst.objective,
+        found.runs(Phase::Optimiser),
+        if found.contact() {
+            format!(
+                "a contact: {} ({} = {:.6} m after {} shrink runs)",
+                out.join(if found.shrunk.is_some() {
+                    "shrunk.toml"
+                } else {
+                    "worst.toml"
+                })
+                .display(),
+                f.objective,
+                e.objective,
+                found.runs(Phase::Shrink)
+            )
+        } else {
+            "no contact within the budget".to_string()
+        }
+    );
+    Ok(if found.contact() {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
 /// Prints the files written, one a line.

@@ -116,6 +116,25 @@ pub enum Error {
         /// The cause.
         source: rayon::ThreadPoolBuildError,
     },
+    /// The optimiser of a falsification cannot run as asked (exit code 2).
+    #[error("falsification: {message}")]
+    Optimiser {
+        /// What is wrong.
+        message: String,
+    },
+    /// A no-contact check found a contact (exit code 1); the message holds the
+    /// counterexample as a scenario file.
+    #[error("{what}: a contact ({objective} = {value} m); the counterexample:\n{scenario}")]
+    ContactFound {
+        /// What found it: a seed, or the falsification.
+        what: String,
+        /// The objective's name.
+        objective: String,
+        /// Its value, m (negative).
+        value: f64,
+        /// The counterexample, as a scenario file.
+        scenario: String,
+    },
     /// A backend is not available or cannot run this scenario (exit code 2).
     #[error("backend `{backend}`: {message}")]
     Backend {
@@ -175,7 +194,7 @@ impl Error {
     /// The process exit code: 1 for a failed simulation, 2 for bad input.
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::Simulation { .. } => 1,
+            Error::Simulation { .. } | Error::ContactFound { .. } => 1,
             _ => 2,
         }
     }

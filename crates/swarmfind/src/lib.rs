@@ -29,8 +29,11 @@
 //!    guard, step; the stability monitor.
 //! 7. [`compare`]: both backends in lockstep, and their divergence; [`sweep`]:
 //!    parameter sweeps over a grid and seeds, sharded, resumable, merged.
-//! 8. `plot` (cargo feature `figures`): figures (SVG and PNG) from output files;
-//!    [`replay`]: one self-contained HTML page that animates a run.
+//! 8. [`falsify`]: a search with an optimiser for the contact that random
+//!    seeds miss, handed back as a scenario file.
+//! 9. `plot` (cargo feature `figures`): figures (SVG and PNG) from output files;
+//!    [`replay`]: one self-contained HTML page that animates a run;
+//!    [`testing`]: the no-contact check for a user's own `cargo test`.
 //!
 //! Every public item has one path: a layer's root re-exports the items of its
 //! private files (`swarmfind::control::Snapshot`, `swarmfind::model::Params`);
@@ -95,6 +98,7 @@ pub mod backend;
 pub mod compare;
 pub mod control;
 mod error;
+pub mod falsify;
 mod geometry;
 pub mod model;
 #[cfg(feature = "figures")]
@@ -104,6 +108,7 @@ pub mod replay;
 pub mod scenario;
 pub mod sim;
 pub mod sweep;
+pub mod testing;
 pub mod threads;
 
 pub use error::{Error, InputError, InputErrors, Result, StopReason};

@@ -10,6 +10,9 @@ use crate::record::{COMPARE_RUNS, RunOutput, is_compare_dir};
 /// Draws the figures of the run, `compare` or sweep output in `dir` into `dir/figures/`
 /// and returns the files written (an SVG and a PNG per figure).
 ///
+/// For a falsification directory (with `falsify.json`) this draws the convergence
+/// figure ([`super::plot_falsify`]).
+///
 /// For a sweep directory (with a `sweep.json`) this draws one figure per grid key (see
 /// [`plot_sweep`]).
 ///
@@ -17,6 +20,9 @@ use crate::record::{COMPARE_RUNS, RunOutput, is_compare_dir};
 /// `dir/figures/compare.*` and the figures of each of the two runs into their own
 /// `figures/` directories.
 pub fn plot_dir(dir: &Path) -> Result<Vec<PathBuf>> {
+    if dir.join("falsify.json").is_file() && dir.join("history.csv").is_file() {
+        return super::plot_falsify(dir);
+    }
     if is_sweep_dir(dir) {
         return plot_sweep(dir);
     }

@@ -9,6 +9,8 @@
 //! - `sweep-<key>` (for a whole sweep, unsharded or merged): every metric against each grid
 //!   key, the mean over seeds with its min-to-max spread, one panel per metric (`sweep`
 //!   for a sweep without grid keys);
+//! - `convergence` (for a `swarmfind falsify` directory): the smallest objective so far
+//!   against the runs, for the optimiser and for random sampling;
 //! - the robustness report's figures (`swarmfind robustness`, docs/robustness/): the
 //!   fraction of runs holding each claim and the closest approach against the level of
 //!   one imperfection.
@@ -21,6 +23,7 @@
 //! or counted.
 
 mod compare;
+mod convergence;
 mod dir;
 mod distances;
 mod membership;
@@ -30,6 +33,7 @@ mod sweep;
 mod trajectories;
 
 pub use compare::{Compare, Deviation};
+pub use convergence::{Convergence, plot_falsify};
 pub use dir::{plot_dir, plot_run, plot_sweep};
 pub use distances::Distances;
 pub use membership::Membership;

@@ -16,7 +16,8 @@
 //! | 5 | `record` |
 //! | 6 | `sim` |
 //! | 7 | `compare`, `sweep`, `geometry` |
-//! | 8 | `plot`, `replay` |
+//! | 8 | `falsify` |
+//! | 9 | `plot`, `replay`, `testing` |
 //!
 //! What counts as an import: every `crate::…`, `super::…` and `self::…` path in
 //! the code of a file (comments and `#[cfg(test)] mod tests` left out: a test
@@ -36,7 +37,8 @@ const LAYERS: &[&[&str]] = &[
     &["record"],
     &["sim"],
     &["compare", "sweep", "geometry"],
-    &["plot", "replay"],
+    &["falsify"],
+    &["plot", "replay", "testing"],
 ];
 
 /// A module path inside the crate (`[]` is the crate root).

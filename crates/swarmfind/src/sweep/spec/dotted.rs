@@ -5,7 +5,7 @@ use toml::Value;
 
 /// One step of a grid key's path into the scenario.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub(super) enum Seg {
+pub(crate) enum Seg {
     /// A table key.
     Key(String),
     /// An index into an array (`robots[2]`).
@@ -13,7 +13,7 @@ pub(super) enum Seg {
 }
 
 /// Splits `params.link.k3` or `robots[2].position` into segments.
-pub(super) fn parse_key(key: &str) -> std::result::Result<Vec<Seg>, String> {
+pub(crate) fn parse_key(key: &str) -> std::result::Result<Vec<Seg>, String> {
     let mut segs = Vec::new();
     for part in key.split('.') {
         let (name, mut rest) = match part.find('[') {
@@ -46,7 +46,7 @@ pub(super) fn parse_key(key: &str) -> std::result::Result<Vec<Seg>, String> {
 }
 
 /// The path as the scenario loader names fields: `a.b[2].c`.
-pub(super) fn path_string(segs: &[Seg]) -> String {
+pub(crate) fn path_string(segs: &[Seg]) -> String {
     let mut s = String::new();
     for seg in segs {
         match seg {
@@ -63,7 +63,7 @@ pub(super) fn path_string(segs: &[Seg]) -> String {
 }
 
 /// Sets the value at `path` in `table`, creating missing intermediate tables.
-pub(super) fn set_path(table: &mut toml::Table, path: &[Seg], value: Value) -> std::result::Result<(), String> {
+pub(crate) fn set_path(table: &mut toml::Table, path: &[Seg], value: Value) -> std::result::Result<(), String> {
     let Some((Seg::Key(first), rest)) = path.split_first() else {
         return Err("a grid key must start with a name".into());
     };
@@ -75,6 +75,22 @@ pub(super) fn set_path(table: &mut toml::Table, path: &[Seg], value: Value) -> s
         .entry(first.clone())
         .or_insert_with(|| Value::Table(toml::Table::new()));
     set_in_value(next, first, rest, value)
+}
+
+/// The value at `path` in `table`, if the table holds it.
+pub(crate) fn get_path<'t>(table: &'t toml::Table, path: &[Seg]) -> Option<&'t Value> {
+    let (Seg::Key(first), rest) = path.split_first()? else {
+        return None;
+    };
+    let mut cur = table.get(first)?;
+    for seg in rest {
+        cur = match (seg, cur) {
+            (Seg::Key(k), Value::Table(t)) => t.get(k)?,
+            (Seg::Index(i), Value::Array(a)) => a.get(*i)?,
+            _ => return None,
+        };
+    }
+    Some(cur)
 }
 
 fn set_in_value(cur: &mut Value, at: &str, path: &[Seg], value: Value) -> std::result::Result<(), String> {
@@ -164,6 +180,12 @@ mod tests {
         )
         .unwrap();
         assert_eq!(t["robots"][0]["position"][0].as_float(), Some(5.0));
+        assert_eq!(
+            get_path(&t, &parse_key("robots[0].position[1]").unwrap()),
+            Some(&Value::Float(6.0))
+        );
+        assert_eq!(get_path(&t, &parse_key("robots[1].position").unwrap()), None);
+        assert_eq!(get_path(&t, &parse_key("duration[0]").unwrap()), None);
         let e = set_path(&mut t, &parse_key("duration.x").unwrap(), Value::Float(1.0)).unwrap_err();
         assert!(e.contains("`duration` is a float"), "{e}");
         let e = set_path(&mut t, &parse_key("robots[3].position").unwrap(), Value::Float(1.0)).unwrap_err();

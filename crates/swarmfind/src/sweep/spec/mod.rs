@@ -7,5 +7,6 @@ mod parse;
 mod shard;
 mod sweep_file;
 
+pub(crate) use dotted::{Seg, get_path, parse_key, path_string, set_path};
 pub use shard::Shard;
 pub use sweep_file::{GridKey, MAX_RUNS, RunPoint, Sweep};
