@@ -674,6 +674,53 @@ fn backend_kind(name: &str) -> PyResult<BackendKind> {
     name.parse::<BackendKind>().map_err(PyValueError::new_err)
 }
 
+// ---------------------------------------------------------------- falsify
+
+/// Runs the falsification file `file` as `swarmfind falsify` does; returns the text
+/// of its `falsify.json`. With `out`, writes the command's outputs there too
+/// (worst.toml, shrunk.toml, history.csv, falsify.json, figures/).
+#[pyfunction]
+#[pyo3(signature = (file, out = None, jobs = None, backend = None, full = false, compare_random = false, shrink = true))]
+#[allow(clippy::too_many_arguments)]
+fn falsify(
+    py: Python<'_>,
+    file: PathBuf,
+    out: Option<PathBuf>,
+    jobs: Option<usize>,
+    backend: Option<&str>,
+    full: bool,
+    compare_random: bool,
+    shrink: bool,
+) -> PyResult<String> {
+    let backend = backend.map(backend_kind).transpose()?;
+    if jobs == Some(0) {
+        return Err(PyValueError::new_err("jobs must be at least 1"));
+    }
+    let f = swarmfind::falsify::Falsification::from_file(&file).map_err(to_py)?;
+    py.detach(|| {
+        let found = swarmfind::falsify::search(
+            &f,
+            &swarmfind::falsify::SearchOptions {
+                backend,
+                jobs,
+                full,
+                compare_random,
+                no_shrink: !shrink,
+                progress: None,
+            },
+        )?;
+        if let Some(dir) = &out {
+            swarmfind::falsify::write(&f, &found, dir)?;
+            swarmfind::plot::plot_falsify(dir)?;
+        }
+        Ok(
+            serde_json::to_string_pretty(&swarmfind::falsify::record(&f, &found))
+                .expect("plain data always serializes"),
+        )
+    })
+    .map_err(to_py)
+}
+
 // ---------------------------------------------------------------- run
 
 /// Collects the trajectory and metrics rows of a run, as the CSV writers write them.
@@ -1066,6 +1113,7 @@ fn _swarmfind(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyOlfatiSaber>()?;
     m.add_class::<PySimulation>()?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(falsify, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -9,6 +9,8 @@ controller on rapier2d physics or the idealised integrator, with numpy arrays.
   step, with a Python controller ``f(state) -> (N, 2) forces`` if wanted;
 - ``DangHorn(scenario_or_path).forces(state)``: the paper's controller;
   ``OlfatiSaber(scenario_or_path).forces(state)``: Olfati-Saber's flocking;
+- ``falsify(path, out=None, ...)`` -> dict: ``swarmfind falsify``'s search for a
+  contact, its ``falsify.json`` as a dict;
 - ``swarmfind.env.parallel_env(...)``: a PettingZoo ParallelEnv.
 """
 
@@ -38,6 +40,7 @@ __all__ = [
     "ScenarioError",
     "SimulationError",
     "read_output",
+    "falsify",
 ]
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -191,6 +194,32 @@ def run(
         sensing_ranges,
     )
     return Result(raw, out_s)
+
+
+def falsify(
+    path: PathLike,
+    out: Optional[PathLike] = None,
+    *,
+    jobs: Optional[int] = None,
+    backend: Optional[str] = None,
+    full: bool = False,
+    compare_random: bool = False,
+    shrink: bool = True,
+) -> Dict[str, Any]:
+    """Searches a falsification file's box for a contact, as ``swarmfind falsify`` does.
+
+    ``path`` is a falsification file (docs/FALSIFY.md); the result is its
+    ``falsify.json`` as a dict (``contact``, ``worst``, ``shrunk``, ``random``,
+    ``runs``, ...), equal to the command's but for ``seconds``. ``out`` writes the
+    command's files there too (worst.toml, shrunk.toml, history.csv, falsify.json,
+    figures/convergence.*). ``jobs``, ``backend``, ``full`` and ``compare_random`` are
+    the command's options; ``shrink=False`` is ``--no-shrink``. A bad file raises
+    :class:`ScenarioError` with the command's located message. The GIL is released
+    while the search runs.
+    """
+    out_s = os.fspath(out) if out is not None else None
+    text = _swarmfind.falsify(os.fspath(path), out_s, jobs, backend, full, compare_random, shrink)
+    return json.loads(text)
 
 
 class Simulation(_swarmfind.Simulation):

@@ -105,3 +105,13 @@ def run(
     require_no_contact: bool = False,
     sensing_ranges: Optional[Tuple[float, float]] = None,
 ) -> Dict[str, Any]: ...
+
+def falsify(
+    file: str,
+    out: Optional[str] = None,
+    jobs: Optional[int] = None,
+    backend: Optional[str] = None,
+    full: bool = False,
+    compare_random: bool = False,
+    shrink: bool = True,
+) -> str: ...

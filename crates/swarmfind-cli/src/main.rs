@@ -225,6 +225,29 @@ enum Command {
         #[arg(long, short)]
         quiet: bool,
     },
+    /// Search the paper's three scenarios and a scenario of the no-contact test's regime
+    /// under each imperfection, the time step and the initial jitter with the optimiser
+    /// of `falsify` and with random sampling at the same budget, and write the report
+    /// (docs/reports/FALSIFICATION.md) and its counterexamples (docs/reports/falsification/).
+    #[cfg(feature = "studies")]
+    Falsification {
+        /// The report; the counterexamples go to `falsification/` beside it.
+        #[arg(long, value_name = "FILE", default_value = "docs/reports/FALSIFICATION.md")]
+        report: PathBuf,
+        /// Where the paper's scenario files are.
+        #[arg(long, value_name = "DIR", default_value = "scenarios")]
+        scenarios: PathBuf,
+        /// Only the regime scenario's rows (the studies' golden test compares them with the
+        /// committed report); no counterexample files.
+        #[arg(long)]
+        subset: bool,
+        /// Runs at once [default: the number of cores].
+        #[arg(long, value_name = "J")]
+        jobs: Option<std::num::NonZeroUsize>,
+        /// Do not list the searches on stderr as they finish.
+        #[arg(long, short)]
+        quiet: bool,
+    },
     /// Join the shard directories of one sweep into OUT/sweep.csv, as an unsharded sweep writes it.
     Merge {
         /// Output directory.
@@ -425,6 +448,25 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
                 report: &file,
                 regime_seeds: seeds,
                 subset,
+                progress: if quiet { None } else { Some(&tell) },
+            })?;
+            report(vec![file]);
+            Ok(ExitCode::SUCCESS)
+        }
+        #[cfg(feature = "studies")]
+        Command::Falsification {
+            report: file,
+            scenarios,
+            subset,
+            jobs,
+            quiet,
+        } => {
+            let tell = |line: &str| eprintln!("searched {line}");
+            swarmfind_studies::falsification_report::write(&swarmfind_studies::falsification_report::Options {
+                scenarios: &scenarios,
+                report: &file,
+                subset,
+                jobs: jobs.map(|j| j.get()),
                 progress: if quiet { None } else { Some(&tell) },
             })?;
             report(vec![file]);

@@ -8,6 +8,8 @@
 //! - [`reproduce`]: the paper's section V claim by claim, as `REPRODUCTION.md`.
 //! - [`controllers_report`]: both built-in controllers side by side, as `CONTROLLERS.md`.
 //! - [`robustness`]: the paper's claims under imperfect robots, as `ROBUSTNESS.md`.
+//! - [`falsification_report`]: where the no-contact claim breaks first, found by an optimiser
+//!   and by random sampling, as `FALSIFICATION.md`.
 //! - [`wheeled_report`]: the paper's runs on unicycle robots, the generated section of `WHEELED.md`.
 //!
 //! Each is data (its scenarios, edits and columns) and prose on the [`kit`]:
@@ -16,6 +18,7 @@
 #![warn(missing_docs)]
 
 pub mod controllers_report;
+pub mod falsification_report;
 pub mod kit;
 pub mod reproduce;
 pub mod robustness;

@@ -12,6 +12,7 @@ mod bad_input;
 mod contacts;
 mod deploy;
 mod events;
+mod falsify;
 mod imperfect_input;
 mod olfati_saber;
 mod parquet_output;
@@ -34,15 +35,51 @@ pub fn bin() -> std::process::Command {
 /// Writes `text` as a scenario, runs `swarmfind run` and `check` on it, and
 /// checks exit code 2, the location `file:line:column`, the field and a phrase.
 pub fn rejects(name: &str, text: &str, line: usize, column: usize, field: &str, phrase: &str) {
+    rejects_by(
+        name,
+        text,
+        &[],
+        &[&["run", "--backend", "ideal"], &["check"]],
+        (line, column, field, phrase),
+    );
+}
+
+/// [`rejects`] for a falsification file: written beside `base.toml` (the ring of
+/// `scenarios/falsify_ring_base.toml`), run with `swarmfind falsify`.
+pub fn rejects_falsify(name: &str, text: &str, line: usize, column: usize, field: &str, phrase: &str) {
+    let base = std::fs::read_to_string(common::root().join("scenarios/falsify_ring_base.toml")).unwrap();
+    rejects_by(
+        name,
+        text,
+        &[("base.toml", &base)],
+        &[&["falsify"]],
+        (line, column, field, phrase),
+    );
+}
+
+/// Writes `text` as `NAME.toml` (and the `beside` files next to it), runs each of
+/// `commands` on it with `--quiet` (and `--out` where it writes), and checks exit
+/// code 2, the location, the field and the phrase, and that nothing was written.
+fn rejects_by(
+    name: &str,
+    text: &str,
+    beside: &[(&str, &str)],
+    commands: &[&[&str]],
+    (line, column, field, phrase): (usize, usize, &str, &str),
+) {
     let dir = temp_dir(&format!("bad-{name}"));
     let file = dir.join(format!("{name}.toml"));
     std::fs::write(&file, text).unwrap();
+    for (other, content) in beside {
+        std::fs::write(dir.join(other), content).unwrap();
+    }
     let out_dir = dir.join("out");
-    for cmd in ["run", "check"] {
+    for args in commands {
+        let cmd = args[0];
         let mut c = bin();
-        c.arg(cmd).arg(&file);
-        if cmd == "run" {
-            c.args(["--backend", "ideal", "--quiet", "--out"]).arg(&out_dir);
+        c.arg(cmd).arg(&file).args(&args[1..]);
+        if cmd != "check" {
+            c.args(["--quiet", "--out"]).arg(&out_dir);
         }
         let out = c.output().unwrap();
         let stderr = String::from_utf8_lossy(&out.stderr);

@@ -5,6 +5,7 @@
 mod common;
 
 mod controllers;
+mod falsification;
 mod no_contact_seeds;
 mod reproduce;
 mod robustness;

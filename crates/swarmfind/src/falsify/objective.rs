@@ -98,7 +98,7 @@ mod tests {
     use super::*;
 
     fn scenario(radii: &[f64]) -> Scenario {
-        let mut text = String::from("duration = 1.0\n[target]\nkind = \"linear\"\n");
+        let mut text = String::from("duration = 1.0\n[target]\nkind = \"linear\"\np0 = [0.0, 0.0]\n");
         for (i, r) in radii.iter().enumerate() {
             text.push_str(&format!("[[robots]]\nposition = [{}.0, 0.0]\nradius = {r}\n", 10 * i));
         }
@@ -112,8 +112,8 @@ mod tests {
         assert_eq!(gaps(&s, None, Some(f64::INFINITY)), (f64::INFINITY, f64::INFINITY));
         let s = scenario(&[1.0, 1.0]);
         assert_eq!(gaps(&s, Some(1.5), None), (-0.5, f64::INFINITY));
-        // A lone robot has no pair.
-        assert_eq!(gaps(&scenario(&[1.0]), Some(3.0), Some(3.0)), (f64::INFINITY, 2.0));
+        // No pair or obstacle distance known: no gap.
+        assert_eq!(gaps(&s, Some(f64::INFINITY), Some(3.0)), (f64::INFINITY, 2.0));
     }
 
     #[test]

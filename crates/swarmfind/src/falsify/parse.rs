@@ -193,7 +193,7 @@ fn range(min: &Value, max: &Value) -> std::result::Result<Domain, String> {
     match (number(min), number(max)) {
         (Some(a), Some(b)) if a.is_finite() && b.is_finite() && a < b => Ok(Domain::Real { min: a, max: b }),
         (Some(a), Some(b)) if a.is_finite() && b.is_finite() => {
-            Err(format!("must be greater than `min` ({a}), got {b}"))
+            Err(format!("must be greater than `min` ({min}), got {max}"))
         }
         _ => Err(format!("`min` and `max` must be finite numbers, got {min} and {max}")),
     }
@@ -444,7 +444,7 @@ mod tests {
     use super::*;
 
     const BASE: &str = "duration = 1.0\n[[robots]]\nposition = [0.0, 0.0]\nvelocity = [0.0, 0.0]\n\
-                        [[robots]]\nposition = [30.0, 0.0]\n[target]\nkind = \"linear\"\n";
+                        [[robots]]\nposition = [30.0, 0.0]\n[target]\nkind = \"linear\"\np0 = [0.0, 0.0]\n";
 
     fn dir() -> tempfile::TempDir {
         let d = tempfile::tempdir().unwrap();
@@ -490,8 +490,9 @@ mod tests {
         assert_eq!(t["robots"][0]["velocity"][1].as_float(), Some(1.0));
         assert_eq!(t["params"]["link"]["k3"].as_integer(), Some(2));
         assert_eq!(t["seed"].as_integer(), Some(5));
-        // The base point: velocity 0 is at the top of [-5, 0] and the middle of [-1, 1].
-        assert_eq!(f.base_point(&[0.1, 0.1, 0.1, 0.1]), [1.0, 0.5, 0.1, 0.25]);
+        // The base point: velocity 0 is at the top of [-5, 0] and the middle of [-1, 1];
+        // k3 is not in the base, and its seed 0 is not among the choices: both stay.
+        assert_eq!(f.base_point(&[0.1, 0.1, 0.1, 0.1]), [1.0, 0.5, 0.1, 0.1]);
     }
 
     #[test]

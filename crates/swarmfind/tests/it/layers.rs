@@ -395,6 +395,18 @@ mod the_checks_can_fail {
         let files = planted(&[("model/events.rs", "fn f(_: crate::control::Snapshot) {}")]);
         let up = upward(&Sources::new(&files));
         assert_eq!(up, ["model::events (layer 1) imports control::snapshot (layer 2)"]);
+        // the falsification layer sits above the sweeps and below the figures and the test helper
+        let files = planted(&[
+            ("sweep/run.rs", "use crate::falsify::Objective;"),
+            ("falsify/search.rs", "use crate::testing::Vary;"),
+        ]);
+        assert_eq!(
+            upward(&Sources::new(&files)),
+            [
+                "falsify::search (layer 8) imports testing (layer 9)",
+                "sweep::run (layer 7) imports falsify::objective (layer 8)"
+            ]
+        );
         // a module of the same layer
         let files = planted(&[("sweep/run.rs", "use crate::compare;")]);
         assert_eq!(

@@ -15,5 +15,6 @@ mod paper_claims;
 mod physics;
 mod properties;
 mod stress_scenarios;
+mod testing;
 mod threads;
 mod wheeled;
