@@ -7,8 +7,8 @@
 #
 # The reference set: the three paper runs on both backends, collide and the
 # Olfati-Saber flock on both backends, a compare, a sweep (ideal, 2 jobs), and
-# the four reports (`reproduce`, `controllers`, `robustness --subset`,
-# `wheeled`). The diff skips only wall-clock fields (`wall_seconds` in JSON
+# the reports (`reproduce`, `controllers`, `robustness --subset`,
+# `wheeled`, and `falsification --subset` where the binary has it). The diff skips only wall-clock fields (`wall_seconds` in JSON
 # and CSV) and the absolute output paths a sweep writes; every other byte must
 # match. Exit 0 when the two sets are equal, 1 when they differ.
 set -euo pipefail
@@ -39,6 +39,9 @@ make_set() {
     done
     "$bin" robustness --report "$dir/reports/ROBUSTNESS.md" --subset --quiet >/dev/null
     "$bin" wheeled --doc "$dir/reports/WHEELED.md" --quiet >/dev/null
+    if "$bin" falsification --help >/dev/null 2>&1; then
+        "$bin" falsification --report "$dir/reports/FALSIFICATION.md" --subset --jobs 2 --quiet >/dev/null
+    fi
 }
 
 case "${1:-}" in

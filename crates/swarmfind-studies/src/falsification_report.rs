@@ -217,7 +217,13 @@ fn section(rows: &[&Row]) -> String {
                 e.objective
             ),
             None if f.contact() => values(&row.falsification, &f.worst),
-            None => "no contact found".into(),
+            None => match &f.random_worst {
+                Some(r) if r.contact() => format!(
+                    "the optimiser found none; random sampling did, at {}",
+                    values(&row.falsification, r)
+                ),
+                _ => "no contact found".into(),
+            },
         };
         let _ = writeln!(
             s,
@@ -271,6 +277,9 @@ fn report(body: &str, subset: bool) -> String {
          is written in a few minutes; the optimiser stops at the last whole generation within the \
          budget, and at its first contact. Every run is on the ideal backend, where bodies pass \
          through each other, so a contact shows as a negative clearance.\n\n\
+         Where only random sampling finds a contact, the row says so: the optimiser is not \
+         always the better search at a small budget (on an axis of a few discrete values it can \
+         settle on one), which is why the report runs both.\n\n\
          A found contact is shrunk toward the base scenario's values (no imperfection, the base's \
          `dt` and seed) while it stays a contact: what is left is where the claim breaks first along \
          that axis. Each shrunk counterexample is a scenario file beside this report; \
