@@ -238,6 +238,17 @@ fn bad_falsification_files_are_located() {
     );
     rejects_falsify("no-vary", head, 1, 1, "vary", "is missing");
     rejects_falsify(
+        "small-budget",
+        &std::fs::read_to_string(ring())
+            .unwrap()
+            .replace("budget = 300", "budget = 10")
+            .replace("falsify_ring_base.toml", "base.toml"),
+        9,
+        10,
+        "budget",
+        "first population, 11 runs for 12 dimensions",
+    );
+    rejects_falsify(
         "min-max",
         &format!("{head}[vary]\nduration = {{ min = 5.0, max = 2.0 }}\n"),
         4,

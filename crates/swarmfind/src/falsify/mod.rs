@@ -13,4 +13,4 @@ mod spec;
 pub use objective::Objective;
 pub use outputs::{FalsifyRecord, PointRecord, RunCounts, history_csv, record, scenario_file, write};
 pub use search::{Evaluation, Falsified, FalsifyProgress, Phase, SearchOptions, search};
-pub use spec::{Dimension, Domain, Falsification, MAX_BUDGET};
+pub use spec::{Dimension, Domain, Falsification, MAX_BUDGET, first_population};

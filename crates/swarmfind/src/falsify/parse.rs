@@ -11,7 +11,7 @@ use toml::Value;
 use toml::de::DeValue;
 
 use super::objective::Objective;
-use super::spec::{Dimension, Domain, Falsification, MAX_BUDGET};
+use super::spec::{Dimension, Domain, Falsification, MAX_BUDGET, first_population};
 use crate::backend::BackendKind;
 use crate::error::{Error, InputError, InputErrors, Result};
 use crate::scenario::Scenario;
@@ -374,6 +374,17 @@ impl Falsification {
             }
         }
 
+        let population = first_population(dimensions.len());
+        if errors.is_empty() && (raw.budget as u64) < population as u64 {
+            errors.push(src.error_at(
+                "budget",
+                format!(
+                    "is smaller than CMA-ES's first population, {population} runs for {} {}; give at least {population}",
+                    dimensions.len(),
+                    if dimensions.len() == 1 { "dimension" } else { "dimensions" }
+                ),
+            ));
+        }
         if let Some(base_table) = base_table
             && errors.is_empty()
         {
@@ -536,6 +547,11 @@ mod tests {
         let e =
             error("base = \"b.toml\"\nbudget = 5\nobjective = \"gap\"\n[vary]\nduration = { min = 1.0, max = 2.0 }\n");
         assert_eq!((e.line, e.field.as_str()), (3, "objective"), "{e}");
+        let e = error(&format!(
+            "base = \"b.toml\"\nbudget = 3\n[vary]\nduration = {{ min = 1.0, max = 2.0 }}\n"
+        ));
+        assert_eq!((e.line, e.field.as_str()), (2, "budget"), "{e}");
+        assert!(e.message.contains("first population, 4 runs for 1 dimension;"), "{e}");
         let e = error("base = \"b.toml\"\nbudget = 5\n");
         assert_eq!(e.field, "vary", "{e}");
         let e = error("base = \"nope.toml\"\nbudget = 5\n[vary]\nduration = { min = 1.0, max = 2.0 }\n");

@@ -18,7 +18,7 @@ use rand_pcg::Pcg64;
 use rayon::prelude::*;
 use toml::Value;
 
-use super::spec::{Domain, Falsification};
+use super::spec::{Domain, Falsification, first_population};
 use crate::backend::BackendKind;
 use crate::error::{Error, Result};
 use crate::sim::RunOptions;
@@ -135,11 +135,6 @@ impl Falsified {
     pub fn counterexample(&self) -> &Evaluation {
         self.shrunk.as_ref().unwrap_or(&self.worst)
     }
-}
-
-/// The first CMA-ES population size, the usual `4 + floor(3 ln d)`.
-fn first_population(d: usize) -> usize {
-    4 + (3.0 * (d as f64).ln()).floor() as usize
 }
 
 /// The weight of the optimiser's penalty for a point outside the unit box, per

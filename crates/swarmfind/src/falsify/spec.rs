@@ -125,6 +125,12 @@ pub struct Falsification {
     pub dimensions: Vec<Dimension>,
 }
 
+/// CMA-ES's first population for `d` dimensions, the usual `4 + floor(3 ln d)`: the
+/// smallest budget a falsification of `d` dimensions can spend.
+pub fn first_population(d: usize) -> usize {
+    4 + (3.0 * (d.max(1) as f64).ln()).floor() as usize
+}
+
 impl Falsification {
     /// The dimensions' keys, in order.
     pub fn keys(&self) -> Vec<String> {
