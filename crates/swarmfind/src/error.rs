@@ -122,6 +122,13 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// A check writes values into a scenario's TOML, and the scenario was not read
+    /// from a file (exit code 2).
+    #[error("{what} needs a scenario read from a file (Scenario::from_file), whose TOML it writes values into")]
+    NoScenarioFile {
+        /// What needs it.
+        what: String,
+    },
     /// A no-contact check found a contact (exit code 1); the message holds the
     /// counterexample as a scenario file.
     #[error("{what}: a contact ({objective} = {value} m); the counterexample:\n{scenario}")]

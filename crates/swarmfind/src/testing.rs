@@ -143,10 +143,8 @@ impl NoContact {
     /// The falsification of `vary` (its file is `no_contact`, its base the scenario's file).
     fn falsification(&self, vary: &toml::Table, budget: usize, seed: u64) -> Result<Falsification> {
         let Some(source) = &self.source else {
-            return Err(Error::Optimiser {
-                message: "no_contact needs a scenario read from a file (Scenario::from_file), \
-                          whose TOML the seeds and the varied keys are written into"
-                    .into(),
+            return Err(Error::NoScenarioFile {
+                what: "testing::no_contact".into(),
             });
         };
         let base = std::path::absolute(source).map_err(|e| Error::read(source, e))?;

@@ -77,5 +77,7 @@ fn a_scenario_without_a_file_is_refused() {
     )
     .unwrap();
     let e = no_contact(&s).seeds(0..2).run().unwrap_err();
+    assert!(matches!(e, Error::NoScenarioFile { .. }), "{e}");
     assert!(e.to_string().contains("Scenario::from_file"), "{e}");
+    assert_eq!(e.exit_code(), 2);
 }
