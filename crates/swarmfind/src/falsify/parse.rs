@@ -547,9 +547,7 @@ mod tests {
         let e =
             error("base = \"b.toml\"\nbudget = 5\nobjective = \"gap\"\n[vary]\nduration = { min = 1.0, max = 2.0 }\n");
         assert_eq!((e.line, e.field.as_str()), (3, "objective"), "{e}");
-        let e = error(&format!(
-            "base = \"b.toml\"\nbudget = 3\n[vary]\nduration = {{ min = 1.0, max = 2.0 }}\n"
-        ));
+        let e = error("base = \"b.toml\"\nbudget = 3\n[vary]\nduration = { min = 1.0, max = 2.0 }\n");
         assert_eq!((e.line, e.field.as_str()), (2, "budget"), "{e}");
         assert!(e.message.contains("first population, 4 runs for 1 dimension;"), "{e}");
         let e = error("base = \"b.toml\"\nbudget = 5\n");
