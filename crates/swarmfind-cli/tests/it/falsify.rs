@@ -104,6 +104,15 @@ fn the_optimiser_finds_the_ring_contact_that_random_sampling_misses() {
     }
     let svg = std::fs::read_to_string(out.join("figures/convergence.svg")).unwrap();
     assert!(svg.contains("random sampling") && svg.contains("optimiser (CMA-ES)"));
+    // `swarmfind plot DIR` draws it again, the same.
+    std::fs::remove_file(out.join("figures/convergence.svg")).unwrap();
+    let o = bin().arg("plot").arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("convergence.svg"));
+    assert_eq!(
+        std::fs::read_to_string(out.join("figures/convergence.svg")).unwrap(),
+        svg
+    );
 
     // worst.toml and shrunk.toml reproduce their distances, and so the objective, to the bit.
     for (name, point) in [("worst", &f["worst"]), ("shrunk", &f["shrunk"])] {
