@@ -21,7 +21,6 @@ use toml::Value;
 use super::spec::{Domain, Falsification, first_population};
 use crate::backend::BackendKind;
 use crate::error::{Error, Result};
-use crate::sim::RunOptions;
 
 /// Which part of a falsification ran a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -187,15 +186,10 @@ fn evaluate(f: &Falsification, backend: BackendKind, point: &[f64], label: &str)
             return e;
         }
     };
-    let outcome = crate::sim::run(
-        &scenario,
-        backend,
-        RunOptions {
-            out_dir: None,
-            require_no_contact: false,
-            progress: None,
-        },
-    );
+    let outcome = crate::sim::Run::builder(&scenario)
+        .backend_kind(backend)
+        .start()
+        .and_then(|run| run.run_to_end());
     match outcome {
         Ok(o) => {
             e.objective = f.objective.value(&scenario, &o.summary);
