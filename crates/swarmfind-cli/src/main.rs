@@ -138,6 +138,34 @@ enum Command {
         #[arg(long, short)]
         quiet: bool,
     },
+    /// Search a box of scenario values with an optimiser (CMA-ES with restarts) for the run
+    /// with the smallest gap between two bodies; write DIR/worst.toml, falsify.json,
+    /// history.csv and DIR/figures/. Exit code 1 when a contact was found, 0 when none.
+    Falsify {
+        /// The falsification file (TOML; see docs/FALSIFY.md).
+        file: PathBuf,
+        /// Output directory.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Runs at once [default: the number of cores]; the result is the same for any number.
+        #[arg(long, value_name = "J")]
+        jobs: Option<std::num::NonZeroUsize>,
+        /// Backend for every run, overriding the file's `backend` [default: rapier].
+        #[arg(long)]
+        backend: Option<BackendKind>,
+        /// Spend the whole budget even after a contact (without it a contact ends the search).
+        #[arg(long)]
+        full: bool,
+        /// Also draw the same budget uniformly at random, for the convergence figure.
+        #[arg(long)]
+        compare_random: bool,
+        /// Leave a found contact as found (without it, it is shrunk toward the base values).
+        #[arg(long)]
+        no_shrink: bool,
+        /// No progress bar.
+        #[arg(long, short)]
+        quiet: bool,
+    },
     /// Run the paper's three scenarios on both backends (and variants) and write the
     /// reproduction report (docs/reports/REPRODUCTION.md) with its figures.
     #[cfg(feature = "studies")]
@@ -215,6 +243,29 @@ enum Command {
         #[arg(long)]
         subset: bool,
         /// Do not list the runs on stderr as they finish.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Search the paper's three scenarios and a scenario of the no-contact test's regime
+    /// under each imperfection, the time step and the initial jitter with the optimiser
+    /// of `falsify` and with random sampling at the same budget, and write the report
+    /// (docs/reports/FALSIFICATION.md) and its counterexamples (docs/reports/falsification/).
+    #[cfg(feature = "studies")]
+    Falsification {
+        /// The report; the counterexamples go to `falsification/` beside it.
+        #[arg(long, value_name = "FILE", default_value = "docs/reports/FALSIFICATION.md")]
+        report: PathBuf,
+        /// Where the paper's scenario files are.
+        #[arg(long, value_name = "DIR", default_value = "scenarios")]
+        scenarios: PathBuf,
+        /// Only the regime scenario's rows (the studies' golden test compares them with the
+        /// committed report); no counterexample files.
+        #[arg(long)]
+        subset: bool,
+        /// Runs at once [default: the number of cores].
+        #[arg(long, value_name = "J")]
+        jobs: Option<std::num::NonZeroUsize>,
+        /// Do not list the searches on stderr as they finish.
         #[arg(long, short)]
         quiet: bool,
     },
@@ -331,6 +382,28 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             allow_large,
             quiet,
         ),
+        Command::Falsify {
+            file,
+            out,
+            jobs,
+            backend,
+            full,
+            compare_random,
+            no_shrink,
+            quiet,
+        } => falsify(
+            &file,
+            &out,
+            &swarmfind::falsify::SearchOptions {
+                backend,
+                jobs: jobs.map(|j| j.get()),
+                full,
+                compare_random,
+                no_shrink,
+                progress: None,
+            },
+            quiet,
+        ),
         #[cfg(feature = "studies")]
         Command::Reproduce {
             out,
@@ -416,6 +489,25 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             report(vec![file]);
             Ok(ExitCode::SUCCESS)
         }
+        #[cfg(feature = "studies")]
+        Command::Falsification {
+            report: file,
+            scenarios,
+            subset,
+            jobs,
+            quiet,
+        } => {
+            let tell = |line: &str| eprintln!("searched {line}");
+            swarmfind_studies::falsification_report::write(&swarmfind_studies::falsification_report::Options {
+                scenarios: &scenarios,
+                report: &file,
+                subset,
+                jobs: jobs.map(|j| j.get()),
+                progress: if quiet { None } else { Some(&tell) },
+            })?;
+            report(vec![file]);
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Merge { out, dirs } => {
             let r = swarmfind::sweep::merge(&out, &dirs)?;
             let failed = r.table.rows.iter().filter(|row| !row.is_ok()).count();
@@ -492,6 +584,78 @@ fn run_sweep(
         out.join("sweep.csv").display()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+fn falsify(file: &Path, out: &Path, opts: &swarmfind::falsify::SearchOptions, quiet: bool) -> anyhow::Result<ExitCode> {
+    use swarmfind::falsify::{FalsifyProgress, Phase};
+    let f = swarmfind::falsify::Falsification::from_file(file)?;
+    let bar = progress_bar(f.budget as u64, quiet, "falsify");
+    let tick = |p: FalsifyProgress| {
+        if let Some(b) = &bar {
+            b.set_length(p.total as u64);
+            b.set_position(p.done as u64);
+            b.set_prefix(p.phase.name());
+            b.set_message(format!(
+                "{}/{} runs, smallest {} {:.3} m",
+                p.done, p.total, f.objective, p.best
+            ));
+        }
+    };
+    let found = swarmfind::falsify::search(
+        &f,
+        &swarmfind::falsify::SearchOptions {
+            progress: Some(&tick),
+            ..*opts
+        },
+    )?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let mut files = swarmfind::falsify::write(&f, &found, out)?;
+    files.extend(swarmfind::plot::plot_falsify(out)?);
+    report(files);
+    let e = found.counterexample();
+    let random = found
+        .random_worst
+        .as_ref()
+        .map(|r| {
+            format!(
+                "; random sampling's smallest {:.6} m in {} runs",
+                r.objective,
+                found.runs(Phase::Random)
+            )
+        })
+        .unwrap_or_default();
+    println!(
+        "{}: {} on {}: smallest {} {:.6} m in {} runs of the optimiser{random}; {}",
+        out.display(),
+        file.display(),
+        found.backend,
+        f.objective,
+        found.worst.objective,
+        found.runs(Phase::Optimiser),
+        if found.contact() {
+            format!(
+                "a contact: {} ({} = {:.6} m after {} shrink runs)",
+                out.join(if found.shrunk.is_some() {
+                    "shrunk.toml"
+                } else {
+                    "worst.toml"
+                })
+                .display(),
+                f.objective,
+                e.objective,
+                found.runs(Phase::Shrink)
+            )
+        } else {
+            "no contact within the budget".to_string()
+        }
+    );
+    Ok(if found.contact() {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
 /// Prints the files written, one a line.

@@ -12,6 +12,8 @@
 //! - [`frame`]: one instant drawn as RGB pixels (a learning environment's
 //!   `render()`, an animation's frames); [`video`]: a run's frames as an
 //!   animated GIF (`swarmfind video`);
+//! - `convergence` (for a `swarmfind falsify` directory): the smallest objective so far
+//!   against the runs, for the optimiser and for random sampling;
 //! - the robustness report's figures (`swarmfind robustness`, docs/robustness/): the
 //!   fraction of runs holding each claim and the closest approach against the level of
 //!   one imperfection.
@@ -24,6 +26,7 @@
 //! or counted.
 
 mod compare;
+mod convergence;
 mod dir;
 mod distances;
 pub mod frame;
@@ -35,6 +38,7 @@ mod trajectories;
 pub mod video;
 
 pub use compare::{Compare, Deviation};
+pub use convergence::{Convergence, plot_falsify};
 pub use dir::{plot_dir, plot_run, plot_sweep};
 pub use distances::Distances;
 pub use membership::Membership;

@@ -16,7 +16,8 @@
 //! | 5 | `record` |
 //! | 6 | `sim` |
 //! | 7 | `compare`, `sweep`, `geometry` |
-//! | 8 | `plot`, `replay` |
+//! | 8 | `falsify` |
+//! | 9 | `plot`, `replay`, `testing` |
 //!
 //! What counts as an import: every `crate::…`, `super::…` and `self::…` path in
 //! the code of a file (comments and `#[cfg(test)] mod tests` left out: a test
@@ -36,7 +37,8 @@ const LAYERS: &[&[&str]] = &[
     &["record"],
     &["sim"],
     &["compare", "sweep", "geometry"],
-    &["plot", "replay"],
+    &["falsify"],
+    &["plot", "replay", "testing"],
 ];
 
 /// A module path inside the crate (`[]` is the crate root).
@@ -393,6 +395,18 @@ mod the_checks_can_fail {
         let files = planted(&[("model/events.rs", "fn f(_: crate::control::Snapshot) {}")]);
         let up = upward(&Sources::new(&files));
         assert_eq!(up, ["model::events (layer 1) imports control::snapshot (layer 2)"]);
+        // the falsification layer sits above the sweeps and below the figures and the test helper
+        let files = planted(&[
+            ("sweep/run.rs", "use crate::falsify::Objective;"),
+            ("falsify/search.rs", "use crate::testing::Vary;"),
+        ]);
+        assert_eq!(
+            upward(&Sources::new(&files)),
+            [
+                "falsify::search (layer 8) imports testing (layer 9)",
+                "sweep::run (layer 7) imports falsify::objective (layer 8)"
+            ]
+        );
         // a module of the same layer
         let files = planted(&[("sweep/run.rs", "use crate::compare;")]);
         assert_eq!(
