@@ -151,7 +151,7 @@ fn paint(frame: &Frame, view: View, width: u32, height: u32, rgb: &mut [u8]) -> 
         }
     }
     for (i, p) in frame.positions.iter().enumerate() {
-        if !here(i) || !(p.x.is_finite() && p.y.is_finite()) {
+        if !(here(i) && p.x.is_finite() && p.y.is_finite()) {
             continue;
         }
         let r = px.length(frame.radii.get(i).copied().unwrap_or(1.0)).max(MIN_ROBOT_PX);
