@@ -1,5 +1,6 @@
 //! The paper's controller, eq. 8: `u_i = f_vap + f_link + f_obstacle + f_target`,
-//! with optional extra [`ForceTerm`]s of the user's own.
+//! to which any extra [`ForceTerm`](super::ForceTerm) of the user's own adds through
+//! [`Controller::with_term`].
 //!
 //! [`forces`] is a pure function of a [`Snapshot`] and the parameters; it knows
 //! nothing of the backends. [`DangHorn`] wraps it as a [`Controller`].
