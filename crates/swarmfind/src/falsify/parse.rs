@@ -16,7 +16,7 @@ use crate::backend::BackendKind;
 use crate::error::{Error, InputError, InputErrors, Result};
 use crate::scenario::Scenario;
 use crate::scenario::source::SourceMap;
-use crate::sweep::{Seg, get_path, parse_key, path_string, set_path};
+use crate::sweep::{Seg, get_path, parse_key, path_string, read_base, set_path};
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -217,25 +217,7 @@ impl Falsification {
         let mut errors = Vec::new();
 
         let base = dir.join(&raw.base);
-        let base_table = match std::fs::read_to_string(&base) {
-            Err(e) => {
-                errors.push(src.error_at(
-                    "base",
-                    format!(
-                        "cannot read the base scenario {}: {e} (the path is relative to the falsification file)",
-                        base.display()
-                    ),
-                ));
-                None
-            }
-            Ok(text) => match SourceMap::parse(&base.display().to_string(), &text) {
-                Err(e) => {
-                    errors.push(e);
-                    None
-                }
-                Ok(_) => text.parse::<toml::Table>().ok(),
-            },
-        };
+        let base_table = read_base(&src, &base, "falsification file", &mut errors);
 
         if raw.budget < 1 || raw.budget as u64 > MAX_BUDGET as u64 {
             errors.push(src.error_at(

@@ -16,5 +16,5 @@ pub use manifest::{Manifest, ManifestKey};
 pub use merge::{MergeReport, merge};
 pub use run::{SweepOptions, SweepProgress, SweepReport, run};
 pub use spec::{GridKey, MAX_RUNS, RunPoint, Shard, Sweep};
-pub(crate) use spec::{Seg, get_path, parse_key, path_string, set_path};
+pub(crate) use spec::{Seg, get_path, parse_key, path_string, read_base, set_path};
 pub use table::{Row, Table};

@@ -8,5 +8,6 @@ mod shard;
 mod sweep_file;
 
 pub(crate) use dotted::{Seg, get_path, parse_key, path_string, set_path};
+pub(crate) use parse::read_base;
 pub use shard::Shard;
 pub use sweep_file::{GridKey, MAX_RUNS, RunPoint, Sweep};

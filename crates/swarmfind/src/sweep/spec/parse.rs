@@ -74,6 +74,31 @@ fn grid_leaves<'d, 'a>(
     }
 }
 
+/// The base scenario of a sweep (or falsification) file `what`, at `base`, as a
+/// TOML table: an error at the file's `base` key when it cannot be read, or the
+/// base's own located syntax error. Its keys are checked later, by loading it.
+pub(crate) fn read_base(src: &SourceMap, base: &Path, what: &str, errors: &mut Vec<InputError>) -> Option<toml::Table> {
+    match std::fs::read_to_string(base) {
+        Err(e) => {
+            errors.push(src.error_at(
+                "base",
+                format!(
+                    "cannot read the base scenario {}: {e} (the path is relative to the {what})",
+                    base.display()
+                ),
+            ));
+            None
+        }
+        Ok(text) => match SourceMap::parse(&base.display().to_string(), &text) {
+            Err(e) => {
+                errors.push(e);
+                None
+            }
+            Ok(_) => text.parse::<toml::Table>().ok(),
+        },
+    }
+}
+
 impl Sweep {
     /// Reads and checks a sweep file; `base` is resolved against its directory.
     pub fn from_file(path: &Path) -> Result<Sweep> {
@@ -93,25 +118,7 @@ impl Sweep {
 
         // The base scenario: readable, and TOML.
         let base = dir.join(&raw.base);
-        let base_table = match std::fs::read_to_string(&base) {
-            Err(e) => {
-                errors.push(src.error_at(
-                    "base",
-                    format!(
-                        "cannot read the base scenario {}: {e} (the path is relative to the sweep file)",
-                        base.display()
-                    ),
-                ));
-                None
-            }
-            Ok(text) => match SourceMap::parse(&base.display().to_string(), &text) {
-                Err(e) => {
-                    errors.push(e);
-                    None
-                }
-                Ok(_) => text.parse::<toml::Table>().ok(),
-            },
-        };
+        let base_table = read_base(&src, &base, "sweep file", &mut errors);
 
         // Seeds.
         let mut seeds = Vec::new();
