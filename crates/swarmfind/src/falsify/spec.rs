@@ -168,16 +168,7 @@ impl Falsification {
 
     /// The validated scenario with `values`; `label` names it in errors.
     pub fn scenario(&self, values: &[Value], label: &str) -> Result<Scenario> {
-        let mut s = Scenario::from_toml(&self.scenario_text(values), label)?;
-        s.source = Some(self.base.clone());
-        if s.name.is_empty() {
-            s.name = self
-                .base
-                .file_stem()
-                .map(|x| x.to_string_lossy().into_owned())
-                .unwrap_or_default();
-        }
-        Ok(s)
+        Scenario::from_toml_of(&self.scenario_text(values), label, &self.base)
     }
 }
 

@@ -24,10 +24,18 @@ impl Scenario {
             path: path.to_path_buf(),
             source,
         })?;
-        let mut s = Scenario::from_toml(&text, &path.display().to_string())?;
-        s.source = Some(path.to_path_buf());
+        Scenario::from_toml_of(&text, &path.display().to_string(), path)
+    }
+
+    /// Parses and validates scenario text that stands for the file `source` (the
+    /// file itself, or a sweep's or falsification's edit of it); `label` names it in
+    /// error messages. The scenario's `source` is that file, and its name, when the
+    /// text gives none, the file's stem.
+    pub fn from_toml_of(text: &str, label: &str, source: &Path) -> Result<Scenario> {
+        let mut s = Scenario::from_toml(text, label)?;
+        s.source = Some(source.to_path_buf());
         if s.name.is_empty() {
-            s.name = path
+            s.name = source
                 .file_stem()
                 .map(|x| x.to_string_lossy().into_owned())
                 .unwrap_or_default();

@@ -140,16 +140,7 @@ impl Sweep {
     /// `runs/<id>/scenario.toml`.
     pub fn scenario(&self, point: &RunPoint) -> Result<Scenario> {
         let label = format!("{} (as runs/{}/scenario.toml)", self.label(point), point.id);
-        let mut s = Scenario::from_toml(&self.scenario_text(point), &label)?;
-        s.source = Some(self.base.clone());
-        if s.name.is_empty() {
-            s.name = self
-                .base
-                .file_stem()
-                .map(|x| x.to_string_lossy().into_owned())
-                .unwrap_or_default();
-        }
-        Ok(s)
+        Scenario::from_toml_of(&self.scenario_text(point), &label, &self.base)
     }
 
     /// A fingerprint of the resolved sweep on `backend`: the base scenario's content
