@@ -4,12 +4,11 @@
 //!
 //! They parse into the types of [`crate::model`].
 
-use std::collections::HashMap;
-
 use serde::Deserialize;
 
 use nalgebra::Vector2;
 
+use super::robots::ApartGrid;
 use crate::error::InputError;
 use crate::model::actuation::Actuation;
 use crate::model::{AddedRobot, Event, EventKind, Imperfections, SensingErrors};
@@ -323,7 +322,10 @@ fn events(
         .collect();
     let mut state: Vec<Presence> = vec![Presence::Here(None); n0];
     let mut sites = Vec::new();
-    let mut same_step = AddedAtStep::new(2.0 * raw.radius);
+    let mut same_step = AddedAtStep {
+        step: 0,
+        grid: ApartGrid::new(2.0 * raw.radius),
+    };
     for p in &parsed {
         let (k, e) = (p.k, &raw.events[p.k]);
         let path = format!("events[{k}]");
@@ -399,11 +401,9 @@ fn events(
         });
         if let Some(b) = &body {
             same_step.clear_unless(p.step);
-            // A robot that overlaps one of its step is not kept in the grid, so its
-            // cells hold only robots apart (at most four a cell) even in a file
-            // of many robots on one spot: the check stays O(1) a robot.
+            // A robot that overlaps one of its step stays out of the grid (ApartGrid).
             if !added_overlaps(robot, b, k, &same_step, &out.events, raw.obstacles, &mut err) {
-                same_step.insert(b.position, out.events.len());
+                same_step.grid.insert(b.position, out.events.len());
             }
         }
         out.events.push(Event {
@@ -418,52 +418,25 @@ fn events(
     sites
 }
 
-/// The robots added at one step, in a hash grid of cells one robot diameter
-/// wide, so that checking each added robot against the others of its step costs
-/// O(1) (the robots must not overlap, so a cell holds a few of them, unless the
-/// file is wrong), not O(robots added at that step).
+/// The robots added at one step, kept apart ([`ApartGrid`]), and that step.
 struct AddedAtStep {
     step: u64,
-    cell: f64,
-    /// Cell -> indices into the events built so far.
-    cells: HashMap<(i64, i64), Vec<usize>>,
+    /// Indices into the events built so far.
+    grid: ApartGrid,
 }
 
 impl AddedAtStep {
-    fn new(cell: f64) -> Self {
-        AddedAtStep {
-            step: 0,
-            cell: if cell.is_finite() && cell > 0.0 { cell } else { 1.0 },
-            cells: HashMap::new(),
-        }
-    }
-
-    fn key(&self, p: Vector2<f64>) -> (i64, i64) {
-        ((p.x / self.cell).floor() as i64, (p.y / self.cell).floor() as i64)
-    }
-
     /// Forgets the robots of an earlier step.
     fn clear_unless(&mut self, step: u64) {
         if step != self.step {
-            self.cells.clear();
+            self.grid.clear();
             self.step = step;
         }
     }
 
-    fn insert(&mut self, p: Vector2<f64>, event: usize) {
-        let key = self.key(p);
-        self.cells.entry(key).or_default().push(event);
-    }
-
-    /// The events that add a robot in a cell next to `p`'s, latest first.
+    /// The events that add a robot near `p`, latest first.
     fn near(&self, p: Vector2<f64>) -> Vec<usize> {
-        let (kx, ky) = self.key(p);
-        let mut found: Vec<usize> = (-1..=1)
-            .flat_map(|dx| (-1..=1).map(move |dy| (kx + dx, ky + dy)))
-            .filter_map(|c| self.cells.get(&c))
-            .flatten()
-            .copied()
-            .collect();
+        let mut found: Vec<usize> = self.grid.near(p).collect();
         found.sort_unstable_by(|a, b| b.cmp(a));
         found
     }

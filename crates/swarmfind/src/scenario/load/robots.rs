@@ -417,41 +417,77 @@ fn random(
     pts
 }
 
-/// No two robots may overlap at t = 0 (hash grid, O(N)).
-///
-/// A robot that overlaps an earlier one is reported and left out of the grid,
-/// so its cells hold only robots apart, a few a cell, even when a file puts
-/// many robots on one spot: each robot costs O(1).
+/// Robots that do not overlap, in a hash grid of cells one diameter (of the
+/// largest robot) wide: a robot overlapping one of them is reported and left out,
+/// so a cell holds a few robots, even when a file piles them on one spot, and
+/// each check costs O(1). The overlap checks of placed robots and of robots added
+/// by events share it.
+pub(super) struct ApartGrid {
+    cell: f64,
+    cells: HashMap<(i64, i64), Vec<usize>>,
+}
+
+impl ApartGrid {
+    /// An empty grid of cells `cell` m wide (1 m if `cell` is not a positive number).
+    pub fn new(cell: f64) -> Self {
+        ApartGrid {
+            cell: if cell.is_finite() && cell > 0.0 { cell } else { 1.0 },
+            cells: HashMap::new(),
+        }
+    }
+
+    fn key(&self, p: Vector2<f64>) -> (i64, i64) {
+        ((p.x / self.cell).floor() as i64, (p.y / self.cell).floor() as i64)
+    }
+
+    /// Forgets every robot.
+    pub fn clear(&mut self) {
+        self.cells.clear();
+    }
+
+    /// Keeps robot `id` at `p`.
+    pub fn insert(&mut self, p: Vector2<f64>, id: usize) {
+        let key = self.key(p);
+        self.cells.entry(key).or_default().push(id);
+    }
+
+    /// The robots kept in the cells next to `p`'s, cell by cell, each in the
+    /// order it was kept.
+    pub fn near(&self, p: Vector2<f64>) -> impl Iterator<Item = usize> + '_ {
+        let (kx, ky) = self.key(p);
+        (-1..=1)
+            .flat_map(move |dx| (-1..=1).map(move |dy| (kx + dx, ky + dy)))
+            .filter_map(|c| self.cells.get(&c))
+            .flatten()
+            .copied()
+    }
+}
+
+/// No two robots may overlap at t = 0 ([`ApartGrid`], O(N)).
 pub(super) fn overlaps(robots: &[RobotInit], origin_of: &[String], c: &mut Check) {
     let rmax = robots.iter().map(|r| r.radius).fold(0.0, f64::max);
-    let cell = 2.0 * rmax;
-    let key = |p: Vector2<f64>| ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64);
-    let mut cells: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
+    let mut grid = ApartGrid::new(2.0 * rmax);
     for (i, r) in robots.iter().enumerate() {
-        let (kx, ky) = key(r.position);
         let mut apart = true;
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                let Some(list) = cells.get(&(kx + dx, ky + dy)) else {
-                    continue;
-                };
-                for &j in list {
-                    let d = (robots[j].position - r.position).norm();
-                    if d < r.radius + robots[j].radius {
-                        apart = false;
-                        c.err(
-                            &origin_of[i],
-                            format!(
-                                "robot {i} at ({}, {}) overlaps robot {j} at ({}, {}): centres {d:.3} m apart, radii sum {}",
-                                r.position.x, r.position.y, robots[j].position.x, robots[j].position.y, r.radius + robots[j].radius
-                            ),
-                        );
-                    }
-                }
+        for j in grid.near(r.position) {
+            let d = (robots[j].position - r.position).norm();
+            if d < r.radius + robots[j].radius {
+                apart = false;
+                c.err(
+                    &origin_of[i],
+                    format!(
+                        "robot {i} at ({}, {}) overlaps robot {j} at ({}, {}): centres {d:.3} m apart, radii sum {}",
+                        r.position.x,
+                        r.position.y,
+                        robots[j].position.x,
+                        robots[j].position.y,
+                        r.radius + robots[j].radius
+                    ),
+                );
             }
         }
         if apart {
-            cells.entry((kx, ky)).or_default().push(i);
+            grid.insert(r.position, i);
         }
     }
 }
