@@ -59,7 +59,13 @@ impl View {
     pub fn fit(frame: &Frame) -> View {
         let mut points: Vec<[f64; 2]> = frame.positions.iter().map(|p| [p.x, p.y]).collect();
         points.push([frame.target.x, frame.target.y]);
-        for o in frame.obstacles {
+        View::around(points, frame.obstacles)
+    }
+
+    /// The smallest rectangle that holds `points` and `obstacles`, with the
+    /// margin of [`View::fit`].
+    pub fn around(mut points: Vec<[f64; 2]>, obstacles: &[Obstacle]) -> View {
+        for o in obstacles {
             let (lo, hi) = o.aabb();
             points.extend([[lo.x, lo.y], [hi.x, hi.y]]);
         }

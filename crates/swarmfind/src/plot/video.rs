@@ -71,20 +71,10 @@ pub fn draw_frames(run: &RunOutput, opts: VideoOptions, mut each: impl FnMut(&[u
         .iter()
         .map(|&t| run.scenario.target.state(t).position)
         .collect();
-    // One view for every frame: the box of every recorded position and the
-    // target's path, with the obstacles, fitted as a frame of its two corners.
+    // One view for every frame: every recorded position, the target's path and the obstacles.
     let mut extent: Vec<[f64; 2]> = targets.iter().map(|p| [p.x, p.y]).collect();
     extent.extend(bounds(&traj.positions).into_iter().flat_map(|(lo, hi)| [lo, hi]));
-    let (lo, hi) = bounds(&extent).unwrap_or(([0.0, 0.0], [1.0, 1.0]));
-    let view = View::fit(&Frame {
-        positions: &[Vector2::new(lo[0], lo[1]), Vector2::new(hi[0], hi[1])],
-        radii: &[],
-        members: &[],
-        present: None,
-        links: &[],
-        target: targets[0],
-        obstacles: &obstacles,
-    });
+    let view = View::around(extent, &obstacles);
     let r_alpha = run.r_alpha();
     let mut positions = Vec::with_capacity(n);
     let indices = chosen(frames, opts.max_frames);
