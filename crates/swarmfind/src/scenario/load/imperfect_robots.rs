@@ -8,7 +8,7 @@ use serde::Deserialize;
 
 use nalgebra::Vector2;
 
-use super::robots::ApartGrid;
+use super::apart::ApartGrid;
 use crate::error::InputError;
 use crate::model::actuation::Actuation;
 use crate::model::{AddedRobot, Event, EventKind, Imperfections, SensingErrors};

@@ -8,8 +8,10 @@
 //! - obstacles.rs: one table per shape, robots inside obstacles;
 //! - target.rs: one table per kind of trajectory;
 //! - params.rs: Table I; controller.rs: `[controller]` and `[params.olfati_saber]`;
-//! - imperfect_robots.rs: `[actuation]`, `[sensing]` and `[[events]]`.
+//! - imperfect_robots.rs: `[actuation]`, `[sensing]` and `[[events]]`;
+//! - apart.rs: the grid of robots kept apart that both overlap checks use.
 
+mod apart;
 mod check;
 mod controller;
 mod file;
