@@ -30,6 +30,8 @@ use swarmfind::scenario::RecordFormat;
 use swarmfind::scenario::Scenario;
 use swarmfind::sim::Run;
 
+mod learn;
+
 create_exception!(
     _swarmfind,
     ScenarioError,
@@ -682,6 +684,45 @@ fn composite(
     Ok((c, python))
 }
 
+/// A simulation of a scenario under the bindings' controller, and its handles.
+struct Built {
+    /// Borrows the scenario given to [`build_simulation`]: its owner keeps that
+    /// `Arc` alive, never mutated, and drops this first.
+    sim: swarmfind::sim::Simulation<'static>,
+    extra: Shared<Vec<Vector2<f64>>>,
+    error: Shared<PyErr>,
+    /// The controller calls Python.
+    python: bool,
+    /// The desired distance of the spacing error.
+    r0: Option<f64>,
+}
+
+/// The simulation of `scenario` on `kind` under the composite controller of
+/// `controller` and `ranges` (as [`composite`]).
+fn build_simulation(
+    scenario: &Arc<Scenario>,
+    kind: BackendKind,
+    controller: Option<&Bound<'_, PyAny>>,
+    ranges: Option<(f64, f64)>,
+) -> PyResult<Built> {
+    // SAFETY: the scenario lives in the `Arc`'s allocation, which the caller
+    // keeps alive with the simulation and never mutates; the simulation, the
+    // only borrower, is dropped first (the callers' field order) and never
+    // handed out with the 'static lifetime.
+    let s: &'static Scenario = unsafe { &*Arc::as_ptr(scenario) };
+    let (ctrl, python) = composite(s, controller, ranges)?;
+    let (extra, error, r0) = (ctrl.extra.clone(), ctrl.error.clone(), ctrl.r0);
+    let b = backend::create_with_ranges(kind, s, ctrl.ranges).map_err(to_py)?;
+    let rule: Box<dyn MembershipRule> = membership::rule(s.membership);
+    Ok(Built {
+        sim: swarmfind::sim::Simulation::with_parts(s, b, Box::new(ctrl), rule),
+        extra,
+        error,
+        python,
+        r0,
+    })
+}
+
 /// Steps run between two looks at Python's signals (Ctrl-C): about a million
 /// robot-steps, some milliseconds.
 /// The most steps a simulation takes: its time is the step count times `dt`, and
@@ -980,33 +1021,34 @@ impl PySimulation {
 #[pymethods]
 impl PySimulation {
     #[new]
-    #[pyo3(signature = (scenario, backend = "rapier", controller = None, require_no_contact = false, sensing_ranges = None))]
+    #[pyo3(signature = (scenario, backend = "rapier", controller = None, require_no_contact = false, sensing_ranges = None, threads = 1))]
     fn new(
         scenario: &PyScenario,
         backend: &str,
         controller: Option<&Bound<'_, PyAny>>,
         require_no_contact: bool,
         sensing_ranges: Option<(f64, f64)>,
+        threads: usize,
     ) -> PyResult<Self> {
         let kind = backend_kind(backend)?;
-        let arc = scenario.inner.clone();
-        // SAFETY: the scenario lives in `arc`'s allocation, which `self.scenario`
-        // keeps alive and never mutates; `sim`, the only borrower, is dropped first
-        // (field order) and never handed out with the 'static lifetime.
-        let s: &'static Scenario = unsafe { &*Arc::as_ptr(&arc) };
-        let (ctrl, python) = composite(s, controller, sensing_ranges)?;
-        let (extra, error) = (ctrl.extra.clone(), ctrl.error.clone());
-        let b = backend::create_with_ranges(kind, s, ctrl.ranges).map_err(to_py)?;
-        let rule: Box<dyn MembershipRule> = membership::rule(s.membership);
-        let r0 = ctrl.r0;
-        let sim = swarmfind::sim::Simulation::with_parts(s, b, Box::new(ctrl), rule);
+        let s = &scenario.inner;
+        let mut built = build_simulation(s, kind, controller, sensing_ranges)?;
+        if threads == 0 || (threads > 1 && built.python) {
+            return Err(PyValueError::new_err(format!(
+                "threads must be 1 or more, and 1 with a Python controller; got {threads}"
+            )));
+        }
+        // Threads inside each step, as `swarmfind run --threads`: the same results.
+        built
+            .sim
+            .set_threads(swarmfind::threads::run_pool(threads).map_err(to_py)?);
         let mut me = PySimulation {
-            sim,
-            metrics: Metrics::new(s.total_robots(), r0),
-            scenario: arc,
-            python,
-            extra,
-            error,
+            sim: built.sim,
+            metrics: Metrics::new(s.total_robots(), built.r0),
+            scenario: s.clone(),
+            python: built.python,
+            extra: built.extra,
+            error: built.error,
             require_no_contact: require_no_contact || s.require_no_contact,
             failed: None,
         };
@@ -1148,48 +1190,7 @@ impl PySimulation {
         height: u32,
         view: Option<(f64, f64, f64, f64)>,
     ) -> PyResult<Bound<'py, numpy::PyArray3<u8>>> {
-        use swarmfind::plot::frame::{self, Frame, View};
-        let sim = &self.sim;
-        let positions = sim.backend().positions();
-        let neighbours = &sim.sensing().neighbours;
-        let links: Vec<(u32, u32)> = (0..neighbours.len())
-            .flat_map(|i| {
-                neighbours
-                    .of(i)
-                    .iter()
-                    .filter(move |&&j| (i as u32) < j)
-                    .map(move |&j| (i as u32, j))
-            })
-            .collect();
-        let default_radius = self.scenario.robots.first().map_or(1.0, |r| r.radius);
-        let radii: Vec<f64> = (0..positions.len())
-            .map(|i| self.scenario.robots.get(i).map_or(default_radius, |r| r.radius))
-            .collect();
-        let f = Frame {
-            positions,
-            radii: &radii,
-            members: sim.members(),
-            present: sim.present(),
-            links: &links,
-            target: sim.target().position,
-            obstacles: &self.scenario.obstacles,
-        };
-        let view = match view {
-            Some((x0, y0, x1, y1)) if x1 > x0 && y1 > y0 => View {
-                min: Vector2::new(x0, y0),
-                max: Vector2::new(x1, y1),
-            },
-            Some(v) => {
-                return Err(PyValueError::new_err(format!(
-                    "view must be (xmin, ymin, xmax, ymax) with xmax > xmin and ymax > ymin, got {v:?}"
-                )));
-            }
-            None => View::fit(&f),
-        };
-        let rgb = frame::draw(&f, view, width, height).map_err(|e| PyValueError::new_err(e.to_string()))?;
-        let image = numpy::ndarray::Array3::from_shape_vec((height as usize, width as usize, 3), rgb)
-            .expect("draw gives height x width x 3 bytes");
-        Ok(image.into_pyarray(py))
+        render(py, &self.sim, &self.scenario, width, height, view)
     }
 
     /// The current sensed state, as a controller sees it: under imperfect sensing
@@ -1211,6 +1212,48 @@ impl PySimulation {
         )
     }
 
+    /// Every robot's observation in the PettingZoo env and the VecEnv
+    /// (`swarmfind.env`), (N, 5 + 5 k) float32: its position and velocity
+    /// relative to the target's and its membership flag, then its `k` nearest
+    /// sensed neighbours (nearest first) as `(dx, dy, dvx, dvy, 1)` relative to
+    /// it, zero rows where it has fewer.
+    #[pyo3(signature = (k_neighbours = 4))]
+    fn observations<'py>(&self, py: Python<'py>, k_neighbours: usize) -> Bound<'py, PyArray2<f32>> {
+        let n = self.scenario.robots.len();
+        let width = learn::observation_width(k_neighbours);
+        let mut out = vec![0.0f32; n * width];
+        learn::observe(&self.sim, k_neighbours, &mut out, &mut Vec::new());
+        Array2::from_shape_vec((n, width), out)
+            .expect("n x width values")
+            .into_pyarray(py)
+    }
+
+    /// Every robot's reward in the PettingZoo env and the VecEnv, (N,) float64:
+    /// `-(spacing_weight * e_i + tracking_weight * |centroid - target| +
+    /// contact_penalty * c_i)`, `e_i` the mean of `| |p_j - p_i| - r0 |` over i's
+    /// sensed neighbours (`r0` without any), `c_i` the contacts of robot i in
+    /// `contacts` from entry `since` on.
+    #[pyo3(signature = (r0, spacing_weight = 1.0, tracking_weight = 1.0, contact_penalty = 100.0, since = 0))]
+    fn rewards<'py>(
+        &self,
+        py: Python<'py>,
+        r0: f64,
+        spacing_weight: f64,
+        tracking_weight: f64,
+        contact_penalty: f64,
+        since: usize,
+    ) -> Bound<'py, PyArray1<f64>> {
+        let w = learn::RewardWeights {
+            r0,
+            spacing: spacing_weight,
+            tracking: tracking_weight,
+            contact: contact_penalty,
+        };
+        let mut out = vec![0.0; self.scenario.robots.len()];
+        learn::reward(&self.sim, w, &mut { since }, &mut out);
+        PyArray1::from_vec(py, out)
+    }
+
     /// Separations over the run so far: (min centre-to-centre distance, min
     /// centre-to-surface distance), m, within the sensing ranges (inf if none).
     #[getter]
@@ -1225,6 +1268,58 @@ impl PySimulation {
     }
 }
 
+/// `sim` drawn as an (height, width, 3) uint8 RGB image (`Simulation.render`).
+fn render<'py>(
+    py: Python<'py>,
+    sim: &swarmfind::sim::Simulation,
+    scenario: &Scenario,
+    width: u32,
+    height: u32,
+    view: Option<(f64, f64, f64, f64)>,
+) -> PyResult<Bound<'py, numpy::PyArray3<u8>>> {
+    use swarmfind::plot::frame::{self, Frame, View};
+    let positions = sim.backend().positions();
+    let neighbours = &sim.sensing().neighbours;
+    let links: Vec<(u32, u32)> = (0..neighbours.len())
+        .flat_map(|i| {
+            neighbours
+                .of(i)
+                .iter()
+                .filter(move |&&j| (i as u32) < j)
+                .map(move |&j| (i as u32, j))
+        })
+        .collect();
+    let default_radius = scenario.robots.first().map_or(1.0, |r| r.radius);
+    let radii: Vec<f64> = (0..positions.len())
+        .map(|i| scenario.robots.get(i).map_or(default_radius, |r| r.radius))
+        .collect();
+    let f = Frame {
+        positions,
+        radii: &radii,
+        members: sim.members(),
+        present: sim.present(),
+        links: &links,
+        target: sim.target().position,
+        obstacles: &scenario.obstacles,
+    };
+    let view = match view {
+        Some((x0, y0, x1, y1)) if x1 > x0 && y1 > y0 => View {
+            min: Vector2::new(x0, y0),
+            max: Vector2::new(x1, y1),
+        },
+        Some(v) => {
+            return Err(PyValueError::new_err(format!(
+                "view must be (xmin, ymin, xmax, ymax) with xmax > xmin and ymax > ymin, got {v:?}"
+            )));
+        }
+        None => View::fit(&f),
+    };
+    let rgb = frame::draw(&f, view, width, height).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let image = numpy::ndarray::Array3::from_shape_vec((height as usize, width as usize, 3), rgb)
+        .expect("draw gives height x width x 3 bytes");
+    Ok(image.into_pyarray(py))
+}
+
 /// The extension module.
 #[pymodule]
 fn _swarmfind(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -1235,6 +1330,7 @@ fn _swarmfind(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyDangHorn>()?;
     m.add_class::<PyOlfatiSaber>()?;
     m.add_class::<PySimulation>()?;
+    m.add_class::<learn::EnvBatch>()?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(falsify, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -11,7 +11,9 @@ controller on rapier2d physics or the idealised integrator, with numpy arrays.
   ``OlfatiSaber(scenario_or_path).forces(state)``: Olfati-Saber's flocking;
 - ``falsify(path, out=None, ...)`` -> dict: ``swarmfind falsify``'s search for a
   contact, its ``falsify.json`` as a dict;
-- ``swarmfind.env.parallel_env(...)``: a PettingZoo ParallelEnv.
+- ``swarmfind.env.parallel_env(...)``: a PettingZoo ParallelEnv;
+- ``VecEnv(scenario_or_path, num_envs, ...)``: E copies of that env stepped
+  together in Rust, batch-first numpy arrays.
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ __all__ = [
     "SimulationError",
     "read_output",
     "falsify",
+    "VecEnv",
 ]
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -225,7 +228,7 @@ def falsify(
 class Simulation(_swarmfind.Simulation):
     """One scenario on one backend, stepped from Python.
 
-    ``Simulation(scenario_or_path, backend="rapier", controller=None)``:
+    ``Simulation(scenario_or_path, backend="rapier", controller=None, threads=1)``:
     ``controller`` is None (the scenario's built-in controller), a callable
     ``f(state) -> (N, 2)`` array of forces (N) called every step with a
     :class:`State`, or ``"none"`` (no force but ``extra_force``). ``step(n=1,
@@ -234,6 +237,9 @@ class Simulation(_swarmfind.Simulation):
     during them. ``time``, ``positions``, ``velocities`` ((N, 2) float64),
     ``members`` (bool, classified from the current state), ``contacts``,
     ``state()`` (the current sensed state) and ``forces`` (of the last step).
+    ``threads`` > 1 runs each step on that many threads, as ``swarmfind run
+    --threads`` (the same numbers; not with a Python controller).
+    ``observations(k)`` and ``rewards(r0, ...)`` are the learning envs' (``swarmfind.env``).
     """
 
     def __new__(
@@ -243,6 +249,7 @@ class Simulation(_swarmfind.Simulation):
         controller: Any = None,
         require_no_contact: bool = False,
         sensing_ranges: Optional[tuple] = None,
+        threads: int = 1,
     ):
         return super().__new__(
             cls,
@@ -251,6 +258,7 @@ class Simulation(_swarmfind.Simulation):
             _wrap_controller(controller),
             require_no_contact,
             sensing_ranges,
+            threads,
         )
 
     def __init__(self, *args, **kwargs):  # everything happens in __new__
@@ -366,3 +374,7 @@ def read_output(directory: PathLike) -> Dict[str, Any]:
         "contacts": pd.read_csv(contacts_path) if os.path.exists(contacts_path) else None,
         "summary": summary,
     }
+
+
+# Last: it imports names defined above.
+from .vector import VecEnv  # noqa: E402

@@ -81,8 +81,18 @@ class Simulation:
         controller: Controller = None,
         require_no_contact: bool = False,
         sensing_ranges: Optional[Tuple[float, float]] = None,
+        threads: int = 1,
     ) -> Simulation: ...
     def step(self, n: int = 1, extra_force: Optional[npt.ArrayLike] = None) -> None: ...
+    def observations(self, k_neighbours: int = 4) -> npt.NDArray[np.float32]: ...
+    def rewards(
+        self,
+        r0: float,
+        spacing_weight: float = 1.0,
+        tracking_weight: float = 1.0,
+        contact_penalty: float = 100.0,
+        since: int = 0,
+    ) -> F64: ...
     def render(
         self, width: int = 640, height: int = 480, view: Optional[Tuple[float, float, float, float]] = None
     ) -> npt.NDArray[np.uint8]: ...
@@ -119,3 +129,29 @@ def falsify(
     compare_random: bool = False,
     shrink: bool = True,
 ) -> str: ...
+
+class EnvBatch:
+    def __init__(
+        self,
+        num_envs: int,
+        agents: int,
+        backend: str,
+        force_mode: bool,
+        k: int,
+        steps_per_action: int,
+        r0: float,
+        spacing_weight: float,
+        tracking_weight: float,
+        contact_penalty: float,
+        require_no_contact: bool,
+        threads: int,
+    ) -> None: ...
+    def reset_env(self, i: int, scenario: Scenario, obs: npt.NDArray[np.float32]) -> None: ...
+    def step(self, actions: F64, obs: npt.NDArray[np.float32], rewards: F64) -> List[Tuple[int, str]]: ...
+    def positions(self, i: int) -> F64: ...
+    def velocities(self, i: int) -> F64: ...
+    def members(self, i: int) -> npt.NDArray[np.bool_]: ...
+    def time(self, i: int) -> float: ...
+    def render(
+        self, i: int, width: int = 640, height: int = 480, view: Optional[Tuple[float, float, float, float]] = None
+    ) -> npt.NDArray[np.uint8]: ...

@@ -51,7 +51,11 @@ Rust (``Simulation.render``).
 robot's ``(x, y, vx, vy)``, true, flattened. ``env()`` and ``raw_env()`` give the
 same env in PettingZoo's AEC form (``raw_env``: ``parallel_to_aec``; ``env``:
 with PettingZoo's order-enforcing wrapper), as PettingZoo's own envs do.
-The other options: ``backend`` ("rapier"), ``require_no_contact`` (False).
+The other options: ``backend`` ("rapier"), ``require_no_contact`` (False),
+``threads`` (1: each simulation step on that many threads, the same numbers).
+
+Observations and rewards are computed in Rust (``Simulation.observations`` and
+``Simulation.rewards``), by the code that ``swarmfind.VecEnv`` runs too.
 """
 
 from __future__ import annotations
@@ -73,10 +77,7 @@ except ImportError as e:  # pragma: no cover - exercised only without the extras
     ) from e
 
 from . import Simulation, SimulationError, _scenario
-
-OBS_OWN = 5
-OBS_PER_NEIGHBOUR = 5
-
+from ._episodes import Options, episode_scenario
 
 class SwarmEnv(ParallelEnv):
     """See the module's documentation."""
@@ -100,40 +101,40 @@ class SwarmEnv(ParallelEnv):
         require_no_contact: bool = False,
         render_mode: Optional[str] = None,
         render_size: Tuple[int, int] = (640, 480),
+        threads: int = 1,
     ):
-        if action_mode not in ("extra", "force"):
-            raise ValueError(f"action_mode must be 'extra' or 'force', got {action_mode!r}")
-        if not (max_force > 0 and np.isfinite(max_force)):
-            raise ValueError(f"max_force must be a positive number, got {max_force}")
-        if k_neighbours < 0 or steps_per_action < 1:
-            raise ValueError("k_neighbours must be >= 0 and steps_per_action >= 1")
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        width, height = render_size
-        if not (int(width) >= 1 and int(height) >= 1):
-            raise ValueError(f"render_size must be (width, height) of 1 pixel or more, got {render_size!r}")
         self.scenario = _scenario(scenario_or_path)
-        self.backend = backend
-        self.action_mode = action_mode
-        self.max_force = float(max_force)
-        self.k = int(k_neighbours)
-        self.steps_per_action = int(steps_per_action)
-        self.max_cycles = (
-            int(max_cycles) if max_cycles is not None else max(1, self.scenario.steps // self.steps_per_action)
+        if int(threads) < 1:
+            raise ValueError(f"threads must be 1 or more, got {threads}")
+        self.threads = int(threads)
+        o = Options(
+            self.scenario,
+            backend=backend,
+            action_mode=action_mode,
+            max_force=max_force,
+            k_neighbours=k_neighbours,
+            steps_per_action=steps_per_action,
+            max_cycles=max_cycles,
+            spacing_weight=spacing_weight,
+            tracking_weight=tracking_weight,
+            contact_penalty=contact_penalty,
+            reset_jitter=reset_jitter,
+            require_no_contact=require_no_contact,
+            render_mode=render_mode,
+            render_size=render_size,
         )
-        self.spacing_weight = float(spacing_weight)
-        self.tracking_weight = float(tracking_weight)
-        self.contact_penalty = float(contact_penalty)
-        self.reset_jitter = float(reset_jitter)
-        self.require_no_contact = bool(require_no_contact)
-        self.render_mode = render_mode
-        self.render_size = (int(width), int(height))
-        self.r0 = self.scenario.desired_distance
+        self.options = o
+        self.backend, self.action_mode, self.max_force = o.backend, o.action_mode, o.max_force
+        self.k, self.steps_per_action, self.max_cycles = o.k, o.steps_per_action, o.max_cycles
+        self.spacing_weight, self.tracking_weight = o.spacing_weight, o.tracking_weight
+        self.contact_penalty, self.reset_jitter = o.contact_penalty, o.reset_jitter
+        self.require_no_contact, self.render_mode, self.render_size = o.require_no_contact, o.render_mode, o.render_size
+        self.r0 = o.r0
         n = self.scenario.n_robots
         self.possible_agents = [f"robot_{i}" for i in range(n)]
         self.agents = []
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
-        self._obs_space = spaces.Box(-np.inf, np.inf, (OBS_OWN + OBS_PER_NEIGHBOUR * self.k,), np.float32)
+        self._obs_space = spaces.Box(-np.inf, np.inf, (o.width,), np.float32)
         self._act_spaces = {
             a: spaces.Box(-self.max_force, self.max_force, (2,), np.float32) for a in self.possible_agents
         }
@@ -160,18 +161,7 @@ class SwarmEnv(ParallelEnv):
             for k, a in enumerate(self.possible_agents):
                 self._act_spaces[a].seed(seed + 1 + k)
             self._sensing_base, self._episode = int(seed), 0
-        scenario = self.scenario
-        if self.reset_jitter > 0:
-            p = scenario.initial_positions
-            p = p + self.np_random.uniform(-self.reset_jitter, self.reset_jitter, p.shape)
-            scenario = scenario.with_initial_state(p)
-        if self._sensing_base is not None or self._episode > 0:
-            # Every episode its own sensing streams, a function of the reset seed
-            # (or of the scenario's seed before any) and the episode number; the
-            # first episode of an env never seeded keeps the scenario's own.
-            base = self.scenario.seed if self._sensing_base is None else self._sensing_base
-            entropy = [base % 2**64, self._episode]
-            scenario = scenario.with_seed(int(np.random.SeedSequence(entropy).generate_state(1, np.uint64)[0]))
+        scenario = episode_scenario(self.scenario, self.np_random, self.reset_jitter, self._sensing_base, self._episode)
         self._episode += 1
         controller = "none" if self.action_mode == "force" else None
         self.sim = Simulation(
@@ -179,34 +169,28 @@ class SwarmEnv(ParallelEnv):
             backend=self.backend,
             controller=controller,
             require_no_contact=self.require_no_contact,
+            threads=self.threads,
         )
         self.agents = list(self.possible_agents)
         self._cycles = 0
         self._contacts_seen = 0
-        state = self.sim.state()
-        obs = self._observations(state)
-        return obs, {a: {} for a in self.agents}
+        return self._observations(), {a: {} for a in self.agents}
 
     def step(self, actions: Dict[str, Any]):
         if self.sim is None or not self.agents:
             raise RuntimeError("step() after the episode ended: call reset()")
-        n = self.scenario.n_robots
-        force = np.zeros((n, 2))
-        for a, u in actions.items():
-            if a in self._index and u is not None:
-                force[self._index[a]] = np.clip(np.asarray(u, dtype=np.float64), -self.max_force, self.max_force)
         failed = None
+        force = self._forces(actions)
         try:
             self.sim.step(self.steps_per_action, extra_force=force)
         except SimulationError as e:
             failed = str(e)
         self._cycles += 1
-        state = self.sim.state()
-        obs = self._observations(state)
-        rewards = self._rewards(state)
+        obs = self._observations()
+        rewards = self._rewards()
         done_trunc = self._cycles >= self.max_cycles
-        terminations = {a: failed is not None for a in self.agents}
-        truncations = {a: done_trunc and failed is None for a in self.agents}
+        terminations = dict.fromkeys(self.agents, failed is not None)
+        truncations = dict.fromkeys(self.agents, done_trunc and failed is None)
         infos = {a: ({"failure": failed} if failed else {}) for a in self.agents}
         if failed is not None or done_trunc:
             self.agents = []
@@ -233,52 +217,41 @@ class SwarmEnv(ParallelEnv):
 
     # ------------------------------------------------------------------ parts
 
-    def _observations(self, state) -> Dict[str, np.ndarray]:
-        p, v = state.positions, state.velocities
-        pt, vt = state.target_position, state.target_velocity
-        members = state.members
-        off = state.neighbour_offsets
-        # What each robot senses of its neighbours (noisy, delayed under [sensing]).
-        sp, sv = state.neighbour_positions, state.neighbour_velocities
-        out = {}
-        for a in self.agents:
-            i = self._index[a]
-            o = np.zeros(OBS_OWN + OBS_PER_NEIGHBOUR * self.k, dtype=np.float32)
-            o[0:2] = p[i] - pt
-            o[2:4] = v[i] - vt
-            o[4] = 1.0 if members[i] else 0.0
-            row = slice(off[i], off[i + 1])
-            if self.k and off[i + 1] > off[i]:
-                d = np.linalg.norm(sp[row] - p[i], axis=1)
-                nearest = np.argsort(d, kind="stable")[: self.k]
-                rows = np.zeros((len(nearest), OBS_PER_NEIGHBOUR))
-                rows[:, 0:2] = sp[row][nearest] - p[i]
-                rows[:, 2:4] = sv[row][nearest] - v[i]
-                rows[:, 4] = 1.0
-                o[OBS_OWN : OBS_OWN + rows.size] = rows.ravel()
-            out[a] = o
-        return out
+    def _forces(self, actions: Dict[str, Any]) -> np.ndarray:
+        """The (N, 2) extra forces of an env step: each agent's action, clipped
+        (clip is per element, so one clip of all is the same as one each)."""
+        n = self.scenario.n_robots
+        values = list(actions.values())
+        if list(actions) == self.possible_agents and not any(u is None for u in values):
+            # Every agent, in order: one array of all the actions at once.
+            try:
+                all_actions = np.asarray(values, dtype=np.float64)
+            except ValueError:  # ragged actions: the general path below
+                all_actions = None
+            if all_actions is not None and all_actions.shape == (n, 2):
+                return np.clip(all_actions, -self.max_force, self.max_force)
+        force = np.zeros((n, 2))
+        given = [(self._index[a], u) for a, u in actions.items() if u is not None and a in self._index]
+        if given:
+            rows, values = zip(*given)
+            force[list(rows)] = np.clip(np.asarray(values, dtype=np.float64), -self.max_force, self.max_force)
+        return force
 
-    def _rewards(self, state) -> Dict[str, float]:
-        p = state.positions
-        off, idx = state.neighbour_offsets, state.neighbour_indices
-        tracking = float(np.linalg.norm(p.mean(axis=0) - state.target_position))
-        contacts = self.sim.contacts
-        new = slice(self._contacts_seen, len(contacts["t_start"]))
-        per_robot = np.zeros(len(p))
-        for body in list(contacts["a"][new]) + list(contacts["b"][new]):
-            if body.startswith("robot:"):
-                per_robot[int(body.split(":")[1])] += 1
-        self._contacts_seen = len(contacts["t_start"])
-        rewards = {}
-        for a in self.agents:
-            i = self._index[a]
-            nb = idx[off[i] : off[i + 1]]
-            spacing = float(np.mean(np.abs(np.linalg.norm(p[nb] - p[i], axis=1) - self.r0))) if len(nb) else self.r0
-            rewards[a] = -float(
-                self.spacing_weight * spacing + self.tracking_weight * tracking + self.contact_penalty * per_robot[i]
-            )
-        return rewards
+    def _observations(self) -> Dict[str, np.ndarray]:
+        # Computed in Rust (Simulation.observations), as the VecEnv's are.
+        o = self.sim.observations(self.k)
+        if len(self.agents) == len(o):  # every agent alive: rows in agent order
+            return dict(zip(self.agents, o))
+        return {a: o[self._index[a]] for a in self.agents}
+
+    def _rewards(self) -> Dict[str, float]:
+        r = self.sim.rewards(
+            self.r0, self.spacing_weight, self.tracking_weight, self.contact_penalty, since=self._contacts_seen
+        )
+        self._contacts_seen = self.sim.n_contacts
+        if len(self.agents) == len(r):
+            return dict(zip(self.agents, r.tolist()))
+        return {a: float(r[self._index[a]]) for a in self.agents}
 
 
 def parallel_env(scenario_or_path, **options) -> SwarmEnv:
@@ -291,6 +264,13 @@ def parallel_env(scenario_or_path, **options) -> SwarmEnv:
 def raw_env(scenario_or_path, **options):
     """The env of :func:`parallel_env` as a PettingZoo AEC env (agents act in turn)."""
     return parallel_to_aec(parallel_env(scenario_or_path, **options))
+
+
+def vector_env(scenario_or_path, num_envs: int, **options):
+    """:class:`swarmfind.VecEnv`: ``num_envs`` copies of the env stepped together in Rust."""
+    from .vector import VecEnv
+
+    return VecEnv(scenario_or_path, num_envs, **options)
 
 
 def env(scenario_or_path, **options):
