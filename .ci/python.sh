@@ -29,4 +29,6 @@ if [ "$rc" -eq 5 ]; then
     echo "pytest collected no tests in python/tests: that is a failure here" >&2
     exit 1
 fi
-exit "$rc"
+[ "$rc" -eq 0 ] || exit "$rc"
+echo "== examples/python/train.py, 3 iterations"
+"$venv/bin/python" "$root/examples/python/train.py" --iterations 3 --envs 16
