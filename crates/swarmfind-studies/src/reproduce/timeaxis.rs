@@ -23,7 +23,7 @@ use swarmfind::Result;
 use swarmfind::backend::BackendKind;
 use swarmfind::control::dang_horn::DangHorn;
 use swarmfind::control::{Controller, SensingRanges, Snapshot};
-use swarmfind::model::actuation::limit_force;
+use swarmfind::model::actuation::{limit_force, limit_speed};
 use swarmfind::record::Summary;
 use swarmfind::scenario::{Scenario, Target};
 use swarmfind::sim::Run;
@@ -171,24 +171,6 @@ impl Hypothesis {
     }
 }
 
-/// The force closest to `u`'s effect that keeps the speed within `max`: with the force
-/// held over a step of `dt`, the velocity after it is `w = v + dt u / m`; if `|w| > max`,
-/// `w` is scaled down to norm `max` and the force that gives it is returned.
-///
-/// The substeps of a step add equal parts of `dt u / m`, so their velocities lie on the
-/// segment from `v` to `w`: if both ends are within the cap (a disc, convex), so is every
-/// substep's velocity.
-///
-/// The library's [`limit_speed`](swarmfind::model::actuation::limit_speed) (`[actuation]
-/// max_speed`) takes the inverse mass and divides by `dt / m` where this multiplies by
-/// `m / dt`: the two differ in the last bit for about one capped force in eight, and the
-/// committed reproduction was computed with this one, so it stays.
-pub fn cap_speed(u: Vector2<f64>, v: Vector2<f64>, m: f64, dt: f64, max: f64) -> Vector2<f64> {
-    let w = v + u * (dt / m);
-    let n = w.norm();
-    if n > max { (w * (max / n) - v) * (m / dt) } else { u }
-}
-
 /// What [`Capped`] caps.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Cap {
@@ -206,7 +188,7 @@ pub enum Cap {
 }
 
 /// A controller whose forces are saturated: the force by its norm ([`limit_force`]) or
-/// so that the speed stays within a cap ([`cap_speed`]).
+/// so that the speed stays within a cap ([`limit_speed`]), as `[actuation]` does.
 #[derive(Debug)]
 pub struct Capped<C> {
     inner: C,
@@ -252,7 +234,7 @@ impl<C: Controller> Controller for Capped<C> {
             }
             Cap::Speed { max, dt, masses } => {
                 for ((u, v), m) in out.iter_mut().zip(snap.velocities).zip(masses) {
-                    *u = cap_speed(*u, *v, *m, *dt, *max);
+                    *u = limit_speed(*u, *v, 1.0 / *m, *dt, *max);
                 }
             }
         }
@@ -1002,31 +984,6 @@ mod tests {
 
     fn v(x: f64, y: f64) -> Vector2<f64> {
         Vector2::new(x, y)
-    }
-
-    #[test]
-    fn the_speed_cap_replaces_the_force_by_the_one_that_reaches_the_cap() {
-        // v = (1, 0), u = (10, 0), m = 2 kg, dt = 0.1 s: w = (1.5, 0), capped to (1.2, 0),
-        // which (1.2 - 1) * 2 / 0.1 = 4 N gives.
-        let u = cap_speed(v(10.0, 0.0), v(1.0, 0.0), 2.0, 0.1, 1.2);
-        assert!((u - v(4.0, 0.0)).norm() < 1e-12, "{u}");
-        // Sideways: v = (1, 0), u = (0, 10), m = 1, dt = 0.1: w = (1, 1), |w| = sqrt 2 > 1.2,
-        // capped to (1, 1) * 1.2 / sqrt 2, so u = ((1.2 / sqrt 2 - 1) / 0.1, 1.2 / sqrt 2 / 0.1).
-        let k = 1.2 / 2f64.sqrt();
-        let u = cap_speed(v(0.0, 10.0), v(1.0, 0.0), 1.0, 0.1, 1.2);
-        assert!((u - v((k - 1.0) / 0.1, k / 0.1)).norm() < 1e-12, "{u}");
-        // Within the cap: unchanged.
-        assert_eq!(cap_speed(v(1.0, 0.0), v(0.5, 0.0), 1.0, 0.1, 1.2), v(1.0, 0.0));
-        // Every substep's velocity (4 substeps, the force held) stays within the cap.
-        let (v0, m, dt) = (v(1.0, 0.0), 1.0, 0.1);
-        let u = cap_speed(v(0.0, 10.0), v0, m, dt, 1.2);
-        let h = dt / 4.0;
-        let mut vk = v0;
-        for _ in 0..4 {
-            vk += u * h / m;
-            assert!(vk.norm() <= 1.2 + 1e-12, "{vk}");
-        }
-        assert!((vk.norm() - 1.2).abs() < 1e-12);
     }
 
     /// A controller that pushes every robot with the same force.

@@ -114,6 +114,23 @@ mod tests {
     }
 
     #[test]
+    fn every_substep_stays_within_the_speed_cap() {
+        // v = (1, 0), f = (0, 10), m = 1, dt = 0.1: w = (1, 1), |w| = sqrt 2 > 1.2. The
+        // substeps add equal parts of dt f / m, so their velocities lie on the segment
+        // from v to the capped w: within the cap (a disc) at each of 4 substeps.
+        let (v0, dt) = (Vector2::new(1.0, 0.0), 0.1);
+        let f = limit_speed(Vector2::new(0.0, 10.0), v0, 1.0, dt, 1.2);
+        let k = 1.2 / 2f64.sqrt();
+        assert!((f - Vector2::new((k - 1.0) / dt, k / dt)).norm() < 1e-12, "{f}");
+        let mut v = v0;
+        for _ in 0..4 {
+            v += f * (dt / 4.0);
+            assert!(v.norm() <= 1.2 + 1e-12, "{v}");
+        }
+        assert!((v.norm() - 1.2).abs() < 1e-12);
+    }
+
+    #[test]
     fn apply_limits_force_then_speed() {
         let a = Actuation {
             max_force: Some(5.0),
