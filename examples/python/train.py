@@ -69,7 +69,7 @@ def main() -> None:
             observations.append(o.copy())
             noises.append(noise)
             rewards.append(r.copy())
-            if (term | trunc).all():
+            if (term | trunc).any():  # every env ends at max_cycles; one that fails ends the batch
                 break
         rew = np.array(rewards)  # (T, E, N)
         ret = np.zeros_like(rew)

@@ -1,4 +1,4 @@
-"""Speed of the learning environments (python/README.md, "Learning").
+"""Speed of the learning environments (python/README.md, "Batched envs (VecEnv)", "Speed").
 
     python python/bench/vec_env.py [--rounds 7] [--vmas]
 

@@ -20,7 +20,7 @@ use swarmfind::control::Sensing;
 use swarmfind::scenario::Scenario;
 use swarmfind::sim::Simulation;
 
-use crate::{AssertSend, PyScenario, Shared, SimulationError, backend_kind, build_simulation, to_py};
+use crate::{PyScenario, Shared, SimulationError, backend_kind, build_simulation, to_py};
 
 /// Entries of a robot's own part of its observation: `(x - x_t, y - y_t, vx - vx_t,
 /// vy - vy_t, member)`.
@@ -28,9 +28,22 @@ pub(crate) const OBS_OWN: usize = 5;
 /// Entries per neighbour row: `(dx, dy, dvx, dvy, 1)`.
 pub(crate) const OBS_PER_NEIGHBOUR: usize = 5;
 
+/// The most neighbour rows an observation may have.
+pub(crate) const MAX_K: usize = 1 << 20;
+
 /// The length of one agent's observation with `k` neighbour rows.
 pub(crate) fn observation_width(k: usize) -> usize {
     OBS_OWN + OBS_PER_NEIGHBOUR * k
+}
+
+/// [`observation_width`] of a `k` from Python, at most [`MAX_K`].
+pub(crate) fn checked_width(k: usize) -> PyResult<usize> {
+    if k > MAX_K {
+        return Err(PyValueError::new_err(format!(
+            "k_neighbours must be at most {MAX_K}, got {k}"
+        )));
+    }
+    Ok(observation_width(k))
 }
 
 /// What robot `i` sensed of its neighbour entry `e` (position, velocity): the
@@ -226,6 +239,7 @@ impl EnvBatch {
                 "num_envs, threads and steps_per_action must be 1 or more",
             ));
         }
+        checked_width(k)?;
         let pool = swarmfind::threads::pool(threads).map_err(to_py)?;
         Ok(EnvBatch {
             envs: (0..num_envs).map(|_| None).collect(),
@@ -263,7 +277,7 @@ impl EnvBatch {
             )));
         }
         let controller = self.force_mode.then(|| PyString::new(py, "none").into_any());
-        let built = build_simulation(&scenario.inner, self.kind, controller.as_ref(), None)?;
+        let built = build_simulation(&scenario.inner, self.kind, controller.as_ref(), None, 1)?;
         let mut env = Env {
             sim: built.sim,
             extra: built.extra,
@@ -274,15 +288,12 @@ impl EnvBatch {
         };
         env.sim.observe();
         env.sim.check(env.require_no_contact).map_err(to_py)?;
-        let mut o = obs.readwrite();
+        let mut o = self.writable(obs, "obs")?;
         let all = o
             .as_slice_mut()
             .map_err(|_| PyValueError::new_err("obs must be C-contiguous"))?;
         let width = self.agents * observation_width(self.k);
-        let row = all
-            .get_mut(i * width..(i + 1) * width)
-            .ok_or_else(|| PyValueError::new_err("obs has the wrong shape"))?;
-        observe(&env.sim, self.k, row, &mut Vec::new());
+        observe(&env.sim, self.k, &mut all[i * width..(i + 1) * width], &mut Vec::new());
         self.envs[i] = Some(env);
         Ok(())
     }
@@ -313,21 +324,25 @@ impl EnvBatch {
         let actions = actions
             .as_slice()
             .map_err(|_| PyValueError::new_err("actions must be C-contiguous"))?;
-        let mut obs = obs.readwrite();
-        let mut rewards = rewards.readwrite();
+        let mut obs = self.writable(obs, "obs")?;
+        if rewards.shape() != [e, n] {
+            return Err(PyValueError::new_err(format!(
+                "rewards: expected shape ({e}, {n}), got {:?}",
+                rewards.shape()
+            )));
+        }
+        let mut rewards = rewards
+            .try_readwrite()
+            .map_err(|e| PyValueError::new_err(format!("rewards: not writable: {e}")))?;
         let obs = obs
             .as_slice_mut()
             .map_err(|_| PyValueError::new_err("obs must be C-contiguous"))?;
         let rewards = rewards
             .as_slice_mut()
             .map_err(|_| PyValueError::new_err("rewards must be C-contiguous"))?;
-        if obs.len() != e * n * width || rewards.len() != e * n {
-            return Err(PyValueError::new_err("obs or rewards has the wrong shape"));
-        }
         let (steps, k, w) = (self.steps_per_action, self.k, self.weights);
-        let work = AssertSend((&mut self.envs, &self.pool));
+        let (envs, pool) = (&mut self.envs, &self.pool);
         let failures: Vec<Option<String>> = py.detach(move || {
-            let (envs, pool) = work.into_inner();
             pool.install(|| {
                 envs.par_iter_mut()
                     .zip(actions.par_chunks_exact(n * 2))
@@ -387,6 +402,23 @@ impl EnvBatch {
 }
 
 impl EnvBatch {
+    /// `obs` for writing: of shape (E, N, W), not borrowed elsewhere, writeable.
+    fn writable<'py>(
+        &self,
+        obs: &Bound<'py, PyArray3<f32>>,
+        what: &str,
+    ) -> PyResult<numpy::PyReadwriteArray3<'py, f32>> {
+        let want = [self.envs.len(), self.agents, observation_width(self.k)];
+        if obs.shape() != want {
+            return Err(PyValueError::new_err(format!(
+                "{what}: expected shape {want:?}, got {:?}",
+                obs.shape()
+            )));
+        }
+        obs.try_readwrite()
+            .map_err(|e| PyValueError::new_err(format!("{what}: not writable: {e}")))
+    }
+
     fn index(&self, i: usize) -> PyResult<()> {
         if i < self.envs.len() {
             Ok(())

@@ -698,12 +698,15 @@ struct Built {
 }
 
 /// The simulation of `scenario` on `kind` under the composite controller of
-/// `controller` and `ranges` (as [`composite`]).
+/// `controller` and `ranges` (as [`composite`]), on `threads` threads (1 or
+/// more; 1 with a Python controller), handed to the backend and the simulation
+/// as `swarmfind run --threads` does.
 fn build_simulation(
     scenario: &Arc<Scenario>,
     kind: BackendKind,
     controller: Option<&Bound<'_, PyAny>>,
     ranges: Option<(f64, f64)>,
+    threads: usize,
 ) -> PyResult<Built> {
     // SAFETY: the scenario lives in the `Arc`'s allocation, which the caller
     // keeps alive with the simulation and never mutates; the simulation, the
@@ -711,11 +714,19 @@ fn build_simulation(
     // handed out with the 'static lifetime.
     let s: &'static Scenario = unsafe { &*Arc::as_ptr(scenario) };
     let (ctrl, python) = composite(s, controller, ranges)?;
+    if threads == 0 || (threads > 1 && python) {
+        return Err(PyValueError::new_err(format!(
+            "threads must be 1 or more, and 1 with a Python controller; got {threads}"
+        )));
+    }
+    let pool = swarmfind::threads::run_pool(threads).map_err(to_py)?;
     let (extra, error, r0) = (ctrl.extra.clone(), ctrl.error.clone(), ctrl.r0);
-    let b = backend::create_with_ranges(kind, s, ctrl.ranges).map_err(to_py)?;
+    let b = backend::create_with_pool(kind, s, ctrl.ranges, pool.clone()).map_err(to_py)?;
     let rule: Box<dyn MembershipRule> = membership::rule(s.membership);
+    let mut sim = swarmfind::sim::Simulation::with_parts(s, b, Box::new(ctrl), rule);
+    sim.set_threads(pool);
     Ok(Built {
-        sim: swarmfind::sim::Simulation::with_parts(s, b, Box::new(ctrl), rule),
+        sim,
         extra,
         error,
         python,
@@ -1032,16 +1043,8 @@ impl PySimulation {
     ) -> PyResult<Self> {
         let kind = backend_kind(backend)?;
         let s = &scenario.inner;
-        let mut built = build_simulation(s, kind, controller, sensing_ranges)?;
-        if threads == 0 || (threads > 1 && built.python) {
-            return Err(PyValueError::new_err(format!(
-                "threads must be 1 or more, and 1 with a Python controller; got {threads}"
-            )));
-        }
         // Threads inside each step, as `swarmfind run --threads`: the same results.
-        built
-            .sim
-            .set_threads(swarmfind::threads::run_pool(threads).map_err(to_py)?);
+        let built = build_simulation(s, kind, controller, sensing_ranges, threads)?;
         let mut me = PySimulation {
             sim: built.sim,
             metrics: Metrics::new(s.total_robots(), built.r0),
@@ -1218,14 +1221,14 @@ impl PySimulation {
     /// sensed neighbours (nearest first) as `(dx, dy, dvx, dvy, 1)` relative to
     /// it, zero rows where it has fewer.
     #[pyo3(signature = (k_neighbours = 4))]
-    fn observations<'py>(&self, py: Python<'py>, k_neighbours: usize) -> Bound<'py, PyArray2<f32>> {
+    fn observations<'py>(&self, py: Python<'py>, k_neighbours: usize) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let n = self.scenario.robots.len();
-        let width = learn::observation_width(k_neighbours);
+        let width = learn::checked_width(k_neighbours)?;
         let mut out = vec![0.0f32; n * width];
         learn::observe(&self.sim, k_neighbours, &mut out, &mut Vec::new());
-        Array2::from_shape_vec((n, width), out)
+        Ok(Array2::from_shape_vec((n, width), out)
             .expect("n x width values")
-            .into_pyarray(py)
+            .into_pyarray(py))
     }
 
     /// Every robot's reward in the PettingZoo env and the VecEnv, (N,) float64:

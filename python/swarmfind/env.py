@@ -231,10 +231,9 @@ class SwarmEnv(ParallelEnv):
             if all_actions is not None and all_actions.shape == (n, 2):
                 return np.clip(all_actions, -self.max_force, self.max_force)
         force = np.zeros((n, 2))
-        given = [(self._index[a], u) for a, u in actions.items() if u is not None and a in self._index]
-        if given:
-            rows, values = zip(*given)
-            force[list(rows)] = np.clip(np.asarray(values, dtype=np.float64), -self.max_force, self.max_force)
+        for a, u in actions.items():
+            if u is not None and a in self._index:
+                force[self._index[a]] = np.clip(np.asarray(u, dtype=np.float64), -self.max_force, self.max_force)
         return force
 
     def _observations(self) -> Dict[str, np.ndarray]:

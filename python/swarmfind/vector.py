@@ -28,17 +28,25 @@ themselves, which the next call overwrites.
 
 Seeding: ``reset(seed=s)`` seeds env i with ``s + i`` (or ``seed`` may be a list
 of E seeds), as ``parallel_env(...).reset(seed=s + i)`` would: its ``reset_jitter``
-noise and its ``[sensing]`` noise and loss streams. ``reset_at(i, seed=None)``
-resets one env.
+noise and its ``[sensing]`` noise and loss streams; ``action_space`` is seeded
+with ``s``. An env never seeded draws its own streams at random (E unseeded
+parallel_envs would all replay the scenario's seed instead).
+``reset_at(i, seed=None)`` resets one env.
 
 Episodes end as in ``parallel_env``: terminated when the simulation fails,
 truncated after ``max_cycles`` steps. With ``autoreset=True`` an env that ended
 is reset within the same ``step``: the returned ``obs`` is the new episode's
 first, and ``infos["final_observation"]`` ((E, N, W), valid where
 ``infos["_final_observation"]`` is True) holds the last of the one that ended;
-``infos["failure"]`` maps an env that failed to its error message. With
-``autoreset=False`` stepping an env that ended raises ``RuntimeError`` until it
-is reset.
+``infos["failure"]`` maps an env that failed to its error message. If the
+auto-reset itself fails (a jittered start that touches under
+``require_no_contact``, say), the env stays ended and ``infos["reset_failure"]``
+maps it to the message. With ``autoreset=False``, or after such a failure,
+stepping an env that ended raises ``RuntimeError`` until it is reset.
+
+The arrays are written with the GIL released: with ``copy=False`` another
+Python thread must not touch them during ``step``. A VecEnv is used from the
+thread that made it.
 """
 
 from __future__ import annotations
@@ -50,7 +58,7 @@ import numpy as np
 
 from . import _scenario
 from ._episodes import Options, episode_scenario, np_random
-from ._swarmfind import EnvBatch
+from ._swarmfind import EnvBatch, ScenarioError, SimulationError
 
 
 class VecEnv:
@@ -103,40 +111,46 @@ class VecEnv:
         self._cycles = np.zeros(e, np.int64)
         self._ended = np.ones(e, bool)
         self._rngs = [np_random(None) for _ in range(e)]
-        self._sensing_base: List[Optional[int]] = [None] * e
+        # Never seeded: each env its own random sensing base (see the module's docs).
+        self._sensing_base: List[Optional[int]] = [int(r.integers(2**63)) for r in self._rngs]
         self._episode = [0] * e
+        self._spaces: Dict[str, Any] = {}
+        self._action_seed: Optional[int] = None
 
     # ------------------------------------------------------------------ spaces
+
+    def _space(self, name: str, low: float, high: float, shape) -> Any:
+        # Made once, so that seeding one sticks.
+        if name not in self._spaces:
+            from gymnasium import spaces
+
+            self._spaces[name] = spaces.Box(low, high, shape, np.float32)
+            if name == "act" and self._action_seed is not None:
+                self._spaces[name].seed(self._action_seed)
+        return self._spaces[name]
 
     @property
     def single_observation_space(self):
         """One env's observations: ``Box(-inf, inf, (N, W), float32)``."""
-        from gymnasium import spaces
-
-        return spaces.Box(-np.inf, np.inf, (self.n_agents, self.options.width), np.float32)
+        return self._space("single_obs", -np.inf, np.inf, self._obs.shape[1:])
 
     @property
     def single_action_space(self):
         """One env's actions: ``Box(-max_force, max_force, (N, 2), float32)``."""
-        from gymnasium import spaces
-
         m = self.options.max_force
-        return spaces.Box(-m, m, (self.n_agents, 2), np.float32)
+        return self._space("single_act", -m, m, self._actions.shape[1:])
 
     @property
     def observation_space(self):
         """The batch's observations: ``Box(-inf, inf, (E, N, W), float32)``."""
-        from gymnasium import spaces
-
-        return spaces.Box(-np.inf, np.inf, self._obs.shape, np.float32)
+        return self._space("obs", -np.inf, np.inf, self._obs.shape)
 
     @property
     def action_space(self):
-        """The batch's actions: ``Box(-max_force, max_force, (E, N, 2), float32)``."""
-        from gymnasium import spaces
-
+        """The batch's actions: ``Box(-max_force, max_force, (E, N, 2), float32)``;
+        ``reset(seed=s)`` seeds it with ``s``."""
         m = self.options.max_force
-        return spaces.Box(-m, m, self._actions.shape, np.float32)
+        return self._space("act", -m, m, self._actions.shape)
 
     # ------------------------------------------------------------------ API
 
@@ -148,6 +162,10 @@ class VecEnv:
             seeds = list(seed)
             if len(seeds) != self.num_envs:
                 raise ValueError(f"seed: expected {self.num_envs} seeds, got {len(seeds)}")
+        if seeds[0] is not None:
+            self._action_seed = seeds[0]
+            if "act" in self._spaces:
+                self._spaces["act"].seed(seeds[0])
         for i, s in enumerate(seeds):
             self._reset_one(i, s)
         return self._out(self._obs), {}
@@ -186,7 +204,11 @@ class VecEnv:
                 infos["final_observation"] = self._obs.copy()
                 infos["_final_observation"] = done
                 for i in np.flatnonzero(done):
-                    self._reset_one(int(i), None)
+                    try:
+                        self._reset_one(int(i), None)
+                    except (ScenarioError, SimulationError) as e:
+                        self._ended[i] = True
+                        infos.setdefault("reset_failure", {})[int(i)] = str(e)
             else:
                 self._ended |= done
         return (
@@ -225,7 +247,9 @@ class VecEnv:
             self._sensing_base[i], self._episode[i] = int(seed), 0
         o = self.options
         scenario = episode_scenario(self.scenario, self._rngs[i], o.reset_jitter, self._sensing_base[i], self._episode[i])
+        # An episode that fails to start still counts: the next reset starts the next one.
         self._episode[i] += 1
+        self._ended[i] = True
         self._batch.reset_env(i, scenario, self._obs)
         self._cycles[i] = 0
         self._ended[i] = False

@@ -57,6 +57,61 @@ def test_the_batch_is_e_parallel_envs_to_the_bit(backend):
     assert ends == 2 * e
 
 
+def test_failures_end_and_restart_episodes_as_in_parallel_env():
+    # collide.toml's robots touch at t = 4.2 s: a failure under require_no_contact.
+    options = dict(backend="rapier", require_no_contact=True, steps_per_action=50)
+    v = swarmfind.VecEnv(scenario("collide.toml"), 2, **options)
+    envs = [parallel_env(scenario("collide.toml"), **options) for _ in range(2)]
+    obs, _ = v.reset(seed=5)
+    for i, env in enumerate(envs):
+        env.reset(seed=5 + i)
+    n, failures = v.n_agents, 0
+    zero = np.zeros((2, n, 2))
+    for _ in range(20):
+        obs, rew, term, trunc, info = v.step(zero)
+        for i, env in enumerate(envs):
+            o, r, te, tr, inf = env.step({})
+            assert np.array_equal(rew[i], [r[f"robot_{j}"] for j in range(n)])
+            assert np.array_equal(term[i], [te[f"robot_{j}"] for j in range(n)])
+            assert np.array_equal(trunc[i], [tr[f"robot_{j}"] for j in range(n)])
+            if term[i].any():
+                failures += 1
+                assert info["failure"][i] == inf["robot_0"]["failure"]
+                assert np.array_equal(info["final_observation"][i], np.stack([o[f"robot_{j}"] for j in range(n)]))
+                o, _ = env.reset()
+            assert np.array_equal(obs[i], np.stack([o[f"robot_{j}"] for j in range(n)]))
+    assert failures >= 2
+
+
+def test_simulation_threads_change_nothing():
+    for backend in ("ideal", "rapier"):
+        one = swarmfind.Simulation(noisy("paper_fig10.toml"), backend=backend)
+        two = swarmfind.Simulation(noisy("paper_fig10.toml"), backend=backend, threads=2)
+        one.step(300)
+        two.step(300)
+        assert np.array_equal(one.positions, two.positions)
+        assert np.array_equal(one.observations(4), two.observations(4))
+    with pytest.raises(ValueError, match="threads"):
+        swarmfind.Simulation(scenario("paper_fig10.toml"), controller=lambda s: np.zeros((7, 2)), threads=2)
+
+
+def test_unseeded_envs_differ_and_seeded_ones_replay():
+    v = swarmfind.VecEnv(noisy("paper_fig8_9.toml"), 3, backend="ideal")
+    obs, _ = v.reset()
+    obs, *_ = v.step(np.zeros((3, v.n_agents, 2)))
+    assert not np.array_equal(obs[0], obs[1]) and not np.array_equal(obs[1], obs[2])
+    v.reset(seed=9)
+    a, *_ = v.step(np.zeros((3, v.n_agents, 2)))
+    v.reset(seed=9)
+    b, *_ = v.step(np.zeros((3, v.n_agents, 2)))
+    assert np.array_equal(a, b)
+    # The seeded action space samples the same actions again.
+    v.reset(seed=4)
+    x = v.action_space.sample()
+    v.reset(seed=4)
+    assert np.array_equal(x, v.action_space.sample())
+
+
 def test_threads_change_nothing():
     def rollout(threads):
         v = swarmfind.VecEnv(noisy("paper_fig8_9.toml"), 5, backend="ideal", threads=threads, reset_jitter=1.0)
@@ -148,9 +203,15 @@ def test_reset_at_seeds_and_failures():
     assert all("contact" in m for m in failed.values())
     with pytest.raises(RuntimeError, match="reset"):
         v.step(zero)
-    # reset_at with the same seed gives the first observations again.
-    first = swarmfind.VecEnv(scenario("collide.toml"), 2, backend="rapier").reset(seed=3)[0]
-    assert np.array_equal(v.reset_at(1, seed=4), first[1])
+    # reset_at(i, seed) starts as env i of a batch reset with that seed - i.
+    noisy_v = swarmfind.VecEnv(noisy("paper_fig8_9.toml"), 2, backend="ideal", reset_jitter=1.0)
+    noisy_v.reset(seed=3)
+    want, *_ = noisy_v.step(np.zeros((2, noisy_v.n_agents, 2)))
+    noisy_v.reset_at(1, seed=11)
+    noisy_v.reset_at(1, seed=4)
+    got, *_ = noisy_v.step(np.zeros((2, noisy_v.n_agents, 2)))
+    assert np.array_equal(got[1], want[1])
+    v.reset_at(1, seed=4)
     with pytest.raises(RuntimeError, match="env 0"):
         v.step(zero)
     v.reset_at(0)
@@ -181,6 +242,21 @@ def test_spaces_copies_and_bad_input():
         v.reset(seed=[1, 2])
     with pytest.raises(RuntimeError, match="never reset"):
         swarmfind.VecEnv(scenario("paper_fig8_9.toml"), 2).step(np.zeros((2, 4, 2)))
+    # The engine refuses buffers of the wrong shape or that it may not write.
+    batch, n = v._batch, v.n_agents
+    actions = np.zeros((4, n, 2))
+    with pytest.raises(ValueError, match="shape"):
+        batch.step(actions, np.zeros((4, 15, n), np.float32), np.zeros((4, n)))
+    with pytest.raises((ValueError, TypeError)):  # a 1-D array is not even a 2-D one
+        batch.step(actions, np.zeros((4, n, 15), np.float32), np.zeros(4 * n))
+    with pytest.raises(ValueError, match="shape"):
+        batch.step(actions, np.zeros((4, n, 15), np.float32), np.zeros((4, n + 1)))
+    frozen = np.zeros((4, n, 15), np.float32)
+    frozen.flags.writeable = False
+    with pytest.raises(ValueError, match="writ"):
+        batch.step(actions, frozen, np.zeros((4, n)))
+    with pytest.raises(ValueError, match="k_neighbours"):
+        v.sim_observations = swarmfind.Simulation(scenario("paper_fig8_9.toml")).observations(10**9)
 
 
 def test_force_mode_and_frames():
