@@ -786,6 +786,53 @@ fn backend_kind(name: &str) -> PyResult<BackendKind> {
     name.parse::<BackendKind>().map_err(PyValueError::new_err)
 }
 
+// ---------------------------------------------------------------- sweep
+
+/// The runs of a sweep file, for `swarmfind.sweep`: `(keys, metrics, runs)`, with
+/// `keys` the grid keys (sweep.csv's value columns), `metrics` the names of the
+/// metric columns (summary.json fields), and one `(run_id, seed, cells, scenario,
+/// backend)` per run, `scenario` the validated Scenario or the error message of
+/// one that is not. The sweep is the file at `path`, or the TOML `text` (a sweep
+/// given as a dict, as JSON: `json`), whose `base` is looked for in `dir`.
+#[pyfunction]
+#[pyo3(signature = (path = None, json = None, dir = None))]
+#[allow(clippy::type_complexity)]
+fn sweep_runs(
+    py: Python<'_>,
+    path: Option<PathBuf>,
+    json: Option<&str>,
+    dir: Option<PathBuf>,
+) -> PyResult<(
+    Vec<String>,
+    Vec<&'static str>,
+    Option<&'static str>,
+    Vec<(usize, u64, Vec<String>, Py<PyAny>)>,
+)> {
+    use swarmfind::sweep::Sweep;
+    let sweep = match (path, json) {
+        (Some(p), None) => Sweep::from_file(&p).map_err(to_py)?,
+        (None, Some(j)) => {
+            let table: toml::Table = serde_json::from_str(j)
+                .map_err(|e| ScenarioError::new_err(format!("<dict>: not a sweep table: {e}")))?;
+            let text = toml::to_string(&table).map_err(|e| ScenarioError::new_err(format!("<dict>: {e}")))?;
+            Sweep::from_toml(&text, "<dict>", &dir.unwrap_or_default()).map_err(to_py)?
+        }
+        _ => return Err(PyValueError::new_err("give a sweep file's path or a dict")),
+    };
+    let runs = (0..sweep.len())
+        .map(|id| {
+            let point = sweep.point(id);
+            let scenario = match sweep.scenario(&point) {
+                Ok(s) => Py::new(py, PyScenario { inner: Arc::new(s) })?.into_any(),
+                Err(e) => pyo3::types::PyString::new(py, &e.to_string()).into_any().unbind(),
+            };
+            Ok((id, point.seed, sweep.cells(&point), scenario))
+        })
+        .collect::<PyResult<_>>()?;
+    let metrics = swarmfind::record::Metric::ALL.iter().map(|m| m.name()).collect();
+    Ok((sweep.keys(), metrics, sweep.backend.map(|b| b.name()), runs))
+}
+
 // ---------------------------------------------------------------- falsify
 
 /// Runs the falsification file `file` as `swarmfind falsify` does; returns the text
@@ -1336,6 +1383,7 @@ fn _swarmfind(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<learn::EnvBatch>()?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(falsify, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_runs, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -9,6 +9,8 @@ controller on rapier2d physics or the idealised integrator, with numpy arrays.
   step, with a Python controller ``f(state) -> (N, 2) forces`` if wanted;
 - ``DangHorn(scenario_or_path).forces(state)``: the paper's controller;
   ``OlfatiSaber(scenario_or_path).forces(state)``: Olfati-Saber's flocking;
+- ``sweep(file_or_dict, controller=None, metrics=None, jobs=1)`` -> DataFrame:
+  ``swarmfind sweep``'s table, with Python controllers and metrics;
 - ``falsify(path, out=None, ...)`` -> dict: ``swarmfind falsify``'s search for a
   contact, its ``falsify.json`` as a dict;
 - ``swarmfind.env.parallel_env(...)``: a PettingZoo ParallelEnv;
@@ -43,6 +45,7 @@ __all__ = [
     "SimulationError",
     "read_output",
     "falsify",
+    "sweep",
     "VecEnv",
 ]
 
@@ -223,6 +226,110 @@ def falsify(
     out_s = os.fspath(out) if out is not None else None
     text = _swarmfind.falsify(os.fspath(path), out_s, jobs, backend, full, compare_random, shrink)
     return json.loads(text)
+
+
+def _number(cell: str) -> Any:
+    """A sweep.csv cell as pandas.read_csv reads it: a number where it is one."""
+    try:
+        return int(cell)
+    except ValueError:
+        try:
+            return float(cell)
+        except ValueError:
+            return cell
+
+
+def _finite(x: Any) -> Any:
+    """A metric as sweep.csv holds it: NaN (an empty cell) where undefined or not finite."""
+    return float("nan") if x is None or (isinstance(x, float) and not np.isfinite(x)) else x
+
+
+# What the worker processes of a sweep with a Python controller run: set before
+# the pool forks, inherited by the children (so the callables need not pickle).
+_SWEEP_TASK: Optional[Callable[[int], Dict[str, Any]]] = None
+
+
+def _sweep_task(i: int) -> Dict[str, Any]:
+    assert _SWEEP_TASK is not None
+    return _SWEEP_TASK(i)
+
+
+def sweep(
+    sweep_file_or_dict: Union[PathLike, Dict[str, Any]],
+    *,
+    backend: Optional[str] = None,
+    controller: Optional[Callable[[State], Any]] = None,
+    metrics: Optional[Dict[str, Callable[["Result"], Any]]] = None,
+    jobs: int = 1,
+    base_dir: Optional[PathLike] = None,
+):
+    """Runs every run of a sweep, as ``swarmfind sweep`` does, and returns its table.
+
+    ``sweep_file_or_dict`` is a sweep file (docs/SWEEPS.md) or the same as a dict
+    (``{"base": ..., "seeds": [...], "grid": {...}}``, ``base`` relative to
+    ``base_dir``, default the current directory). The result is a pandas
+    DataFrame with sweep.csv's columns (``run_id``, ``seed``, the grid keys,
+    ``status``, then the metrics) and the same values (``wall_seconds`` aside),
+    plus one column per entry of ``metrics``: ``name -> f(result)``, called with
+    each run's :class:`Result` (None for a run that could not start).
+
+    ``controller`` is a Python controller ``f(state) -> (N, 2)`` for every run
+    (as in :func:`run`); ``backend`` overrides the sweep file's (default rapier).
+    ``jobs`` runs that many at once: on threads when no Python controller is
+    given (the runs release the GIL), else on forked worker processes (Linux and
+    macOS), each run whole in one of them.
+    """
+    if int(jobs) < 1:
+        raise ValueError(f"jobs must be 1 or more, got {jobs}")
+    if isinstance(sweep_file_or_dict, dict):
+        d = os.fspath(base_dir) if base_dir is not None else os.getcwd()
+        keys, names, file_backend, runs = _swarmfind.sweep_runs(None, json.dumps(sweep_file_or_dict), d)
+    else:
+        keys, names, file_backend, runs = _swarmfind.sweep_runs(os.fspath(sweep_file_or_dict), None, None)
+    backend = backend or file_backend or "rapier"
+    extra = dict(metrics or {})
+    clash = [k for k in extra if k in ("run_id", "seed", "status", *keys, *names)]
+    if clash:
+        raise ValueError(f"metrics: {clash} would overwrite sweep.csv columns")
+
+    def one(i: int) -> Dict[str, Any]:
+        run_id, seed, cells, scenario = runs[i]
+        row: Dict[str, Any] = {"run_id": run_id, "seed": seed}
+        row.update({k: _number(c) for k, c in zip(keys, cells)})
+        result = None
+        if isinstance(scenario, str):
+            row["status"] = "; ".join(line.strip() for line in scenario.splitlines())
+            row.update({n: float("nan") for n in names})
+        else:
+            result = run(scenario, backend, controller=controller)
+            summary = result.summary
+            row["status"] = "; ".join(line.strip() for line in summary["status"].splitlines())
+            row.update({n: _finite(summary.get(n)) for n in names})
+        for name, f in extra.items():
+            row[name] = f(result)
+        return row
+
+    if jobs == 1 or len(runs) <= 1:
+        rows = [one(i) for i in range(len(runs))]
+    elif controller is None:
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(max_workers=int(jobs)) as pool:
+            rows = list(pool.map(one, range(len(runs))))
+    else:
+        import multiprocessing
+
+        global _SWEEP_TASK
+        _SWEEP_TASK = one
+        try:
+            with multiprocessing.get_context("fork").Pool(int(jobs)) as pool:
+                rows = pool.map(_sweep_task, range(len(runs)), chunksize=1)
+        finally:
+            _SWEEP_TASK = None
+    import pandas as pd
+
+    columns = ["run_id", "seed", *keys, "status", *names, *extra]
+    return pd.DataFrame(rows, columns=columns)
 
 
 class Simulation(_swarmfind.Simulation):

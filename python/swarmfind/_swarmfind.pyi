@@ -155,3 +155,7 @@ class EnvBatch:
     def render(
         self, i: int, width: int = 640, height: int = 480, view: Optional[Tuple[float, float, float, float]] = None
     ) -> npt.NDArray[np.uint8]: ...
+
+def sweep_runs(
+    path: Optional[str] = None, json: Optional[str] = None, dir: Optional[str] = None
+) -> Tuple[List[str], List[str], Optional[str], List[Tuple[int, int, List[str], Union[Scenario, str]]]]: ...
