@@ -30,25 +30,12 @@ import time
 import numpy as np
 
 import swarmfind
+from controller_overhead import grid
 from swarmfind.env import parallel_env
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SWARM10 = os.path.join(REPO, "scenarios", "learn_swarm10.toml")
-GRID_1024 = """
-name = "grid 32x32"
-duration = 1000.0
-dt = 0.01
-[[robot_groups]]
-kind = "grid"
-origin = [0.0, 0.0]
-spacing = 20.0
-rows = 32
-cols = 32
-[target]
-kind = "linear"
-p0 = [320.0, 1140.0]
-velocity = [0.3, -0.2]
-"""
+GRID_1024 = grid(32, 32)  # 1,024 robots, dt 0.01 s
 E = 1024
 
 

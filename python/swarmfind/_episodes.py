@@ -13,6 +13,13 @@ from ._swarmfind import Scenario
 class Options:
     """The keyword options of both envs (see ``swarmfind.env``), validated."""
 
+    # The attributes the PettingZoo env exposes as its own.
+    SHARED = (
+        "backend", "action_mode", "max_force", "k", "steps_per_action", "max_cycles", "spacing_weight",
+        "tracking_weight", "contact_penalty", "reset_jitter", "require_no_contact", "render_mode",
+        "render_size", "r0",
+    )
+
     def __init__(
         self,
         scenario: Scenario,

@@ -61,7 +61,7 @@ Observations and rewards are computed in Rust (``Simulation.observations`` and
 from __future__ import annotations
 
 import functools
-from typing import Any, Dict, Optional, Tuple
+from typing import Any, Dict, Optional
 
 import numpy as np
 
@@ -84,52 +84,16 @@ class SwarmEnv(ParallelEnv):
 
     metadata = {"name": "swarmfind_v0", "render_modes": ["rgb_array"], "is_parallelizable": True}
 
-    def __init__(
-        self,
-        scenario_or_path,
-        *,
-        backend: str = "rapier",
-        action_mode: str = "extra",
-        max_force: float = 10.0,
-        k_neighbours: int = 4,
-        steps_per_action: int = 10,
-        max_cycles: Optional[int] = None,
-        spacing_weight: float = 1.0,
-        tracking_weight: float = 1.0,
-        contact_penalty: float = 100.0,
-        reset_jitter: float = 0.0,
-        require_no_contact: bool = False,
-        render_mode: Optional[str] = None,
-        render_size: Tuple[int, int] = (640, 480),
-        threads: int = 1,
-    ):
+    def __init__(self, scenario_or_path, *, threads: int = 1, **options):
+        # The options (their defaults in _episodes.Options and the module's docs) are
+        # the VecEnv's too; an unknown one is a TypeError.
         self.scenario = _scenario(scenario_or_path)
         if int(threads) < 1:
             raise ValueError(f"threads must be 1 or more, got {threads}")
         self.threads = int(threads)
-        o = Options(
-            self.scenario,
-            backend=backend,
-            action_mode=action_mode,
-            max_force=max_force,
-            k_neighbours=k_neighbours,
-            steps_per_action=steps_per_action,
-            max_cycles=max_cycles,
-            spacing_weight=spacing_weight,
-            tracking_weight=tracking_weight,
-            contact_penalty=contact_penalty,
-            reset_jitter=reset_jitter,
-            require_no_contact=require_no_contact,
-            render_mode=render_mode,
-            render_size=render_size,
-        )
-        self.options = o
-        self.backend, self.action_mode, self.max_force = o.backend, o.action_mode, o.max_force
-        self.k, self.steps_per_action, self.max_cycles = o.k, o.steps_per_action, o.max_cycles
-        self.spacing_weight, self.tracking_weight = o.spacing_weight, o.tracking_weight
-        self.contact_penalty, self.reset_jitter = o.contact_penalty, o.reset_jitter
-        self.require_no_contact, self.render_mode, self.render_size = o.require_no_contact, o.render_mode, o.render_size
-        self.r0 = o.r0
+        self.options = o = Options(self.scenario, **options)
+        for name in Options.SHARED:
+            setattr(self, name, getattr(o, name))
         n = self.scenario.n_robots
         self.possible_agents = [f"robot_{i}" for i in range(n)]
         self.agents = []
