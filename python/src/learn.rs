@@ -20,7 +20,7 @@ use swarmfind::control::Sensing;
 use swarmfind::scenario::Scenario;
 use swarmfind::sim::Simulation;
 
-use crate::{PyScenario, Shared, SimulationError, backend_kind, build_simulation, to_py};
+use crate::{PyScenario, Shared, SimulationError, backend_kind, build_simulation, sense_and_check, to_py};
 
 /// Entries of a robot's own part of its observation: `(x - x_t, y - y_t, vx - vx_t,
 /// vy - vy_t, member)`.
@@ -48,7 +48,12 @@ pub(crate) fn checked_width(k: usize) -> PyResult<usize> {
 
 /// What robot `i` sensed of its neighbour entry `e` (position, velocity): the
 /// observation under imperfect sensing, else the neighbour's true state.
-fn sensed(s: &Sensing, pos: &[Vector2<f64>], vel: &[Vector2<f64>], e: usize) -> (Vector2<f64>, Vector2<f64>) {
+pub(crate) fn sensed(
+    s: &Sensing,
+    pos: &[Vector2<f64>],
+    vel: &[Vector2<f64>],
+    e: usize,
+) -> (Vector2<f64>, Vector2<f64>) {
     match s.observed.get(e) {
         Some(o) => (o.position, o.velocity),
         None => {
@@ -179,10 +184,10 @@ impl Env {
         *self.extra.lock().expect("not poisoned") = Some(force);
         let mut failure = None;
         for _ in 0..steps {
-            let r = self.sim.advance().and_then(|()| {
-                self.sim.observe();
-                self.sim.check(self.require_no_contact)
-            });
+            let r = self
+                .sim
+                .advance()
+                .and_then(|()| sense_and_check(&mut self.sim, self.require_no_contact));
             if let Err(e) = r {
                 self.failed = true;
                 failure = Some(e.to_string());
@@ -286,8 +291,7 @@ impl EnvBatch {
             failed: false,
             scenario: scenario.inner.clone(),
         };
-        env.sim.observe();
-        env.sim.check(env.require_no_contact).map_err(to_py)?;
+        sense_and_check(&mut env.sim, env.require_no_contact).map_err(to_py)?;
         let mut o = self.writable(obs, "obs")?;
         let all = o
             .as_slice_mut()

@@ -356,13 +356,7 @@ impl PyState {
     /// under imperfect sensing, else the neighbour's true state (as the built-in
     /// controllers read it).
     fn observed(&self, k: usize) -> (Vector2<f64>, Vector2<f64>) {
-        match self.sensing.observed.get(k) {
-            Some(o) => (o.position, o.velocity),
-            None => {
-                let j = self.sensing.neighbours.indices[k] as usize;
-                (self.positions[j], self.velocities[j])
-            }
-        }
+        learn::sensed(&self.sensing, &self.positions, &self.velocities, k)
     }
 
     fn snapshot(&self) -> Snapshot<'_> {
@@ -734,6 +728,14 @@ fn build_simulation(
     })
 }
 
+/// Senses and classifies the state `sim` is in, then checks it (finite, and no
+/// contact if that is required): what every simulation the bindings step does
+/// after each step and once at the start.
+fn sense_and_check(sim: &mut swarmfind::sim::Simulation, require_no_contact: bool) -> swarmfind::Result<()> {
+    sim.observe();
+    sim.check(require_no_contact)
+}
+
 /// Steps run between two looks at Python's signals (Ctrl-C): about a million
 /// robot-steps, some milliseconds.
 /// The most steps a simulation takes: its time is the step count times `dt`, and
@@ -1051,8 +1053,7 @@ struct PySimulation {
 impl PySimulation {
     /// Senses, classifies and checks the current state; the metrics take it in.
     fn take_in(&mut self) -> swarmfind::Result<()> {
-        self.sim.observe();
-        self.sim.check(self.require_no_contact)?;
+        sense_and_check(&mut self.sim, self.require_no_contact)?;
         let sim = &self.sim;
         let b = sim.backend();
         if let Some(present) = sim.present() {

@@ -239,6 +239,11 @@ def _number(cell: str) -> Any:
             return cell
 
 
+def _one_line(status: str) -> str:
+    """A status as sweep.csv holds it: its lines joined by "; " (Row's one_line)."""
+    return "; ".join(line.strip() for line in status.splitlines())
+
+
 def _finite(x: Any) -> Any:
     """A metric as sweep.csv holds it: NaN (an empty cell) where undefined or not finite."""
     return float("nan") if x is None or (isinstance(x, float) and not np.isfinite(x)) else x
@@ -298,12 +303,12 @@ def sweep(
         row.update({k: _number(c) for k, c in zip(keys, cells)})
         result = None
         if isinstance(scenario, str):
-            row["status"] = "; ".join(line.strip() for line in scenario.splitlines())
+            row["status"] = _one_line(scenario)
             row.update({n: float("nan") for n in names})
         else:
             result = run(scenario, backend, controller=controller)
             summary = result.summary
-            row["status"] = "; ".join(line.strip() for line in summary["status"].splitlines())
+            row["status"] = _one_line(summary["status"])
             row.update({n: _finite(summary.get(n)) for n in names})
         for name, f in extra.items():
             row[name] = f(result)
