@@ -27,7 +27,7 @@ use nalgebra::Vector2;
 use swarmfind::backend::ideal::Ideal;
 use swarmfind::backend::rapier::Rapier;
 use swarmfind::backend::{self, Backend, BackendKind};
-use swarmfind::control::{self, Sensing, Snapshot, membership};
+use swarmfind::control::{self, Sensing, Snapshot};
 use swarmfind::scenario::Scenario;
 use swarmfind::sim::Simulation;
 
@@ -69,8 +69,8 @@ fn rapier_run_in(s: &Scenario, pool: &Pool) -> Parts {
     let mut r = Rapier::new(s);
     r.set_threads(pool.clone());
     let mut shadow = Ideal::with_ranges(s, s.sensing_ranges(), pool.clone());
-    let mut rule = membership::rule(s.membership);
-    let mut shadow_rule = membership::rule(s.membership);
+    let mut rule = s.membership_rule();
+    let mut shadow_rule = s.membership_rule();
     rule.set_threads(pool.clone());
     shadow_rule.set_threads(pool.clone());
     let (mut sensing, mut shadow_sensing) = (Sensing::default(), Sensing::default());

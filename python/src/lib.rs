@@ -22,7 +22,7 @@ use swarmfind::backend::Contact;
 use swarmfind::backend::{self, BackendKind};
 use swarmfind::control::membership::MembershipRule;
 use swarmfind::control::olfati_saber::OlfatiSaber;
-use swarmfind::control::{Controller, Sensing, SensingRanges, Snapshot, TargetState, dang_horn, membership};
+use swarmfind::control::{Controller, Sensing, SensingRanges, Snapshot, TargetState, dang_horn};
 use swarmfind::model::Params;
 use swarmfind::record::Metrics;
 use swarmfind::record::{End, Observer, View};
@@ -716,7 +716,7 @@ fn build_simulation(
     let pool = swarmfind::threads::run_pool(threads).map_err(to_py)?;
     let (extra, error, r0) = (ctrl.extra.clone(), ctrl.error.clone(), ctrl.r0);
     let b = backend::create_with_pool(kind, s, ctrl.ranges, pool.clone()).map_err(to_py)?;
-    let rule: Box<dyn MembershipRule> = membership::rule(s.membership);
+    let rule: Box<dyn MembershipRule> = s.membership_rule();
     let mut sim = swarmfind::sim::Simulation::with_parts(s, b, Box::new(ctrl), rule);
     sim.set_threads(pool);
     Ok(Built {

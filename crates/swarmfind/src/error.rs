@@ -213,6 +213,12 @@ pub enum Error {
         /// The counterexample, as a scenario file.
         scenario: String,
     },
+    /// A registry of controllers and metrics is built or installed wrongly (exit code 2).
+    #[error("registry: {message}")]
+    Registry {
+        /// What is wrong.
+        message: String,
+    },
     /// A backend is not available or cannot run this scenario (exit code 2).
     #[error("backend `{backend}`: {message}")]
     Backend {

@@ -26,7 +26,8 @@
 //! 5. [`record`]: [`Observer`](record::Observer)s, the metrics and the output
 //!    files, all written atomically, and read back.
 //! 6. [`sim`]: the loop ([`sim::Run`]): sense, classify, observe, control,
-//!    guard, step; the stability monitor.
+//!    guard, step; the stability monitor. [`registry`]: a binary's own
+//!    controllers and metrics, by name.
 //! 7. [`compare`]: both backends in lockstep, and their divergence; [`sweep`]:
 //!    parameter sweeps over a grid and seeds, sharded, resumable, merged.
 //! 8. [`falsify`]: a search with an optimiser for the contact that random
@@ -104,6 +105,7 @@ pub mod model;
 #[cfg(feature = "figures")]
 pub mod plot;
 pub mod record;
+pub mod registry;
 pub mod replay;
 pub mod scenario;
 pub mod sim;

@@ -176,7 +176,7 @@ fn bad_olfati_saber_parameters_are_located() {
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(
         stderr.contains(&format!(
-            "{}:10:8: field `controller.kind`: unknown variant `reynolds`",
+            "{}:10:8: field `controller.kind`: no controller is registered as `reynolds`; registered: dang_horn, olfati_saber",
             file.display()
         )),
         "{stderr}"

@@ -261,7 +261,7 @@ fn where_the_guarantee_stops() {
 fn unicycles(handle: Option<f64>, controller: ControllerKind) -> Edit {
     Edit::new(format!("unicycles {handle:?} under {controller:?}"), "").change(move |s| {
         *s = s.clone().with_unicycles(handle);
-        s.controller = controller;
+        s.controller = controller.clone();
     })
 }
 
@@ -298,7 +298,7 @@ fn unicycle_regime_sweep() {
         _ => BackendKind::Ideal,
     };
     for h in handles.split(',') {
-        let edit = unicycles(h.parse::<f64>().ok(), controller);
+        let edit = unicycles(h.parse::<f64>().ok(), controller.clone());
         let all = run_edited(0..seeds, &PAPER, &edit, backend);
         let touched = all.iter().filter(|o| o.contacts > 0).count();
         let failed = all.iter().filter(|o| o.status != "ok").count();

@@ -17,7 +17,7 @@ use super::snapshot::Snapshot;
 /// Neighbour sets hold every other robot whose centre is within `robots`
 /// (strictly less than); obstacle sets every obstacle whose surface is within
 /// `obstacles` of the robot's centre.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SensingRanges {
     /// Robot-robot range (the paper's `r_alpha`), m.
     pub robots: f64,
@@ -107,21 +107,50 @@ where
     }
 }
 
-/// Which built-in controller a scenario runs (`[controller] kind`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
+/// Which controller a scenario runs (`[controller] kind`): a built-in one, or
+/// one registered by name in a binary of the user's (`swarmfind::registry`).
+/// Written and read as its name.
+#[derive(Debug, Clone, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(from = "String", into = "String")]
 pub enum ControllerKind {
     /// The paper's controller, [`DangHorn`](super::dang_horn::DangHorn) (the default).
     #[default]
     DangHorn,
     /// Olfati-Saber's (2006) flocking Algorithm 3, [`OlfatiSaber`](super::olfati_saber::OlfatiSaber).
     OlfatiSaber,
+    /// A controller of the user's, by the name it was registered under.
+    Custom(String),
 }
 
 impl ControllerKind {
     /// Is this the default, `dang_horn`? (Records leave the default out.)
     pub fn is_default(&self) -> bool {
         *self == ControllerKind::default()
+    }
+
+    /// The name a scenario gives it: `"dang_horn"`, `"olfati_saber"` or the custom name.
+    pub fn name(&self) -> &str {
+        match self {
+            ControllerKind::DangHorn => "dang_horn",
+            ControllerKind::OlfatiSaber => "olfati_saber",
+            ControllerKind::Custom(name) => name,
+        }
+    }
+}
+
+impl From<String> for ControllerKind {
+    fn from(name: String) -> Self {
+        match name.as_str() {
+            "dang_horn" => ControllerKind::DangHorn,
+            "olfati_saber" => ControllerKind::OlfatiSaber,
+            _ => ControllerKind::Custom(name),
+        }
+    }
+}
+
+impl From<ControllerKind> for String {
+    fn from(kind: ControllerKind) -> Self {
+        kind.name().to_string()
     }
 }
 
@@ -148,6 +177,12 @@ impl<C: Controller> WithTerms<C> {
         self
     }
 
+    /// Adds a boxed term after those added before.
+    pub fn with_boxed_term(mut self, term: Box<dyn ForceTerm>) -> Self {
+        self.terms.push(term);
+        self
+    }
+
     /// The controller the terms are added to.
     pub fn inner(&self) -> &C {
         &self.inner
@@ -160,6 +195,37 @@ impl<C: std::fmt::Debug> std::fmt::Debug for WithTerms<C> {
             .field("inner", &self.inner)
             .field("terms", &self.terms.len())
             .finish()
+    }
+}
+
+/// A boxed controller is a controller (so that terms can be added to one).
+impl Controller for Box<dyn Controller> {
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+
+    fn ranges(&self) -> SensingRanges {
+        (**self).ranges()
+    }
+
+    fn desired_distance(&self) -> Option<f64> {
+        (**self).desired_distance()
+    }
+
+    fn has_paper_stability_bound(&self) -> bool {
+        (**self).has_paper_stability_bound()
+    }
+
+    fn set_threads(&mut self, pool: Option<std::sync::Arc<rayon::ThreadPool>>) {
+        (**self).set_threads(pool);
+    }
+
+    fn set_present(&mut self, present: &[bool]) {
+        (**self).set_present(present);
+    }
+
+    fn forces(&mut self, snap: &Snapshot, out: &mut [Vector2<f64>]) {
+        (**self).forces(snap, out);
     }
 }
 

@@ -14,13 +14,42 @@ use serde::{Deserialize, Serialize};
 
 use super::snapshot::Neighbours;
 
-/// Which membership rule a scenario uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+/// Which membership rule a scenario uses (`[membership] rule`): the paper's,
+/// or one registered by name in a binary of the user's (`swarmfind::registry`).
+/// Written and read as its name.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(from = "String", into = "String")]
 pub enum MembershipKind {
     /// Sizes 2-5 as printed, `majority` for N >= 6.
     #[default]
     Paper,
+    /// A rule of the user's, by the name it was registered under.
+    Custom(String),
+}
+
+impl MembershipKind {
+    /// The name a scenario gives it: `"paper"` or the custom name.
+    pub fn name(&self) -> &str {
+        match self {
+            MembershipKind::Paper => "paper",
+            MembershipKind::Custom(name) => name,
+        }
+    }
+}
+
+impl From<String> for MembershipKind {
+    fn from(name: String) -> Self {
+        match name.as_str() {
+            "paper" => MembershipKind::Paper,
+            _ => MembershipKind::Custom(name),
+        }
+    }
+}
+
+impl From<MembershipKind> for String {
+    fn from(kind: MembershipKind) -> Self {
+        kind.name().to_string()
+    }
 }
 
 /// Classifies every robot as a member (`true`) or free (`false`).
@@ -45,13 +74,6 @@ pub trait MembershipRule: Send {
     /// hands it the run's pool (`--threads`). The default ignores them. A rule
     /// that uses them must give the same flags for any number of threads.
     fn set_threads(&mut self, _pool: Option<Arc<rayon::ThreadPool>>) {}
-}
-
-/// Makes the rule a scenario asks for.
-pub fn rule(kind: MembershipKind) -> Box<dyn MembershipRule> {
-    match kind {
-        MembershipKind::Paper => Box::new(PaperRule::default()),
-    }
 }
 
 /// The paper's rule; keeps its component-labelling buffers between calls.

@@ -568,6 +568,7 @@ mod tests {
             runs: 2,
             ok: 2,
             stats,
+            custom: Vec::new(),
         }
     }
 

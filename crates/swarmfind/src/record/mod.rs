@@ -8,6 +8,7 @@ pub mod columns;
 pub mod contacts;
 pub mod events;
 pub mod json;
+mod metric_observer;
 mod observer;
 mod outputs;
 #[cfg(feature = "parquet")]
@@ -19,9 +20,11 @@ mod summary_metric;
 pub mod table;
 pub mod trajectory;
 
+pub(crate) use metric_observer::{MetricEntry, install as install_metrics, instances as metric_instances};
+pub use metric_observer::{MetricObserver, registered_metrics};
 pub use observer::{End, Observer, View};
 pub use outputs::OutputFiles;
 pub use read::{COMPARE_RUNS, RunOutput, Trajectory, is_compare_dir};
 pub use step_metrics::{Instant, Metrics};
-pub use summary::Summary;
+pub use summary::{SUMMARY_FIELDS, Summary};
 pub use summary_metric::{Metric, PerMetric};

@@ -442,6 +442,7 @@ impl RunOutput {
         match self.scenario.controller {
             crate::control::ControllerKind::DangHorn => ("r_alpha", "r_beta", "r0"),
             crate::control::ControllerKind::OlfatiSaber => ("r", "r'", "d"),
+            crate::control::ControllerKind::Custom(_) => ("robot range", "obstacle range", "desired distance"),
         }
     }
 }

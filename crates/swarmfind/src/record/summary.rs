@@ -1,5 +1,6 @@
 //! `summary.json`: what a run did, in one small file.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
@@ -59,7 +60,38 @@ pub struct Summary {
     /// Why the run stopped.
     #[serde(default)]
     pub stop_reason: StopReason,
+    /// The registered metrics of the user's ([`super::MetricObserver`]), by
+    /// name: each a field of `summary.json` of its own (none by default).
+    #[serde(flatten)]
+    pub metrics: BTreeMap<String, Option<f64>>,
 }
+
+/// The fields of `summary.json` before the registered metrics: no metric may take one's name.
+pub const SUMMARY_FIELDS: [&str; 23] = [
+    "scenario",
+    "scenario_file",
+    "backend",
+    "steps",
+    "dt",
+    "substeps",
+    "robots",
+    "obstacles",
+    "seed",
+    "simulated_seconds",
+    "wall_seconds",
+    "first_member_time",
+    "all_members_time",
+    "min_robot_distance",
+    "min_obstacle_distance",
+    "spacing_error",
+    "tracking_error",
+    "contacts",
+    "unstable_since",
+    "status",
+    "version",
+    "controller",
+    "stop_reason",
+];
 
 fn dang_horn() -> String {
     "dang_horn".to_string()

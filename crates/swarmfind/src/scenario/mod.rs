@@ -1,6 +1,7 @@
 //! Scenario files: the TOML schema, validation with located errors, generators,
 //! and the stability bound of a scenario's step.
 
+mod catalogue;
 pub mod generators;
 mod load;
 mod obstacle;
@@ -9,8 +10,12 @@ mod spec;
 pub mod stability_bound;
 mod target;
 
+pub(crate) use catalogue::{
+    Catalogue, ControllerEntry, ParseParams, Parsed, RuleEntry, TermEntry, builtin as builtin_catalogue,
+    install as install_catalogue,
+};
 pub use load::MAX_ROBOTS;
 pub(crate) use obstacle::signed_area;
 pub use obstacle::{Obstacle, ObstacleShape, SurfaceHit};
-pub use spec::{RecordFormat, RobotInit, Scenario, ScenarioRecord};
+pub use spec::{RecordFormat, RegisteredParams, RobotInit, Scenario, ScenarioRecord, TermRecord};
 pub use target::Target;

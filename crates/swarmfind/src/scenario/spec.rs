@@ -8,10 +8,9 @@ use serde::{Deserialize, Serialize};
 use super::obstacle::Obstacle;
 use super::obstacle::ObstacleShape;
 use super::target::Target;
-use crate::control::dang_horn::DangHorn;
 use crate::control::membership::MembershipKind;
 use crate::control::olfati_saber::{BetaObstacle, OlfatiSaber};
-use crate::control::{Controller, ControllerKind, SensingRanges};
+use crate::control::{ControllerKind, SensingRanges};
 use crate::model::unicycle::Unicycle;
 use crate::model::{Imperfections, OlfatiSaberParams, Params, SensingErrors};
 
@@ -62,8 +61,14 @@ pub struct Scenario {
     pub params: Params,
     /// Membership rule.
     pub membership: MembershipKind,
-    /// The built-in controller the scenario runs (`[controller] kind`).
+    /// The controller the scenario runs (`[controller] kind`).
     pub controller: ControllerKind,
+    /// The parameters of a registered controller of the user's (`[params.<name>]`),
+    /// read by its entry; `None` for the built-ins.
+    pub controller_params: Option<RegisteredParams>,
+    /// Registered force terms added to the controller's forces, in order
+    /// (`[controller] terms`), each with its `[params.<name>]`.
+    pub terms: Vec<(String, RegisteredParams)>,
     /// The parameters of the `olfati_saber` controller (`[params.olfati_saber]`).
     pub olfati_saber: OlfatiSaberParams,
     /// Imperfect robots: actuation limits, sensing errors, fault events (docs/MODEL.md, "Imperfect robots").
@@ -95,14 +100,6 @@ impl Scenario {
         ((self.record_every / self.dt).round() as u64).max(1)
     }
 
-    /// The scenario's own controller (`[controller] kind`, with its parameters).
-    pub fn controller(&self) -> Box<dyn Controller> {
-        match self.controller {
-            ControllerKind::DangHorn => Box::new(DangHorn::new(self.params.clone())),
-            ControllerKind::OlfatiSaber => Box::new(self.olfati_saber_with(self.olfati_saber)),
-        }
-    }
-
     /// The Olfati-Saber controller with parameters `params`, given this scenario's
     /// obstacle shapes for its β-agents (whatever the scenario's own `[controller]`).
     pub fn olfati_saber_with(&self, params: OlfatiSaberParams) -> OlfatiSaber {
@@ -125,6 +122,7 @@ impl Scenario {
                 robots: self.olfati_saber.r,
                 obstacles: self.olfati_saber.r_obstacle,
             },
+            ControllerKind::Custom(_) => self.controller().ranges(),
         }
     }
 
@@ -261,6 +259,36 @@ impl std::str::FromStr for RecordFormat {
     }
 }
 
+/// The parameters of a registered controller or force term (`[params.<name>]`),
+/// as its entry read them; cloning a scenario shares them.
+#[derive(Clone)]
+pub struct RegisteredParams {
+    parsed: std::sync::Arc<dyn std::any::Any + Send + Sync>,
+    table: serde_json::Value,
+}
+
+impl RegisteredParams {
+    pub(crate) fn new(parsed: std::sync::Arc<dyn std::any::Any + Send + Sync>, table: serde_json::Value) -> Self {
+        RegisteredParams { parsed, table }
+    }
+
+    /// The parameters as the type they were registered with (`None` for another type).
+    pub fn get<P: 'static>(&self) -> Option<&P> {
+        self.parsed.downcast_ref::<P>()
+    }
+
+    /// The table as the file gave it (`scenario.json` records it).
+    pub fn table(&self) -> &serde_json::Value {
+        &self.table
+    }
+}
+
+impl std::fmt::Debug for RegisteredParams {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_tuple("RegisteredParams").field(&self.table).finish()
+    }
+}
+
 /// The resolved scenario as `scenario.json` in every output directory, so that
 /// plots and replays need nothing but the output files.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -296,12 +324,36 @@ pub struct ScenarioRecord {
     /// or the parameters are not the defaults.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub olfati_saber: Option<OlfatiSaberParams>,
+    /// A registered controller's `[params.<name>]` (left out for the built-ins).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller_params: Option<serde_json::Value>,
+    /// A registered controller's sensing ranges, m (left out for the built-ins,
+    /// whose ranges are their parameters).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller_ranges: Option<SensingRanges>,
+    /// A registered controller's desired distance, m, if it has one (left out
+    /// for the built-ins).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller_desired_distance: Option<f64>,
+    /// The registered force terms added to the controller, in order, with
+    /// their `[params.<name>]` (left out when there are none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub controller_terms: Vec<TermRecord>,
     /// Imperfect robots (left out when the robots are perfect).
     #[serde(default, skip_serializing_if = "Imperfections::is_none")]
     pub imperfect: Imperfections,
     /// The format of `trajectory` and `metrics` (left out for the default, `csv`).
     #[serde(default, skip_serializing_if = "RecordFormat::is_csv")]
     pub record_format: RecordFormat,
+}
+
+/// A registered force term in `scenario.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TermRecord {
+    /// Its name (`[controller] terms`).
+    pub name: String,
+    /// Its `[params.<name>]`.
+    pub params: serde_json::Value,
 }
 
 impl ScenarioRecord {
@@ -318,15 +370,18 @@ impl ScenarioRecord {
                     obstacles: p.r_obstacle,
                 }
             }
+            ControllerKind::Custom(_) => self.controller_ranges.unwrap_or_default(),
         }
     }
 
     /// The spacing the run's controller aims for, m: `r0` for `dang_horn`, `d`
-    /// for `olfati_saber`.
+    /// for `olfati_saber`, and what a registered controller declared (NaN if it
+    /// declared none).
     pub fn desired_distance(&self) -> f64 {
         match self.controller {
             ControllerKind::DangHorn => self.params.link.desired_distance,
             ControllerKind::OlfatiSaber => self.olfati_saber.unwrap_or_default().d,
+            ControllerKind::Custom(_) => self.controller_desired_distance.unwrap_or(f64::NAN),
         }
     }
 }
@@ -334,6 +389,7 @@ impl ScenarioRecord {
 impl Scenario {
     /// The record written as `scenario.json`.
     pub fn record(&self) -> ScenarioRecord {
+        let custom = matches!(self.controller, ControllerKind::Custom(_)).then(|| self.controller());
         ScenarioRecord {
             name: self.name.clone(),
             source: self.source.as_ref().map(|p| p.display().to_string()),
@@ -346,11 +402,22 @@ impl Scenario {
             obstacles: self.obstacles.iter().map(|o| o.shape.clone()).collect(),
             target: self.target.clone(),
             params: self.params.clone(),
-            membership: self.membership,
-            controller: self.controller,
+            membership: self.membership.clone(),
+            controller: self.controller.clone(),
             olfati_saber: (self.controller == ControllerKind::OlfatiSaber
                 || self.olfati_saber != OlfatiSaberParams::default())
             .then_some(self.olfati_saber),
+            controller_params: self.controller_params.as_ref().map(|p| p.table().clone()),
+            controller_ranges: custom.as_ref().map(|c| c.ranges()),
+            controller_desired_distance: custom.as_ref().and_then(|c| c.desired_distance()),
+            controller_terms: self
+                .terms
+                .iter()
+                .map(|(name, p)| TermRecord {
+                    name: name.clone(),
+                    params: p.table().clone(),
+                })
+                .collect(),
             imperfect: self.imperfect.clone(),
             record_format: self.record_format,
         }

@@ -7,9 +7,9 @@ use super::simulation::Simulation;
 use super::stability_monitor::{Departure, StabilityMonitor};
 use crate::backend::{self, Backend, BackendKind};
 use crate::control::Controller;
-use crate::control::membership::{self, MembershipRule};
+use crate::control::membership::MembershipRule;
 use crate::error::{Error, Result, StopReason};
-use crate::record::{End, Observer, View};
+use crate::record::{End, MetricObserver, Observer, View};
 use crate::record::{Metrics, OutputFiles, Summary};
 use crate::scenario::Scenario;
 
@@ -168,9 +168,13 @@ impl<'a> RunBuilder<'a> {
         for o in &mut observers {
             o.start(scenario)?;
         }
+        let mut registered = crate::record::metric_instances(scenario);
+        for (_, m) in &mut registered {
+            m.start(scenario)?;
+        }
         let clock = std::time::Instant::now();
         let controller = self.controller.unwrap_or_else(|| scenario.controller());
-        let rule = self.rule.unwrap_or_else(|| membership::rule(scenario.membership));
+        let rule = self.rule.unwrap_or_else(|| scenario.membership_rule());
         let pool = crate::threads::run_pool(self.threads)?;
         let backend = match self.backend {
             BackendChoice::Kind(kind) => backend::create_with_pool(kind, scenario, controller.ranges(), pool.clone())?,
@@ -193,6 +197,7 @@ impl<'a> RunBuilder<'a> {
             metrics,
             monitor,
             observers,
+            registered,
             require_no_contact: self.require_no_contact || scenario.require_no_contact,
             stop: None,
             failure: None,
@@ -209,6 +214,8 @@ pub struct Run<'a> {
     metrics: Metrics,
     monitor: Option<StabilityMonitor>,
     observers: Vec<Box<dyn Observer + 'a>>,
+    /// The registered metrics of the user's, by name (after the observers).
+    registered: Vec<(&'static str, Box<dyn MetricObserver>)>,
     require_no_contact: bool,
     stop: Option<StopReason>,
     failure: Option<Error>,
@@ -326,6 +333,9 @@ impl<'a> Run<'a> {
         for o in &mut self.observers {
             o.step(&view)?;
         }
+        for (_, m) in &mut self.registered {
+            m.step(&view)?;
+        }
         Ok(())
     }
 
@@ -364,6 +374,11 @@ impl<'a> Run<'a> {
             version: env!("CARGO_PKG_VERSION").to_string(),
             controller: sim.controller().name().to_string(),
             stop_reason: stop,
+            metrics: self
+                .registered
+                .iter()
+                .map(|(name, m)| (name.to_string(), m.value().filter(|x| x.is_finite())))
+                .collect(),
         };
         let end = End {
             scenario,
@@ -373,6 +388,9 @@ impl<'a> Run<'a> {
         };
         for o in &mut self.observers {
             o.finish(&end)?;
+        }
+        for (_, m) in &mut self.registered {
+            m.finish(&end)?;
         }
         Ok(Outcome {
             summary,

@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use super::imperfect_sensing::SensingLayer;
 use super::unicycle_hands::HandLayer;
 use crate::backend::Backend;
-use crate::control::membership::{self, MembershipRule};
+use crate::control::membership::MembershipRule;
 use crate::control::{Controller, Sensing, Snapshot, TargetState};
 use crate::error::{Error, Result, StopReason};
 use crate::model::EventKind;
@@ -76,12 +76,7 @@ impl<'s> Simulation<'s> {
     /// Sets up `scenario` on `backend` at t = 0, under the scenario's own
     /// controller and membership rule.
     pub fn new(scenario: &'s Scenario, backend: Box<dyn Backend>) -> Self {
-        Self::with_parts(
-            scenario,
-            backend,
-            scenario.controller(),
-            membership::rule(scenario.membership),
-        )
+        Self::with_parts(scenario, backend, scenario.controller(), scenario.membership_rule())
     }
 
     /// Sets up `scenario` on `backend` at t = 0 under `controller` and `rule`.

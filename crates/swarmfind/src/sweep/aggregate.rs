@@ -60,6 +60,9 @@ pub struct Aggregate {
     pub ok: usize,
     /// The statistics of each metric.
     pub stats: PerMetric<Stats>,
+    /// The statistics of each registered metric, in the order of the table's
+    /// [`custom_metrics`](Table::custom_metrics).
+    pub custom: Vec<Stats>,
 }
 
 impl Aggregate {
@@ -80,6 +83,9 @@ pub(crate) fn compute(manifest: &Manifest, table: &Table) -> Vec<Aggregate> {
             runs: rows.len(),
             ok: ok.len(),
             stats: PerMetric::from_fn(|m| Stats::of(ok.iter().filter_map(|r| r.metric(m)))),
+            custom: (0..table.custom_metrics.len())
+                .map(|k| Stats::of(ok.iter().filter_map(|r| r.custom.get(k).copied().flatten())))
+                .collect(),
         }
     };
     if manifest.grid.is_empty() {
@@ -96,18 +102,22 @@ pub(crate) fn compute(manifest: &Manifest, table: &Table) -> Vec<Aggregate> {
 }
 
 /// Writes `aggregate.csv`: `key,value,runs,ok`, then `<metric>_n,<metric>_mean,<metric>_min,<metric>_max` per metric.
-pub(crate) fn write(path: &Path, aggregates: &[Aggregate]) -> Result<()> {
+pub(crate) fn write(path: &Path, table: &Table, aggregates: &[Aggregate]) -> Result<()> {
     let mut header = vec!["key".to_string(), "value".into(), "runs".into(), "ok".into()];
-    for m in Metric::ALL {
+    let names = Metric::ALL
+        .iter()
+        .map(|m| m.name())
+        .chain(table.custom_metrics.iter().map(String::as_str));
+    for name in names {
         for s in ["n", "mean", "min", "max"] {
-            header.push(format!("{}_{s}", m.name()));
+            header.push(format!("{name}_{s}"));
         }
     }
     let cell = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
     let mut records = vec![header];
     for a in aggregates {
         let mut r = vec![a.key.clone(), a.value.clone(), a.runs.to_string(), a.ok.to_string()];
-        for s in a.stats.values() {
+        for s in a.stats.values().chain(&a.custom) {
             r.extend([s.n.to_string(), cell(s.mean), cell(s.min), cell(s.max)]);
         }
         records.push(r);
@@ -118,14 +128,19 @@ pub(crate) fn write(path: &Path, aggregates: &[Aggregate]) -> Result<()> {
 /// Reads the whole sweep in `dir` (`sweep.json` and `sweep.csv`, from an
 /// unsharded sweep or a merge), computes its aggregates and writes `dir/aggregate.csv`.
 pub fn aggregate(dir: &Path) -> Result<Vec<Aggregate>> {
-    let (_, aggregates) = load(dir)?;
-    write(&dir.join("aggregate.csv"), &aggregates)?;
+    let (_, table, aggregates) = load_table(dir)?;
+    write(&dir.join("aggregate.csv"), &table, &aggregates)?;
     Ok(aggregates)
 }
 
 /// Reads the whole sweep in `dir` as [`aggregate()`] does and returns its manifest
 /// and aggregates, writing nothing. A shard alone is refused (merge first).
 pub fn load(dir: &Path) -> Result<(Manifest, Vec<Aggregate>)> {
+    let (manifest, _, aggregates) = load_table(dir)?;
+    Ok((manifest, aggregates))
+}
+
+fn load_table(dir: &Path) -> Result<(Manifest, Table, Vec<Aggregate>)> {
     let manifest = Manifest::read(&dir.join("sweep.json"))?;
     if let Some(s) = manifest.shard {
         return Err(Error::bad_output(
@@ -136,7 +151,7 @@ pub fn load(dir: &Path) -> Result<(Manifest, Vec<Aggregate>)> {
     let path = dir.join("sweep.csv");
     let table = Table::read_of(&path, &manifest, "sweep.json")?;
     let aggregates = compute(&manifest, &table);
-    Ok((manifest, aggregates))
+    Ok((manifest, table, aggregates))
 }
 
 #[cfg(test)]
@@ -176,15 +191,15 @@ mod tests {
             merged_from: vec![],
             version: "0".into(),
         };
-        let table = Table {
-            keys: vec!["a".into(), "b".into()],
-            rows: vec![
+        let table = Table::new(
+            vec!["a".into(), "b".into()],
+            vec![
                 row(0, ["1", "x"], "ok", Some(10.0), 0),
                 row(1, ["1", "y"], "ok", None, 2),
                 row(2, ["2", "x"], "ok", Some(30.0), 1),
                 row(3, ["2", "y"], "simulation failed", Some(1.0), 9),
             ],
-        };
+        );
         let ag = compute(&manifest, &table);
         assert_eq!(ag.len(), 4);
         let a1 = &ag[0];

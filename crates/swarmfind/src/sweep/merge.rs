@@ -84,6 +84,22 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<MergeReport> {
         }
     }
 
+    // The shards ran with the same registered metrics (the same binary).
+    let (first_dir, _, first_table) = &shards[0];
+    for (dir, _, table) in &shards[1..] {
+        if table.custom_metrics != first_table.custom_metrics {
+            return Err(Error::bad_output(
+                dir.join("sweep.csv"),
+                format!(
+                    "its registered metric columns ({}) are not those of {} ({}): merge shards of one binary",
+                    table.custom_metrics.join(", "),
+                    first_dir.display(),
+                    first_table.custom_metrics.join(", ")
+                ),
+            ));
+        }
+    }
+
     // Every shard holds exactly its runs, and no run is in two shards.
     let runs = reference.runs;
     let mut by_id: BTreeMap<usize, (&Path, &Manifest, &Row)> = BTreeMap::new();
@@ -170,6 +186,7 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<MergeReport> {
     let table = Table {
         keys: reference.keys(),
         rows: by_id.into_values().map(|(_, _, r)| r.clone()).collect(),
+        custom_metrics: first_table.custom_metrics.clone(),
     };
     let mut manifest = reference.clone();
     manifest.shard = None;
@@ -177,7 +194,11 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> Result<MergeReport> {
     atomic::prepare_dir(out)?;
     table.write(&out.join("sweep.csv"))?;
     manifest.write(&opath)?;
-    aggregate::write(&out.join("aggregate.csv"), &aggregate::compute(&manifest, &table))?;
+    aggregate::write(
+        &out.join("aggregate.csv"),
+        &table,
+        &aggregate::compute(&manifest, &table),
+    )?;
     Ok(MergeReport {
         fingerprint: manifest.fingerprint,
         shards: shards.len(),

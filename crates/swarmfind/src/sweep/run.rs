@@ -252,14 +252,12 @@ pub fn run(sweep: &Sweep, opts: SweepOptions) -> Result<SweepReport> {
             })
             .collect::<Result<Vec<Row>>>()
     })?;
-    let table = Table {
-        keys: sweep.keys(),
-        rows,
-    };
+    let table = Table::new(sweep.keys(), rows);
     table.write(&opts.out_dir.join("sweep.csv"))?;
     if opts.shard.is_none() {
         aggregate::write(
             &opts.out_dir.join("aggregate.csv"),
+            &table,
             &aggregate::compute(&manifest, &table),
         )?;
     }

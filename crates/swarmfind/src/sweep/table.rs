@@ -3,8 +3,10 @@
 //! Header: `run_id,seed,<grid keys...>,status`, then one column per [`Metric`] in the
 //! order of [`Metric::ALL`] (`all_members_time,min_robot_distance,min_obstacle_distance,
 //! contacts,spacing_error,tracking_error,wall_seconds`).
-//! A metric that is not defined (null in `summary.json`, or a run that never
-//! started) is an empty cell.
+//! Then one column per registered metric of the user's
+//! ([`registered_metrics`](crate::record::registered_metrics)), in registration
+//! order. A metric that is not defined (null in `summary.json`, or a run that
+//! never started) is an empty cell.
 
 use std::path::Path;
 
@@ -28,6 +30,8 @@ pub struct Row {
     pub status: String,
     /// The run's metrics (`None`: not defined, or the run never started).
     pub metrics: PerMetric<Option<f64>>,
+    /// The registered metrics' values, in the order of [`Table::custom_metrics`].
+    pub custom: Vec<Option<f64>>,
 }
 
 /// Error messages may run over lines; a row keeps to one.
@@ -44,6 +48,10 @@ impl Row {
             values,
             status: one_line(&summary.status),
             metrics: PerMetric::from_fn(|m| m.of(summary)),
+            custom: crate::record::registered_metrics()
+                .into_iter()
+                .map(|name| summary.metrics.get(name).copied().flatten())
+                .collect(),
         }
     }
 
@@ -55,6 +63,7 @@ impl Row {
             values,
             status: one_line(status),
             metrics: PerMetric::from_fn(|_| None),
+            custom: vec![None; crate::record::registered_metrics().len()],
         }
     }
 
@@ -76,6 +85,8 @@ pub struct Table {
     pub keys: Vec<String>,
     /// The rows, in run id order.
     pub rows: Vec<Row>,
+    /// The registered metrics' names: the last columns.
+    pub custom_metrics: Vec<String>,
 }
 
 fn cell(x: Option<f64>) -> String {
@@ -89,7 +100,20 @@ impl Table {
         h.extend(self.keys.iter().cloned());
         h.push("status".into());
         h.extend(Metric::ALL.iter().map(|m| m.name().to_string()));
+        h.extend(self.custom_metrics.iter().cloned());
         h
+    }
+
+    /// A table of `rows` under the grid `keys`, with a column per registered metric.
+    pub fn new(keys: Vec<String>, rows: Vec<Row>) -> Table {
+        Table {
+            keys,
+            rows,
+            custom_metrics: crate::record::registered_metrics()
+                .into_iter()
+                .map(str::to_string)
+                .collect(),
+        }
     }
 
     /// Writes the table to `path`, atomically.
@@ -101,6 +125,7 @@ impl Table {
             rec.extend(r.values.iter().cloned());
             rec.push(r.status.clone());
             rec.extend(r.metrics.values().map(|&x| cell(x)));
+            rec.extend(r.custom.iter().map(|&x| cell(x)));
             records.push(rec);
         }
         write_csv(path, &records)
@@ -119,21 +144,24 @@ impl Table {
         let header: Vec<String> = header.iter().map(str::to_string).collect();
         let tail: Vec<&str> = std::iter::once("status").chain(Metric::ALL.map(Metric::name)).collect();
         let n = header.len();
-        if n < 2 + tail.len()
-            || header[0] != "run_id"
-            || header[1] != "seed"
-            || header[n - tail.len()..]
-                .iter()
-                .map(String::as_str)
-                .ne(tail.iter().copied())
-        {
+        // The built-in metrics end at `end`; the registered metrics' columns follow.
+        let end = (2..=n.saturating_sub(tail.len()))
+            .find(|&p| {
+                header[p..p + tail.len()]
+                    .iter()
+                    .map(String::as_str)
+                    .eq(tail.iter().copied())
+            })
+            .map(|p| p + tail.len());
+        let (Some(end), true) = (end, n >= 2 + tail.len() && header[0] == "run_id" && header[1] == "seed") else {
             return Err(bad(format!(
-                "not a sweep table: the header must be run_id,seed,<grid keys>,{}; got {}",
+                "not a sweep table: the header must be run_id,seed,<grid keys>,{},<registered metrics>; got {}",
                 tail.join(","),
                 header.join(",")
             )));
-        }
-        let keys = header[2..n - tail.len()].to_vec();
+        };
+        let keys = header[2..end - tail.len()].to_vec();
+        let custom_metrics = header[end..].to_vec();
         let mut rows = Vec::new();
         for (line, rec) in records.enumerate() {
             let line = line + 2;
@@ -158,7 +186,7 @@ impl Table {
                     .map(Some)
                     .map_err(|_| bad(format!("line {line}: `{}` = `{}` is not a number", header[i], &rec[i])))
             };
-            let first = n - Metric::COUNT;
+            let first = end - Metric::COUNT;
             let mut metrics = PerMetric::from_fn(|_| None);
             for (k, m) in Metric::ALL.into_iter().enumerate() {
                 let i = first + k;
@@ -174,9 +202,14 @@ impl Table {
                 values: (2..2 + keys.len()).map(|i| rec[i].to_string()).collect(),
                 status: rec[first - 1].to_string(),
                 metrics,
+                custom: (end..n).map(num).collect::<Result<_>>()?,
             });
         }
-        Ok(Table { keys, rows })
+        Ok(Table {
+            keys,
+            rows,
+            custom_metrics,
+        })
     }
 }
 
@@ -228,10 +261,10 @@ mod tests {
         ok.metrics[Metric::WallSeconds] = Some(0.1);
         ok.metrics[Metric::SpacingError] = Some(1e-12);
         let bad = Row::failed(1, 8, vec!["1.8".into(), "x, \"y\"".into()], "line one\nline two");
-        let t = Table {
-            keys: vec!["params.link.k3".into(), "robots[0].position".into()],
-            rows: vec![ok, bad],
-        };
+        let t = Table::new(
+            vec!["params.link.k3".into(), "robots[0].position".into()],
+            vec![ok, bad],
+        );
         t.write(&path).unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
         assert!(text.starts_with("run_id,seed,params.link.k3,robots[0].position,status,all_members_time,"));
@@ -246,13 +279,35 @@ mod tests {
     }
 
     #[test]
+    fn registered_metrics_are_the_last_columns_and_read_back() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("sweep.csv");
+        let mut row = Row::failed(0, 7, vec!["1.2".into()], "ok");
+        row.custom = vec![Some(2.5), None];
+        let t = Table {
+            keys: vec!["status_of".into()],
+            rows: vec![row],
+            custom_metrics: vec!["spread".into(), "never".into()],
+        };
+        t.write(&path).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            text.starts_with("run_id,seed,status_of,status,all_members_time,"),
+            "{text}"
+        );
+        assert!(
+            text.lines().next().unwrap().ends_with(",wall_seconds,spread,never"),
+            "{text}"
+        );
+        assert!(text.ends_with(",ok,,,,,,,,,2.5,\n"), "{text}");
+        assert_eq!(Table::read(&path).unwrap(), t);
+    }
+
+    #[test]
     fn the_grid_columns_must_be_the_manifests_keys() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("sweep.csv");
-        let t = Table {
-            keys: vec!["a".into()],
-            rows: vec![Row::failed(0, 1, vec!["1".into()], "ok")],
-        };
+        let t = Table::new(vec!["a".into()], vec![Row::failed(0, 1, vec!["1".into()], "ok")]);
         t.write(&path).unwrap();
         let manifest = |key: &str| Manifest {
             format: 1,

@@ -14,7 +14,7 @@
 //! | 3 | `scenario` |
 //! | 4 | `backend` |
 //! | 5 | `record` |
-//! | 6 | `sim` |
+//! | 6 | `sim`, `registry` |
 //! | 7 | `compare`, `sweep`, `geometry` |
 //! | 8 | `falsify` |
 //! | 9 | `plot`, `replay`, `testing` |
@@ -35,7 +35,7 @@ const LAYERS: &[&[&str]] = &[
     &["scenario"],
     &["backend"],
     &["record"],
-    &["sim"],
+    &["sim", "registry"],
     &["compare", "sweep", "geometry"],
     &["falsify"],
     &["plot", "replay", "testing"],

@@ -137,7 +137,7 @@ fn rapier_bvh_queries_on_threads_find_the_serial_sets_through_turbulence() {
     let (mut one, mut two) = (Rapier::new(&s), Rapier::new(&s));
     two.set_threads(swarmfind::threads::run_pool(2).unwrap());
     let n = s.robots.len();
-    let mut rule = swarmfind::control::membership::rule(s.membership);
+    let mut rule = s.membership_rule();
     let (mut a, mut b) = (Sensing::default(), Sensing::default());
     let (mut members, mut forces) = (vec![false; n], vec![Vector2::zeros(); n]);
     for step in 0..s.steps() {

@@ -1,12 +1,140 @@
-//! `[controller]` and `[params.olfati_saber]`.
+//! `[controller]`, `[params.olfati_saber]`, a registered controller's
+//! `[params.<name>]`, and `[membership] rule`.
+
+use toml::Spanned;
+use toml::de::{DeTable, DeValue, ValueDeserializer};
+
+use serde::Deserialize;
 
 use super::check::Check;
 use crate::control::ControllerKind;
+use crate::control::membership::MembershipKind;
 use crate::model::OlfatiSaberParams;
+use crate::scenario::RegisteredParams;
+use crate::scenario::catalogue::{self, ParseParams};
+use crate::scenario::source::SourceMap;
+
+/// The `[params.<name>]` tables that registered entries read, not `[params]`'s
+/// own reader: that of a `[controller] kind` which is not a built-in, and
+/// those of the `[controller] terms`.
+pub(super) fn registered_tables(src: &SourceMap) -> Vec<String> {
+    let mut names = Vec::new();
+    if let Some(DeValue::String(name)) = src.spanned_at("controller.kind").map(|v| v.get_ref())
+        && let ControllerKind::Custom(name) = ControllerKind::from(name.to_string())
+    {
+        names.push(name);
+    }
+    if let Some(DeValue::Array(terms)) = src.spanned_at("controller.terms").map(|v| v.get_ref()) {
+        for t in terms.iter() {
+            if let DeValue::String(name) = t.get_ref() {
+                names.push(name.to_string());
+            }
+        }
+    }
+    names
+}
+
+/// Checks that the membership rule is registered.
+pub(super) fn rule(kind: &MembershipKind, c: &mut Check) {
+    if catalogue::find_rule(kind.name()).is_none() {
+        c.err(
+            "membership.rule",
+            format!(
+                "no membership rule is registered as `{}`; registered: {} (a binary of your own registers more: docs/EXTENDING.md)",
+                kind.name(),
+                catalogue::rule_names().join(", ")
+            ),
+        );
+    }
+}
+
+/// Reads `[params.<name>]` with a registered entry's reader; a missing table
+/// reads as an empty one, and the errors of a missing key then stand at `named_at`.
+fn read_params(name: &str, parse: &ParseParams, named_at: &str, c: &mut Check) -> Option<RegisteredParams> {
+    let at = format!("params.{name}");
+    let given = c.src.spanned_at(&at).cloned();
+    let value = given
+        .clone()
+        .unwrap_or_else(|| Spanned::new(0..0, DeValue::Table(DeTable::new())));
+    let table = match serde_json::Value::deserialize(ValueDeserializer::from(value.clone())) {
+        Ok(t) => t,
+        Err(e) => {
+            c.fatal.push(c.src.serde_error(&e));
+            return None;
+        }
+    };
+    match parse(value) {
+        Ok((parsed, bad)) => {
+            let ok = bad.is_empty();
+            for (key, message) in bad {
+                c.err(&format!("{at}.{key}"), message);
+            }
+            ok.then(|| RegisteredParams::new(parsed, table))
+        }
+        Err(e) => {
+            let mut error = c.src.serde_error(&e);
+            if given.is_none() {
+                error = c
+                    .src
+                    .error_at(named_at, format!("`{name}` reads [{at}]: {}", error.message));
+            }
+            c.fatal.push(error);
+            None
+        }
+    }
+}
+
+/// Checks that the controller is registered, and reads a registered
+/// controller's `[params.<name>]` with its entry (`None` for the built-ins, and
+/// after an error).
+pub(super) fn registered(kind: &ControllerKind, c: &mut Check) -> Option<RegisteredParams> {
+    let ControllerKind::Custom(name) = kind else {
+        return None;
+    };
+    let Some(entry) = catalogue::find(name) else {
+        c.err(
+            "controller.kind",
+            format!(
+                "no controller is registered as `{name}`; registered: {} (a binary of your own registers more: docs/EXTENDING.md)",
+                catalogue::names().join(", ")
+            ),
+        );
+        return None;
+    };
+    read_params(name, entry.params.as_ref()?, "controller.kind", c)
+}
+
+/// Reads the `[controller] terms`: each a registered force term, listed once,
+/// with its `[params.<name>]`.
+pub(super) fn terms(names: &[String], c: &mut Check) -> Vec<(String, RegisteredParams)> {
+    let mut out = Vec::new();
+    for (k, name) in names.iter().enumerate() {
+        let at = format!("controller.terms[{k}]");
+        if names[..k].contains(name) {
+            c.err(&at, format!("force term `{name}` is listed twice"));
+            continue;
+        }
+        let Some(entry) = catalogue::find_term(name) else {
+            let known = catalogue::term_names();
+            c.err(
+                &at,
+                format!(
+                    "no force term is registered as `{name}`; registered: {} (a binary of your own registers them: docs/EXTENDING.md)",
+                    if known.is_empty() { "none".to_string() } else { known.join(", ") }
+                ),
+            );
+            continue;
+        };
+        if let Some(p) = read_params(name, &entry.params, &at, c) {
+            out.push((name.clone(), p));
+        }
+    }
+    out
+}
 
 /// Checks Olfati-Saber's parameters (whichever controller runs: a scenario
 /// holds no invalid value); warns of zero gains when `olfati_saber` runs.
-pub(super) fn olfati_saber(p: &OlfatiSaberParams, kind: ControllerKind, c: &mut Check, warnings: &mut Vec<String>) {
+pub(super) fn olfati_saber(p: &OlfatiSaberParams, kind: &ControllerKind, c: &mut Check, warnings: &mut Vec<String>) {
     const AT: &str = "params.olfati_saber";
     let path = |key: &str| format!("{AT}.{key}");
     let mut ok = true;
@@ -34,7 +162,7 @@ pub(super) fn olfati_saber(p: &OlfatiSaberParams, kind: ControllerKind, c: &mut 
         ("c1_gamma", p.c1_gamma),
         ("c2_gamma", p.c2_gamma),
     ] {
-        if c.non_negative(&path(key), x) && x == 0.0 && kind == ControllerKind::OlfatiSaber {
+        if c.non_negative(&path(key), x) && x == 0.0 && *kind == ControllerKind::OlfatiSaber {
             warnings.push(format!("{} = 0 switches that force term off", path(key)));
         }
     }
@@ -174,7 +302,7 @@ mod tests {
         let (l, col, f, m) = error("[controller]\nkind = \"boids\"\n");
         assert_eq!((l, col, f.as_str()), (10, 8, "controller.kind"), "{m}");
         assert!(
-            m.contains("unknown variant `boids`") && m.contains("olfati_saber"),
+            m.contains("no controller is registered as `boids`") && m.contains("dang_horn, olfati_saber"),
             "{m}"
         );
         let (_, _, f, m) = error("[controller]\nrule = 1\n");

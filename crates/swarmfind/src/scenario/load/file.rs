@@ -16,6 +16,7 @@ use crate::error::{Error, InputErrors, Result};
 use crate::scenario::Scenario;
 use crate::scenario::generators;
 use crate::scenario::source::SourceMap;
+use toml::de::DeValue;
 
 impl Scenario {
     /// Reads and validates a scenario file.
@@ -46,7 +47,14 @@ impl Scenario {
     /// Parses and validates scenario text; `file` names it in error messages.
     pub fn from_toml(text: &str, file: &str) -> Result<Scenario> {
         let src = SourceMap::parse(file, text).map_err(Error::input)?;
-        let raw = RawScenario::deserialize(toml::de::Deserializer::from(src.document()))
+        // A registered controller's `[params.<name>]` is read by its entry, after the rest.
+        let mut document = src.document();
+        if let Some(DeValue::Table(params)) = document.get_mut().get_mut("params").map(|v| v.get_mut()) {
+            for name in controller::registered_tables(&src) {
+                params.remove(name.as_str());
+            }
+        }
+        let raw = RawScenario::deserialize(toml::de::Deserializer::from(document))
             .map_err(|e| Error::input(src.serde_error(&e)))?;
         let mut check = Check::new(&src);
         let scenario = build(raw, &mut check);
@@ -115,12 +123,15 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
 
     // Parameters.
     let (params, olfati_saber) = raw.params.clone().split();
-    let kind = raw.controller.kind;
+    let kind = raw.controller.kind.clone();
     params::table_i(&params, c, &mut warnings);
     if c.errors.is_empty() {
         params::strongest_fields(&params, c);
     }
-    controller::olfati_saber(&olfati_saber, kind, c, &mut warnings);
+    controller::olfati_saber(&olfati_saber, &kind, c, &mut warnings);
+    let controller_params = controller::registered(&kind, c);
+    let terms = controller::terms(&raw.controller.terms, c);
+    controller::rule(&raw.membership.rule, c);
 
     // Robots.
     let mass_ok = c.positive("robot.mass", raw.robot.mass);
@@ -202,8 +213,10 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
         obstacles,
         target: target?,
         params,
-        membership: raw.membership.rule,
-        controller: kind,
+        membership: raw.membership.rule.clone(),
+        controller: kind.clone(),
+        controller_params,
+        terms,
         olfati_saber,
         imperfect,
         event_sites,

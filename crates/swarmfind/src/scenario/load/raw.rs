@@ -162,4 +162,7 @@ pub(super) struct RawMembership {
 pub(super) struct RawController {
     #[serde(default)]
     pub kind: ControllerKind,
+    /// Registered force terms added to the controller, each read from its `[params.<name>]`.
+    #[serde(default)]
+    pub terms: Vec<String>,
 }

@@ -1,0 +1,193 @@
+//! The controllers a scenario may name in `[controller] kind`, and the
+//! membership rules in `[membership] rule`, by name: the built-in ones and
+//! those a binary of the user's registers (`swarmfind::registry::Registry`).
+//! One list of each per process, fixed before the first scenario is read, so
+//! that every entry point (the command line, sweeps, falsification, Python)
+//! knows the same names.
+
+use std::any::Any;
+use std::sync::{Arc, OnceLock};
+
+use toml::Spanned;
+use toml::de::DeValue;
+
+use super::{RegisteredParams, Scenario};
+use crate::control::dang_horn::DangHorn;
+use crate::control::membership::{MembershipRule, PaperRule};
+use crate::control::{Controller, ForceTerm, WithTerms};
+
+/// Parameters as a controller's entry parsed them, shared by the clones of a scenario.
+pub(crate) type Parsed = Arc<dyn Any + Send + Sync>;
+
+/// Reads a controller's `[params.<name>]` table: the parsed parameters and,
+/// for each value that is read but not allowed, its key (relative to the table)
+/// and what is wrong.
+pub(crate) type ParseParams =
+    dyn for<'a> Fn(Spanned<DeValue<'a>>) -> Result<(Parsed, Vec<(String, String)>), toml::de::Error> + Send + Sync;
+
+/// Builds a scenario's controller (its parameters are the scenario's).
+pub(crate) type Build = dyn Fn(&Scenario) -> Box<dyn Controller> + Send + Sync;
+
+/// Makes a scenario's membership rule.
+pub(crate) type BuildRule = dyn Fn(&Scenario) -> Box<dyn MembershipRule> + Send + Sync;
+
+/// Makes a force term from the scenario and the term's parameters.
+pub(crate) type BuildTerm = dyn Fn(&Scenario, &RegisteredParams) -> Box<dyn ForceTerm> + Send + Sync;
+
+/// One controller a scenario may name.
+pub(crate) struct ControllerEntry {
+    /// `[controller] kind`.
+    pub name: String,
+    /// Reads `[params.<name>]`; `None` for the built-ins, whose parameters are
+    /// tables of the scenario's own (`[params.link]`, `[params.olfati_saber]`, ...).
+    pub params: Option<Box<ParseParams>>,
+    /// Builds it.
+    pub build: Box<Build>,
+}
+
+/// One membership rule a scenario may name.
+pub(crate) struct RuleEntry {
+    /// `[membership] rule`.
+    pub name: String,
+    /// Makes a run's rule.
+    pub build: Box<BuildRule>,
+}
+
+/// One force term a scenario may add to its controller (`[controller] terms`).
+pub(crate) struct TermEntry {
+    /// Its name in `[controller] terms`.
+    pub name: String,
+    /// Reads `[params.<name>]`.
+    pub params: Box<ParseParams>,
+    /// Makes a run's term from the scenario and the term's parameters.
+    pub build: Box<BuildTerm>,
+}
+
+/// Everything a scenario may name.
+pub(crate) struct Catalogue {
+    /// The controllers.
+    pub controllers: Vec<ControllerEntry>,
+    /// The membership rules.
+    pub rules: Vec<RuleEntry>,
+    /// The force terms (none built in).
+    pub terms: Vec<TermEntry>,
+}
+
+static INSTALLED: OnceLock<Catalogue> = OnceLock::new();
+
+/// The built-in controllers and rules, registered as a user's are.
+pub(crate) fn builtin() -> Catalogue {
+    Catalogue {
+        controllers: builtin_controllers(),
+        rules: vec![RuleEntry {
+            name: "paper".into(),
+            build: Box::new(|_: &Scenario| Box::new(PaperRule::default()) as Box<dyn MembershipRule>),
+        }],
+        terms: Vec::new(),
+    }
+}
+
+fn builtin_controllers() -> Vec<ControllerEntry> {
+    vec![
+        ControllerEntry {
+            name: "dang_horn".into(),
+            params: None,
+            build: Box::new(|s: &Scenario| Box::new(DangHorn::new(s.params.clone())) as Box<dyn Controller>),
+        },
+        ControllerEntry {
+            name: "olfati_saber".into(),
+            params: None,
+            build: Box::new(|s: &Scenario| Box::new(s.olfati_saber_with(s.olfati_saber)) as Box<dyn Controller>),
+        },
+    ]
+}
+
+/// Makes `catalogue` the process's; `false` if it was fixed already
+/// (installed, or read by a scenario).
+pub(crate) fn install(catalogue: Catalogue) -> bool {
+    INSTALLED.set(catalogue).is_ok()
+}
+
+/// The process's catalogue (the built-ins if none was installed).
+fn catalogue() -> &'static Catalogue {
+    INSTALLED.get_or_init(builtin)
+}
+
+/// The controller named `name`, if any.
+pub(crate) fn find(name: &str) -> Option<&'static ControllerEntry> {
+    catalogue().controllers.iter().find(|e| e.name == name)
+}
+
+/// The registered controllers' names, in registration order (built-ins first), for messages.
+pub(crate) fn names() -> Vec<&'static str> {
+    catalogue().controllers.iter().map(|e| e.name.as_str()).collect()
+}
+
+/// The force term named `name`, if any.
+pub(crate) fn find_term(name: &str) -> Option<&'static TermEntry> {
+    catalogue().terms.iter().find(|e| e.name == name)
+}
+
+/// The registered force terms' names, in registration order, for messages.
+pub(crate) fn term_names() -> Vec<&'static str> {
+    catalogue().terms.iter().map(|e| e.name.as_str()).collect()
+}
+
+/// The rule named `name`, if any.
+pub(crate) fn find_rule(name: &str) -> Option<&'static RuleEntry> {
+    catalogue().rules.iter().find(|e| e.name == name)
+}
+
+/// The registered rules' names, in registration order (built-ins first), for messages.
+pub(crate) fn rule_names() -> Vec<&'static str> {
+    catalogue().rules.iter().map(|e| e.name.as_str()).collect()
+}
+
+impl Scenario {
+    /// The scenario's own controller (`[controller] kind`, with its parameters),
+    /// built by the entry registered under its name (the built-ins are entries
+    /// too), with the force terms of `[controller] terms` added after its forces.
+    ///
+    /// # Panics
+    /// If no controller of that name is registered in this process. A scenario
+    /// read from a file always names one (the name is checked as it is read); a
+    /// scenario edited in code may not.
+    pub fn controller(&self) -> Box<dyn Controller> {
+        let name = self.controller.name();
+        let controller = match find(name) {
+            Some(entry) => (entry.build)(self),
+            None => panic!(
+                "controller `{name}` is not registered in this process (registered: {})",
+                names().join(", ")
+            ),
+        };
+        if self.terms.is_empty() {
+            return controller;
+        }
+        let mut with = WithTerms::new(controller);
+        for (term, params) in &self.terms {
+            match find_term(term) {
+                Some(entry) => with = with.with_boxed_term((entry.build)(self, params)),
+                None => panic!("force term `{term}` is not registered in this process"),
+            }
+        }
+        Box::new(with)
+    }
+
+    /// The scenario's own membership rule (`[membership] rule`), made by the
+    /// entry registered under its name (the paper's is an entry too).
+    ///
+    /// # Panics
+    /// If no rule of that name is registered in this process (as for
+    /// [`Scenario::controller`]).
+    pub fn membership_rule(&self) -> Box<dyn MembershipRule> {
+        let name = self.membership.name();
+        match find_rule(name) {
+            Some(entry) => (entry.build)(self),
+            None => panic!(
+                "membership rule `{name}` is not registered in this process (registered: {})",
+                rule_names().join(", ")
+            ),
+        }
+    }
+}
