@@ -1,4 +1,8 @@
-//! The `swarmfind` command line.
+//! The `swarmfind` command line, as a library: [`main_with`] runs it with a
+//! registry of the caller's, so that a crate of the user's gets a `swarmfind`
+//! binary of its own whose commands take its controllers and metrics by name
+//! (`examples/my-swarmfind`; docs/EXTENDING.md).
+#![warn(missing_docs)]
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -9,6 +13,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use swarmfind::Error;
 use swarmfind::backend::BackendKind;
+use swarmfind::registry::Registry;
 use swarmfind::scenario::Scenario;
 use swarmfind::sim::Progress;
 use swarmfind::sim::Run;
@@ -279,8 +284,15 @@ enum Command {
     },
 }
 
-fn main() -> ExitCode {
+/// Installs `registry` ([`Registry::install`]), then runs the command line on
+/// the process's arguments and returns its exit code: what the `swarmfind`
+/// binary's `main` does with [`Registry::new`], the built-ins alone.
+pub fn main_with(registry: Registry) -> ExitCode {
     let cli = Cli::parse();
+    if let Err(e) = registry.install() {
+        eprintln!("error: {e}");
+        return ExitCode::from(e.exit_code() as u8);
+    }
     match dispatch(cli.command) {
         Ok(code) => code,
         Err(e) => {
