@@ -194,13 +194,14 @@ impl PyScenario {
         self.inner.warnings.clone()
     }
 
-    /// The format of trajectory and metrics in an output directory: "csv" or "parquet".
+    /// The format of a run's recording in an output directory: "csv" or "parquet"
+    /// (trajectory and metrics), or "mcap" (run.mcap).
     #[getter]
     fn record_format(&self) -> &'static str {
         self.inner.record_format.name()
     }
 
-    /// The same scenario writing its trajectory and metrics as `format` ("csv" or "parquet").
+    /// The same scenario recording its runs as `format` ("csv", "parquet" or "mcap").
     fn with_record_format(&self, format: &str) -> PyResult<Self> {
         let f: RecordFormat = format.parse().map_err(PyValueError::new_err)?;
         Ok(PyScenario {

@@ -45,15 +45,16 @@ struct SimArgs {
     /// step stays on one): outputs are the same to the byte for any number.
     #[arg(long, default_value_t = std::num::NonZeroUsize::MIN)]
     threads: std::num::NonZeroUsize,
-    /// Write trajectory and metrics as `csv` or `parquet`, overriding the scenario's
+    /// Record the run as `csv` or `parquet` (trajectory and metrics), or `mcap` (one
+    /// run.mcap for Foxglove in their place), overriding the scenario's
     /// `record_format` [default: the scenario's, else csv].
-    #[arg(long, value_name = "csv|parquet")]
+    #[arg(long, value_name = "csv|parquet|mcap")]
     record_format: Option<swarmfind::scenario::RecordFormat>,
 }
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scenario and write trajectory.csv, metrics.csv (or .parquet), contacts.csv and summary.json.
+    /// Run a scenario and write trajectory.csv, metrics.csv (or .parquet, or run.mcap), contacts.csv and summary.json.
     Run {
         #[command(flatten)]
         sim: SimArgs,

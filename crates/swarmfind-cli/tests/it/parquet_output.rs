@@ -416,7 +416,7 @@ fn a_bad_record_format_is_a_located_error() {
         1,
         17,
         "record_format",
-        "unknown variant `feather`, expected `csv` or `parquet`",
+        "unknown variant `feather`, expected one of `csv`, `parquet`, `mcap`",
     );
     let o = bin()
         .arg("run")
@@ -425,7 +425,7 @@ fn a_bad_record_format_is_a_located_error() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("allowed: csv, parquet"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("allowed: csv, parquet, mcap"));
 }
 
 #[test]

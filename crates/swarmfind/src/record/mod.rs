@@ -1,6 +1,6 @@
 //! What a run records: the [`Observer`] seam, the metrics, and the output files
 //! (trajectory, metrics, summary, contacts; trajectory and metrics as CSV or
-//! Parquet), all written atomically, and read
+//! Parquet, or the run as one MCAP file), all written atomically, and read
 //! back ([`RunOutput`]) for figures and replays.
 
 pub mod atomic;
@@ -8,6 +8,8 @@ pub mod columns;
 pub mod contacts;
 pub mod events;
 pub mod json;
+#[cfg(feature = "mcap")]
+pub mod mcap;
 mod observer;
 mod outputs;
 #[cfg(feature = "parquet")]

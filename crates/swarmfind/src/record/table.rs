@@ -58,6 +58,13 @@ impl TableWriter {
                     what: format!("{}: record_format = \"parquet\"", path.display()),
                 });
             }
+            // MCAP is one file of messages, not a table: `record::mcap` writes it.
+            RecordFormat::Mcap => {
+                return Err(Error::write(
+                    path,
+                    std::io::Error::other("record_format = \"mcap\" writes run.mcap, not tables"),
+                ));
+            }
         })
     }
 

@@ -211,9 +211,10 @@ impl Scenario {
     }
 }
 
-/// The format of a run's `trajectory` and `metrics` files (the scenario's top-level
-/// `record_format`, the CLI's `--record-format`): `trajectory.csv` and `metrics.csv`,
-/// or `trajectory.parquet` and `metrics.parquet` with the same columns.
+/// The format of a run's recording (the scenario's top-level `record_format`,
+/// the CLI's `--record-format`): `trajectory.csv` and `metrics.csv`,
+/// `trajectory.parquet` and `metrics.parquet` with the same columns, or one
+/// `run.mcap` for Foxglove.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RecordFormat {
@@ -222,14 +223,21 @@ pub enum RecordFormat {
     Csv,
     /// Apache Parquet, one row group per 2^20 rows (docs/OUTPUTS.md).
     Parquet,
+    /// One MCAP file, `run.mcap`, of JSON messages (Foxglove's scene and the
+    /// robots' state) in place of trajectory and metrics (docs/OUTPUTS.md).
+    Mcap,
 }
 
 impl RecordFormat {
-    /// `"csv"` or `"parquet"`: the key's value, and the files' extension.
+    /// Every format.
+    pub const ALL: [RecordFormat; 3] = [RecordFormat::Csv, RecordFormat::Parquet, RecordFormat::Mcap];
+
+    /// `"csv"`, `"parquet"` or `"mcap"`: the key's value, and the files' extension.
     pub fn name(self) -> &'static str {
         match self {
             RecordFormat::Csv => "csv",
             RecordFormat::Parquet => "parquet",
+            RecordFormat::Mcap => "mcap",
         }
     }
 
@@ -239,8 +247,19 @@ impl RecordFormat {
     }
 
     /// The file `stem` (`"trajectory"`, `"metrics"`) in this format: `trajectory.csv`, ...
+    /// (An MCAP run has neither: [`RecordFormat::files`] names what it writes.)
     pub fn file(self, stem: &str) -> String {
         format!("{stem}.{}", self.name())
+    }
+
+    /// The files that this format records a run into (beside `scenario.json`,
+    /// `contacts.csv` and `summary.json`, which every format writes).
+    pub fn files(self) -> &'static [&'static str] {
+        match self {
+            RecordFormat::Csv => &["trajectory.csv", "metrics.csv"],
+            RecordFormat::Parquet => &["trajectory.parquet", "metrics.parquet"],
+            RecordFormat::Mcap => &["run.mcap"],
+        }
     }
 }
 
@@ -256,7 +275,8 @@ impl std::str::FromStr for RecordFormat {
         match s {
             "csv" => Ok(RecordFormat::Csv),
             "parquet" => Ok(RecordFormat::Parquet),
-            other => Err(format!("unknown record format `{other}`; allowed: csv, parquet")),
+            "mcap" => Ok(RecordFormat::Mcap),
+            other => Err(format!("unknown record format `{other}`; allowed: csv, parquet, mcap")),
         }
     }
 }
