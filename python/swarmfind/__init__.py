@@ -181,7 +181,8 @@ def run(
     output directory (trajectory.csv, metrics.csv, contacts.csv, summary.json,
     scenario.json), with trajectory.parquet and metrics.parquet instead of the two
     CSVs when the scenario's ``record_format`` is ``"parquet"`` or
-    ``record_format="parquet"`` is given (like ``--record-format``); the Result is
+    ``record_format="parquet"`` is given (like ``--record-format``), or one run.mcap
+    in their place with ``"mcap"`` (docs/OUTPUTS.md); the Result is
     the same either way (:func:`read_output` reads the files back). A run that fails (a non-finite state, a forbidden contact) is
     still returned, with ``ok`` False and its ``summary["status"]``; an exception
     raised by a Python ``controller`` is re-raised. The GIL is released while Rust
@@ -468,7 +469,14 @@ def read_output(directory: PathLike) -> Dict[str, Any]:
     import pandas as pd
 
     d = os.fspath(directory)
-    if _record_format(d) == "parquet":
+    fmt = _record_format(d)
+    if fmt == "mcap":
+        raise ValueError(
+            f"{d}: the run was recorded as MCAP (record_format = \"mcap\"), and read_output "
+            "reads trajectory and metrics as CSV or Parquet: read run.mcap with the `mcap` "
+            "package, or run again with record_format=\"csv\""
+        )
+    if fmt == "parquet":
         traj = pd.read_parquet(os.path.join(d, "trajectory.parquet"))
         metrics = pd.read_parquet(os.path.join(d, "metrics.parquet"))
     else:

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use super::Summary;
 use crate::error::{Error, Result};
-use crate::scenario::ScenarioRecord;
+use crate::scenario::{RecordFormat, ScenarioRecord};
 
 /// The columns `trajectory.csv` starts with.
 const TRAJECTORY_HEADER: [&str; 7] = ["t", "robot", "x", "y", "vx", "vy", "member"];
@@ -395,6 +395,14 @@ impl RunOutput {
                  runs whose robots come and go yet (its trajectory and metrics files are complete)",
             ));
         }
+        if scenario.record_format == RecordFormat::Mcap {
+            return Err(Error::bad_output(
+                dir.join("run.mcap"),
+                "the run was recorded as MCAP (record_format = \"mcap\"), and the figures, the \
+                 replay and the video read trajectory.csv or trajectory.parquet: open run.mcap in \
+                 Foxglove, or run again with --record-format csv",
+            ));
+        }
         let summary = Summary::read(&dir.join("summary.json"))?;
         let trajectory_path = Self::trajectory_path(dir, &scenario);
         let trajectory = Trajectory::read(&trajectory_path)?;
@@ -416,9 +424,13 @@ impl RunOutput {
         })
     }
 
-    /// The trajectory file of the run in `dir` that `scenario` (its `scenario.json`) describes.
+    /// The trajectory file of the run in `dir` that `scenario` (its `scenario.json`)
+    /// describes (`run.mcap` for an MCAP run, which holds it among other topics).
     pub fn trajectory_path(dir: &Path, scenario: &ScenarioRecord) -> PathBuf {
-        dir.join(scenario.record_format.file("trajectory"))
+        match scenario.record_format {
+            RecordFormat::Mcap => dir.join("run.mcap"),
+            f => dir.join(f.file("trajectory")),
+        }
     }
 
     /// The neighbour range, m: `r_alpha` (or Olfati-Saber's `r`, for such a run).

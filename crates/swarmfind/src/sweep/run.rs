@@ -98,8 +98,12 @@ fn completed(ctx: &Ctx, dir: &Path, point: &RunPoint) -> Option<Summary> {
     if rec.fingerprint != ctx.fingerprint || rec.run_id != point.id || rec.seed != point.seed {
         return None;
     }
-    // Kept runs: the trajectory in either `record_format`.
-    if ctx.keep_runs && !dir.join("trajectory.csv").is_file() && !dir.join("trajectory.parquet").is_file() {
+    // Kept runs: the trajectory in any `record_format` (an MCAP run's is in run.mcap).
+    if ctx.keep_runs
+        && !["trajectory.csv", "trajectory.parquet", "run.mcap"]
+            .iter()
+            .any(|f| dir.join(f).is_file())
+    {
         return None;
     }
     let s = Summary::read(&dir.join("summary.json")).ok()?;
