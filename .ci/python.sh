@@ -14,7 +14,13 @@ export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$root/target}"
 export PIP_DISABLE_PIP_VERSION_CHECK=1
 echo "== .ci/python.sh: pip install . (fresh venv: $venv)"
 "$venv/bin/pip" install --quiet .
-"$venv/bin/pip" install --quiet pytest numpy pandas pyarrow pettingzoo gymnasium
+"$venv/bin/pip" install --quiet pytest numpy pandas pyarrow pettingzoo gymnasium mcap jsonschema
+# Foxglove's published JSON schemas, which python/tests/test_mcap.py validates
+# run.mcap's /scene against (independently of the copy the library embeds);
+# pinned to the version the embedded copy is, so that the two can be compared.
+command -v npm >/dev/null || { echo "npm is not installed (needed for @foxglove/schemas)" >&2; exit 1; }
+npm install --silent --no-audit --no-fund --prefix "$(dirname "$venv")/npm" @foxglove/schemas@2.1.0 >/dev/null
+export FOXGLOVE_SCHEMAS_DIR="$(dirname "$venv")/npm/node_modules/@foxglove/schemas"
 # The CLI the tests compare with (already built by `cargo test --release`).
 cargo build --release --quiet --bin swarmfind
 export SWARMFIND_BIN="$CARGO_TARGET_DIR/release/swarmfind"

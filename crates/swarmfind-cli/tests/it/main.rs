@@ -14,6 +14,7 @@ mod deploy;
 mod events;
 mod falsify;
 mod imperfect_input;
+mod mcap_output;
 mod olfati_saber;
 mod parquet_output;
 mod pathological_sizes;
