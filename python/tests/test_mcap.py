@@ -266,3 +266,17 @@ def test_plot_and_replay_refuse_an_mcap_run(cli, runs):
         r = run_cli(cli, command, d)
         assert r.returncode == 2, (command, r.stderr)
         assert "MCAP" in r.stderr and "trajectory.csv" in r.stderr, r.stderr
+
+
+def test_read_output_refuses_an_mcap_run(runs):
+    swarmfind = pytest.importorskip("swarmfind")
+    with pytest.raises(ValueError, match="recorded as MCAP"):
+        swarmfind.read_output(runs["plain"]["mcap"])
+
+
+def test_python_run_writes_mcap_too(tmp_path):
+    swarmfind = pytest.importorskip("swarmfind")
+    r = swarmfind.run(scenario("learn_swarm10.toml"), "ideal", 3.0, out=tmp_path, record_format="mcap")
+    assert r.ok
+    assert (tmp_path / "run.mcap").read_bytes()[:8] == b"\x89MCAP0\r\n"
+    assert not (tmp_path / "trajectory.csv").exists()
