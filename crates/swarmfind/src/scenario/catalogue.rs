@@ -16,10 +16,11 @@ use crate::control::dang_horn::DangHorn;
 use crate::control::membership::{MembershipRule, PaperRule};
 use crate::control::{Controller, ForceTerm, WithTerms};
 
-/// Parameters as a controller's entry parsed them, shared by the clones of a scenario.
+/// Parameters as a controller's or a force term's entry parsed them, shared by
+/// the clones of a scenario.
 pub(crate) type Parsed = Arc<dyn Any + Send + Sync>;
 
-/// Reads a controller's `[params.<name>]` table: the parsed parameters and,
+/// Reads a controller's or a force term's `[params.<name>]` table: the parsed parameters and,
 /// for each value that is read but not allowed, its key (relative to the table)
 /// and what is wrong.
 pub(crate) type ParseParams =
