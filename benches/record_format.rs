@@ -76,8 +76,8 @@ fn write(frames: &[Frame], mut traj: TrajectoryWriter, mut met: MetricsWriter) -
 }
 
 fn write_as(frames: &[Frame], dir: &Path, format: RecordFormat) -> f64 {
-    let traj = TrajectoryWriter::create_as(&dir.join(format.file("trajectory")), format).expect("created");
-    let met = MetricsWriter::create_as(&dir.join(format.file("metrics")), format).expect("created");
+    let traj = TrajectoryWriter::create_as(&dir.join(format.file("trajectory")), &format).expect("created");
+    let met = MetricsWriter::create_as(&dir.join(format.file("metrics")), &format).expect("created");
     write(frames, traj, met)
 }
 
@@ -115,7 +115,7 @@ fn variants(frames: &[Frame], dir: &Path, rounds: usize) {
             let path = dir.join(format!("v{k}.parquet"));
             let table =
                 TableWriter::create_parquet_with(&path, &TRAJECTORY_COLUMNS, settings[k].1.clone()).expect("created");
-            let met = MetricsWriter::create_as(&dir.join(format!("v{k}-metrics.csv")), RecordFormat::Csv).unwrap();
+            let met = MetricsWriter::create_as(&dir.join(format!("v{k}-metrics.csv")), &RecordFormat::Csv).unwrap();
             times[k].push(write(frames, TrajectoryWriter::with_table(table), met));
             sizes[k] = size(&path);
         }
@@ -126,8 +126,8 @@ fn variants(frames: &[Frame], dir: &Path, rounds: usize) {
     for round in 0..rounds {
         for k in 0..2 {
             if (k + round) % 2 == 0 {
-                let met = MetricsWriter::create_as(&dir.join("m.csv"), RecordFormat::Csv).unwrap();
-                let traj = TrajectoryWriter::create_as(&dir.join("a.csv"), RecordFormat::Csv).unwrap();
+                let met = MetricsWriter::create_as(&dir.join("m.csv"), &RecordFormat::Csv).unwrap();
+                let traj = TrajectoryWriter::create_as(&dir.join("a.csv"), &RecordFormat::Csv).unwrap();
                 sink.push(write(frames, traj, met));
             } else {
                 line.push(writeln_per_row(frames, &dir.join("b.csv")));
@@ -219,7 +219,7 @@ fn main() {
         let mut rt = [0.0; 2];
         for k in 0..2 {
             let k = (k + round) % 2;
-            wt[k] = write_as(&frames, &dir, formats[k]);
+            wt[k] = write_as(&frames, &dir, formats[k].clone());
             rt[k] = read_back(&dir.join(formats[k].file("trajectory")));
         }
         for k in 0..2 {
@@ -229,7 +229,7 @@ fn main() {
         ratio_w.push(wt[1] / wt[0]);
         ratio_r.push(rt[1] / rt[0]);
     }
-    let sz = |f: RecordFormat, stem: &str| size(&dir.join(f.file(stem)));
+    let sz = |f: &RecordFormat, stem: &str| size(&dir.join(f.file(stem)));
     println!("{rounds} rounds, medians (the machine is shared: see the spread in the README):");
     println!(
         "{:<9} {:>16} {:>14} {:>16} {:>14}",
@@ -239,8 +239,8 @@ fn main() {
         println!(
             "{:<9} {:>16.1} {:>14.1} {:>16.3} {:>14.3}",
             f.name(),
-            sz(*f, "trajectory") as f64 / 1e6,
-            sz(*f, "metrics") as f64 / 1e3,
+            sz(f, "trajectory") as f64 / 1e6,
+            sz(f, "metrics") as f64 / 1e3,
             median(&mut w[k]),
             median(&mut r[k])
         );
@@ -248,7 +248,7 @@ fn main() {
     println!(
         "parquet / csv: trajectory size {:.3}, write time {:.3} (median of per-round ratios; min {:.3}, max {:.3}), \
          read time {:.3}",
-        sz(RecordFormat::Parquet, "trajectory") as f64 / sz(RecordFormat::Csv, "trajectory") as f64,
+        sz(&RecordFormat::Parquet, "trajectory") as f64 / sz(&RecordFormat::Csv, "trajectory") as f64,
         median(&mut ratio_w),
         ratio_w[0],
         ratio_w[ratio_w.len() - 1],

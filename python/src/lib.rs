@@ -197,8 +197,8 @@ impl PyScenario {
     /// The format of a run's recording in an output directory: "csv" or "parquet"
     /// (trajectory and metrics), or "mcap" (run.mcap).
     #[getter]
-    fn record_format(&self) -> &'static str {
-        self.inner.record_format.name()
+    fn record_format(&self) -> String {
+        self.inner.record_format.name().to_string()
     }
 
     /// The same scenario recording its runs as `format` ("csv", "parquet" or "mcap").

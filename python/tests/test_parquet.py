@@ -110,5 +110,5 @@ def test_the_scenario_key_sets_the_format(tmp_path):
     assert len(swarmfind.read_output(out)["trajectory"]) == 11 * s.n_robots
     bad = tmp_path / "bad.toml"
     bad.write_text('record_format = "xlsx"\n' + (SCENARIOS / "paper_fig8_9.toml").read_text())
-    with pytest.raises(swarmfind.ScenarioError, match=r"bad.toml:1:17: field `record_format`: unknown variant"):
+    with pytest.raises(swarmfind.ScenarioError, match=r"bad.toml:1:17: field `record_format`: no output sink is registered as `xlsx`; registered: csv, parquet, mcap"):
         swarmfind.load(str(bad))

@@ -50,10 +50,10 @@ struct SimArgs {
     /// step stays on one): outputs are the same to the byte for any number.
     #[arg(long, default_value_t = std::num::NonZeroUsize::MIN)]
     threads: std::num::NonZeroUsize,
-    /// Record the run as `csv` or `parquet` (trajectory and metrics), or `mcap` (one
-    /// run.mcap for Foxglove in their place), overriding the scenario's
-    /// `record_format` [default: the scenario's, else csv].
-    #[arg(long, value_name = "csv|parquet|mcap")]
+    /// Record the run as `csv` or `parquet` (trajectory and metrics), `mcap` (one
+    /// run.mcap for Foxglove in their place) or a registered sink, overriding
+    /// the scenario's `record_format` [default: the scenario's, else csv].
+    #[arg(long, value_name = "csv|parquet|mcap", value_parser = record_format)]
     record_format: Option<swarmfind::scenario::RecordFormat>,
 }
 
@@ -289,11 +289,12 @@ enum Command {
 /// the process's arguments and returns its exit code: what the `swarmfind`
 /// binary's `main` does with [`Registry::new`], the built-ins alone.
 pub fn main_with(registry: Registry) -> ExitCode {
-    let cli = Cli::parse();
+    // Before the arguments are parsed: `--record-format` takes the registered sinks.
     if let Err(e) = registry.install() {
         eprintln!("error: {e}");
         return ExitCode::from(e.exit_code() as u8);
     }
+    let cli = Cli::parse();
     match dispatch(cli.command) {
         Ok(code) => code,
         Err(e) => {
@@ -760,11 +761,17 @@ fn load(path: &Path, duration: Option<f64>) -> anyhow::Result<Scenario> {
     Ok(s)
 }
 
+/// `--record-format`: a format that a sink of this process has (clap would
+/// otherwise take any name, through `From<String>`).
+fn record_format(name: &str) -> Result<swarmfind::scenario::RecordFormat, String> {
+    name.parse()
+}
+
 /// The scenario of `run` and `compare`, with `--duration` and `--record-format` applied.
 fn load_sim(sim: &SimArgs) -> anyhow::Result<Scenario> {
     let s = load(&sim.scenario, sim.duration)?;
-    Ok(match sim.record_format {
-        Some(f) => s.with_record_format(f),
+    Ok(match &sim.record_format {
+        Some(f) => s.with_record_format(f.clone()),
         None => s,
     })
 }

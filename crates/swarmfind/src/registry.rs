@@ -1,10 +1,10 @@
 //! A binary's own names: the controllers a scenario may name in
 //! `[controller] kind`, the force terms it may add to any controller in
-//! `[controller] terms`, the membership rules in `[membership] rule`, and the
-//! metrics every run adds to `summary.json` and every sweep to `sweep.csv` and
-//! `aggregate.csv`.
+//! `[controller] terms`, the membership rules in `[membership] rule`, the
+//! output sinks in `record_format`, and the metrics every run adds to
+//! `summary.json` and every sweep to `sweep.csv` and `aggregate.csv`.
 //!
-//! The built-in controllers and rule are entries of the same lists
+//! The built-in controllers, rule and sinks are entries of the same lists
 //! ([`Registry::new`] starts with them). A binary builds one registry and installs it once, before
 //! it reads its first scenario; `swarmfind_cli::main_with(registry)` does that
 //! and runs the `swarmfind` command line, whose `run`, `compare`, `check`,
@@ -50,6 +50,7 @@
 //! # }
 //! ```
 
+use std::path::Path;
 use std::sync::Arc;
 
 use serde::de::DeserializeOwned;
@@ -57,8 +58,8 @@ use serde::de::DeserializeOwned;
 use crate::control::membership::MembershipRule;
 use crate::control::{Controller, ForceTerm};
 use crate::error::{Error, Result};
-use crate::record::{MetricEntry, MetricObserver, SUMMARY_FIELDS};
-use crate::scenario::{Catalogue, ControllerEntry, Parsed, RuleEntry, Scenario, TermEntry};
+use crate::record::{MetricEntry, MetricObserver, Observer, SUMMARY_FIELDS, SinkEntry};
+use crate::scenario::{Catalogue, ControllerEntry, FormatEntry, Parsed, RuleEntry, Scenario, TermEntry};
 
 /// The parameter table of a registered controller, `[params.<name>]`, read
 /// with serde: a missing table reads as an empty one (give defaults with
@@ -75,10 +76,11 @@ pub trait ParamTable: DeserializeOwned + Send + Sync + 'static {
 /// No parameters: a controller without `[params.<name>]` (an empty table is allowed).
 impl ParamTable for () {}
 
-/// The controllers, membership rules and metrics of a binary, by name (see
-/// the module docs).
+/// The controllers, force terms, membership rules, output sinks and metrics
+/// of a binary, by name (see the module docs).
 pub struct Registry {
     catalogue: Catalogue,
+    sinks: Vec<SinkEntry>,
     metrics: Vec<MetricEntry>,
 }
 
@@ -117,12 +119,15 @@ fn parse_params<P: ParamTable>() -> Box<crate::scenario::ParseParams> {
 }
 
 impl Registry {
-    /// The built-in controllers (`dang_horn`, `olfati_saber`) and membership
-    /// rule (`paper`), and no metric of the user's.
+    /// The built-in controllers (`dang_horn`, `olfati_saber`), membership rule
+    /// (`paper`), output sinks (`csv`, `parquet`, `mcap`) and metrics of the
+    /// states (`all_members_time`, `min_robot_distance`, `min_obstacle_distance`,
+    /// `spacing_error`, `tracking_error`).
     pub fn new() -> Self {
         Registry {
             catalogue: crate::scenario::builtin_catalogue(),
-            metrics: Vec::new(),
+            sinks: crate::record::builtin_sinks(),
+            metrics: crate::record::builtin_metrics(),
         }
     }
 
@@ -213,6 +218,57 @@ impl Registry {
         Ok(self)
     }
 
+    /// Registers an output sink that scenarios name with `record_format =
+    /// "<name>"` (and the command line with `--record-format <name>`): `make`
+    /// gives each run its own [`Observer`], from the output directory and the
+    /// scenario, in place of the trajectory and metrics tables. It writes
+    /// `files` (plain names, in the output directory), and should write each
+    /// atomically, as the built-in sinks do (`swarmfind::record::atomic`): a
+    /// run writes `scenario.json` before the sink starts and `contacts.csv`
+    /// and `summary.json` after it finishes, and removes the files of the
+    /// other formats that an earlier run left. Refused: a name taken, or a
+    /// file that is not a plain name or is one of those three.
+    pub fn sink(
+        mut self,
+        name: &str,
+        files: &[&str],
+        make: impl Fn(&Path, &Scenario) -> Result<Box<dyn Observer + Send>> + Send + Sync + 'static,
+    ) -> Result<Self> {
+        check_name("output sink", name)?;
+        if self.catalogue.formats.iter().any(|e| e.name == name) {
+            return Err(Error::Registry {
+                message: format!("output sink name `{name}` is taken"),
+            });
+        }
+        for file in files {
+            let plain = !file.is_empty()
+                && Path::new(file).file_name().is_some_and(|f| f == *file)
+                && !["scenario.json", "contacts.csv", "summary.json"].contains(file);
+            if !plain {
+                return Err(Error::Registry {
+                    message: format!(
+                        "output sink `{name}`: file `{file}` must be a plain file name other than \
+                         scenario.json, contacts.csv and summary.json"
+                    ),
+                });
+            }
+        }
+        if files.is_empty() {
+            return Err(Error::Registry {
+                message: format!("output sink `{name}`: name the files it writes"),
+            });
+        }
+        self.catalogue.formats.push(FormatEntry {
+            name: name.to_string(),
+            files: files.iter().map(|f| f.to_string()).collect(),
+        });
+        self.sinks.push(SinkEntry {
+            name: name.to_string(),
+            make: Box::new(make),
+        });
+        Ok(self)
+    }
+
     /// Registers a metric: `make` gives each run its own [`MetricObserver`],
     /// whose value is the field `<name>` of `summary.json` and the column
     /// `<name>` of `sweep.csv`. Refused: a name taken by a metric or by a
@@ -231,6 +287,7 @@ impl Registry {
         self.metrics.push(MetricEntry {
             name: name.to_string(),
             make: Box::new(make),
+            builtin: false,
         });
         Ok(self)
     }
@@ -250,7 +307,13 @@ impl Registry {
         self.catalogue.rules.iter().map(|e| e.name.as_str()).collect()
     }
 
-    /// The metrics' names, in registration order (the order of their `sweep.csv` columns).
+    /// The output sinks' names, the built-ins first, in registration order.
+    pub fn sinks(&self) -> Vec<&str> {
+        self.sinks.iter().map(|e| e.name.as_str()).collect()
+    }
+
+    /// The metrics' names, the built-ins first, in registration order (that of
+    /// the registered ones' `sweep.csv` columns, after the built-in columns).
     pub fn metrics(&self) -> Vec<&str> {
         self.metrics.iter().map(|e| e.name.as_str()).collect()
     }
@@ -263,10 +326,12 @@ impl Registry {
                       this process has one already"
                 .into(),
         };
+        // The catalogue is the list that reading a scenario fixes; the sinks and
+        // the metrics are fixed only here, so they take once it did.
         if !crate::scenario::install_catalogue(self.catalogue) {
             return Err(late());
         }
-        if !crate::record::install_metrics(self.metrics) {
+        if !crate::record::install_sinks(self.sinks) || !crate::record::install_metrics(self.metrics) {
             return Err(late());
         }
         Ok(())
@@ -276,10 +341,11 @@ impl Registry {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::record::Observer;
 
     struct Zero;
     impl Observer for Zero {}
+    struct NoFiles;
+    impl Observer for NoFiles {}
     impl MetricObserver for Zero {
         fn value(&self) -> Option<f64> {
             Some(0.0)
@@ -324,10 +390,32 @@ mod tests {
             );
         }
         let r = Registry::new().metric("score", |_| Box::new(Zero)).unwrap();
-        assert_eq!(r.metrics(), ["score"]);
+        assert_eq!(
+            r.metrics(),
+            [
+                "all_members_time",
+                "min_robot_distance",
+                "min_obstacle_distance",
+                "spacing_error",
+                "tracking_error",
+                "score"
+            ]
+        );
         assert!(message(r.metric("score", |_| Box::new(Zero))).contains("metric name `score` is taken"));
         // A metric cannot hide a field of summary.json.
         assert!(message(Registry::new().metric("contacts", |_| Box::new(Zero))).contains("summary.json"));
+        let sink = |_: &Path, _: &Scenario| Ok(Box::new(NoFiles) as Box<dyn Observer + Send>);
+        let r = Registry::new().sink("xyz", &["run.xyz"], sink).unwrap();
+        assert_eq!(r.sinks(), ["csv", "parquet", "mcap", "xyz"]);
+        assert!(message(r.sink("xyz", &["b.xyz"], sink)).contains("output sink name `xyz` is taken"));
+        assert!(message(Registry::new().sink("csv", &["a.csv"], sink)).contains("`csv` is taken"));
+        for bad in ["", "out/run.xyz", "../run.xyz", "summary.json", "scenario.json"] {
+            assert!(
+                message(Registry::new().sink("xyz", &[bad], sink)).contains("plain file name"),
+                "{bad}"
+            );
+        }
+        assert!(message(Registry::new().sink("xyz", &[], sink)).contains("name the files"));
         let rule = |_: &Scenario| Box::new(crate::control::membership::PaperRule::default()) as Box<dyn MembershipRule>;
         assert!(message(Registry::new().membership("paper", rule)).contains("`paper` is taken"));
     }

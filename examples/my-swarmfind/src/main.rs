@@ -1,5 +1,6 @@
 //! `my-swarmfind`: the `swarmfind` command line with a controller, a force
-//! term, a membership rule and a metric of this crate's own, registered by name.
+//! term, a membership rule, a metric and an output sink of this crate's own,
+//! registered by name.
 //!
 //! - the controller `spring_flock`: each robot is held to the target by a
 //!   damped spring and to its neighbours by springs of rest length `spacing`,
@@ -10,21 +11,29 @@
 //!   too) with `[controller] terms = ["wind"]`;
 //! - the membership rule `linked`: a robot is a member when it has a neighbour;
 //! - the metric `spread`: the RMS distance of the robots from their centroid
-//!   at the last state, m; a field of `summary.json` and a column of `sweep.csv`.
+//!   at the last state, m; a field of `summary.json` and a column of `sweep.csv`;
+//! - the output sink `xyz`: `record_format = "xyz"` (or `--record-format xyz`)
+//!   writes the trajectory as one extended-XYZ file, `run.xyz`, which OVITO,
+//!   VMD and ASE open: a frame per recorded instant, a line per robot, members
+//!   as species `M` and free robots as `F`.
 //!
 //! ```sh
 //! cargo run --release -p my-swarmfind --example my-swarmfind -- run examples/my-swarmfind/scenarios/flock.toml --backend ideal
 //! cargo run --release -p my-swarmfind --example my-swarmfind -- sweep examples/my-swarmfind/scenarios/sweep.toml --backend ideal --out out/my-sweep
 //! ```
 
+use std::io::Write;
+use std::path::Path;
 use std::process::ExitCode;
 
 use nalgebra::Vector2;
 use serde::Deserialize;
 use swarmfind::control::membership::MembershipRule;
 use swarmfind::control::{Controller, ForceTerm, Neighbours, SensingRanges, Snapshot};
-use swarmfind::record::{MetricObserver, Observer, View};
+use swarmfind::record::atomic::AtomicFile;
+use swarmfind::record::{End, MetricObserver, Observer, View};
 use swarmfind::registry::{ParamTable, Registry};
+use swarmfind::scenario::Scenario;
 
 /// `[params.spring_flock]`, every key with its default.
 #[derive(Debug, Clone, Deserialize)]
@@ -181,14 +190,62 @@ impl MetricObserver for Spread {
     }
 }
 
+/// `run.xyz`: the robots at every recorded instant, as extended XYZ. The file
+/// is atomic: written to a temporary name, renamed when the run finishes.
+struct Xyz {
+    path: std::path::PathBuf,
+    file: Option<AtomicFile>,
+}
+
+impl Observer for Xyz {
+    fn start(&mut self, _: &Scenario) -> swarmfind::Result<()> {
+        self.file = Some(AtomicFile::create(&self.path)?);
+        Ok(())
+    }
+
+    fn step(&mut self, v: &View) -> swarmfind::Result<()> {
+        let (Some(file), Some(_)) = (self.file.as_mut(), v.instant) else {
+            return Ok(());
+        };
+        let write = |file: &mut AtomicFile| -> std::io::Result<()> {
+            let here = |i: usize| v.present.is_none_or(|p| p[i]);
+            let n = (0..v.positions.len()).filter(|&i| here(i)).count();
+            writeln!(file, "{n}")?;
+            writeln!(file, "Properties=species:S:1:pos:R:3:velo:R:3 Time={}", v.t)?;
+            for (i, (p, u)) in v.positions.iter().zip(v.velocities).enumerate() {
+                if here(i) {
+                    let species = if v.members[i] { 'M' } else { 'F' };
+                    writeln!(file, "{species} {} {} 0 {} {} 0", p.x, p.y, u.x, u.y)?;
+                }
+            }
+            Ok(())
+        };
+        let path = file.path().to_path_buf();
+        write(file).map_err(|e| swarmfind::Error::write(&path, e))
+    }
+
+    fn finish(&mut self, _: &End) -> swarmfind::Result<()> {
+        match self.file.take() {
+            Some(file) => file.commit(),
+            None => Ok(()),
+        }
+    }
+}
+
 /// The registry of this binary: the built-ins, and this crate's controller,
-/// force term, membership rule and metric.
+/// force term, membership rule, metric and output sink.
 fn registry() -> swarmfind::Result<Registry> {
     Registry::new()
         .controller("spring_flock", |p: &SpringFlock, _scenario| Box::new(p.clone()))?
         .term("wind", |p: &Wind, _scenario| Box::new(p.clone()))?
         .membership("linked", |_scenario| Box::new(Linked))?
-        .metric("spread", |_scenario| Box::new(Spread::default()))
+        .metric("spread", |_scenario| Box::new(Spread::default()))?
+        .sink("xyz", &["run.xyz"], |dir: &Path, _scenario| {
+            Ok(Box::new(Xyz {
+                path: dir.join("run.xyz"),
+                file: None,
+            }))
+        })
 }
 
 fn main() -> ExitCode {

@@ -1,6 +1,6 @@
 //! The example binary as a user runs it: its controller and its metric reach
 //! `run`, `check`, `sweep` (a column of `sweep.csv` and `aggregate.csv`),
-//! `compare`, `plot` and `replay`.
+//! `compare`, `plot` and `replay`, and its sink records a run.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -222,4 +222,92 @@ fn a_registered_term_and_rule_reach_the_papers_controller_from_toml() {
         err.contains("field `controller.terms[0]`: no force term is registered as `gust`; registered: wind"),
         "{err}"
     );
+}
+
+#[test]
+fn its_sink_records_the_run_that_trajectory_csv_records() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str, args: &[&str]| {
+        let out = dir.path().join(name);
+        ran(bin()
+            .args(["run", "--backend", "ideal", "--quiet", "--out"])
+            .arg(&out)
+            .args(args)
+            .arg(scenario("flock.toml"))
+            .output()
+            .unwrap());
+        out
+    };
+    let csv_run = run("csv", &[]);
+    let xyz_run = run("xyz", &["--record-format", "xyz"]);
+    assert!(!xyz_run.join("trajectory.csv").exists() && !xyz_run.join("metrics.csv").exists());
+    for f in ["scenario.json", "summary.json", "contacts.csv"] {
+        assert!(xyz_run.join(f).is_file(), "{f}: every format writes it");
+    }
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(xyz_run.join("scenario.json")).unwrap()).unwrap();
+    assert_eq!(record["record_format"], "xyz");
+
+    // trajectory.csv, frame by frame: (t, [(x, y, vx, vy, member)]).
+    let mut t = csv::Reader::from_path(csv_run.join("trajectory.csv")).unwrap();
+    let header = t.headers().unwrap().clone();
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let (ti, xi, yi, vxi, vyi, mi) = (col("t"), col("x"), col("y"), col("vx"), col("vy"), col("member"));
+    let mut frames: Vec<(f64, Vec<[f64; 4]>, Vec<bool>)> = Vec::new();
+    for r in t.records().map(Result::unwrap) {
+        let time: f64 = r[ti].parse().unwrap();
+        if frames.last().is_none_or(|f| f.0 != time) {
+            frames.push((time, Vec::new(), Vec::new()));
+        }
+        let f = frames.last_mut().unwrap();
+        let num = |k: usize| r[k].parse::<f64>().unwrap();
+        f.1.push([num(xi), num(yi), num(vxi), num(vyi)]);
+        f.2.push(matches!(&r[mi], "1" | "true"));
+    }
+    assert_eq!(frames.len(), 61, "300 s recorded every 5 s, and the start");
+
+    // run.xyz: the same frames, the same numbers to the bit.
+    let text = std::fs::read_to_string(xyz_run.join("run.xyz")).unwrap();
+    let mut lines = text.lines();
+    for (time, rows, members) in &frames {
+        assert_eq!(lines.next().unwrap(), rows.len().to_string());
+        let comment = lines.next().unwrap();
+        assert_eq!(comment, format!("Properties=species:S:1:pos:R:3:velo:R:3 Time={time}"));
+        for (row, member) in rows.iter().zip(members) {
+            let fields: Vec<&str> = lines.next().unwrap().split(' ').collect();
+            assert_eq!(fields[0], if *member { "M" } else { "F" });
+            let num = |k: usize| fields[k].parse::<f64>().unwrap();
+            assert_eq!([num(1), num(2), num(4), num(5)], *row, "t = {time}");
+            assert_eq!((fields[3], fields[6]), ("0", "0"));
+        }
+    }
+    assert_eq!(lines.next(), None);
+
+    // The figures read the tables, and say so for this run.
+    let out = bin().arg("plot").arg(&xyz_run).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("recorded by the sink `xyz`"), "{err}");
+
+    // A format that no sink has: a located error in the file, a clear one on the command line.
+    let bad = dir.path().join("bad.toml");
+    let text = std::fs::read_to_string(scenario("flock.toml")).unwrap();
+    std::fs::write(&bad, format!("record_format = \"xyzz\"\n{text}")).unwrap();
+    let out = bin().arg("check").arg(&bad).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(
+            ":1:17: field `record_format`: no output sink is registered as `xyzz`; registered: csv, parquet, mcap, xyz"
+        ),
+        "{err}"
+    );
+    let out = bin()
+        .args(["run", "--record-format", "xyzz"])
+        .arg(scenario("flock.toml"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("allowed: csv, parquet, mcap, xyz"), "{err}");
 }

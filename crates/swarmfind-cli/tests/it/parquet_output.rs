@@ -416,7 +416,7 @@ fn a_bad_record_format_is_a_located_error() {
         1,
         17,
         "record_format",
-        "unknown variant `feather`, expected one of `csv`, `parquet`, `mcap`",
+        "no output sink is registered as `feather`; registered: csv, parquet, mcap",
     );
     let o = bin()
         .arg("run")

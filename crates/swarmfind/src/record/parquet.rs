@@ -189,7 +189,7 @@ mod tests {
         use arrow_array::types::{Float64Type, Int64Type};
         let d = dir("pq");
         let path = d.join("x.parquet");
-        let mut w = TableWriter::create(&path, RecordFormat::Parquet, &COLS).unwrap();
+        let mut w = TableWriter::create(&path, &RecordFormat::Parquet, &COLS).unwrap();
         for r in rows() {
             w.row(&r).unwrap();
         }

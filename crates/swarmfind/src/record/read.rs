@@ -395,13 +395,26 @@ impl RunOutput {
                  runs whose robots come and go yet (its trajectory and metrics files are complete)",
             ));
         }
-        if scenario.record_format == RecordFormat::Mcap {
-            return Err(Error::bad_output(
-                dir.join("run.mcap"),
-                "the run was recorded as MCAP (record_format = \"mcap\"), and the figures, the \
-                 replay and the video read trajectory.csv or trajectory.parquet: open run.mcap in \
-                 Foxglove, or run again with --record-format csv",
-            ));
+        match &scenario.record_format {
+            RecordFormat::Csv | RecordFormat::Parquet => {}
+            RecordFormat::Mcap => {
+                return Err(Error::bad_output(
+                    dir.join("run.mcap"),
+                    "the run was recorded as MCAP (record_format = \"mcap\"), and the figures, the \
+                     replay and the video read trajectory.csv or trajectory.parquet: open run.mcap in \
+                     Foxglove, or run again with --record-format csv",
+                ));
+            }
+            RecordFormat::Custom(name) => {
+                return Err(Error::bad_output(
+                    dir.join("scenario.json"),
+                    format!(
+                        "the run was recorded by the sink `{name}` (record_format = \"{name}\"), and the \
+                         figures, the replay and the video read trajectory.csv or trajectory.parquet: run \
+                         again with --record-format csv"
+                    ),
+                ));
+            }
         }
         let summary = Summary::read(&dir.join("summary.json"))?;
         let trajectory_path = Self::trajectory_path(dir, &scenario);
@@ -425,11 +438,12 @@ impl RunOutput {
     }
 
     /// The trajectory file of the run in `dir` that `scenario` (its `scenario.json`)
-    /// describes (`run.mcap` for an MCAP run, which holds it among other topics).
+    /// describes (`run.mcap` for an MCAP run, which holds it among other topics;
+    /// a registered sink's first file).
     pub fn trajectory_path(dir: &Path, scenario: &ScenarioRecord) -> PathBuf {
-        match scenario.record_format {
-            RecordFormat::Mcap => dir.join("run.mcap"),
-            f => dir.join(f.file("trajectory")),
+        match &scenario.record_format {
+            f @ (RecordFormat::Csv | RecordFormat::Parquet) => dir.join(f.file("trajectory")),
+            f => dir.join(f.files().first().map_or("run", String::as_str)),
         }
     }
 

@@ -46,7 +46,7 @@ pub enum TableWriter {
 
 impl TableWriter {
     /// Starts the table `path` (in `format`, whatever its extension) with these columns.
-    pub fn create(path: &Path, format: RecordFormat, columns: &'static [Column]) -> Result<Self> {
+    pub fn create(path: &Path, format: &RecordFormat, columns: &'static [Column]) -> Result<Self> {
         Ok(match format {
             RecordFormat::Csv => TableWriter::Csv(CsvSink::create(path, columns)?),
             #[cfg(feature = "parquet")]
@@ -58,11 +58,14 @@ impl TableWriter {
                     what: format!("{}: record_format = \"parquet\"", path.display()),
                 });
             }
-            // MCAP is one file of messages, not a table: `record::mcap` writes it.
-            RecordFormat::Mcap => {
+            // MCAP (one file of messages) and the registered sinks are not tables.
+            RecordFormat::Mcap | RecordFormat::Custom(_) => {
                 return Err(Error::write(
                     path,
-                    std::io::Error::other("record_format = \"mcap\" writes run.mcap, not tables"),
+                    std::io::Error::other(format!(
+                        "record_format = \"{format}\" writes {}, not tables",
+                        format.files().join(", ")
+                    )),
                 ));
             }
         })
@@ -186,7 +189,7 @@ pub(crate) mod tests {
     fn csv_cells_by_hand() {
         let d = dir("csv");
         let path = d.join("x.csv");
-        let mut w = TableWriter::create(&path, RecordFormat::Csv, &COLS).unwrap();
+        let mut w = TableWriter::create(&path, &RecordFormat::Csv, &COLS).unwrap();
         for r in rows() {
             w.row(&r).unwrap();
         }
@@ -207,12 +210,12 @@ pub(crate) mod tests {
         } else {
             &[RecordFormat::Csv]
         };
-        for &format in formats {
+        for format in formats {
             let path = d.join(format.file("x"));
             let mut w = TableWriter::create(&path, format, &COLS).unwrap();
             w.row(&rows()[0]).unwrap();
             let wrong = [Cell::Int(1), Cell::OptFloat(None), Cell::Int(3), Cell::Bool(true)];
-            if format == RecordFormat::Parquet {
+            if *format == RecordFormat::Parquet {
                 let e = w.row(&wrong).unwrap_err().to_string();
                 assert!(e.contains("column `t`"), "{e}");
             }

@@ -59,22 +59,22 @@ pub struct TrajectoryWriter {
 impl TrajectoryWriter {
     /// Starts `path` as CSV and writes its header.
     pub fn create(path: &Path) -> Result<Self> {
-        Self::create_as(path, RecordFormat::Csv)
+        Self::create_as(path, &RecordFormat::Csv)
     }
 
     /// Starts `path` in `format`.
-    pub fn create_as(path: &Path, format: RecordFormat) -> Result<Self> {
+    pub fn create_as(path: &Path, format: &RecordFormat) -> Result<Self> {
         Self::create_in(path, format, false)
     }
 
     /// Like [`TrajectoryWriter::create`]; with `unicycles` (a scenario with unicycle
     /// robots) the columns are [`UNICYCLE_TRAJECTORY_COLUMNS`].
     pub fn create_with(path: &Path, unicycles: bool) -> Result<Self> {
-        Self::create_in(path, RecordFormat::Csv, unicycles)
+        Self::create_in(path, &RecordFormat::Csv, unicycles)
     }
 
     /// Starts `path` in `format`, with the unicycle columns or not.
-    pub fn create_in(path: &Path, format: RecordFormat, unicycles: bool) -> Result<Self> {
+    pub fn create_in(path: &Path, format: &RecordFormat, unicycles: bool) -> Result<Self> {
         let columns: &'static [Column] = if unicycles {
             &UNICYCLE_TRAJECTORY_COLUMNS
         } else {
@@ -172,11 +172,11 @@ pub struct MetricsWriter {
 impl MetricsWriter {
     /// Starts `path` as CSV and writes its header.
     pub fn create(path: &Path) -> Result<Self> {
-        Self::create_as(path, RecordFormat::Csv)
+        Self::create_as(path, &RecordFormat::Csv)
     }
 
     /// Starts `path` in `format`.
-    pub fn create_as(path: &Path, format: RecordFormat) -> Result<Self> {
+    pub fn create_as(path: &Path, format: &RecordFormat) -> Result<Self> {
         Ok(MetricsWriter {
             table: TableWriter::create(path, format, &METRICS_COLUMNS)?,
         })

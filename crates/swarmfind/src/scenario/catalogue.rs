@@ -1,6 +1,7 @@
-//! The controllers a scenario may name in `[controller] kind`, and the
-//! membership rules in `[membership] rule`, by name: the built-in ones and
-//! those a binary of the user's registers (`swarmfind::registry::Registry`).
+//! The controllers a scenario may name in `[controller] kind`, the force terms
+//! in `[controller] terms`, the membership rules in `[membership] rule` and the
+//! output formats in `record_format`, by name: the built-in ones and those a
+//! binary of the user's registers (`swarmfind::registry::Registry`).
 //! One list of each per process, fixed before the first scenario is read, so
 //! that every entry point (the command line, sweeps, falsification, Python)
 //! knows the same names.
@@ -11,7 +12,7 @@ use std::sync::{Arc, OnceLock};
 use toml::Spanned;
 use toml::de::DeValue;
 
-use super::{RegisteredParams, Scenario};
+use super::{RecordFormat, RegisteredParams, Scenario};
 use crate::control::dang_horn::DangHorn;
 use crate::control::membership::{MembershipRule, PaperRule};
 use crate::control::{Controller, ForceTerm, WithTerms};
@@ -64,6 +65,16 @@ pub(crate) struct TermEntry {
     pub build: Box<BuildTerm>,
 }
 
+/// One output format a scenario may name in `record_format`. (The sink that
+/// writes it is an observer, a layer up: `record::sink` keeps the makers by
+/// the same names, and the registry adds to both lists at once.)
+pub(crate) struct FormatEntry {
+    /// `record_format`.
+    pub name: String,
+    /// The files it writes in the output directory.
+    pub files: Vec<String>,
+}
+
 /// Everything a scenario may name.
 pub(crate) struct Catalogue {
     /// The controllers.
@@ -72,6 +83,8 @@ pub(crate) struct Catalogue {
     pub rules: Vec<RuleEntry>,
     /// The force terms (none built in).
     pub terms: Vec<TermEntry>,
+    /// The output formats.
+    pub formats: Vec<FormatEntry>,
 }
 
 static INSTALLED: OnceLock<Catalogue> = OnceLock::new();
@@ -85,7 +98,21 @@ pub(crate) fn builtin() -> Catalogue {
             build: Box::new(|_: &Scenario| Box::new(PaperRule::default()) as Box<dyn MembershipRule>),
         }],
         terms: Vec::new(),
+        formats: builtin_formats(),
     }
+}
+
+/// The built-in formats and their files (their sinks: `record::sink`).
+fn builtin_formats() -> Vec<FormatEntry> {
+    let format = |name: &str, files: &[&str]| FormatEntry {
+        name: name.into(),
+        files: files.iter().map(|f| f.to_string()).collect(),
+    };
+    vec![
+        format("csv", &["trajectory.csv", "metrics.csv"]),
+        format("parquet", &["trajectory.parquet", "metrics.parquet"]),
+        format("mcap", &["run.mcap"]),
+    ]
 }
 
 fn builtin_controllers() -> Vec<ControllerEntry> {
@@ -142,6 +169,53 @@ pub(crate) fn find_rule(name: &str) -> Option<&'static RuleEntry> {
 /// The registered rules' names, in registration order (built-ins first), for messages.
 pub(crate) fn rule_names() -> Vec<&'static str> {
     catalogue().rules.iter().map(|e| e.name.as_str()).collect()
+}
+
+/// The files of the format named `name`; `None` if no sink has that name.
+pub(crate) fn format_files(name: &str) -> Option<&'static [String]> {
+    catalogue()
+        .formats
+        .iter()
+        .find(|e| e.name == name)
+        .map(|e| e.files.as_slice())
+}
+
+/// The formats' names, in registration order (built-ins first), for messages.
+pub(crate) fn format_names() -> Vec<&'static str> {
+    catalogue().formats.iter().map(|e| e.name.as_str()).collect()
+}
+
+/// What the process's sinks know of a format (the methods that need the
+/// catalogue: a sink is registered by a binary of the user's).
+impl RecordFormat {
+    /// Every format of this process: the built-ins, then the registered sinks.
+    pub fn all() -> Vec<RecordFormat> {
+        format_names()
+            .into_iter()
+            .map(|name| RecordFormat::from(name.to_string()))
+            .collect()
+    }
+
+    /// The files that this format records a run into (beside `scenario.json`,
+    /// `contacts.csv` and `summary.json`, which every format writes); none for
+    /// a name that no sink of this process has.
+    pub fn files(&self) -> &'static [String] {
+        format_files(self.name()).unwrap_or(&[])
+    }
+}
+
+/// A format of this process's sinks (the CLI's `--record-format`).
+impl std::str::FromStr for RecordFormat {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match format_files(s) {
+            Some(_) => Ok(RecordFormat::from(s.to_string())),
+            None => Err(format!(
+                "unknown record format `{s}`; allowed: {}",
+                format_names().join(", ")
+            )),
+        }
+    }
 }
 
 impl Scenario {

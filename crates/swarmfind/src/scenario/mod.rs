@@ -11,7 +11,7 @@ pub mod stability_bound;
 mod target;
 
 pub(crate) use catalogue::{
-    Catalogue, ControllerEntry, ParseParams, Parsed, RuleEntry, TermEntry, builtin as builtin_catalogue,
+    Catalogue, ControllerEntry, FormatEntry, ParseParams, Parsed, RuleEntry, TermEntry, builtin as builtin_catalogue,
     install as install_catalogue,
 };
 pub use load::MAX_ROBOTS;

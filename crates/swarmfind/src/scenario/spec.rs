@@ -210,11 +210,13 @@ impl Scenario {
 }
 
 /// The format of a run's recording (the scenario's top-level `record_format`,
-/// the CLI's `--record-format`): `trajectory.csv` and `metrics.csv`,
-/// `trajectory.parquet` and `metrics.parquet` with the same columns, or one
-/// `run.mcap` for Foxglove.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+/// the CLI's `--record-format`), by the name of the output sink that writes it:
+/// `trajectory.csv` and `metrics.csv`, `trajectory.parquet` and
+/// `metrics.parquet` with the same columns, one `run.mcap` for Foxglove, or
+/// the files of a sink registered by a binary of the user's
+/// (`swarmfind::registry::Registry::sink`). Written and read as its name.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(from = "String", into = "String")]
 pub enum RecordFormat {
     /// Comma-separated text (the default).
     #[default]
@@ -224,18 +226,19 @@ pub enum RecordFormat {
     /// One MCAP file, `run.mcap`, of JSON messages (Foxglove's scene and the
     /// robots' state) in place of trajectory and metrics (docs/OUTPUTS.md).
     Mcap,
+    /// A sink of the user's, by the name it was registered under.
+    Custom(String),
 }
 
 impl RecordFormat {
-    /// Every format.
-    pub const ALL: [RecordFormat; 3] = [RecordFormat::Csv, RecordFormat::Parquet, RecordFormat::Mcap];
-
-    /// `"csv"`, `"parquet"` or `"mcap"`: the key's value, and the files' extension.
-    pub fn name(self) -> &'static str {
+    /// `"csv"`, `"parquet"`, `"mcap"` or the sink's name: the key's value (and,
+    /// for the tables, the files' extension).
+    pub fn name(&self) -> &str {
         match self {
             RecordFormat::Csv => "csv",
             RecordFormat::Parquet => "parquet",
             RecordFormat::Mcap => "mcap",
+            RecordFormat::Custom(name) => name,
         }
     }
 
@@ -244,38 +247,39 @@ impl RecordFormat {
         *self == RecordFormat::Csv
     }
 
-    /// The file `stem` (`"trajectory"`, `"metrics"`) in this format: `trajectory.csv`, ...
-    /// (An MCAP run has neither: [`RecordFormat::files`] names what it writes.)
-    pub fn file(self, stem: &str) -> String {
-        format!("{stem}.{}", self.name())
+    /// Are these the two tables, `trajectory` and `metrics` (CSV or Parquet),
+    /// which the figures and the replay read?
+    pub fn is_tables(&self) -> bool {
+        matches!(self, RecordFormat::Csv | RecordFormat::Parquet)
     }
 
-    /// The files that this format records a run into (beside `scenario.json`,
-    /// `contacts.csv` and `summary.json`, which every format writes).
-    pub fn files(self) -> &'static [&'static str] {
-        match self {
-            RecordFormat::Csv => &["trajectory.csv", "metrics.csv"],
-            RecordFormat::Parquet => &["trajectory.parquet", "metrics.parquet"],
-            RecordFormat::Mcap => &["run.mcap"],
+    /// The file `stem` (`"trajectory"`, `"metrics"`) in this format: `trajectory.csv`, ...
+    /// (Only the two tables have them: [`RecordFormat::files`] names what a format writes.)
+    pub fn file(&self, stem: &str) -> String {
+        format!("{stem}.{}", self.name())
+    }
+}
+
+impl From<String> for RecordFormat {
+    fn from(name: String) -> Self {
+        match name.as_str() {
+            "csv" => RecordFormat::Csv,
+            "parquet" => RecordFormat::Parquet,
+            "mcap" => RecordFormat::Mcap,
+            _ => RecordFormat::Custom(name),
         }
+    }
+}
+
+impl From<RecordFormat> for String {
+    fn from(format: RecordFormat) -> Self {
+        format.name().to_string()
     }
 }
 
 impl std::fmt::Display for RecordFormat {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())
-    }
-}
-
-impl std::str::FromStr for RecordFormat {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
-        match s {
-            "csv" => Ok(RecordFormat::Csv),
-            "parquet" => Ok(RecordFormat::Parquet),
-            "mcap" => Ok(RecordFormat::Mcap),
-            other => Err(format!("unknown record format `{other}`; allowed: csv, parquet, mcap")),
-        }
     }
 }
 
@@ -439,7 +443,7 @@ impl Scenario {
                 })
                 .collect(),
             imperfect: self.imperfect.clone(),
-            record_format: self.record_format,
+            record_format: self.record_format.clone(),
         }
     }
 }

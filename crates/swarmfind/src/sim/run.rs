@@ -1,5 +1,6 @@
 //! A run: a [`Simulation`] with its metrics and observers, driven to its end.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -9,7 +10,7 @@ use crate::backend::{self, Backend, BackendKind};
 use crate::control::Controller;
 use crate::control::membership::MembershipRule;
 use crate::error::{Error, Result, StopReason};
-use crate::record::{End, MetricObserver, Observer, View};
+use crate::record::{End, Metric, MetricObserver, Observer, View};
 use crate::record::{Metrics, OutputFiles, Summary};
 use crate::scenario::Scenario;
 
@@ -168,8 +169,8 @@ impl<'a> RunBuilder<'a> {
         for o in &mut observers {
             o.start(scenario)?;
         }
-        let mut registered = crate::record::metric_instances(scenario);
-        for (_, m) in &mut registered {
+        let mut metric_observers = crate::record::metric_instances(scenario);
+        for (_, m) in &mut metric_observers {
             m.start(scenario)?;
         }
         let clock = std::time::Instant::now();
@@ -197,7 +198,7 @@ impl<'a> RunBuilder<'a> {
             metrics,
             monitor,
             observers,
-            registered,
+            metric_observers,
             require_no_contact: self.require_no_contact || scenario.require_no_contact,
             stop: None,
             failure: None,
@@ -214,8 +215,9 @@ pub struct Run<'a> {
     metrics: Metrics,
     monitor: Option<StabilityMonitor>,
     observers: Vec<Box<dyn Observer + 'a>>,
-    /// The registered metrics of the user's, by name (after the observers).
-    registered: Vec<(&'static str, Box<dyn MetricObserver>)>,
+    /// The metrics, by name: the built-in ones of the states, then those a
+    /// binary registered (they see each state after the observers).
+    metric_observers: Vec<(&'static str, Box<dyn MetricObserver>)>,
     require_no_contact: bool,
     stop: Option<StopReason>,
     failure: Option<Error>,
@@ -333,7 +335,7 @@ impl<'a> Run<'a> {
         for o in &mut self.observers {
             o.step(&view)?;
         }
-        for (_, m) in &mut self.registered {
+        for (_, m) in &mut self.metric_observers {
             m.step(&view)?;
         }
         Ok(())
@@ -342,10 +344,15 @@ impl<'a> Run<'a> {
     /// Builds the summary and finishes every observer (the output files write
     /// `contacts.csv` and `summary.json` now).
     pub fn finish(mut self) -> Result<Outcome> {
-        let finite = |x: f64| x.is_finite().then_some(x);
         let (scenario, sim, metrics) = (self.scenario, &self.sim, &self.metrics);
         let stop = self.stop.unwrap_or(StopReason::Completed);
-        let last = metrics.last;
+        let mut values: BTreeMap<String, Option<f64>> = self
+            .metric_observers
+            .iter()
+            .map(|(name, m)| (name.to_string(), m.value().filter(|x| x.is_finite())))
+            .collect();
+        // The built-in metrics are fields of their own; the rest are `metrics`.
+        let mut value = |m: Metric| values.remove(m.name()).flatten();
         let summary = Summary {
             scenario: scenario.name.clone(),
             scenario_file: scenario.source.as_ref().map(|p| p.display().to_string()),
@@ -359,11 +366,11 @@ impl<'a> Run<'a> {
             simulated_seconds: sim.time(),
             wall_seconds: self.wall.as_secs_f64(),
             first_member_time: metrics.first_member_time.clone(),
-            all_members_time: metrics.all_members_time,
-            min_robot_distance: finite(metrics.min_robot_distance),
-            min_obstacle_distance: finite(metrics.min_obstacle_distance),
-            spacing_error: last.and_then(|l| l.spacing_error),
-            tracking_error: last.map(|l| l.tracking_error),
+            all_members_time: value(Metric::AllMembersTime),
+            min_robot_distance: value(Metric::MinRobotDistance),
+            min_obstacle_distance: value(Metric::MinObstacleDistance),
+            spacing_error: value(Metric::SpacingError),
+            tracking_error: value(Metric::TrackingError),
             contacts: sim.backend().contacts().len(),
             unstable_since: self.monitor.as_ref().and_then(|m| m.departure()).map(|d| d.t),
             status: self
@@ -374,11 +381,7 @@ impl<'a> Run<'a> {
             version: env!("CARGO_PKG_VERSION").to_string(),
             controller: sim.controller().name().to_string(),
             stop_reason: stop,
-            metrics: self
-                .registered
-                .iter()
-                .map(|(name, m)| (name.to_string(), m.value().filter(|x| x.is_finite())))
-                .collect(),
+            metrics: values,
         };
         let end = End {
             scenario,
@@ -389,7 +392,7 @@ impl<'a> Run<'a> {
         for o in &mut self.observers {
             o.finish(&end)?;
         }
-        for (_, m) in &mut self.registered {
+        for (_, m) in &mut self.metric_observers {
             m.finish(&end)?;
         }
         Ok(Outcome {

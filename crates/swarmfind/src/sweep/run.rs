@@ -19,6 +19,7 @@ use super::table::{Row, Table};
 use crate::backend::BackendKind;
 use crate::error::{Error, Result};
 use crate::record::{Summary, atomic};
+use crate::scenario::RecordFormat;
 use crate::sim::Run;
 
 /// How far a sweep has got, for progress bars.
@@ -98,12 +99,13 @@ fn completed(ctx: &Ctx, dir: &Path, point: &RunPoint) -> Option<Summary> {
     if rec.fingerprint != ctx.fingerprint || rec.run_id != point.id || rec.seed != point.seed {
         return None;
     }
-    // Kept runs: the trajectory in any `record_format` (an MCAP run's is in run.mcap).
-    if ctx.keep_runs
-        && !["trajectory.csv", "trajectory.parquet", "run.mcap"]
-            .iter()
-            .any(|f| dir.join(f).is_file())
-    {
+    // Kept runs: the recording in any `record_format` (the trajectory table, or
+    // the first file of another sink: an MCAP run's is in run.mcap).
+    let recorded = |f: &RecordFormat| match f {
+        RecordFormat::Csv | RecordFormat::Parquet => dir.join(f.file("trajectory")).is_file(),
+        _ => f.files().first().is_some_and(|name| dir.join(name).is_file()),
+    };
+    if ctx.keep_runs && !RecordFormat::all().iter().any(recorded) {
         return None;
     }
     let s = Summary::read(&dir.join("summary.json")).ok()?;

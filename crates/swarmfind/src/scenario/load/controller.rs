@@ -1,5 +1,5 @@
 //! `[controller]`, `[params.olfati_saber]`, a registered controller's
-//! `[params.<name>]`, and `[membership] rule`.
+//! `[params.<name>]`, `[membership] rule`, and the `record_format`'s sink.
 
 use toml::Spanned;
 use toml::de::{DeTable, DeValue, ValueDeserializer};
@@ -10,9 +10,9 @@ use super::check::Check;
 use crate::control::ControllerKind;
 use crate::control::membership::MembershipKind;
 use crate::model::OlfatiSaberParams;
-use crate::scenario::RegisteredParams;
 use crate::scenario::catalogue::{self, ParseParams};
 use crate::scenario::source::SourceMap;
+use crate::scenario::{RecordFormat, RegisteredParams};
 
 /// The `[params.<name>]` tables that registered entries read, not `[params]`'s
 /// own reader: that of a `[controller] kind` which is not a built-in, and
@@ -43,6 +43,20 @@ pub(super) fn rule(kind: &MembershipKind, c: &mut Check) {
                 "no membership rule is registered as `{}`; registered: {} (a binary of your own registers more: docs/EXTENDING.md)",
                 kind.name(),
                 catalogue::rule_names().join(", ")
+            ),
+        );
+    }
+}
+
+/// Checks that a sink is registered for the output format.
+pub(super) fn record_format(format: &RecordFormat, c: &mut Check) {
+    if catalogue::format_files(format.name()).is_none() {
+        c.err(
+            "record_format",
+            format!(
+                "no output sink is registered as `{}`; registered: {} (a binary of your own registers more: docs/EXTENDING.md)",
+                format.name(),
+                catalogue::format_names().join(", ")
             ),
         );
     }

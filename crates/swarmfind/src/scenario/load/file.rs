@@ -132,6 +132,7 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
     let controller_params = controller::registered(&kind, c);
     let terms = controller::terms(&raw.controller.terms, c);
     controller::rule(&raw.membership.rule, c);
+    controller::record_format(&raw.record_format, c);
 
     // Robots.
     let mass_ok = c.positive("robot.mass", raw.robot.mass);
@@ -220,7 +221,7 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
         olfati_saber,
         imperfect,
         event_sites,
-        record_format: raw.record_format,
+        record_format: raw.record_format.clone(),
         warnings,
     };
     // The step-size bound is that of the paper's force laws.
