@@ -75,6 +75,14 @@ fn a_sweep_of_its_own_controller_has_its_own_metric_as_a_column() {
     let head = aggregate.lines().next().unwrap();
     assert!(head.ends_with(",spread_n,spread_mean,spread_min,spread_max"), "{head}");
     assert_eq!(aggregate.lines().count(), 1 + 2 + 2 + 1, "one row per key and value");
+    // The sweep's figures draw it too: a panel after the eight built-in ones.
+    ran(bin().arg("plot").arg(&out).output().unwrap());
+    let svg = std::fs::read_to_string(out.join("figures/sweep-params-spring_flock-spacing.svg")).unwrap();
+    assert_eq!(svg.matches("class=\"sweep-panel\"").count(), 9);
+    assert!(
+        svg.contains(">spread<") || svg.contains(">\nspread\n<"),
+        "the panel's caption"
+    );
 }
 
 #[test]

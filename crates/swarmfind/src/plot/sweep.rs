@@ -25,8 +25,10 @@ use crate::record::Metric;
 use crate::sweep::Manifest;
 use crate::sweep::aggregate::{Aggregate, Stats};
 
-/// The panels, in drawing order (left to right, top to bottom): every [`Metric`] once,
-/// the counts and the wall time last.
+/// The panels of the built-in metrics, in drawing order (left to right, top to
+/// bottom): every [`Metric`] once, the counts and the wall time last. The
+/// registered metrics of the sweep (`Aggregate::custom`) follow, in their
+/// columns' order.
 pub const PANELS: [Metric; Metric::COUNT] = [
     Metric::AllMembersTime,
     Metric::MinRobotDistance,
@@ -37,6 +39,23 @@ pub const PANELS: [Metric; Metric::COUNT] = [
     Metric::Contacts,
     Metric::WallSeconds,
 ];
+
+/// What one panel draws: a built-in metric, or the `k`-th registered one.
+#[derive(Debug, Clone, Copy)]
+enum Panel {
+    Builtin(Metric),
+    Registered(usize),
+}
+
+impl Panel {
+    /// Its statistics at one value.
+    fn of(self, a: &Aggregate) -> &Stats {
+        match self {
+            Panel::Builtin(m) => a.stat(m),
+            Panel::Registered(k) => &a.custom[k].1,
+        }
+    }
+}
 
 /// At most this many x tick labels on a categorical axis.
 const MAX_CATEGORY_LABELS: usize = 12;
@@ -244,13 +263,18 @@ impl SweepFigure {
                 .collect();
             notes.extend(wrap(&each.join(", "), 70));
         }
-        for metric in PANELS {
+        for (metric, panel) in self
+            .panels()
+            .into_iter()
+            .enumerate()
+            .map(|(k, p)| (self.panel_name(k), p))
+        {
             let fewer: Vec<String> = self
                 .points
                 .iter()
                 .zip(&labels)
                 .filter_map(|(a, l)| {
-                    let n = a.stat(metric).n;
+                    let n = panel.of(a).n;
                     (n < a.ok).then(|| {
                         if self.key.is_empty() {
                             format!("n = {n} of {}", a.ok)
@@ -272,12 +296,42 @@ impl SweepFigure {
         notes
     }
 
-    /// Draws the panel of `metric`.
-    fn panel<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>, metric: Metric, raster: bool) -> DrawResult
+    /// Every panel, in drawing order: the built-in metrics ([`PANELS`]), then
+    /// the registered ones.
+    fn panels(&self) -> Vec<Panel> {
+        let registered = self.points.first().map_or(0, |a| a.custom.len());
+        PANELS
+            .into_iter()
+            .map(Panel::Builtin)
+            .chain((0..registered).map(Panel::Registered))
+            .collect()
+    }
+
+    /// The rows of cells: one for each three of the panels and the legend.
+    fn rows(&self) -> usize {
+        (self.panels().len() + 1).div_ceil(3)
+    }
+
+    /// The name of the `k`-th panel's metric.
+    fn panel_name(&self, k: usize) -> String {
+        match self.panels()[k] {
+            Panel::Builtin(m) => m.name().to_string(),
+            Panel::Registered(i) => self.points.first().map(|a| a.custom[i].0.clone()).unwrap_or_default(),
+        }
+    }
+
+    /// Draws the panel of `metric`, captioned `label`.
+    fn panel<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        metric: Panel,
+        label: &str,
+        raster: bool,
+    ) -> DrawResult
     where
         DB::ErrorType: 'static,
     {
-        let stats: Vec<Option<(f64, f64, f64)>> = self.points.iter().map(|a| defined(a.stat(metric))).collect();
+        let stats: Vec<Option<(f64, f64, f64)>> = self.points.iter().map(|a| defined(metric.of(a))).collect();
         let (x0, x1) = self.x_range();
         let (y0, y1) = y_range(stats.iter().flatten());
         let labels = self.labels();
@@ -300,7 +354,7 @@ impl SweepFigure {
         };
         let mut chart = ChartBuilder::on(area)
             .margin(8)
-            .caption(metric.label(), font(16))
+            .caption(label, font(16))
             .x_label_area_size(if self.key.is_empty() { 28 } else { 46 })
             .y_label_area_size(58)
             .build_cartesian_2d(
@@ -471,7 +525,9 @@ impl Figure for SweepFigure {
     }
 
     fn size(&self) -> (u32, u32) {
-        (1000, 960)
+        // Three rows of three cells, the legend in the last; a row more per three
+        // registered metrics.
+        (1000, 320 * self.rows() as u32)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, raster: bool) -> DrawResult
@@ -486,14 +542,19 @@ impl Figure for SweepFigure {
         };
         let body = root.titled(&title, font(22))?;
         let (_, h) = body.dim_in_pixel();
-        let (top, bottom) = body.split_vertically(h * 2 / 3);
-        let mut cells = top.split_evenly((2, 3));
-        // The last two panels beside the legend, a third of the width each.
+        let rows = self.rows();
+        let (top, bottom) = body.split_vertically(h * (rows as u32 - 1) / rows as u32);
+        let mut cells = top.split_evenly((rows - 1, 3));
+        // The last panels beside the legend, a third of the width each.
         let mut low = bottom.split_evenly((1, 3));
         let legend = low.pop().expect("three cells");
         cells.extend(low);
-        for (cell, metric) in cells.iter().zip(PANELS) {
-            self.panel(cell, metric, raster)?;
+        for (k, (cell, metric)) in cells.iter().zip(self.panels()).enumerate() {
+            let label = match metric {
+                Panel::Builtin(m) => m.label(),
+                Panel::Registered(_) => self.panel_name(k),
+            };
+            self.panel(cell, metric, &label, raster)?;
         }
 
         let entries = vec![
@@ -606,6 +667,49 @@ mod tests {
         assert_eq!(count("sweep-spread"), 3 * PANELS.len() - 1);
         assert_eq!(count("sweep-mean-line"), PANELS.len() - 1);
         assert_eq!(svg.matches(">n = 0<").count() + svg.matches(">\nn = 0\n<").count(), 1);
+    }
+
+    #[test]
+    fn registered_metrics_get_panels_after_the_built_in_ones() {
+        let grid = vec![ManifestKey {
+            key: "k".into(),
+            values: vec!["1.0".into(), "2.0".into()],
+        }];
+        let mut ag = vec![point("1.0", 2), point("2.0", 2)];
+        for (a, n) in ag.iter_mut().zip([2, 0]) {
+            let some = |v: f64| (n > 0).then_some(v);
+            for name in ["spread", "score"] {
+                let stats = Stats {
+                    n,
+                    mean: some(4.0),
+                    min: some(3.0),
+                    max: some(5.0),
+                };
+                a.custom.push((name.to_string(), stats));
+            }
+        }
+        let figs = SweepFigure::all(&manifest(grid), &ag);
+        let fig = &figs[0];
+        // 10 panels and the legend: four rows of three cells.
+        assert_eq!((fig.panels().len(), fig.rows(), fig.size()), (10, 4, (1000, 1280)));
+        assert_eq!(
+            (fig.panel_name(8).as_str(), fig.panel_name(9).as_str()),
+            ("spread", "score")
+        );
+        let notes = fig.notes().join(" ");
+        assert!(
+            notes.contains("spread defined in n = 0 of 2 at 2.0 (n = 0: absent)"),
+            "{notes}"
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let files = crate::plot::render(fig, dir.path()).unwrap();
+        let svg = std::fs::read_to_string(&files[0]).unwrap();
+        let count = |class: &str| svg.matches(&format!("class=\"{class}\"")).count();
+        assert_eq!(count("sweep-panel"), 10);
+        // Each registered panel has one marker (at 1.0; none at 2.0, where n = 0).
+        assert_eq!(count("sweep-mean"), 2 * PANELS.len() + 2);
+        let caption = |t: &str| svg.contains(&format!(">{t}<")) || svg.contains(&format!(">\n{t}\n<"));
+        assert!(caption("spread") && caption("score"), "the panels' captions");
     }
 
     #[test]

@@ -60,9 +60,9 @@ pub struct Aggregate {
     pub ok: usize,
     /// The statistics of each metric.
     pub stats: PerMetric<Stats>,
-    /// The statistics of each registered metric, in the order of the table's
-    /// [`custom_metrics`](Table::custom_metrics).
-    pub custom: Vec<Stats>,
+    /// The statistics of each registered metric, with its name, in the order
+    /// of the table's [`custom_metrics`](Table::custom_metrics).
+    pub custom: Vec<(String, Stats)>,
 }
 
 impl Aggregate {
@@ -83,8 +83,11 @@ pub(crate) fn compute(manifest: &Manifest, table: &Table) -> Vec<Aggregate> {
             runs: rows.len(),
             ok: ok.len(),
             stats: PerMetric::from_fn(|m| Stats::of(ok.iter().filter_map(|r| r.metric(m)))),
-            custom: (0..table.custom_metrics.len())
-                .map(|k| Stats::of(ok.iter().filter_map(|r| r.custom.get(k).copied().flatten())))
+            custom: (table.custom_metrics.iter().enumerate())
+                .map(|(k, name)| {
+                    let values = ok.iter().filter_map(|r| r.custom.get(k).copied().flatten());
+                    (name.clone(), Stats::of(values))
+                })
                 .collect(),
         }
     };
@@ -117,7 +120,7 @@ pub(crate) fn write(path: &Path, table: &Table, aggregates: &[Aggregate]) -> Res
     let mut records = vec![header];
     for a in aggregates {
         let mut r = vec![a.key.clone(), a.value.clone(), a.runs.to_string(), a.ok.to_string()];
-        for s in a.stats.values().chain(&a.custom) {
+        for s in a.stats.values().chain(a.custom.iter().map(|(_, s)| s)) {
             r.extend([s.n.to_string(), cell(s.mean), cell(s.min), cell(s.max)]);
         }
         records.push(r);
