@@ -219,6 +219,16 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// A checkpoint cannot be written, or is refused on resume: truncated,
+    /// corrupted, of another format version or swarmfind version, of another
+    /// scenario, or not resumable into this run (exit code 2).
+    #[error("{}: checkpoint: {message}", path.display())]
+    Checkpoint {
+        /// The checkpoint file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// A backend is not available or cannot run this scenario (exit code 2).
     #[error("backend `{backend}`: {message}")]
     Backend {
@@ -315,6 +325,14 @@ impl Error {
     /// [`Error::BadOutput`]: the output file `path` of an earlier run is missing or malformed.
     pub fn bad_output(path: impl AsRef<Path>, message: impl Into<String>) -> Self {
         Error::BadOutput {
+            path: path.as_ref().to_path_buf(),
+            message: message.into(),
+        }
+    }
+
+    /// [`Error::Checkpoint`]: the checkpoint `path` cannot be written or is refused.
+    pub fn checkpoint(path: impl AsRef<Path>, message: impl Into<String>) -> Self {
+        Error::Checkpoint {
             path: path.as_ref().to_path_buf(),
             message: message.into(),
         }

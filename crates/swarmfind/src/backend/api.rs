@@ -90,6 +90,28 @@ pub trait Backend: Send {
         })
     }
 
+    /// The backend's whole state now, as bytes of its own format, for a
+    /// checkpoint ([`crate::sim::Checkpoint`]): what [`Backend::restore_state`]
+    /// needs to continue, on a backend built as this one was, exactly as this one
+    /// would. The default refuses: a backend of your own is not saved unless it
+    /// implements both.
+    fn save_state(&self) -> Result<Vec<u8>> {
+        Err(Error::Backend {
+            backend: self.name().to_string(),
+            message: "cannot save its state (checkpoints)".into(),
+        })
+    }
+
+    /// Puts the backend into the state [`Backend::save_state`] gave, on a backend
+    /// built for the same scenario, ranges and threads as the saved one (the
+    /// robots of `add` events included). The default refuses.
+    fn restore_state(&mut self, _state: &[u8]) -> Result<()> {
+        Err(Error::Backend {
+            backend: self.name().to_string(),
+            message: "cannot restore a saved state (checkpoints)".into(),
+        })
+    }
+
     /// Unit heading vectors `(cos θ, sin θ)` of the robots now (point masses:
     /// `(1, 0)`); empty for a backend that simulates no unicycle robots.
     fn headings(&self) -> &[Vector2<f64>] {

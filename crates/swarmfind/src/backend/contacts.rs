@@ -5,7 +5,7 @@ use std::collections::HashMap;
 use std::fmt;
 
 /// A robot or an obstacle, by index.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
 pub enum Body {
     /// Robot index.
     Robot(u32),
@@ -23,7 +23,7 @@ impl fmt::Display for Body {
 }
 
 /// One contact between two bodies.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Contact {
     /// The first body (robots before obstacles, lower index first).
     pub a: Body,
@@ -38,9 +38,12 @@ pub struct Contact {
 }
 
 /// Turns per-instant lists of touching pairs into contacts with start, end and depth.
-#[derive(Debug, Default)]
+#[derive(Debug, Default, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ContactTracker {
     all: Vec<Contact>,
+    // A map saved as its entries: the order of a `HashMap`'s iteration is never
+    // relied on (see `update`), so a restored one works alike.
+    #[serde(with = "open_entries")]
     open: HashMap<(Body, Body), usize>,
     seen: Vec<u64>,
     generation: u64,
@@ -90,6 +93,26 @@ impl ContactTracker {
     /// Every contact so far, in the order they began.
     pub fn all(&self) -> &[Contact] {
         &self.all
+    }
+}
+
+/// `ContactTracker::open` as a list of its entries, sorted, for checkpoints.
+mod open_entries {
+    use std::collections::HashMap;
+
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    use super::Body;
+
+    pub fn serialize<S: Serializer>(map: &HashMap<(Body, Body), usize>, s: S) -> Result<S::Ok, S::Error> {
+        let mut entries: Vec<_> = map.iter().map(|(k, v)| (*k, *v)).collect();
+        entries.sort_unstable();
+        entries.serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<HashMap<(Body, Body), usize>, D::Error> {
+        let entries = Vec::<((Body, Body), usize)>::deserialize(d)?;
+        Ok(entries.into_iter().collect())
     }
 }
 

@@ -15,7 +15,7 @@ use super::contacts::{Body, Contact, ContactTracker};
 use super::grid::CellGrid;
 use super::sensing::{ObstacleIndex, chunk_shift, fill_rows_binned, obstacle_hit};
 use crate::control::{ObstacleHit, Sensing, SensingRanges};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::model::unicycle;
 use crate::scenario::{Obstacle, RobotInit, Scenario};
 
@@ -271,9 +271,65 @@ impl Ideal {
     }
 }
 
+/// What a checkpoint keeps of the ideal backend: the state that the next step
+/// starts from. The rest (grids, pairs, per-thread parts) is rebuilt at every
+/// sensing.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct IdealState {
+    pos: Vec<Vector2<f64>>,
+    vel: Vec<Vector2<f64>>,
+    present: Option<Vec<bool>>,
+    dir: Vec<Vector2<f64>>,
+    omega: Vec<f64>,
+    contacts: ContactTracker,
+}
+
+fn state_error(message: impl Into<String>) -> Error {
+    Error::Backend {
+        backend: "ideal".into(),
+        message: message.into(),
+    }
+}
+
 impl Backend for Ideal {
     fn name(&self) -> &str {
         "ideal"
+    }
+
+    fn save_state(&self) -> Result<Vec<u8>> {
+        let state = IdealState {
+            pos: self.pos.clone(),
+            vel: self.vel.clone(),
+            present: self.present.clone(),
+            dir: self.unicycles.dir.clone(),
+            omega: self.unicycles.omega.clone(),
+            contacts: self.contacts.clone(),
+        };
+        postcard::to_stdvec(&state).map_err(|e| state_error(format!("cannot save its state: {e}")))
+    }
+
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<()> {
+        let state: IdealState =
+            postcard::from_bytes(bytes).map_err(|e| state_error(format!("the saved state does not read: {e}")))?;
+        let n = self.pos.len();
+        let fits = state.pos.len() == n
+            && state.vel.len() == n
+            && state.present.as_ref().is_none_or(|p| p.len() == n)
+            && state.dir.len() == self.unicycles.dir.len()
+            && state.omega.len() == self.unicycles.omega.len();
+        if !fits {
+            return Err(state_error(format!(
+                "the saved state is of {} robots, this world has {n}",
+                state.pos.len()
+            )));
+        }
+        self.pos = state.pos;
+        self.vel = state.vel;
+        self.present = state.present;
+        self.unicycles.dir = state.dir;
+        self.unicycles.omega = state.omega;
+        self.contacts = state.contacts;
+        Ok(())
     }
 
     fn positions(&self) -> &[Vector2<f64>] {

@@ -37,6 +37,59 @@ impl AtomicFile {
         })
     }
 
+    /// Starts writing `target` with the first `len` bytes of `source` (the
+    /// temporary file of an earlier process, or `target` itself as committed),
+    /// for a run resumed from a checkpoint. The temporary file gets a name of
+    /// its own (`.NAME.tmp.PID.rK`), so that it cannot be `source` itself.
+    pub fn resume(target: &Path, source: &Path, len: u64) -> Result<Self> {
+        use std::io::Read;
+        static RESUMED: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        let k = RESUMED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let name = target
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let tmp = target.with_file_name(format!(".{name}.tmp.{}.r{k}", std::process::id()));
+        let mut from = File::open(source).map_err(|e| Error::read(source, e))?;
+        let file = File::create(&tmp).map_err(write_err(target))?;
+        let mut me = AtomicFile {
+            target: target.to_path_buf(),
+            tmp,
+            writer: Some(BufWriter::with_capacity(1 << 16, file)),
+        };
+        let copied = std::io::copy(&mut (&mut from).take(len), me.writer()).map_err(|e| Error::read(source, e))?;
+        if copied != len {
+            return Err(Error::bad_output(
+                source,
+                format!("holds {copied} bytes, and the checkpoint needs its first {len}"),
+            ));
+        }
+        Ok(me)
+    }
+
+    /// Flushes and syncs what was written so far, for a checkpoint: the name of
+    /// the temporary file (in the target's directory) and its length in bytes,
+    /// which [`AtomicFile::resume`] takes back.
+    pub fn mark(&mut self) -> Result<(String, u64)> {
+        let target = self.target.clone();
+        let w = self.writer();
+        w.flush().map_err(write_err(&target))?;
+        let file = w.get_ref();
+        file.sync_data().map_err(write_err(&target))?;
+        let len = file.metadata().map_err(write_err(&target))?.len();
+        let name = self
+            .tmp
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        Ok((name, len))
+    }
+
+    /// The temporary file being written.
+    pub fn tmp_path(&self) -> &Path {
+        &self.tmp
+    }
+
     /// The buffered writer.
     pub fn writer(&mut self) -> &mut BufWriter<File> {
         self.writer

@@ -31,6 +31,27 @@ impl EventsFile {
         }
     }
 
+    /// How many of the scenario's events the run has reached, for a checkpoint.
+    pub fn reached(&self) -> usize {
+        self.next
+    }
+
+    /// Starts the file of a run resumed from a checkpoint, in place of
+    /// [`Observer::start`]: the first `reached` of the scenario's events happened
+    /// before it.
+    pub fn resume(&mut self, scenario: &crate::scenario::Scenario, reached: usize) -> Result<()> {
+        let events = &scenario.imperfect.events;
+        if reached > events.len() {
+            return Err(Error::checkpoint(
+                self.path.with_file_name("checkpoint"),
+                format!("{reached} events reached, and the scenario has {}", events.len()),
+            ));
+        }
+        self.happened = events[..reached].to_vec();
+        self.next = reached;
+        Ok(())
+    }
+
     /// The events that have happened so far.
     pub fn happened(&self) -> &[Event] {
         &self.happened

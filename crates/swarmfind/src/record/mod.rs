@@ -25,7 +25,7 @@ pub mod trajectory;
 pub(crate) use metric_observer::{MetricEntry, install as install_metrics, instances as metric_instances};
 pub use metric_observer::{MetricObserver, registered_metrics};
 pub use observer::{End, Observer, View};
-pub use outputs::OutputFiles;
+pub use outputs::{OutputFiles, OutputsMark, scenario_json};
 pub use read::{COMPARE_RUNS, RunOutput, Trajectory, is_compare_dir};
 pub use step_metrics::{Instant, Metrics};
 pub use summary::{SUMMARY_FIELDS, Summary};

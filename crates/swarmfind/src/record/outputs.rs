@@ -6,6 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use super::observer::{End, Observer, View};
+use super::table::TableMark;
 use super::trajectory::{MetricsWriter, TrajectoryWriter};
 use super::{atomic, contacts};
 use crate::error::{Error, Result};
@@ -33,6 +34,93 @@ impl OutputFiles {
     }
 }
 
+/// Where the streamed output files stood at a checkpoint ([`OutputFiles::mark`]).
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct OutputsMark {
+    /// `trajectory.csv`.
+    pub trajectory: TableMark,
+    /// `metrics.csv`.
+    pub metrics: TableMark,
+}
+
+impl OutputFiles {
+    /// The directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Whether a run recorded as `format` can be checkpointed: CSV only, so far
+    /// (a Parquet file is complete only with its footer, and `run.mcap` with its
+    /// summary section, so neither can be taken up again half-written).
+    pub fn check_resumable(dir: &Path, format: RecordFormat) -> Result<()> {
+        match format {
+            RecordFormat::Csv => Ok(()),
+            other => Err(Error::checkpoint(
+                dir.join("checkpoint"),
+                format!(
+                    "record_format = \"{}\": checkpoints are not supported for this format yet; record the run as CSV",
+                    other.name()
+                ),
+            )),
+        }
+    }
+
+    /// Where the streamed files stand (flushed and synced), for a checkpoint.
+    pub fn mark(&mut self) -> Result<OutputsMark> {
+        match self.files.as_mut() {
+            Some((traj, met)) => Ok(OutputsMark {
+                trajectory: traj.mark()?,
+                metrics: met.mark()?,
+            }),
+            None => Err(OutputFiles::check_resumable(&self.dir, self.format)
+                .err()
+                .unwrap_or_else(|| Error::checkpoint(self.dir.join("checkpoint"), "the output files are not started"))),
+        }
+    }
+
+    /// Starts the output files of a run resumed from a checkpoint, in place of
+    /// [`Observer::start`]: `scenario.json` is written anew (the resumed run's
+    /// duration may differ) and the streamed files are taken up where `mark`
+    /// left them ([`TrajectoryWriter::resume_in`]). The directory is not
+    /// cleared of temporary files: a killed run's are what it takes up.
+    pub fn resume(&mut self, scenario: &Scenario, mark: &OutputsMark) -> Result<()> {
+        let dir = &self.dir;
+        let format = scenario.record_format;
+        OutputFiles::check_resumable(dir, format)?;
+        write_scenario_json(dir, scenario)?;
+        self.format = format;
+        self.files = Some((
+            TrajectoryWriter::resume_in(
+                &dir.join(format.file("trajectory")),
+                format,
+                scenario.has_unicycles(),
+                &mark.trajectory,
+            )?,
+            MetricsWriter::resume_as(&dir.join(format.file("metrics")), format, &mark.metrics)?,
+        ));
+        Ok(())
+    }
+}
+
+/// `scenario.json`: the resolved scenario, pretty for people, compact for large
+/// swarms, where it would run to megabytes.
+fn write_scenario_json(dir: &Path, scenario: &Scenario) -> Result<()> {
+    atomic::write(&dir.join("scenario.json"), scenario_json(scenario).as_bytes())
+}
+
+/// The text of `scenario.json` for `scenario`.
+pub fn scenario_json(scenario: &Scenario) -> String {
+    let record = scenario.record();
+    let mut json = if record.robots.len() <= 1000 {
+        serde_json::to_string_pretty(&record)
+    } else {
+        serde_json::to_string(&record)
+    }
+    .expect("a scenario always serializes");
+    json.push('\n');
+    json
+}
+
 impl Observer for OutputFiles {
     fn start(&mut self, scenario: &Scenario) -> Result<()> {
         let dir = &self.dir;
@@ -40,16 +128,7 @@ impl Observer for OutputFiles {
         // Before anything is written: a build without the format's feature writes nothing.
         let mut recorder = recorder(dir, format)?;
         atomic::prepare_dir(dir)?;
-        let record = scenario.record();
-        // Pretty for people; compact for large swarms, where it would run to megabytes.
-        let mut json = if record.robots.len() <= 1000 {
-            serde_json::to_string_pretty(&record)
-        } else {
-            serde_json::to_string(&record)
-        }
-        .expect("a scenario always serializes");
-        json.push('\n');
-        atomic::write(&dir.join("scenario.json"), json.as_bytes())?;
+        write_scenario_json(dir, scenario)?;
         self.format = format;
         if let Some(r) = recorder.as_mut() {
             r.start(scenario)?;

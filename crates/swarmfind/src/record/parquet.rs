@@ -48,6 +48,13 @@ pub struct ParquetSink {
     writer: ArrowWriter<AtomicFile>,
 }
 
+impl ParquetSink {
+    /// The table's file.
+    pub fn path(&self) -> &std::path::Path {
+        &self.path
+    }
+}
+
 /// The Arrow schema of these columns (see the module's table).
 pub fn arrow_schema(columns: &[Column]) -> Schema {
     Schema::new(

@@ -6,7 +6,7 @@ use crate::control::Sensing;
 use crate::scenario::Obstacle;
 
 /// Metrics of one instant.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Instant {
     /// Time, s.
     pub t: f64,
@@ -33,7 +33,7 @@ const BRUTE_FORCE_PAIRS: usize = 1 << 16;
 /// step). Beyond the ranges, the distance is computed at recorded instants only,
 /// and for robots only up to 4096 robots. Spacing and tracking errors are those
 /// of the recorded instants (the last one is the final state).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Metrics {
     r0: Option<f64>,
     /// First time each robot is a member, s.

@@ -77,6 +77,62 @@ impl TableWriter {
         )?)))
     }
 
+    /// Where the table stands, for a checkpoint: what was written so far is
+    /// flushed and synced, and its length noted, so that a resumed run can take
+    /// it back ([`TableWriter::resume`]). CSV only: a Parquet file is not
+    /// complete before its footer, so it cannot be taken up again half-written.
+    pub fn mark(&mut self) -> Result<TableMark> {
+        match self {
+            TableWriter::Csv(s) => {
+                let (tmp, len) = s.file.mark()?;
+                let tail = read_tail(s.file.tmp_path(), len)?;
+                Ok(TableMark { tmp, len, tail })
+            }
+            #[cfg(feature = "parquet")]
+            TableWriter::Parquet(s) => Err(Error::checkpoint(
+                s.path(),
+                "a Parquet table cannot be checkpointed yet: record the run as CSV (record_format = \"csv\")",
+            )),
+        }
+    }
+
+    /// Takes up the table `path` where `mark` left it, for a run resumed from a
+    /// checkpoint: its first `mark.len` bytes, from the temporary file of the
+    /// checkpointed run if it is still there (a killed run leaves it) and
+    /// otherwise from `path` as committed, go into a new temporary file, and the
+    /// rows that follow are appended. Refused if neither file holds those bytes
+    /// ending with `mark.tail`. CSV only, as [`TableWriter::mark`].
+    pub fn resume(path: &Path, format: RecordFormat, columns: &'static [Column], mark: &TableMark) -> Result<Self> {
+        if format != RecordFormat::Csv {
+            return Err(Error::checkpoint(
+                path,
+                format!("a {} table cannot be resumed yet", format.name()),
+            ));
+        }
+        let tmp = path.with_file_name(&mark.tmp);
+        let holds = |p: &Path| {
+            std::fs::metadata(p).is_ok_and(|m| m.len() >= mark.len)
+                && read_tail(p, mark.len).is_ok_and(|t| t == mark.tail)
+        };
+        let source = if !mark.tmp.is_empty() && !mark.tmp.contains(['/', '\\']) && holds(&tmp) {
+            tmp
+        } else if holds(path) {
+            path.to_path_buf()
+        } else {
+            return Err(Error::bad_output(
+                path,
+                format!(
+                    "does not hold the {} bytes that the checkpoint recorded (nor does {}): \
+                     the directory's files are not those of the checkpointed run",
+                    mark.len,
+                    tmp.display()
+                ),
+            ));
+        };
+        let file = AtomicFile::resume(path, &source, mark.len)?;
+        Ok(TableWriter::Csv(CsvSink { file, columns }))
+    }
+
     /// Appends one row: one cell per column, in order, each of its column's kind.
     /// After an error the table is unusable: drop it (nothing becomes visible).
     pub fn row(&mut self, cells: &[Cell]) -> Result<()> {
@@ -95,6 +151,32 @@ impl TableWriter {
             TableWriter::Parquet(s) => s.finish(),
         }
     }
+}
+
+/// Where a table stood at a checkpoint ([`TableWriter::mark`]).
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct TableMark {
+    /// The name of the temporary file being written then, in the table's directory.
+    pub tmp: String,
+    /// Its length then, in bytes (the header included).
+    pub len: u64,
+    /// Its last bytes before `len` (up to [`TAIL_BYTES`]): a resumed run checks
+    /// that the file it takes up ends so there.
+    pub tail: Vec<u8>,
+}
+
+/// How many bytes before a [`TableMark`]'s length it keeps.
+pub const TAIL_BYTES: u64 = 64;
+
+/// The bytes of `path` just before `len`, up to [`TAIL_BYTES`].
+fn read_tail(path: &Path, len: u64) -> Result<Vec<u8>> {
+    use std::io::{Read, Seek, SeekFrom};
+    let start = len.saturating_sub(TAIL_BYTES);
+    let mut f = std::fs::File::open(path).map_err(|e| Error::read(path, e))?;
+    f.seek(SeekFrom::Start(start)).map_err(|e| Error::read(path, e))?;
+    let mut tail = vec![0; (len - start) as usize];
+    f.read_exact(&mut tail).map_err(|e| Error::read(path, e))?;
+    Ok(tail)
 }
 
 /// A CSV table: the header line, then one line per row.

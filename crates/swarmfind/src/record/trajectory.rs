@@ -10,7 +10,7 @@ use nalgebra::Vector2;
 
 use super::columns::{Cell, Column, Kind};
 use super::step_metrics::Instant;
-use super::table::TableWriter;
+use super::table::{TableMark, TableWriter};
 use crate::error::Result;
 use crate::scenario::RecordFormat;
 
@@ -84,6 +84,25 @@ impl TrajectoryWriter {
             table: TableWriter::create(path, format, columns)?,
             unicycles,
         })
+    }
+
+    /// Takes up the trajectory `path` where a checkpoint's `mark` left it
+    /// ([`TableWriter::resume`]).
+    pub fn resume_in(path: &Path, format: RecordFormat, unicycles: bool, mark: &TableMark) -> Result<Self> {
+        let columns: &'static [Column] = if unicycles {
+            &UNICYCLE_TRAJECTORY_COLUMNS
+        } else {
+            &TRAJECTORY_COLUMNS
+        };
+        Ok(TrajectoryWriter {
+            table: TableWriter::resume(path, format, columns, mark)?,
+            unicycles,
+        })
+    }
+
+    /// Where the file stands, for a checkpoint ([`TableWriter::mark`]).
+    pub fn mark(&mut self) -> Result<TableMark> {
+        self.table.mark()
     }
 
     /// Writes into `table`, started with [`TRAJECTORY_COLUMNS`] (e.g. with other
@@ -180,6 +199,19 @@ impl MetricsWriter {
         Ok(MetricsWriter {
             table: TableWriter::create(path, format, &METRICS_COLUMNS)?,
         })
+    }
+
+    /// Takes up the metrics `path` where a checkpoint's `mark` left it
+    /// ([`TableWriter::resume`]).
+    pub fn resume_as(path: &Path, format: RecordFormat, mark: &TableMark) -> Result<Self> {
+        Ok(MetricsWriter {
+            table: TableWriter::resume(path, format, &METRICS_COLUMNS, mark)?,
+        })
+    }
+
+    /// Where the file stands, for a checkpoint ([`TableWriter::mark`]).
+    pub fn mark(&mut self) -> Result<TableMark> {
+        self.table.mark()
     }
 
     /// One row.

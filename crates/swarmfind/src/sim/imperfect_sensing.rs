@@ -81,6 +81,24 @@ impl SensingLayer {
         }
     }
 
+    /// The delay buffers (past positions and velocities), for a checkpoint:
+    /// the only state the layer keeps from step to step (its noise is keyed by
+    /// the step, not drawn from a running stream).
+    pub fn ring(&self) -> (&[Vector2<f64>], &[Vector2<f64>]) {
+        (&self.ring_pos, &self.ring_vel)
+    }
+
+    /// Puts back the delay buffers that [`SensingLayer::ring`] gave; `false` if
+    /// they are not of this layer's size.
+    pub fn set_ring(&mut self, pos: Vec<Vector2<f64>>, vel: Vec<Vector2<f64>>) -> bool {
+        if pos.len() != self.ring_pos.len() || vel.len() != self.ring_vel.len() {
+            return false;
+        }
+        self.ring_pos = pos;
+        self.ring_vel = vel;
+        true
+    }
+
     /// Stores the state of step `step` in the ring buffer (at step 0, in every slot).
     fn remember(&mut self, step: u64, pos: &[Vector2<f64>], vel: &[Vector2<f64>]) {
         let n = self.n;

@@ -3,12 +3,14 @@
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use super::checkpoint::{Checkpoint, CheckpointInfo, RunState, scenario_hash};
 use super::simulation::Simulation;
 use super::stability_monitor::{Departure, StabilityMonitor};
 use crate::backend::{self, Backend, BackendKind};
 use crate::control::Controller;
 use crate::control::membership::MembershipRule;
 use crate::error::{Error, Result, StopReason};
+use crate::record::events::EventsFile;
 use crate::record::{End, MetricObserver, Observer, View};
 use crate::record::{Metrics, OutputFiles, Summary};
 use crate::scenario::Scenario;
@@ -70,9 +72,32 @@ pub struct RunBuilder<'a> {
     require_no_contact: bool,
     threads: usize,
     progress: Option<Box<dyn FnMut(Progress) + 'a>>,
+    checkpoint_every: Option<f64>,
+    resume: Option<Checkpoint>,
 }
 
 impl<'a> RunBuilder<'a> {
+    /// Writes a checkpoint of the run ([`Run::save`]) to `OUT/checkpoint` every
+    /// `seconds` of simulated time (rounded to whole steps, at least one), as the
+    /// run goes on (in [`Run::tick`]). Needs an output directory
+    /// ([`RunBuilder::out_dir`]) recorded as CSV, and no observers or registered
+    /// metrics beside the output files (they cannot be saved).
+    pub fn checkpoint_every(mut self, seconds: f64) -> Self {
+        self.checkpoint_every = Some(seconds);
+        self
+    }
+
+    /// Starts the run from `checkpoint` rather than from t = 0: the scenario
+    /// must be the one it was saved from (its duration may differ), and the
+    /// backend the one it ran on; the output directory's files are taken up
+    /// where the checkpoint left them, so that the run's every output file ends
+    /// up as that of the run that was never stopped (wall-clock time aside).
+    /// Any number of threads.
+    pub fn resume_from(mut self, checkpoint: Checkpoint) -> Self {
+        self.resume = Some(checkpoint);
+        self
+    }
+
     /// Threads within the run (default 1: none beside the caller's): the
     /// controller and the ideal backend's sensing and integration split over the
     /// robots; the outputs are the same to the byte for any number.
@@ -154,23 +179,57 @@ impl<'a> RunBuilder<'a> {
         run.finish()
     }
 
-    /// Starts the observers (`scenario.json` is written now), then builds the backend.
+    /// Starts the observers (`scenario.json` is written now), then builds the
+    /// backend; from a checkpoint ([`RunBuilder::resume_from`]), puts the saved
+    /// state back into them.
     pub fn start(self) -> Result<Run<'a>> {
         let scenario = self.scenario;
-        let mut observers: Vec<Box<dyn Observer + 'a>> = Vec::new();
-        if let Some(dir) = &self.out_dir {
-            observers.push(Box::new(OutputFiles::new(dir)));
-            if !scenario.imperfect.events.is_empty() {
-                observers.push(Box::new(crate::record::events::EventsFile::new(dir)));
+        let every = match self.checkpoint_every {
+            None => None,
+            Some(seconds) => Some(checkpoint_plan(scenario, seconds, self.out_dir.as_deref())?),
+        };
+        let resume = self.resume;
+        if let Some(c) = &resume {
+            c.check_scenario(scenario)?;
+            if let BackendChoice::Kind(kind) = &self.backend
+                && kind.name() != c.info.backend
+            {
+                return Err(c.error(format!(
+                    "saved from a run on {}, and this run is on {}",
+                    c.info.backend,
+                    kind.name()
+                )));
             }
         }
-        observers.extend(self.observers);
+        let mut files = self.out_dir.as_deref().map(OutputFiles::new);
+        let mut events = match &self.out_dir {
+            Some(dir) if !scenario.imperfect.events.is_empty() => Some(EventsFile::new(dir)),
+            _ => None,
+        };
+        match &resume {
+            None => {
+                if let Some(f) = files.as_mut() {
+                    f.start(scenario)?;
+                }
+                if let Some(e) = events.as_mut() {
+                    e.start(scenario)?;
+                }
+            }
+            Some(c) => resume_outputs(c, scenario, files.as_mut(), events.as_mut())?,
+        }
+        let mut observers = self.observers;
         for o in &mut observers {
             o.start(scenario)?;
         }
         let mut registered = crate::record::metric_instances(scenario);
         for (_, m) in &mut registered {
             m.start(scenario)?;
+        }
+        if every.is_some() && (!observers.is_empty() || !registered.is_empty()) {
+            return Err(Error::checkpoint(
+                self.out_dir.as_deref().unwrap_or(Path::new(".")).join("checkpoint"),
+                "a run with observers or registered metrics of its own cannot be checkpointed (their state cannot be saved)",
+            ));
         }
         let clock = std::time::Instant::now();
         let controller = self.controller.unwrap_or_else(|| scenario.controller());
@@ -183,27 +242,123 @@ impl<'a> RunBuilder<'a> {
                 b
             }
         };
-        let metrics = Metrics::new(scenario.total_robots(), controller.desired_distance());
-        let monitor = controller
+        let mut metrics = Metrics::new(scenario.total_robots(), controller.desired_distance());
+        let mut monitor = controller
             .has_paper_stability_bound()
             .then(|| StabilityMonitor::for_scenario(scenario));
+        let mut sim = Simulation::with_parts(scenario, backend, controller, rule);
+        sim.set_threads(pool);
+        let mut wall = Duration::ZERO;
+        if let Some(c) = resume {
+            let state = c.state;
+            let bad = |m: String| Error::checkpoint(c.path.as_deref().unwrap_or(Path::new("(checkpoint)")), m);
+            if sim.backend().name() != c.info.backend {
+                return Err(bad(format!(
+                    "saved from a run on {}, and this run is on {}",
+                    c.info.backend,
+                    sim.backend().name()
+                )));
+            }
+            sim.restore(state.sim)
+                .map_err(|m| bad(format!("does not fit this run: {m}")))?;
+            if state.monitor.is_some() != monitor.is_some() {
+                return Err(bad("its stability monitor does not fit this run's controller".into()));
+            }
+            if let (Some(m), Some(saved)) = (monitor.as_mut(), state.monitor) {
+                m.restore(saved);
+            }
+            if state.metrics.first_member_time.len() != scenario.total_robots() {
+                return Err(bad("its metrics are of another number of robots".into()));
+            }
+            metrics = state.metrics;
+            wall = Duration::from_secs_f64(state.wall_seconds.max(0.0));
+        }
         Ok(Run {
             scenario,
-            sim: {
-                let mut sim = Simulation::with_parts(scenario, backend, controller, rule);
-                sim.set_threads(pool);
-                sim
-            },
+            sim,
             metrics,
             monitor,
+            files,
+            events,
             observers,
             registered,
             require_no_contact: self.require_no_contact || scenario.require_no_contact,
             stop: None,
             failure: None,
-            wall: clock.elapsed(),
+            wall: wall + clock.elapsed(),
+            checkpoint: every,
         })
     }
+}
+
+/// When and where a run writes its checkpoints.
+struct CheckpointPlan {
+    /// Every this many steps.
+    steps: u64,
+    /// The interval as asked, simulated s.
+    seconds: f64,
+    /// `OUT/checkpoint`.
+    path: PathBuf,
+}
+
+fn checkpoint_plan(scenario: &Scenario, seconds: f64, out: Option<&Path>) -> Result<CheckpointPlan> {
+    let Some(dir) = out else {
+        return Err(Error::checkpoint(
+            "checkpoint",
+            "checkpoints go into the run's output directory, and this run has none",
+        ));
+    };
+    let path = dir.join("checkpoint");
+    if !(seconds.is_finite() && seconds > 0.0) {
+        return Err(Error::checkpoint(
+            &path,
+            format!("the interval must be a positive number of seconds, got {seconds}"),
+        ));
+    }
+    OutputFiles::check_resumable(dir, scenario.record_format)?;
+    let steps = (seconds / scenario.dt).round().max(1.0);
+    Ok(CheckpointPlan {
+        steps: if steps >= u64::MAX as f64 {
+            u64::MAX
+        } else {
+            steps as u64
+        },
+        seconds,
+        path,
+    })
+}
+
+/// Takes up the output files where the checkpoint `c` left them, after checking
+/// that the directory holds the run it was saved from (its `scenario.json`).
+fn resume_outputs(
+    c: &Checkpoint,
+    scenario: &Scenario,
+    files: Option<&mut OutputFiles>,
+    events: Option<&mut EventsFile>,
+) -> Result<()> {
+    let Some(files) = files else {
+        return Ok(());
+    };
+    let Some(mark) = &c.state.outputs else {
+        return Err(c.error("saved from a run without output files, and this run has some"));
+    };
+    let json = files.dir().join("scenario.json");
+    let text = std::fs::read_to_string(&json).map_err(|e| Error::read(&json, e))?;
+    if crate::sim::checkpoint::scenario_json_hash(&text) != Some(c.info.scenario_hash) {
+        return Err(c.error(format!(
+            "saved from another scenario than the run in {} (its scenario.json)",
+            files.dir().display()
+        )));
+    }
+    files.resume(scenario, mark)?;
+    if let Some(e) = events {
+        let reached = c
+            .state
+            .events_reached
+            .ok_or_else(|| c.error("saved from a run without events.csv"))?;
+        e.resume(scenario, reached)?;
+    }
+    Ok(())
 }
 
 /// A run in progress: a [`Simulation`] with its metrics and observers.
@@ -213,6 +368,10 @@ pub struct Run<'a> {
     sim: Simulation<'a>,
     metrics: Metrics,
     monitor: Option<StabilityMonitor>,
+    /// The output files (`--out`), then `events.csv`, then the caller's observers:
+    /// each sees every state in that order.
+    files: Option<OutputFiles>,
+    events: Option<EventsFile>,
     observers: Vec<Box<dyn Observer + 'a>>,
     /// The registered metrics of the user's, by name (after the observers).
     registered: Vec<(&'static str, Box<dyn MetricObserver>)>,
@@ -220,6 +379,7 @@ pub struct Run<'a> {
     stop: Option<StopReason>,
     failure: Option<Error>,
     wall: Duration,
+    checkpoint: Option<CheckpointPlan>,
 }
 
 impl<'a> Run<'a> {
@@ -236,6 +396,8 @@ impl<'a> Run<'a> {
             require_no_contact: false,
             threads: 1,
             progress: None,
+            checkpoint_every: None,
+            resume: None,
         }
     }
 
@@ -277,7 +439,72 @@ impl<'a> Run<'a> {
             self.fail(e);
         }
         self.wall += clock.elapsed();
+        if self.stop.is_none()
+            && let Some(plan) = &self.checkpoint
+            && self.sim.steps_done().is_multiple_of(plan.steps)
+        {
+            let path = plan.path.clone();
+            self.save(&path)?;
+        }
         Ok(self.stop.is_none())
+    }
+
+    /// The run's whole state now, between two steps (after a [`Run::tick`] that
+    /// returned `true`): the backend's, the simulation's, the metrics', the
+    /// stability monitor's and where the output files stand (flushed and
+    /// synced). Refused for a run that is over, and for one with observers or
+    /// registered metrics of the caller's, whose state cannot be saved.
+    pub fn checkpoint(&mut self) -> Result<Checkpoint> {
+        let here = || {
+            self.files
+                .as_ref()
+                .map(|f| f.dir().join("checkpoint"))
+                .unwrap_or_else(|| PathBuf::from("checkpoint"))
+        };
+        if self.stop.is_some() {
+            return Err(Error::checkpoint(
+                here(),
+                "the run is over: there is no state to resume",
+            ));
+        }
+        if !self.observers.is_empty() || !self.registered.is_empty() {
+            return Err(Error::checkpoint(
+                here(),
+                "a run with observers or registered metrics of its own cannot be checkpointed (their state cannot be saved)",
+            ));
+        }
+        let outputs = match self.files.as_mut() {
+            Some(f) => Some(f.mark()?),
+            None => None,
+        };
+        let s = self.scenario;
+        let info = CheckpointInfo {
+            swarmfind_version: env!("CARGO_PKG_VERSION").to_string(),
+            scenario_hash: scenario_hash(s),
+            scenario_name: s.name.clone(),
+            scenario_file: s.source.clone(),
+            record_format: s.record_format,
+            backend: self.sim.backend().name().to_string(),
+            step: self.sim.steps_done(),
+            t: self.sim.time(),
+            duration: s.duration,
+            require_no_contact: self.require_no_contact,
+            checkpoint_every: self.checkpoint.as_ref().map(|p| p.seconds),
+        };
+        let state = RunState {
+            sim: self.sim.save()?,
+            metrics: self.metrics.clone(),
+            monitor: self.monitor.as_ref().map(|m| m.saved()),
+            outputs,
+            events_reached: self.events.as_ref().map(|e| e.reached()),
+            wall_seconds: self.wall.as_secs_f64(),
+        };
+        Ok(Checkpoint::new(info, state))
+    }
+
+    /// Writes [`Run::checkpoint`] to `path`, atomically.
+    pub fn save(&mut self, path: &Path) -> Result<()> {
+        self.checkpoint()?.write(path)
     }
 
     /// Ticks until the run is over, then [`Run::finish`]es it.
@@ -330,6 +557,12 @@ impl<'a> Run<'a> {
             headings: b.headings(),
             turn_rates: b.turn_rates(),
         };
+        if let Some(f) = self.files.as_mut() {
+            f.step(&view)?;
+        }
+        if let Some(e) = self.events.as_mut() {
+            e.step(&view)?;
+        }
         for o in &mut self.observers {
             o.step(&view)?;
         }
@@ -386,6 +619,12 @@ impl<'a> Run<'a> {
             metrics,
             contacts: sim.backend().contacts(),
         };
+        if let Some(f) = self.files.as_mut() {
+            f.finish(&end)?;
+        }
+        if let Some(e) = self.events.as_mut() {
+            e.finish(&end)?;
+        }
         for o in &mut self.observers {
             o.finish(&end)?;
         }

@@ -72,7 +72,80 @@ fn first_error(
     }
 }
 
+/// What a checkpoint keeps of a [`Simulation`] between two steps: the step,
+/// the backend's state, the membership flags, the events reached, which robots
+/// are in the world, and the sensing layer's delay buffers. The rest (sensed
+/// sets, target, forces, hand points) is made anew from these at the next step.
+#[derive(serde::Serialize, serde::Deserialize)]
+pub(crate) struct SimState {
+    step: u64,
+    backend: Vec<u8>,
+    members: Vec<bool>,
+    failed: Vec<bool>,
+    next_event: usize,
+    present: Option<Vec<bool>>,
+    next_presence: usize,
+    ring: Option<(Vec<Vector2<f64>>, Vec<Vector2<f64>>)>,
+}
+
 impl<'s> Simulation<'s> {
+    /// The state to save, between two steps (after [`Simulation::advance`]).
+    pub(crate) fn save(&self) -> Result<SimState> {
+        Ok(SimState {
+            step: self.step,
+            backend: self.backend.save_state()?,
+            members: self.members.clone(),
+            failed: self.failed.clone(),
+            next_event: self.next_event,
+            present: self.present.clone(),
+            next_presence: self.next_presence,
+            ring: self.layer.as_ref().map(|l| {
+                let (p, v) = l.ring();
+                (p.to_vec(), v.to_vec())
+            }),
+        })
+    }
+
+    /// Puts back what [`Simulation::save`] gave, on a simulation just set up for
+    /// the same scenario (at t = 0, on a backend built as the saved one was).
+    /// The message of an error says what does not fit.
+    pub(crate) fn restore(&mut self, state: SimState) -> std::result::Result<(), String> {
+        let n = self.members.len();
+        let events = self.scenario.imperfect.events.len();
+        if state.members.len() != n || state.failed.len() != n {
+            return Err(format!(
+                "it holds {} robots, and the scenario has {n}",
+                state.members.len()
+            ));
+        }
+        if state.next_event > events || state.next_presence > events {
+            return Err(format!("it has reached more events than the scenario's {events}"));
+        }
+        if state.present.is_some() != self.present.is_some() || state.present.as_ref().is_some_and(|p| p.len() != n) {
+            return Err("its robots in and out of the world do not fit the scenario's events".into());
+        }
+        match (&mut self.layer, state.ring) {
+            (None, None) => {}
+            (Some(layer), Some((pos, vel))) => {
+                if !layer.set_ring(pos, vel) {
+                    return Err("its sensing delay buffers do not fit the scenario's [sensing] delay".into());
+                }
+            }
+            _ => return Err("its imperfect sensing does not fit the scenario's [sensing]".into()),
+        }
+        self.backend.restore_state(&state.backend).map_err(|e| e.to_string())?;
+        self.step = state.step;
+        self.members = state.members;
+        self.failed = state.failed;
+        self.next_event = state.next_event;
+        self.next_presence = state.next_presence;
+        if let Some(present) = state.present {
+            self.controller.set_present(&present);
+            self.present = Some(present);
+        }
+        Ok(())
+    }
+
     /// Sets up `scenario` on `backend` at t = 0, under the scenario's own
     /// controller and membership rule.
     pub fn new(scenario: &'s Scenario, backend: Box<dyn Backend>) -> Self {

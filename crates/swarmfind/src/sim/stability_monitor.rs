@@ -14,7 +14,7 @@ use crate::scenario::Scenario;
 use crate::scenario::stability_bound::{dt_max, lightest_mass, link_stiffness, obstacle_stiffness, spectral_radius};
 
 /// The two bodies of the closest approach where a run left the stability bound.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Approach {
     /// Two robots (`a < b`), under the link term.
     Robots {
@@ -42,7 +42,7 @@ impl fmt::Display for Approach {
 }
 
 /// Which of the scheme's two stability conditions ([`crate::scenario::stability_bound`]) the closest approach broke.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Cause {
     /// Condition 1: `dt` above [`dt_max`] at that distance (the step-to-step flip).
     Flip,
@@ -59,7 +59,7 @@ pub enum Cause {
 pub const GROWTH_LIMIT: f64 = 10.0;
 
 /// The first instant a run left the stability bound.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Departure {
     /// Simulated time, s.
     pub t: f64,
@@ -184,6 +184,18 @@ impl StabilityMonitor {
             f64::INFINITY
         };
         dt_max(w2, g, self.substeps).min(gain)
+    }
+
+    /// What the monitor has accumulated (the perturbation's log-growth and the
+    /// departure, if any), for a checkpoint; the rest comes from the scenario.
+    pub(crate) fn saved(&self) -> (f64, Option<Departure>) {
+        (self.growth, self.departure)
+    }
+
+    /// Takes back what [`StabilityMonitor::saved`] gave.
+    pub(crate) fn restore(&mut self, (growth, departure): (f64, Option<Departure>)) {
+        self.growth = growth;
+        self.departure = departure;
     }
 
     /// The first departure so far.

@@ -358,9 +358,100 @@ impl Rapier {
     }
 }
 
+/// What a checkpoint keeps of the rapier backend: rapier's world through its
+/// own serialisation (bodies, colliders, broad phase with its BVH, narrow phase
+/// with its contact manifolds and warm-start impulses, islands), and the
+/// backend's own state beside it. The candidate lists are not kept: a restored
+/// backend queries them anew at its first sensing, which finds the same sets.
+#[derive(serde::Serialize)]
+struct SavedRef<'a> {
+    world: &'a PhysicsWorld,
+    pos: &'a [Vector2<f64>],
+    vel: &'a [Vector2<f64>],
+    lag: &'a [f64],
+    slack: f64,
+    present: Option<&'a [bool]>,
+    dir: &'a [Vector2<f64>],
+    omega: &'a [f64],
+    contacts: &'a ContactTracker,
+}
+
+/// [`SavedRef`] read back (the same fields in the same order).
+#[derive(serde::Deserialize)]
+struct Saved {
+    world: PhysicsWorld,
+    pos: Vec<Vector2<f64>>,
+    vel: Vec<Vector2<f64>>,
+    lag: Vec<f64>,
+    slack: f64,
+    present: Option<Vec<bool>>,
+    dir: Vec<Vector2<f64>>,
+    omega: Vec<f64>,
+    contacts: ContactTracker,
+}
+
+fn state_error(message: impl Into<String>) -> Error {
+    Error::Backend {
+        backend: "rapier".into(),
+        message: message.into(),
+    }
+}
+
 impl Backend for Rapier {
     fn name(&self) -> &str {
         "rapier"
+    }
+
+    fn save_state(&self) -> Result<Vec<u8>> {
+        let saved = SavedRef {
+            world: &self.world,
+            pos: &self.pos,
+            vel: &self.vel,
+            lag: &self.lag,
+            slack: self.slack,
+            present: self.presence.as_ref().map(|p| &p.present[..]),
+            dir: &self.dir,
+            omega: &self.omega,
+            contacts: &self.contacts,
+        };
+        postcard::to_stdvec(&saved).map_err(|e| state_error(format!("cannot save its state: {e}")))
+    }
+
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<()> {
+        let saved: Saved =
+            postcard::from_bytes(bytes).map_err(|e| state_error(format!("the saved state does not read: {e}")))?;
+        let n = self.handles.len();
+        let fits = saved.world.bodies.len() == n
+            && saved.pos.len() == n
+            && saved.vel.len() == n
+            && saved.lag.len() == n
+            && saved.present.is_some() == self.presence.is_some()
+            && saved.dir.len() == self.dir.len()
+            && saved.omega.len() == self.omega.len()
+            && saved.world.colliders.len() == self.world.colliders.len();
+        if !fits {
+            return Err(state_error(format!(
+                "the saved world has {} bodies and {} colliders, this one {n} and {}",
+                saved.world.bodies.len(),
+                saved.world.colliders.len(),
+                self.world.colliders.len()
+            )));
+        }
+        // The pipelines and the CCD solver are workspaces, not state (rapier
+        // skips them when it serialises): the restored world starts with new ones.
+        self.world = saved.world;
+        self.pos = saved.pos;
+        self.vel = saved.vel;
+        self.lag = saved.lag;
+        self.slack = saved.slack;
+        if let (Some(p), Some(present)) = (self.presence.as_mut(), saved.present) {
+            p.present = present;
+        }
+        self.dir = saved.dir;
+        self.omega = saved.omega;
+        self.contacts = saved.contacts;
+        self.lists.invalidate();
+        Ok(())
     }
 
     fn positions(&self) -> &[Vector2<f64>] {
