@@ -72,6 +72,32 @@ enum Command {
         /// Then write OUT/replay.html (as `swarmfind replay`).
         #[arg(long)]
         replay: bool,
+        /// Write OUT/checkpoint (atomically) every S simulated seconds, from which
+        /// `swarmfind resume OUT` continues the run (CSV records only).
+        #[arg(long, value_name = "S")]
+        checkpoint_every: Option<f64>,
+    },
+    /// Continue a run from its checkpoint (DIR/checkpoint, from `run --checkpoint-every`):
+    /// its output files end up byte for byte as those of the run that was never stopped.
+    Resume {
+        /// The output directory of the run.
+        dir: PathBuf,
+        /// Run until this simulated time [default: the scenario file's duration].
+        #[arg(long, value_name = "S")]
+        duration: Option<f64>,
+        /// The scenario file, if not where the checkpoint says it was (it must be
+        /// the scenario the run was started from).
+        #[arg(long, value_name = "FILE")]
+        scenario: Option<PathBuf>,
+        /// Write DIR/checkpoint every S simulated seconds [default: as the run that wrote it].
+        #[arg(long, value_name = "S")]
+        checkpoint_every: Option<f64>,
+        /// Threads within the run: outputs are the same to the byte for any number.
+        #[arg(long, default_value_t = std::num::NonZeroUsize::MIN)]
+        threads: std::num::NonZeroUsize,
+        /// No progress bar.
+        #[arg(long, short)]
+        quiet: bool,
     },
     /// Draw the figures of a run, `compare` or sweep output directory into DIR/figures/ (SVG and PNG).
     ///
@@ -311,13 +337,20 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             backend,
             plot,
             replay,
+            checkpoint_every,
         } => {
             let s = load_sim(&sim)?;
             let out = sim
                 .out
                 .clone()
                 .unwrap_or_else(|| default_out(&sim.scenario, backend.name()));
-            let code = run_one(&s, backend, &out, &sim)?;
+            let opts = RunOptions {
+                quiet: sim.quiet,
+                require_no_contact: sim.require_no_contact,
+                threads: sim.threads.get(),
+                checkpoint_every,
+            };
+            let code = run_one(&s, backend, &out, &opts, None)?;
             if plot {
                 report(swarmfind::plot::plot_dir(&out)?);
             }
@@ -326,6 +359,21 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             }
             Ok(code)
         }
+        Command::Resume {
+            dir,
+            duration,
+            scenario,
+            checkpoint_every,
+            threads,
+            quiet,
+        } => resume(
+            &dir,
+            duration,
+            scenario.as_deref(),
+            checkpoint_every,
+            threads.get(),
+            quiet,
+        ),
         Command::Plot { dir } => {
             report(swarmfind::plot::plot_dir(&dir)?);
             Ok(ExitCode::SUCCESS)
@@ -799,21 +847,80 @@ fn warn_unstable(backend: BackendKind, departure: Option<&swarmfind::sim::stabil
     }
 }
 
-fn run_one(s: &Scenario, backend: BackendKind, out: &Path, sim: &SimArgs) -> anyhow::Result<ExitCode> {
-    let bar = progress_bar(s.steps(), sim.quiet, backend.name());
+/// How `run` and `resume` run one scenario.
+struct RunOptions {
+    quiet: bool,
+    require_no_contact: bool,
+    threads: usize,
+    checkpoint_every: Option<f64>,
+}
+
+/// `swarmfind resume DIR`: the scenario the checkpoint names (or `--scenario`),
+/// on the backend it names, continued into DIR.
+fn resume(
+    dir: &Path,
+    duration: Option<f64>,
+    scenario: Option<&Path>,
+    checkpoint_every: Option<f64>,
+    threads: usize,
+    quiet: bool,
+) -> anyhow::Result<ExitCode> {
+    let checkpoint = swarmfind::sim::Checkpoint::read(&dir.join("checkpoint"))?;
+    let info = checkpoint.info.clone();
+    let file = match (scenario, &info.scenario_file) {
+        (Some(f), _) => f.to_path_buf(),
+        (None, Some(f)) => f.clone(),
+        (None, None) => {
+            return Err(Error::checkpoint(
+                dir.join("checkpoint"),
+                "saved from a scenario that was not read from a file: name it with --scenario FILE",
+            )
+            .into());
+        }
+    };
+    let mut s = load(&file, duration)?.with_record_format(info.record_format);
+    // The run's records name the file as the run that wrote the checkpoint named it.
+    s.source = info.scenario_file.clone().or(s.source);
+    let backend: BackendKind = info
+        .backend
+        .parse()
+        .map_err(|e: String| Error::checkpoint(dir.join("checkpoint"), e))?;
+    let opts = RunOptions {
+        quiet,
+        require_no_contact: info.require_no_contact,
+        threads,
+        checkpoint_every: checkpoint_every.or(info.checkpoint_every),
+    };
+    run_one(&s, backend, dir, &opts, Some(checkpoint))
+}
+
+fn run_one(
+    s: &Scenario,
+    backend: BackendKind,
+    out: &Path,
+    opts: &RunOptions,
+    resume: Option<swarmfind::sim::Checkpoint>,
+) -> anyhow::Result<ExitCode> {
+    let bar = progress_bar(s.steps(), opts.quiet, backend.name());
     let mut tick = |p: Progress| {
         if let Some(b) = &bar {
             b.set_position(p.step);
             b.set_message(format!("t = {:.0}/{:.0} s", p.t, s.duration));
         }
     };
-    let outcome = Run::builder(s)
+    let mut builder = Run::builder(s)
         .backend_kind(backend)
         .out_dir(out)
-        .require_no_contact(sim.require_no_contact)
-        .threads(sim.threads.get())
-        .progress(&mut tick)
-        .run()?;
+        .require_no_contact(opts.require_no_contact)
+        .threads(opts.threads)
+        .progress(&mut tick);
+    if let Some(every) = opts.checkpoint_every {
+        builder = builder.checkpoint_every(every);
+    }
+    if let Some(c) = resume {
+        builder = builder.resume_from(c);
+    }
+    let outcome = builder.run()?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }
