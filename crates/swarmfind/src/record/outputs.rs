@@ -20,6 +20,8 @@ pub struct OutputFiles {
     /// tables (`recorder`: `run.mcap`).
     recorder: Option<Box<dyn Observer + Send>>,
     format: RecordFormat,
+    /// Started from a checkpoint ([`OutputFiles::resume`]).
+    resumed: bool,
 }
 
 impl OutputFiles {
@@ -30,6 +32,7 @@ impl OutputFiles {
             files: None,
             recorder: None,
             format: RecordFormat::Csv,
+            resumed: false,
         }
     }
 }
@@ -98,6 +101,7 @@ impl OutputFiles {
             )?,
             MetricsWriter::resume_as(&dir.join(format.file("metrics")), format, &mark.metrics)?,
         ));
+        self.resumed = true;
         Ok(())
     }
 }
@@ -170,6 +174,9 @@ impl Observer for OutputFiles {
         };
         if recorded {
             remove_other_format(&self.dir, self.format)?;
+            if self.resumed {
+                remove_stopped_temporaries(&self.dir, self.format);
+            }
             contacts::write_csv(&self.dir.join("contacts.csv"), end.contacts)?;
             end.summary.write(&self.dir.join("summary.json"))?;
         }
@@ -190,6 +197,25 @@ fn recorder(dir: &Path, format: RecordFormat) -> Result<Option<Box<dyn Observer 
             feature: "mcap",
             what: format!("{}: record_format = \"mcap\"", dir.join("run.mcap").display()),
         }),
+    }
+}
+
+/// Removes the hidden temporary tables that a killed run left in `dir` and a
+/// resumed run took up: once the resumed run's tables are in place, a resume
+/// from any of its checkpoints takes them up from those instead. Best effort: a
+/// file left behind is only litter, which the next run into `dir` clears.
+fn remove_stopped_temporaries(dir: &Path, format: RecordFormat) {
+    let prefixes = [
+        format!(".{}.tmp.", format.file("trajectory")),
+        format!(".{}.tmp.", format.file("metrics")),
+    ];
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if prefixes.iter().any(|p| name.starts_with(p.as_str())) {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
     }
 }
 
