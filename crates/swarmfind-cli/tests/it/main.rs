@@ -9,6 +9,7 @@ mod sweeps;
 
 mod atomic_outputs;
 mod bad_input;
+mod checkpoint;
 mod contacts;
 mod deploy;
 mod events;
