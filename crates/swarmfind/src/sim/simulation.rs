@@ -85,8 +85,11 @@ pub(crate) struct SimState {
     next_event: usize,
     present: Option<Vec<bool>>,
     next_presence: usize,
-    ring: Option<(Vec<Vector2<f64>>, Vec<Vector2<f64>>)>,
+    ring: Option<Ring>,
 }
+
+/// The sensing layer's delay buffers: past positions and velocities.
+type Ring = (Vec<Vector2<f64>>, Vec<Vector2<f64>>);
 
 impl<'s> Simulation<'s> {
     /// The state to save, between two steps (after [`Simulation::advance`]).
