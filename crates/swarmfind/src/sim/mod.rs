@@ -5,13 +5,13 @@
 //! ([`StopReason`](crate::StopReason)); its [`stability_monitor`] watches the
 //! step against the stability bound.
 
-pub mod checkpoint;
+mod checkpoint;
 mod imperfect_sensing;
 mod run;
 mod simulation;
 pub mod stability_monitor;
 mod unicycle_hands;
 
-pub use checkpoint::{Checkpoint, CheckpointInfo};
+pub use checkpoint::{Checkpoint, CheckpointInfo, FORMAT_VERSION, MAGIC, scenario_hash, scenario_json_hash};
 pub use run::{Outcome, Progress, Run, RunBuilder};
 pub use simulation::{Simulation, time_at};

@@ -344,7 +344,7 @@ fn resume_outputs(
     };
     let json = files.dir().join("scenario.json");
     let text = std::fs::read_to_string(&json).map_err(|e| Error::read(&json, e))?;
-    if crate::sim::checkpoint::scenario_json_hash(&text) != Some(c.info.scenario_hash) {
+    if super::checkpoint::scenario_json_hash(&text) != Some(c.info.scenario_hash) {
         return Err(c.error(format!(
             "saved from another scenario than the run in {} (its scenario.json)",
             files.dir().display()
