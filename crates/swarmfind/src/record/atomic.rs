@@ -12,6 +12,10 @@ pub struct AtomicFile {
     target: PathBuf,
     tmp: PathBuf,
     writer: Option<BufWriter<File>>,
+    /// A checkpoint points at the temporary file ([`AtomicFile::mark`]): it is
+    /// kept when the file is abandoned, so that a run dropped after its
+    /// checkpoint can still be resumed.
+    marked: bool,
 }
 
 fn write_err(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
@@ -34,6 +38,7 @@ impl AtomicFile {
             target: target.to_path_buf(),
             tmp,
             writer: Some(BufWriter::with_capacity(1 << 16, file)),
+            marked: false,
         })
     }
 
@@ -56,6 +61,7 @@ impl AtomicFile {
             target: target.to_path_buf(),
             tmp,
             writer: Some(BufWriter::with_capacity(1 << 16, file)),
+            marked: false,
         };
         let copied = std::io::copy(&mut (&mut from).take(len), me.writer()).map_err(|e| Error::read(source, e))?;
         if copied != len {
@@ -69,8 +75,11 @@ impl AtomicFile {
 
     /// Flushes and syncs what was written so far, for a checkpoint: the name of
     /// the temporary file (in the target's directory) and its length in bytes,
-    /// which [`AtomicFile::resume`] takes back.
+    /// which [`AtomicFile::resume`] takes back. From then on the temporary
+    /// file outlives an abandoned `AtomicFile` (a crash or a dropped run): the
+    /// checkpoint needs it.
     pub fn mark(&mut self) -> Result<(String, u64)> {
+        self.marked = true;
         let target = self.target.clone();
         let w = self.writer();
         w.flush().map_err(write_err(&target))?;
@@ -134,7 +143,7 @@ impl Write for AtomicFile {
 
 impl Drop for AtomicFile {
     fn drop(&mut self) {
-        if self.writer.take().is_some() {
+        if self.writer.take().is_some() && !self.marked {
             let _ = std::fs::remove_file(&self.tmp);
         }
     }
