@@ -5,6 +5,7 @@
 mod common;
 mod sweeps;
 
+mod checkpoint;
 mod determinism;
 mod docs;
 mod examples;

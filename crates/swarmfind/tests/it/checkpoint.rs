@@ -1,0 +1,144 @@
+//! Checkpoints through the library (docs/CHECKPOINTS.md): a run ticked k steps,
+//! saved with `Run::save` and dropped, resumes through `RunBuilder::resume_from`
+//! into files equal byte for byte to the uninterrupted run's; a checkpoint
+//! survives its bytes round trip; a bad one is `Error::Checkpoint`, exit code 2.
+
+use std::path::Path;
+
+use swarmfind::Error;
+use swarmfind::backend::BackendKind;
+use swarmfind::scenario::Scenario;
+use swarmfind::sim::{Checkpoint, Run};
+
+use crate::common::{run_into, scenario, temp_dir};
+
+/// The bytes of every file in `dir` but the checkpoint and hidden files, with
+/// the `wall_seconds` lines left out.
+fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| !n.starts_with('.') && n != "checkpoint")
+        .map(|n| {
+            let bytes = std::fs::read(dir.join(&n)).unwrap();
+            let bytes = if n.ends_with(".json") {
+                String::from_utf8(bytes)
+                    .unwrap()
+                    .lines()
+                    .filter(|l| !l.contains("\"wall_seconds\""))
+                    .collect::<Vec<_>>()
+                    .join("\n")
+                    .into_bytes()
+            } else {
+                bytes
+            };
+            (n, bytes)
+        })
+        .collect();
+    out.sort();
+    out
+}
+
+fn short(stem: &str, seconds: f64) -> Scenario {
+    scenario(stem).with_duration(seconds)
+}
+
+/// Ticks `k` steps into `dir` with a checkpoint every 0.5 s, saves at step `k`,
+/// and drops the run without finishing it.
+fn stop_after(s: &Scenario, kind: BackendKind, dir: &Path, k: u64) {
+    let mut run = Run::builder(s)
+        .backend_kind(kind)
+        .out_dir(dir)
+        .checkpoint_every(0.5)
+        .start()
+        .unwrap();
+    while run.sim().steps_done() < k {
+        assert!(run.tick().unwrap());
+    }
+    run.save(&dir.join("checkpoint")).unwrap();
+    // Dropped, not finished: only hidden temporaries hold the tables.
+}
+
+both_backends!(a_dropped_run_resumes_byte_identical, |kind| {
+    let s = short("collide", 20.0);
+    let dir = temp_dir("lib-ckpt");
+    let (full, part) = (dir.join("full"), dir.join("part"));
+    run_into(&s, kind, &full);
+    stop_after(&s, kind, &part, 900);
+    assert!(!part.join("trajectory.csv").exists(), "a dropped run commits no table");
+    let c = Checkpoint::read(&part.join("checkpoint")).unwrap();
+    assert_eq!((c.info.step, c.info.backend.as_str()), (900, kind.name()));
+    // On 2 threads, the scenario read anew: the same files.
+    let s = short("collide", 20.0);
+    let outcome = Run::builder(&s)
+        .backend_kind(kind)
+        .out_dir(&part)
+        .threads(2)
+        .resume_from(c)
+        .start()
+        .unwrap()
+        .run_to_end()
+        .unwrap();
+    assert_eq!(outcome.summary.steps, s.steps());
+    assert!(
+        outcome.summary.contacts > 0,
+        "collide.toml collides: contacts cross the checkpoint"
+    );
+    assert_eq!(files(&full), files(&part));
+    std::fs::remove_dir_all(&dir).unwrap();
+});
+
+#[test]
+fn a_checkpoint_survives_its_bytes_and_refuses_damage() {
+    let s = short("paper_fig8_9", 3.0);
+    let dir = temp_dir("lib-ckpt-bytes");
+    stop_after(&s, BackendKind::Ideal, &dir, 120);
+    let path = dir.join("checkpoint");
+    let bytes = std::fs::read(&path).unwrap();
+    let c = Checkpoint::from_bytes(&bytes, &path).unwrap();
+    assert_eq!(c.to_bytes().unwrap(), bytes, "read and written back, the same bytes");
+    assert_eq!(c.info.swarmfind_version, env!("CARGO_PKG_VERSION"));
+    assert_eq!(c.info.scenario_hash, swarmfind::sim::scenario_hash(&s));
+    assert_eq!(&bytes[..8], swarmfind::sim::MAGIC);
+    let refused = |b: &[u8], phrase: &str| {
+        let e = Checkpoint::from_bytes(b, &path).unwrap_err();
+        assert!(matches!(&e, Error::Checkpoint { path: p, .. } if p == &path), "{e}");
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.to_string().contains(phrase), "`{phrase}` in {e}");
+        assert!(e.to_string().starts_with(&path.display().to_string()), "{e}");
+    };
+    refused(&bytes[..bytes.len() - 1], "truncated");
+    refused(&bytes[..5], "truncated");
+    let mut longer = bytes.clone();
+    longer.push(0);
+    refused(&longer, "more than");
+    for k in [30, bytes.len() / 2, bytes.len() - 1] {
+        let mut bad = bytes.clone();
+        bad[k] ^= 1;
+        refused(&bad, "corrupted");
+    }
+    let mut other = bytes.clone();
+    other[8] = 2;
+    refused(&other, "format version 2");
+    // Another scenario, and one too short to reach the checkpoint.
+    let other = scenario("paper_fig6_7");
+    let e = c.check_scenario(&other).unwrap_err();
+    assert!(e.to_string().contains("another scenario"), "{e}");
+    assert!(
+        c.check_scenario(&s.clone().with_duration(60.0)).is_ok(),
+        "a longer run resumes"
+    );
+    let e = c.check_scenario(&s.clone().with_duration(1.0)).unwrap_err();
+    assert!(e.to_string().contains("beyond the run's duration"), "{e}");
+    // On the other backend.
+    let e = Run::builder(&s)
+        .backend_kind(BackendKind::Rapier)
+        .out_dir(&dir)
+        .resume_from(c)
+        .start()
+        .err()
+        .expect("refused");
+    assert!(e.to_string().contains("saved from a run on ideal"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
