@@ -526,3 +526,80 @@ fn checkpoints_of_parquet_runs_are_refused_with_exit_code_2() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("must be a positive number of seconds"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn sigkill_at_100_moments_leaves_a_checkpoint_that_resumes_byte_identical() {
+    // The run and then its resumptions are killed at pseudo-random moments, 100
+    // times, checkpoint writes and the resumptions' copying of the tables
+    // included (a checkpoint every 2 simulated s, a few ms of wall time each).
+    // After every kill the checkpoint there, if any, must read (the previous or
+    // the new one, never a torn one); at the end the run goes on from the last
+    // and must equal the run that was never stopped.
+    let sc = shipped("paper_fig8_9");
+    let dir = temp_dir("ckpt-sigkill");
+    let (full, part) = (dir.join("full"), dir.join("part"));
+    ok(&["run", s(&sc), "--backend", "rapier", "--out", s(&full)], &[]);
+    let checkpoint = part.join("checkpoint");
+    let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
+    let (mut kills, mut steps_seen) = (0, std::collections::BTreeSet::new());
+    let (mut finished, mut mid_write) = (false, 0);
+    while kills < 100 {
+        let mut c = bin();
+        if checkpoint.is_file() {
+            c.args(["resume", s(&part), "--quiet"]);
+        } else {
+            c.args([
+                "run",
+                s(&sc),
+                "--backend",
+                "rapier",
+                "--quiet",
+                "--checkpoint-every",
+                "2",
+                "--out",
+                s(&part),
+            ]);
+        }
+        let mut child = c.stderr(std::process::Stdio::null()).spawn().unwrap();
+        seed = seed
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        let wait = Duration::from_micros(3_000 + (seed >> 33) % 60_000);
+        std::thread::sleep(wait);
+        if let Some(status) = child.try_wait().unwrap() {
+            assert!(status.success(), "a run that was not killed succeeds");
+            finished = true;
+            break;
+        }
+        child.kill().unwrap();
+        child.wait().unwrap();
+        kills += 1;
+        // A kill in the middle of a checkpoint's write leaves its hidden temporary.
+        for e in std::fs::read_dir(&part).into_iter().flatten().flatten() {
+            if e.file_name().to_string_lossy().starts_with(".checkpoint.tmp.") {
+                mid_write += 1;
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+        if checkpoint.is_file() {
+            let c = swarmfind::sim::Checkpoint::read(&checkpoint)
+                .unwrap_or_else(|e| panic!("after kill {kills}, the checkpoint does not read: {e}"));
+            steps_seen.insert(c.info.step);
+        }
+    }
+    eprintln!(
+        "killed {kills} times, {mid_write} of them while a checkpoint was being written; \
+         checkpoints seen at {} steps; finished unkilled: {finished}",
+        steps_seen.len()
+    );
+    assert!(
+        kills >= 10 && steps_seen.len() >= 5,
+        "killed {kills} times, checkpoints seen at {} steps: the kills must fall along the run",
+        steps_seen.len()
+    );
+    if !finished {
+        ok(&["resume", s(&part)], &[]);
+    }
+    assert_same_outputs(&full, &part);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
