@@ -215,7 +215,9 @@ impl<'a> RunBuilder<'a> {
                     e.start(scenario)?;
                 }
             }
-            Some(c) => resume_outputs(c, scenario, files.as_mut(), events.as_mut())?,
+            // Checked now, taken up once the state is back in place, so that a
+            // checkpoint that does not fit leaves the directory as it was.
+            Some(c) => check_outputs(c, files.as_ref(), events.is_some())?,
         }
         let mut observers = self.observers;
         for o in &mut observers {
@@ -272,6 +274,12 @@ impl<'a> RunBuilder<'a> {
             }
             metrics = state.metrics;
             wall = Duration::from_secs_f64(state.wall_seconds.max(0.0));
+            if let (Some(f), Some(mark)) = (files.as_mut(), &state.outputs) {
+                f.resume(scenario, mark)?;
+            }
+            if let (Some(e), Some(reached)) = (events.as_mut(), state.events_reached) {
+                e.resume(scenario, reached)?;
+            }
         }
         Ok(Run {
             scenario,
@@ -328,20 +336,19 @@ fn checkpoint_plan(scenario: &Scenario, seconds: f64, out: Option<&Path>) -> Res
     })
 }
 
-/// Takes up the output files where the checkpoint `c` left them, after checking
-/// that the directory holds the run it was saved from (its `scenario.json`).
-fn resume_outputs(
-    c: &Checkpoint,
-    scenario: &Scenario,
-    files: Option<&mut OutputFiles>,
-    events: Option<&mut EventsFile>,
-) -> Result<()> {
+/// Checks that the checkpoint `c` can take up the output files of this run:
+/// it has their positions (and `events.csv`'s), and the directory holds the
+/// run it was saved from (its `scenario.json`).
+fn check_outputs(c: &Checkpoint, files: Option<&OutputFiles>, events: bool) -> Result<()> {
     let Some(files) = files else {
         return Ok(());
     };
-    let Some(mark) = &c.state.outputs else {
+    if c.state.outputs.is_none() {
         return Err(c.error("saved from a run without output files, and this run has some"));
-    };
+    }
+    if events && c.state.events_reached.is_none() {
+        return Err(c.error("saved from a run without events.csv"));
+    }
     let json = files.dir().join("scenario.json");
     let text = std::fs::read_to_string(&json).map_err(|e| Error::read(&json, e))?;
     if super::checkpoint::scenario_json_hash(&text) != Some(c.info.scenario_hash) {
@@ -349,14 +356,6 @@ fn resume_outputs(
             "saved from another scenario than the run in {} (its scenario.json)",
             files.dir().display()
         )));
-    }
-    files.resume(scenario, mark)?;
-    if let Some(e) = events {
-        let reached = c
-            .state
-            .events_reached
-            .ok_or_else(|| c.error("saved from a run without events.csv"))?;
-        e.resume(scenario, reached)?;
     }
     Ok(())
 }
