@@ -878,7 +878,16 @@ fn resume(
             .into());
         }
     };
-    let mut s = load(&file, duration)?.with_record_format(info.record_format);
+    let loaded = match (scenario, load(&file, duration)) {
+        (None, Err(e)) => {
+            return Err(e.context(format!(
+                "the scenario file that {} names (as the run named it); name it with --scenario FILE",
+                dir.join("checkpoint").display()
+            )));
+        }
+        (_, loaded) => loaded?,
+    };
+    let mut s = loaded.with_record_format(info.record_format);
     // The run's records name the file as the run that wrote the checkpoint named it.
     s.source = info.scenario_file.clone().or(s.source);
     let backend: BackendKind = info

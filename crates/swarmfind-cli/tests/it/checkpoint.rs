@@ -603,3 +603,52 @@ fn sigkill_at_100_moments_leaves_a_checkpoint_that_resumes_byte_identical() {
     assert_same_outputs(&full, &part);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn resume_finds_the_scenario_by_the_path_the_run_gave_or_by_scenario() {
+    // Run from the repository's root with a relative path; resumed from elsewhere
+    // the path does not resolve, and --scenario names the file: the records
+    // keep the path as the run gave it.
+    let dir = temp_dir("ckpt-path");
+    let (full, part) = (dir.join("full"), dir.join("part"));
+    let rel = "scenarios/paper_fig8_9.toml";
+    for (out, extra) in [
+        (&full, &["--duration", "30"][..]),
+        (&part, &["--duration", "10", "--checkpoint-every", "3"][..]),
+    ] {
+        let status = bin()
+            .current_dir(root())
+            .args(["run", rel, "--backend", "ideal", "--quiet", "--out", s(out)])
+            .args(extra)
+            .status()
+            .unwrap();
+        assert!(status.success());
+    }
+    let out = bin()
+        .current_dir(&dir)
+        .args(["resume", s(&part), "--duration", "30", "--quiet"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("name it with --scenario FILE"), "{stderr}");
+    assert!(stderr.contains(rel), "{stderr}");
+    let status = bin()
+        .current_dir(&dir)
+        .args([
+            "resume",
+            s(&part),
+            "--duration",
+            "30",
+            "--quiet",
+            "--scenario",
+            s(&shipped("paper_fig8_9")),
+        ])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let json = std::fs::read_to_string(part.join("scenario.json")).unwrap();
+    assert!(json.contains(&format!("\"source\": \"{rel}\"")), "{json}");
+    assert_same_outputs(&full, &part);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
