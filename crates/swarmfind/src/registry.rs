@@ -58,7 +58,7 @@ use serde::de::DeserializeOwned;
 use crate::control::membership::MembershipRule;
 use crate::control::{Controller, ForceTerm};
 use crate::error::{Error, Result};
-use crate::record::{MetricEntry, MetricObserver, Observer, SUMMARY_FIELDS, SinkEntry};
+use crate::record::{MetricEntry, MetricObserver, Observer, Recording, SUMMARY_FIELDS, SinkEntry};
 use crate::scenario::{Catalogue, ControllerEntry, FormatEntry, Parsed, RuleEntry, Scenario, TermEntry};
 
 /// The parameter table of a registered controller, `[params.<name>]`, read
@@ -264,7 +264,7 @@ impl Registry {
         });
         self.sinks.push(SinkEntry {
             name: name.to_string(),
-            make: Box::new(make),
+            make: Box::new(move |dir, s| make(dir, s).map(Recording::Sink)),
         });
         Ok(self)
     }

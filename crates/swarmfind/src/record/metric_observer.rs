@@ -6,7 +6,7 @@
 //! `tracking_error`) are entries of the same list as a metric registered by
 //! name (`swarmfind::registry::Registry::metric`), and every run makes one
 //! instance of each. They read the run's one-pass accumulator
-//! ([`View::metrics`], [`View::instant`]), which the step fills from what it
+//! ([`View::metrics`]), which the step fills from what it
 //! sensed anyway. A registered metric's value is a field of `summary.json`
 //! under its name and a column of `sweep.csv` (after the built-in metrics, in
 //! registration order) and four columns of `aggregate.csv`. The other three
@@ -17,6 +17,7 @@
 use std::sync::{LazyLock, OnceLock};
 
 use super::observer::{Observer, View};
+use super::step_metrics::Metrics;
 use super::summary_metric::Metric;
 use crate::scenario::Scenario;
 
@@ -43,18 +44,17 @@ pub(crate) struct MetricEntry {
     pub builtin: bool,
 }
 
-/// A built-in metric of the states: the latest value that `read` gives
-/// (`read` gives `None` at a state that does not update it).
+/// A built-in metric of the states: `of` the accumulator at the latest state.
+/// (It holds nothing the accumulator does not: a run resumed from a checkpoint,
+/// whose accumulator is restored, has it again at its first state.)
 struct Latest {
-    read: fn(&View) -> Option<Option<f64>>,
+    of: fn(&Metrics) -> Option<f64>,
     value: Option<f64>,
 }
 
 impl Observer for Latest {
     fn step(&mut self, v: &View) -> crate::error::Result<()> {
-        if let Some(x) = (self.read)(v) {
-            self.value = x;
-        }
+        self.value = (self.of)(v.metrics);
         Ok(())
     }
 }
@@ -67,21 +67,19 @@ impl MetricObserver for Latest {
 
 /// The built-in metrics of the states, registered as a user's are.
 pub(crate) fn builtin() -> Vec<MetricEntry> {
-    let entry = |metric: Metric, read: fn(&View) -> Option<Option<f64>>| MetricEntry {
+    let entry = |metric: Metric, of: fn(&Metrics) -> Option<f64>| MetricEntry {
         name: metric.name().to_string(),
-        make: Box::new(move |_: &Scenario| Box::new(Latest { read, value: None }) as Box<dyn MetricObserver>),
+        make: Box::new(move |_: &Scenario| Box::new(Latest { of, value: None }) as Box<dyn MetricObserver>),
         builtin: true,
     };
     // The accumulator holds the run's extremes and first times at every state,
-    // and the errors at the recorded instants (the last is the final state).
+    // and the errors of the latest recorded instant (the last is the final state).
     vec![
-        entry(Metric::AllMembersTime, |v| Some(v.metrics.all_members_time)),
-        entry(Metric::MinRobotDistance, |v| Some(finite(v.metrics.min_robot_distance))),
-        entry(Metric::MinObstacleDistance, |v| {
-            Some(finite(v.metrics.min_obstacle_distance))
-        }),
-        entry(Metric::SpacingError, |v| v.instant.map(|i| i.spacing_error)),
-        entry(Metric::TrackingError, |v| v.instant.map(|i| Some(i.tracking_error))),
+        entry(Metric::AllMembersTime, |m| m.all_members_time),
+        entry(Metric::MinRobotDistance, |m| finite(m.min_robot_distance)),
+        entry(Metric::MinObstacleDistance, |m| finite(m.min_obstacle_distance)),
+        entry(Metric::SpacingError, |m| m.last.and_then(|l| l.spacing_error)),
+        entry(Metric::TrackingError, |m| m.last.map(|l| l.tracking_error)),
     ]
 }
 

@@ -29,9 +29,10 @@ pub(crate) use metric_observer::{
 };
 pub use metric_observer::{MetricObserver, registered_metrics};
 pub use observer::{End, Observer, View};
-pub use outputs::OutputFiles;
+pub use outputs::{OutputFiles, scenario_json};
 pub use read::{COMPARE_RUNS, RunOutput, Trajectory, is_compare_dir};
-pub(crate) use sink::{SinkEntry, builtin as builtin_sinks, install as install_sinks};
+pub use sink::OutputsMark;
+pub(crate) use sink::{Recording, SinkEntry, builtin as builtin_sinks, install as install_sinks};
 pub use step_metrics::{Instant, Metrics};
 pub use summary::{SUMMARY_FIELDS, Summary};
 pub use summary_metric::{Metric, PerMetric};

@@ -13,13 +13,45 @@ use std::path::{Path, PathBuf};
 use std::sync::{LazyLock, OnceLock};
 
 use super::observer::{End, Observer, View};
+use super::table::TableMark;
 use super::trajectory::{MetricsWriter, TrajectoryWriter};
 use crate::error::{Error, Result};
 use crate::scenario::{RecordFormat, Scenario};
 
+/// Where the streamed output files stood at a checkpoint
+/// ([`OutputFiles::mark`](super::OutputFiles::mark)): the two tables of the
+/// built-in sinks, the only recording a checkpoint takes up again.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct OutputsMark {
+    /// `trajectory.csv`.
+    pub trajectory: TableMark,
+    /// `metrics.csv`.
+    pub metrics: TableMark,
+}
+
 /// Makes a run's sink from the output directory (created by the time the sink
 /// starts) and the scenario. An error here ends the run before any file is written.
-pub(crate) type MakeSink = dyn Fn(&Path, &Scenario) -> Result<Box<dyn Observer + Send>> + Send + Sync;
+pub(crate) type MakeSink = dyn Fn(&Path, &Scenario) -> Result<Recording> + Send + Sync;
+
+/// A run's recording, as its sink made it: the built-in tables, which a
+/// checkpoint can take up again (`OutputFiles::mark` and `resume`), or any
+/// other sink, an observer whose state is its own.
+pub(crate) enum Recording {
+    /// `csv` and `parquet`.
+    Tables(Box<Tables>),
+    /// `mcap`, and every registered sink.
+    Sink(Box<dyn Observer + Send>),
+}
+
+impl Recording {
+    /// The recording as the observer of the run.
+    pub(crate) fn observer(&mut self) -> &mut dyn Observer {
+        match self {
+            Recording::Tables(t) => t.as_mut(),
+            Recording::Sink(s) => s.as_mut(),
+        }
+    }
+}
 
 /// One sink, by its `record_format` name (its files are the scenario
 /// catalogue's, under the same name).
@@ -44,16 +76,16 @@ pub(crate) fn builtin() -> Vec<SinkEntry> {
     vec![
         entry(
             "csv",
-            Box::new(|dir, s| Ok(Box::new(Tables::new(dir, RecordFormat::Csv, s)))),
+            Box::new(|dir, s| Ok(Recording::Tables(Box::new(Tables::new(dir, RecordFormat::Csv, s))))),
         ),
         entry("parquet", Box::new(parquet)),
         entry("mcap", Box::new(mcap)),
     ]
 }
 
-fn parquet(dir: &Path, s: &Scenario) -> Result<Box<dyn Observer + Send>> {
+fn parquet(dir: &Path, s: &Scenario) -> Result<Recording> {
     if cfg!(feature = "parquet") {
-        Ok(Box::new(Tables::new(dir, RecordFormat::Parquet, s)))
+        Ok(Recording::Tables(Box::new(Tables::new(dir, RecordFormat::Parquet, s))))
     } else {
         Err(Error::MissingFeature {
             feature: "parquet",
@@ -66,12 +98,14 @@ fn parquet(dir: &Path, s: &Scenario) -> Result<Box<dyn Observer + Send>> {
 }
 
 #[cfg(feature = "mcap")]
-fn mcap(dir: &Path, _: &Scenario) -> Result<Box<dyn Observer + Send>> {
-    Ok(Box::new(super::mcap::McapWriter::new(&dir.join("run.mcap"))))
+fn mcap(dir: &Path, _: &Scenario) -> Result<Recording> {
+    Ok(Recording::Sink(Box::new(super::mcap::McapWriter::new(
+        &dir.join("run.mcap"),
+    ))))
 }
 
 #[cfg(not(feature = "mcap"))]
-fn mcap(dir: &Path, _: &Scenario) -> Result<Box<dyn Observer + Send>> {
+fn mcap(dir: &Path, _: &Scenario) -> Result<Recording> {
     Err(Error::MissingFeature {
         feature: "mcap",
         what: format!("{}: record_format = \"mcap\"", dir.join("run.mcap").display()),
@@ -84,7 +118,7 @@ pub(crate) fn install(entries: Vec<SinkEntry>) -> bool {
 }
 
 /// The sink of `format` for a run of `scenario` into `dir`.
-pub(crate) fn make(format: &RecordFormat, dir: &Path, scenario: &Scenario) -> Result<Box<dyn Observer + Send>> {
+pub(crate) fn make(format: &RecordFormat, dir: &Path, scenario: &Scenario) -> Result<Recording> {
     let entries = INSTALLED.get().unwrap_or(&BUILTIN);
     match entries.iter().find(|e| e.name == format.name()) {
         Some(e) => (e.make)(dir, scenario),
@@ -101,7 +135,7 @@ pub(crate) fn make(format: &RecordFormat, dir: &Path, scenario: &Scenario) -> Re
 
 /// The built-in `csv` and `parquet` sinks: `trajectory` and `metrics` as two
 /// tables, a row per robot and a row per recorded instant.
-struct Tables {
+pub(crate) struct Tables {
     dir: PathBuf,
     format: RecordFormat,
     unicycles: bool,
@@ -116,6 +150,37 @@ impl Tables {
             unicycles: scenario.has_unicycles(),
             files: None,
         }
+    }
+}
+
+impl Tables {
+    /// Where the two tables stand (flushed and synced), for a checkpoint.
+    pub(crate) fn mark(&mut self) -> Result<OutputsMark> {
+        match self.files.as_mut() {
+            Some((traj, met)) => Ok(OutputsMark {
+                trajectory: traj.mark()?,
+                metrics: met.mark()?,
+            }),
+            None => Err(Error::checkpoint(
+                self.dir.join("checkpoint"),
+                "the output files are not started",
+            )),
+        }
+    }
+
+    /// Takes the two tables up where `mark` left them, in place of [`Observer::start`].
+    pub(crate) fn resume(&mut self, mark: &OutputsMark) -> Result<()> {
+        let (dir, format) = (&self.dir, &self.format);
+        self.files = Some((
+            TrajectoryWriter::resume_in(
+                &dir.join(format.file("trajectory")),
+                format,
+                self.unicycles,
+                &mark.trajectory,
+            )?,
+            MetricsWriter::resume_as(&dir.join(format.file("metrics")), format, &mark.metrics)?,
+        ));
+        Ok(())
     }
 }
 
