@@ -441,10 +441,7 @@ impl RunOutput {
     /// describes (`run.mcap` for an MCAP run, which holds it among other topics;
     /// a registered sink's first file).
     pub fn trajectory_path(dir: &Path, scenario: &ScenarioRecord) -> PathBuf {
-        match &scenario.record_format {
-            f @ (RecordFormat::Csv | RecordFormat::Parquet) => dir.join(f.file("trajectory")),
-            f => dir.join(f.files().first().map_or("run", String::as_str)),
-        }
+        dir.join(scenario.record_format.trajectory_file().unwrap_or_else(|| "run".into()))
     }
 
     /// The neighbour range, m: `r_alpha` (or Olfati-Saber's `r`, for such a run).

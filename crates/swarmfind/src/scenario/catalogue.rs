@@ -202,6 +202,16 @@ impl RecordFormat {
     pub fn files(&self) -> &'static [String] {
         format_files(self.name()).unwrap_or(&[])
     }
+
+    /// The file that holds a run's trajectory in this format: `trajectory.csv`
+    /// or `.parquet` for the tables, else the format's first file (`run.mcap`,
+    /// which holds it among other topics); `None` for a name no sink has.
+    pub fn trajectory_file(&self) -> Option<String> {
+        match self {
+            RecordFormat::Csv | RecordFormat::Parquet => Some(self.file("trajectory")),
+            _ => self.files().first().cloned(),
+        }
+    }
 }
 
 /// A format of this process's sinks (the CLI's `--record-format`).

@@ -99,12 +99,8 @@ fn completed(ctx: &Ctx, dir: &Path, point: &RunPoint) -> Option<Summary> {
     if rec.fingerprint != ctx.fingerprint || rec.run_id != point.id || rec.seed != point.seed {
         return None;
     }
-    // Kept runs: the recording in any `record_format` (the trajectory table, or
-    // the first file of another sink: an MCAP run's is in run.mcap).
-    let recorded = |f: &RecordFormat| match f {
-        RecordFormat::Csv | RecordFormat::Parquet => dir.join(f.file("trajectory")).is_file(),
-        _ => f.files().first().is_some_and(|name| dir.join(name).is_file()),
-    };
+    // Kept runs: the trajectory in any `record_format` (an MCAP run's is in run.mcap).
+    let recorded = |f: &RecordFormat| f.trajectory_file().is_some_and(|name| dir.join(name).is_file());
     if ctx.keep_runs && !RecordFormat::all().iter().any(recorded) {
         return None;
     }
