@@ -7,16 +7,18 @@
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use swarmfind::Error;
 use swarmfind::backend::BackendKind;
 use swarmfind::registry::Registry;
 use swarmfind::scenario::Scenario;
 use swarmfind::sim::Progress;
 use swarmfind::sim::Run;
+use swarmfind::{Error, StopReason};
 
 #[derive(Parser)]
 #[command(
@@ -73,7 +75,8 @@ enum Command {
         #[arg(long)]
         replay: bool,
         /// Write OUT/checkpoint (atomically) every S simulated seconds, from which
-        /// `swarmfind resume OUT` continues the run (CSV records only).
+        /// `swarmfind resume OUT` continues the run (CSV records only). A run
+        /// stopped by SIGTERM or SIGINT writes one anyway, and exits with code 75.
         #[arg(long, value_name = "S")]
         checkpoint_every: Option<f64>,
     },
@@ -82,7 +85,8 @@ enum Command {
     Resume {
         /// The output directory of the run.
         dir: PathBuf,
-        /// Run until this simulated time [default: the scenario file's duration].
+        /// Run until this simulated time [default: the duration of the run that wrote
+        /// the checkpoint, or the scenario file's if that run had reached it].
         #[arg(long, value_name = "S")]
         duration: Option<f64>,
         /// The scenario file, if not where the checkpoint says it was (it must be
@@ -166,6 +170,11 @@ enum Command {
         /// Take on more than 100000 runs in this call (without it such a sweep is refused at once).
         #[arg(long)]
         allow_large: bool,
+        /// Every run writes DIR/runs/<id>/checkpoint every S simulated seconds, so that
+        /// a sweep killed outright resumes its runs in flight (on SIGTERM or SIGINT they
+        /// write one anyway, and the sweep exits with code 75).
+        #[arg(long, value_name = "S")]
+        checkpoint_every: Option<f64>,
         /// No progress bar.
         #[arg(long, short)]
         quiet: bool,
@@ -433,6 +442,7 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             keep_runs,
             backend,
             allow_large,
+            checkpoint_every,
             quiet,
         } => run_sweep(
             &sweep,
@@ -442,6 +452,7 @@ fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
             keep_runs,
             backend,
             allow_large,
+            checkpoint_every,
             quiet,
         ),
         Command::Falsify {
@@ -595,9 +606,19 @@ fn run_sweep(
     keep_runs: bool,
     backend: Option<BackendKind>,
     allow_large: bool,
+    checkpoint_every: Option<f64>,
     quiet: bool,
 ) -> anyhow::Result<ExitCode> {
     use swarmfind::sweep::{SweepOptions, SweepProgress, limits};
+    if let Some(s) = checkpoint_every
+        && !(s.is_finite() && s > 0.0)
+    {
+        anyhow::bail!(Error::checkpoint(
+            out.join("runs"),
+            format!("--checkpoint-every must be a positive number of seconds, got {s}")
+        ));
+    }
+    let signals = Signals::catch()?;
     let sweep = swarmfind::sweep::Sweep::from_file(file)?;
     limits::check_size(&sweep, shard, allow_large)?;
     let total = limits::shard_len(sweep.len(), shard);
@@ -625,13 +646,16 @@ fn run_sweep(
             backend,
             allow_large,
             progress: Some(&tick),
+            checkpoint_every,
+            interrupt: Some(&signals.raised),
         },
-    )?;
+    );
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    let report = report?;
     println!(
-        "{}: {} of sweep {} on {}: {} runs: ran {}, done before {}, not ok {}; table {}",
+        "{}: {} of sweep {} on {}: {} runs: ran {} (resumed {}), done before {}, not ok {}; table {}",
         out.display(),
         report
             .shard
@@ -641,6 +665,7 @@ fn run_sweep(
         report.backend,
         report.table.rows.len(),
         report.executed,
+        report.resumed,
         report.skipped,
         report.failed,
         out.join("sweep.csv").display()
@@ -854,6 +879,37 @@ fn warn_unstable(backend: BackendKind, departure: Option<&swarmfind::sim::stabil
     }
 }
 
+/// SIGTERM and SIGINT, caught for a run or a sweep: the first raises the flag
+/// that they poll between steps ([`swarmfind::sim::RunBuilder::interrupt`]); a
+/// second ends the process at once, with exit code 128 + the signal, as if
+/// uncaught. Only the commands that poll the flag catch them.
+struct Signals {
+    raised: Arc<AtomicBool>,
+    /// The signal that raised it.
+    which: Arc<AtomicUsize>,
+}
+
+impl Signals {
+    fn catch() -> anyhow::Result<Signals> {
+        use signal_hook::consts::{SIGINT, SIGTERM};
+        let raised = Arc::new(AtomicBool::new(false));
+        let which = Arc::new(AtomicUsize::new(0));
+        for sig in [SIGTERM, SIGINT] {
+            // In this order: a signal that finds the flag raised ends the process.
+            signal_hook::flag::register_conditional_shutdown(sig, 128 + sig, Arc::clone(&raised))?;
+            signal_hook::flag::register_usize(sig, Arc::clone(&which), sig as usize)?;
+            signal_hook::flag::register(sig, Arc::clone(&raised))?;
+        }
+        Ok(Signals { raised, which })
+    }
+
+    /// 128 + the signal that raised the flag, the exit code of an interrupted
+    /// run that cannot be resumed.
+    fn exit_code(&self) -> u8 {
+        (128 + self.which.load(Ordering::Relaxed)).min(255) as u8
+    }
+}
+
 /// How `run` and `resume` run one scenario.
 struct RunOptions {
     quiet: bool,
@@ -895,6 +951,14 @@ fn resume(
         (_, loaded) => loaded?,
     };
     let mut s = loaded.with_record_format(info.record_format);
+    // A run that did not reach its own duration (interrupted, killed) goes on
+    // to it; one stopped there by --duration, to the scenario file's.
+    if duration.is_none() {
+        let own = s.clone().with_duration(info.duration);
+        if own.steps() > info.step {
+            s = own;
+        }
+    }
     // The run's records name the file as the run that wrote the checkpoint named it.
     s.source = info.scenario_file.clone().or(s.source);
     let backend: BackendKind = info
@@ -924,11 +988,13 @@ fn run_one(
             b.set_message(format!("t = {:.0}/{:.0} s", p.t, s.duration));
         }
     };
+    let signals = Signals::catch()?;
     let mut builder = Run::builder(s)
         .backend_kind(backend)
         .out_dir(out)
         .require_no_contact(opts.require_no_contact)
         .threads(opts.threads)
+        .interrupt(&signals.raised)
         .progress(&mut tick);
     if let Some(every) = opts.checkpoint_every {
         builder = builder.checkpoint_every(every);
@@ -958,12 +1024,30 @@ fn run_one(
         m.contacts,
         m.status
     );
-    match outcome.failure {
-        Some(e) => {
+    match (outcome.failure, outcome.stop, outcome.checkpoint) {
+        (Some(e), _, _) => {
             eprintln!("error: {e}");
             Ok(ExitCode::from(e.exit_code() as u8))
         }
-        None => Ok(ExitCode::SUCCESS),
+        (None, StopReason::Interrupted, Some(checkpoint)) => {
+            eprintln!(
+                "interrupted at t = {} s; its checkpoint is {}: `swarmfind resume {}` goes on",
+                outcome.summary.simulated_seconds,
+                checkpoint.display(),
+                out.display()
+            );
+            Ok(ExitCode::from(swarmfind::EXIT_INTERRUPTED as u8))
+        }
+        (None, StopReason::Interrupted, None) => {
+            eprintln!(
+                "interrupted at t = {} s; the outputs so far are in {}, and this run cannot be resumed \
+                 (see docs/CHECKPOINTS.md)",
+                outcome.summary.simulated_seconds,
+                out.display()
+            );
+            Ok(ExitCode::from(signals.exit_code()))
+        }
+        (None, _, _) => Ok(ExitCode::SUCCESS),
     }
 }
 

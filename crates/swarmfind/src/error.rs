@@ -229,6 +229,15 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// The run's interrupt flag was raised ([`crate::sim::RunBuilder::interrupt`],
+    /// set by SIGTERM or SIGINT on the command line) and a sweep stopped before
+    /// its end (exit code [`EXIT_INTERRUPTED`]): every run in flight finished its
+    /// step and wrote its checkpoint, and the same sweep resumes them.
+    #[error("interrupted: {message}")]
+    Interrupted {
+        /// What was done and how to go on.
+        message: String,
+    },
     /// A backend is not available or cannot run this scenario (exit code 2).
     #[error("backend `{backend}`: {message}")]
     Backend {
@@ -263,6 +272,9 @@ pub enum StopReason {
     ForbiddenContact,
     /// rapier quarantined a body whose state went non-finite.
     QuarantinedBody,
+    /// Its interrupt flag was raised (SIGTERM or SIGINT on the command line):
+    /// it stopped between two steps, after writing a checkpoint if it could.
+    Interrupted,
 }
 
 impl StopReason {
@@ -274,6 +286,7 @@ impl StopReason {
             StopReason::OverflowAhead => "overflow_ahead",
             StopReason::ForbiddenContact => "forbidden_contact",
             StopReason::QuarantinedBody => "quarantined_body",
+            StopReason::Interrupted => "interrupted",
         }
     }
 }
@@ -284,11 +297,18 @@ impl fmt::Display for StopReason {
     }
 }
 
+/// The exit code of a run or sweep that a signal interrupted and that resumes
+/// from its checkpoints: 75, `EX_TEMPFAIL` of BSD's sysexits.h ("try again
+/// later"), which no other outcome uses.
+pub const EXIT_INTERRUPTED: i32 = 75;
+
 impl Error {
-    /// The process exit code: 1 for a failed simulation, 2 for bad input.
+    /// The process exit code: 1 for a failed simulation, 2 for bad input,
+    /// [`EXIT_INTERRUPTED`] for an interrupted sweep.
     pub fn exit_code(&self) -> i32 {
         match self {
             Error::Simulation { .. } | Error::ContactFound { .. } => 1,
+            Error::Interrupted { .. } => EXIT_INTERRUPTED,
             _ => 2,
         }
     }

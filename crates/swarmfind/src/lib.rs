@@ -113,4 +113,4 @@ pub mod sweep;
 pub mod testing;
 pub mod threads;
 
-pub use error::{Error, InputError, InputErrors, Result, StopReason};
+pub use error::{EXIT_INTERRUPTED, Error, InputError, InputErrors, Result, StopReason};

@@ -41,7 +41,7 @@ fn outputs(dir: &Path) -> Vec<String> {
 
 /// Every output file of `b` equals `a`'s byte for byte, but for the lines of
 /// `wall_seconds` in JSON files.
-fn assert_same_outputs(a: &Path, b: &Path) {
+pub(crate) fn assert_same_outputs(a: &Path, b: &Path) {
     let names = outputs(a);
     assert_eq!(
         names,

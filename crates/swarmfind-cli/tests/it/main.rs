@@ -15,6 +15,7 @@ mod deploy;
 mod events;
 mod falsify;
 mod imperfect_input;
+mod interrupt;
 mod mcap_output;
 mod olfati_saber;
 mod parquet_output;

@@ -141,6 +141,8 @@ fn kept_sweep_runs_in_mcap_count_as_complete() {
         backend: None,
         allow_large: false,
         progress: None,
+        checkpoint_every: None,
+        interrupt: None,
     };
     let first = sweep::run(&s, opts()).unwrap();
     assert_eq!((first.executed, first.skipped, first.failed), (2, 0, 0));

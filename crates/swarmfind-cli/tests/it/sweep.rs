@@ -202,6 +202,8 @@ fn resume_runs_only_what_is_missing() {
         backend: None,
         allow_large: false,
         progress: None,
+        checkpoint_every: None,
+        interrupt: None,
     };
     let kept = sweep::run(&s, opts()).unwrap();
     assert_eq!((kept.executed, kept.skipped), (12, 0));
@@ -228,6 +230,8 @@ fn a_directory_of_another_sweep_is_refused() {
         backend: None,
         allow_large: false,
         progress: None,
+        checkpoint_every: None,
+        interrupt: None,
     };
     let e = sweep::run(&s, opts(None)).unwrap_err();
     assert_eq!(e.exit_code(), 2);

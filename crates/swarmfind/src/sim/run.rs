@@ -2,6 +2,7 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use super::checkpoint::{Checkpoint, CheckpointInfo, RunState, scenario_hash};
@@ -39,6 +40,10 @@ pub struct Outcome {
     pub failure: Option<Error>,
     /// The first time the run left the stability bound (`summary.unstable_since`), if it did.
     pub unstable: Option<Departure>,
+    /// The checkpoint the run wrote when it was interrupted (`stop` is
+    /// [`StopReason::Interrupted`]), from which it resumes; `None` if it was not
+    /// interrupted, or cannot be checkpointed ([`RunBuilder::checkpoint_every`]).
+    pub checkpoint: Option<PathBuf>,
 }
 
 enum BackendChoice {
@@ -74,10 +79,31 @@ pub struct RunBuilder<'a> {
     threads: usize,
     progress: Option<Box<dyn FnMut(Progress) + 'a>>,
     checkpoint_every: Option<f64>,
+    checkpoint_file: Option<PathBuf>,
     resume: Option<Checkpoint>,
+    interrupt: Option<&'a AtomicBool>,
 }
 
 impl<'a> RunBuilder<'a> {
+    /// Stops the run between two steps once `flag` is set, as if its duration
+    /// were over there ([`StopReason::Interrupted`]; the command line sets it on
+    /// SIGTERM and SIGINT): the step under way is finished, a checkpoint is
+    /// written where [`RunBuilder::checkpoint_every`] would write one (if the
+    /// run can be checkpointed: [`Outcome::checkpoint`]), and the outputs so far
+    /// are finished as at any other end. Polled once per step.
+    pub fn interrupt(mut self, flag: &'a AtomicBool) -> Self {
+        self.interrupt = Some(flag);
+        self
+    }
+
+    /// Writes the run's checkpoints to `path` (default: `OUT/checkpoint`, with
+    /// [`RunBuilder::out_dir`]): so a run without an output directory can be
+    /// checkpointed too, its state alone (a sweep's runs are).
+    pub fn checkpoint_file(mut self, path: impl AsRef<Path>) -> Self {
+        self.checkpoint_file = Some(path.as_ref().to_path_buf());
+        self
+    }
+
     /// Writes a checkpoint of the run ([`Run::save`]) to `OUT/checkpoint` every
     /// `seconds` of simulated time (rounded to whole steps, at least one), as the
     /// run goes on (in [`Run::tick`]). Needs an output directory
@@ -185,9 +211,18 @@ impl<'a> RunBuilder<'a> {
     /// state back into them.
     pub fn start(self) -> Result<Run<'a>> {
         let scenario = self.scenario;
+        let checkpoint_path = self
+            .checkpoint_file
+            .clone()
+            .or_else(|| self.out_dir.as_ref().map(|d| d.join("checkpoint")));
         let every = match self.checkpoint_every {
             None => None,
-            Some(seconds) => Some(checkpoint_plan(scenario, seconds, self.out_dir.as_deref())?),
+            Some(seconds) => Some(checkpoint_plan(
+                scenario,
+                seconds,
+                self.out_dir.as_deref(),
+                checkpoint_path.clone(),
+            )?),
         };
         let resume = self.resume;
         if let Some(c) = &resume {
@@ -228,12 +263,21 @@ impl<'a> RunBuilder<'a> {
         for (_, m) in &mut metric_observers {
             m.start(scenario)?;
         }
-        if every.is_some() && (!observers.is_empty() || !crate::record::registered_metrics().is_empty()) {
+        let saveable = observers.is_empty() && crate::record::registered_metrics().is_empty();
+        if let (Some(plan), false) = (&every, saveable) {
             return Err(Error::checkpoint(
-                self.out_dir.as_deref().unwrap_or(Path::new(".")).join("checkpoint"),
+                &plan.path,
                 "a run with observers or registered metrics of its own cannot be checkpointed (their state cannot be saved)",
             ));
         }
+        // Where an interrupted run saves itself: nowhere if it could not
+        // be resumed (its observers, or its output format, cannot be taken up).
+        let resumable = saveable
+            && self
+                .out_dir
+                .as_deref()
+                .is_none_or(|d| OutputFiles::check_resumable(d, &scenario.record_format).is_ok());
+        let interrupt = self.interrupt.map(|flag| (flag, checkpoint_path.filter(|_| resumable)));
         let clock = std::time::Instant::now();
         let controller = self.controller.unwrap_or_else(|| scenario.controller());
         let rule = self.rule.unwrap_or_else(|| scenario.membership_rule());
@@ -296,6 +340,8 @@ impl<'a> RunBuilder<'a> {
             failure: None,
             wall: wall + clock.elapsed(),
             checkpoint: every,
+            interrupt,
+            saved_on_interrupt: None,
         })
     }
 }
@@ -310,21 +356,27 @@ struct CheckpointPlan {
     path: PathBuf,
 }
 
-fn checkpoint_plan(scenario: &Scenario, seconds: f64, out: Option<&Path>) -> Result<CheckpointPlan> {
-    let Some(dir) = out else {
+fn checkpoint_plan(
+    scenario: &Scenario,
+    seconds: f64,
+    out: Option<&Path>,
+    path: Option<PathBuf>,
+) -> Result<CheckpointPlan> {
+    let Some(path) = path else {
         return Err(Error::checkpoint(
             "checkpoint",
-            "checkpoints go into the run's output directory, and this run has none",
+            "checkpoints go into the run's output directory or a checkpoint file, and this run has neither",
         ));
     };
-    let path = dir.join("checkpoint");
     if !(seconds.is_finite() && seconds > 0.0) {
         return Err(Error::checkpoint(
             &path,
             format!("the interval must be a positive number of seconds, got {seconds}"),
         ));
     }
-    OutputFiles::check_resumable(dir, &scenario.record_format)?;
+    if let Some(dir) = out {
+        OutputFiles::check_resumable(dir, &scenario.record_format)?;
+    }
     let steps = (seconds / scenario.dt).round().max(1.0);
     Ok(CheckpointPlan {
         steps: if steps >= u64::MAX as f64 {
@@ -381,6 +433,9 @@ pub struct Run<'a> {
     failure: Option<Error>,
     wall: Duration,
     checkpoint: Option<CheckpointPlan>,
+    /// The flag that interrupts the run, and where it then saves itself.
+    interrupt: Option<(&'a AtomicBool, Option<PathBuf>)>,
+    saved_on_interrupt: Option<PathBuf>,
 }
 
 impl<'a> Run<'a> {
@@ -398,7 +453,9 @@ impl<'a> Run<'a> {
             threads: 1,
             progress: None,
             checkpoint_every: None,
+            checkpoint_file: None,
             resume: None,
+            interrupt: None,
         }
     }
 
@@ -440,12 +497,26 @@ impl<'a> Run<'a> {
             self.fail(e);
         }
         self.wall += clock.elapsed();
+        let mut saved = false;
         if self.stop.is_none()
             && let Some(plan) = &self.checkpoint
             && self.sim.steps_done().is_multiple_of(plan.steps)
         {
             let path = plan.path.clone();
             self.save(&path)?;
+            saved = true;
+        }
+        if self.stop.is_none()
+            && let Some((flag, path)) = &self.interrupt
+            && flag.load(Ordering::Relaxed)
+        {
+            if let Some(path) = path.clone() {
+                if !saved {
+                    self.save(&path)?;
+                }
+                self.saved_on_interrupt = Some(path);
+            }
+            self.stop = Some(StopReason::Interrupted);
         }
         Ok(self.stop.is_none())
     }
@@ -605,11 +676,11 @@ impl<'a> Run<'a> {
             tracking_error: value(Metric::TrackingError),
             contacts: sim.backend().contacts().len(),
             unstable_since: self.monitor.as_ref().and_then(|m| m.departure()).map(|d| d.t),
-            status: self
-                .failure
-                .as_ref()
-                .map(|e| e.to_string())
-                .unwrap_or_else(|| "ok".to_string()),
+            status: match (&self.failure, stop) {
+                (Some(e), _) => e.to_string(),
+                (None, StopReason::Interrupted) => "interrupted".to_string(),
+                (None, _) => "ok".to_string(),
+            },
             version: env!("CARGO_PKG_VERSION").to_string(),
             controller: sim.controller().name().to_string(),
             stop_reason: stop,
@@ -638,6 +709,7 @@ impl<'a> Run<'a> {
             stop,
             failure: self.failure,
             unstable: self.monitor.as_ref().and_then(|m| m.departure()).copied(),
+            checkpoint: self.saved_on_interrupt,
         })
     }
 }

@@ -4,10 +4,12 @@
 //! has `DIR/runs/<id>/` with `run.json` (which run of which sweep), the
 //! generated `scenario.toml` and `summary.json` (with `keep_runs`, every output
 //! of `swarmfind run`). A run whose `run.json` matches and whose `summary.json`
-//! is there is done and is not run again. `DIR/sweep.csv` is written at the end.
+//! is there is done and is not run again; one with a `checkpoint` there instead
+//! was interrupted (or killed) in flight, and resumes from it.
+//! `DIR/sweep.csv` is written at the end.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -17,10 +19,10 @@ use super::manifest::Manifest;
 use super::spec::{RunPoint, Shard, Sweep};
 use super::table::{Row, Table};
 use crate::backend::BackendKind;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, StopReason};
 use crate::record::{Summary, atomic};
-use crate::scenario::RecordFormat;
-use crate::sim::Run;
+use crate::scenario::{RecordFormat, Scenario};
+use crate::sim::{Checkpoint, Outcome, Run};
 
 /// How far a sweep has got, for progress bars.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -53,6 +55,14 @@ pub struct SweepOptions<'a> {
     pub allow_large: bool,
     /// Called after every run.
     pub progress: Option<&'a (dyn Fn(SweepProgress) + Sync)>,
+    /// Every run writes `runs/<id>/checkpoint` every this many simulated
+    /// seconds (`None`: only when interrupted), so that a sweep killed outright
+    /// resumes its runs in flight from there.
+    pub checkpoint_every: Option<f64>,
+    /// Once set, every run in flight stops after its step and writes its
+    /// checkpoint, no run starts, and [`run`] returns [`Error::Interrupted`];
+    /// the same sweep run again resumes them ([`crate::sim::RunBuilder::interrupt`]).
+    pub interrupt: Option<&'a AtomicBool>,
 }
 
 /// What a sweep did.
@@ -68,6 +78,9 @@ pub struct SweepReport {
     pub executed: usize,
     /// Runs skipped because an earlier attempt had completed them.
     pub skipped: usize,
+    /// Runs resumed from the checkpoint an earlier, interrupted attempt left
+    /// (counted in `executed` too).
+    pub resumed: usize,
     /// Rows whose status is not `ok`.
     pub failed: usize,
     /// The table written to `sweep.csv`.
@@ -90,13 +103,39 @@ struct Ctx<'s> {
     fingerprint: String,
     runs_dir: PathBuf,
     keep_runs: bool,
+    checkpoint_every: Option<f64>,
+    interrupt: Option<&'s AtomicBool>,
+}
+
+impl Ctx<'_> {
+    fn interrupted(&self) -> bool {
+        self.interrupt.is_some_and(|f| f.load(Ordering::Relaxed))
+    }
+}
+
+/// How a run of the sweep came to its row.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Done {
+    /// An earlier attempt had completed it.
+    Skipped,
+    /// Run from its start.
+    Executed,
+    /// Run on from an earlier attempt's checkpoint.
+    Resumed,
+}
+
+/// Whether `dir/run.json` says the directory holds run `point` of this sweep.
+fn holds(ctx: &Ctx, dir: &Path, point: &RunPoint) -> bool {
+    let Ok(text) = std::fs::read_to_string(dir.join("run.json")) else {
+        return false;
+    };
+    serde_json::from_str::<RunRecord>(&text)
+        .is_ok_and(|rec| rec.fingerprint == ctx.fingerprint && rec.run_id == point.id && rec.seed == point.seed)
 }
 
 /// The summary of run `point` if an earlier attempt completed it.
 fn completed(ctx: &Ctx, dir: &Path, point: &RunPoint) -> Option<Summary> {
-    let text = std::fs::read_to_string(dir.join("run.json")).ok()?;
-    let rec: RunRecord = serde_json::from_str(&text).ok()?;
-    if rec.fingerprint != ctx.fingerprint || rec.run_id != point.id || rec.seed != point.seed {
+    if !holds(ctx, dir, point) {
         return None;
     }
     // Kept runs: the trajectory in any `record_format` (an MCAP run's is in run.mcap).
@@ -105,19 +144,62 @@ fn completed(ctx: &Ctx, dir: &Path, point: &RunPoint) -> Option<Summary> {
         return None;
     }
     let s = Summary::read(&dir.join("summary.json")).ok()?;
-    (s.seed == point.seed).then_some(s)
+    (s.seed == point.seed && s.stop_reason != StopReason::Interrupted).then_some(s)
 }
 
-/// Runs (or skips) run `id`; `Ok(row, executed)`. Only a failure to write the
-/// sweep's own files ends the sweep; a failing run is a row with its status.
-fn run_one(ctx: &Ctx, id: usize) -> Result<(Row, bool)> {
+/// The checkpoint an earlier attempt left of run `point`, if it reads.
+fn left_checkpoint(ctx: &Ctx, dir: &Path, point: &RunPoint) -> Option<Checkpoint> {
+    let path = dir.join("checkpoint");
+    (holds(ctx, dir, point) && path.is_file())
+        .then(|| Checkpoint::read(&path).ok())
+        .flatten()
+}
+
+/// Runs `scenario` into `dir`, from `resume` if it fits (else from its start).
+fn simulate(ctx: &Ctx, scenario: &Scenario, dir: &Path, resume: Option<Checkpoint>) -> (Result<Outcome>, Done) {
+    let builder = || {
+        let mut b = Run::builder(scenario)
+            .backend_kind(ctx.backend)
+            .checkpoint_file(dir.join("checkpoint"));
+        if ctx.keep_runs {
+            b = b.out_dir(dir);
+        }
+        if let Some(every) = ctx.checkpoint_every {
+            b = b.checkpoint_every(every);
+        }
+        if let Some(flag) = ctx.interrupt {
+            b = b.interrupt(flag);
+        }
+        b
+    };
+    if let Some(c) = resume {
+        // A checkpoint that does not fit (another `keep_runs`, a damaged run
+        // directory) leaves the directory as it was: the run starts over.
+        if let Ok(run) = builder().resume_from(c).start() {
+            return (run.run_to_end(), Done::Resumed);
+        }
+    }
+    (builder().start().and_then(Run::run_to_end), Done::Executed)
+}
+
+/// Runs (or skips) run `id`; `Ok(None)` if the sweep was interrupted before
+/// the run was done. Only a failure to write the sweep's own files ends the
+/// sweep; a failing run is a row with its status.
+fn run_one(ctx: &Ctx, id: usize) -> Result<Option<(Row, Done)>> {
     let point = ctx.sweep.point(id);
     let cells = ctx.sweep.cells(&point);
     let dir = ctx.runs_dir.join(id.to_string());
     if let Some(s) = completed(ctx, &dir, &point) {
-        return Ok((Row::from_summary(id, point.seed, cells, &s), false));
+        return Ok(Some((Row::from_summary(id, point.seed, cells, &s), Done::Skipped)));
     }
-    atomic::prepare_dir(&dir)?;
+    if ctx.interrupted() {
+        return Ok(None);
+    }
+    let resume = left_checkpoint(ctx, &dir, &point);
+    if resume.is_none() {
+        // Not when resuming: the hidden files of a killed run are what it takes up.
+        atomic::prepare_dir(&dir)?;
+    }
     // A summary left by another sweep must not pass for this run's if we stop half-way.
     let summary_path = dir.join("summary.json");
     if summary_path.exists() {
@@ -141,23 +223,31 @@ fn run_one(ctx: &Ctx, id: usize) -> Result<(Row, bool)> {
     atomic::write(&dir.join("scenario.toml"), ctx.sweep.scenario_text(&point).as_bytes())?;
     let scenario = match ctx.sweep.scenario(&point) {
         Ok(s) => s,
-        Err(e) => return Ok((Row::failed(id, point.seed, cells, &e.to_string()), true)),
+        Err(e) => {
+            return Ok(Some((
+                Row::failed(id, point.seed, cells, &e.to_string()),
+                Done::Executed,
+            )));
+        }
     };
-    let mut run = Run::builder(&scenario).backend_kind(ctx.backend);
-    if ctx.keep_runs {
-        run = run.out_dir(&dir);
-    }
-    let outcome = run.run();
-    match outcome {
+    let (outcome, done) = simulate(ctx, &scenario, &dir, resume);
+    let row = match outcome {
+        Ok(o) if o.stop == StopReason::Interrupted => return Ok(None),
         Ok(o) => {
             if !ctx.keep_runs {
                 o.summary.write(&summary_path)?;
             }
-            Ok((Row::from_summary(id, point.seed, cells, &o.summary), true))
+            Row::from_summary(id, point.seed, cells, &o.summary)
         }
-        Err(e @ (Error::Write { .. } | Error::Csv { .. })) => Err(e),
-        Err(e) => Ok((Row::failed(id, point.seed, cells, &e.to_string()), true)),
+        Err(e @ (Error::Write { .. } | Error::Csv { .. })) => return Err(e),
+        Err(e) => Row::failed(id, point.seed, cells, &e.to_string()),
+    };
+    // The run is done: its row stands for it from now on.
+    let checkpoint = dir.join("checkpoint");
+    if checkpoint.exists() {
+        std::fs::remove_file(&checkpoint).map_err(|source| Error::write(&checkpoint, source))?;
     }
+    Ok(Some((row, done)))
 }
 
 /// Checks that `out` holds nothing or this same sweep and shard, then writes its `sweep.json`.
@@ -216,27 +306,35 @@ pub fn run(sweep: &Sweep, opts: SweepOptions) -> Result<SweepReport> {
         fingerprint: manifest.fingerprint.clone(),
         runs_dir,
         keep_runs: opts.keep_runs,
+        checkpoint_every: opts.checkpoint_every,
+        interrupt: opts.interrupt,
     };
     let ids: Vec<usize> = (0..sweep.len())
         .filter(|&id| opts.shard.is_none_or(|s| s.holds(id)))
         .collect();
     let total = ids.len();
-    let (done, executed, skipped, failed) = (
+    let (done, executed, skipped, resumed, failed) = (
+        AtomicUsize::new(0),
         AtomicUsize::new(0),
         AtomicUsize::new(0),
         AtomicUsize::new(0),
         AtomicUsize::new(0),
     );
     let pool = crate::threads::pool(opts.jobs.unwrap_or(0))?;
-    let rows: Vec<Row> = pool.install(|| {
+    let rows: Vec<Option<Row>> = pool.install(|| {
         ids.par_iter()
             .map(|&id| {
-                let (row, ran) = run_one(&ctx, id)?;
-                if ran {
-                    executed.fetch_add(1, Ordering::Relaxed);
-                } else {
-                    skipped.fetch_add(1, Ordering::Relaxed);
-                }
+                let Some((row, how)) = run_one(&ctx, id)? else {
+                    return Ok(None);
+                };
+                match how {
+                    Done::Skipped => skipped.fetch_add(1, Ordering::Relaxed),
+                    Done::Executed => executed.fetch_add(1, Ordering::Relaxed),
+                    Done::Resumed => {
+                        resumed.fetch_add(1, Ordering::Relaxed);
+                        executed.fetch_add(1, Ordering::Relaxed)
+                    }
+                };
                 if !row.is_ok() {
                     failed.fetch_add(1, Ordering::Relaxed);
                 }
@@ -250,11 +348,26 @@ pub fn run(sweep: &Sweep, opts: SweepOptions) -> Result<SweepReport> {
                         failed: failed.load(Ordering::Relaxed),
                     });
                 }
-                Ok(row)
+                Ok(Some(row))
             })
-            .collect::<Result<Vec<Row>>>()
+            .collect::<Result<Vec<Option<Row>>>>()
     })?;
-    let table = Table::new(sweep.keys(), rows);
+    let left = rows.iter().filter(|r| r.is_none()).count();
+    if left > 0 {
+        let saved = ids
+            .iter()
+            .filter(|&&id| ctx.runs_dir.join(id.to_string()).join("checkpoint").is_file())
+            .count();
+        return Err(Error::Interrupted {
+            message: format!(
+                "{} of {total} runs done, {left} not: {saved} of those saved a checkpoint to resume from \
+                 (runs/<id>/checkpoint); run the same sweep into {} again to go on",
+                total - left,
+                opts.out_dir.display()
+            ),
+        });
+    }
+    let table = Table::new(sweep.keys(), rows.into_iter().flatten().collect());
     table.write(&opts.out_dir.join("sweep.csv"))?;
     if opts.shard.is_none() {
         aggregate::write(
@@ -269,6 +382,7 @@ pub fn run(sweep: &Sweep, opts: SweepOptions) -> Result<SweepReport> {
         shard: opts.shard,
         executed: executed.into_inner(),
         skipped: skipped.into_inner(),
+        resumed: resumed.into_inner(),
         failed: failed.into_inner(),
         table,
     })

@@ -2,13 +2,15 @@
 //! saved with `Run::save` and dropped, resumes through `RunBuilder::resume_from`
 //! into files equal byte for byte to the uninterrupted run's; a checkpoint
 //! survives its bytes round trip; a bad one is `Error::Checkpoint`, exit code 2.
+//! A run whose interrupt flag is raised saves itself and resumes the same.
 
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 
-use swarmfind::Error;
 use swarmfind::backend::BackendKind;
 use swarmfind::scenario::Scenario;
 use swarmfind::sim::{Checkpoint, Run};
+use swarmfind::{Error, StopReason};
 
 use crate::common::{run_into, scenario, temp_dir};
 
@@ -140,5 +142,76 @@ fn a_checkpoint_survives_its_bytes_and_refuses_damage() {
         .err()
         .expect("refused");
     assert!(e.to_string().contains("saved from a run on ideal"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+both_backends!(an_interrupted_run_saves_itself_and_resumes_byte_identical, |kind| {
+    // The flag raised from the progress callback at step 640, as a signal
+    // handler would raise it: the run finishes that step, writes its checkpoint
+    // though it was given no interval, and finishes its outputs so far.
+    let s = short("collide", 20.0);
+    let dir = temp_dir("lib-ckpt-interrupt");
+    let (full, part) = (dir.join("full"), dir.join("part"));
+    run_into(&s, kind, &full);
+    let flag = AtomicBool::new(false);
+    let outcome = Run::builder(&s)
+        .backend_kind(kind)
+        .out_dir(&part)
+        .interrupt(&flag)
+        .progress(|p| {
+            if p.step == 640 {
+                flag.store(true, Ordering::Relaxed);
+            }
+        })
+        .run()
+        .unwrap();
+    assert_eq!(outcome.stop, StopReason::Interrupted);
+    assert!(outcome.failure.is_none());
+    assert_eq!(outcome.checkpoint.as_deref(), Some(part.join("checkpoint").as_path()));
+    // Raised between ticks, the flag is seen at the end of the next one: after
+    // step 641, whose state the checkpoint holds, not yet observed.
+    assert_eq!(outcome.summary.steps, 641);
+    assert_eq!(outcome.summary.status, "interrupted");
+    let written = swarmfind::record::Summary::read(&part.join("summary.json")).unwrap();
+    assert_eq!(written.stop_reason, StopReason::Interrupted);
+    let c = Checkpoint::read(&part.join("checkpoint")).unwrap();
+    assert_eq!((c.info.step, c.info.checkpoint_every), (641, None));
+    // Its outputs so far are finished: the tables are the full run's first rows.
+    let (f, p) = (
+        std::fs::read(full.join("trajectory.csv")).unwrap(),
+        std::fs::read(part.join("trajectory.csv")).unwrap(),
+    );
+    assert!(p.len() < f.len() && f.starts_with(&p));
+    let outcome = Run::builder(&s)
+        .backend_kind(kind)
+        .out_dir(&part)
+        .resume_from(c)
+        .start()
+        .unwrap()
+        .run_to_end()
+        .unwrap();
+    assert_eq!((outcome.stop, outcome.checkpoint), (StopReason::Completed, None));
+    assert_eq!(files(&full), files(&part));
+    std::fs::remove_dir_all(&dir).unwrap();
+});
+
+#[cfg(feature = "parquet")]
+#[test]
+fn an_interrupted_run_that_cannot_be_resumed_stops_without_a_checkpoint() {
+    // Parquet tables cannot be taken up again: the run stops all the same, with
+    // its outputs so far, and says it left no checkpoint.
+    let s = short("paper_fig8_9", 3.0).with_record_format(swarmfind::scenario::RecordFormat::Parquet);
+    let dir = temp_dir("lib-ckpt-interrupt-parquet");
+    let flag = AtomicBool::new(true);
+    let outcome = Run::builder(&s)
+        .backend_kind(BackendKind::Ideal)
+        .out_dir(&dir)
+        .interrupt(&flag)
+        .run()
+        .unwrap();
+    assert_eq!((outcome.stop, outcome.summary.steps), (StopReason::Interrupted, 1));
+    assert_eq!(outcome.checkpoint, None);
+    assert!(!dir.join("checkpoint").exists());
+    assert!(dir.join("trajectory.parquet").is_file() && dir.join("summary.json").is_file());
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -54,6 +54,8 @@ pub fn run(file: &Path, out: &Path, shard: Option<Shard>) -> SweepReport {
             backend: Some(BackendKind::Ideal),
             allow_large: false,
             progress: None,
+            checkpoint_every: None,
+            interrupt: None,
         },
     )
     .unwrap()
