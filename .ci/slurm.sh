@@ -5,7 +5,11 @@
 # is not touched), submits the sweep as a job array of 3 shards plus the dependent
 # merge job as the sbatch file's header says, waits for them (bounded), and checks
 # that the merged sweep.csv equals an unsharded `swarmfind sweep` of the same sweep
-# in every column but wall_seconds. Stops the daemons it started, by their pids.
+# in every column but wall_seconds. Then preempts: a slower sweep's shard 2 is sent
+# SIGTERM mid-run (`scancel --batch --signal=TERM`, as Slurm signals ahead of a
+# kill); the task must checkpoint its run in flight, exit 75 and requeue itself,
+# and its second attempt resume that run, with the merged table still equal to
+# the unsharded one. Stops the daemons it started, by their pids.
 # Fails loudly if Slurm cannot be had: it never passes without having run the jobs.
 #
 # Needs root (apt-get, munged as the munge user, slurmd). Environment:
@@ -134,14 +138,17 @@ echo "slurm.sh: Slurm $(sinfo -V | awk '{print $2}') up: node $H idle"
 # 4. The job array and the merge job, as deploy/slurm/sweep.sbatch's header says.
 # The only additions: --cpus-per-task=1 (the header asks 4 cores per task; the CI
 # machine may have fewer) and the job logs in the scratch directory.
-export SWEEP="$REPO/$SWEEP_FILE" OUT="$WORK/sweep" SHARDS SWARMFIND="$BIN" SWEEP_ARGS="--backend ideal"
+export SHARDS SWARMFIND="$BIN" SWEEP_ARGS="--backend ideal"
 SBATCH=(sbatch --cpus-per-task=1 --output="$WORK/jobs/%x-%A_%a.out")
-jobid=$("${SBATCH[@]}" --parsable --array=1-$SHARDS --export=ALL deploy/slurm/sweep.sbatch) \
-    || loud "sbatch of the job array failed"
-mergeid=$("${SBATCH[@]}" --parsable --dependency=afterok:$jobid --export=ALL,MERGE=1 deploy/slurm/sweep.sbatch) \
-    || loud "sbatch of the merge job failed"
-echo "slurm.sh: submitted array $jobid (shards 1-$SHARDS) and merge job $mergeid; waiting up to $TIMEOUT s"
-deadline=$((SECONDS + TIMEOUT))
+jobid="" mergeid=""
+# Submits the sweep $SWEEP into $OUT: the array into $jobid, the merge job into $mergeid.
+submit() {
+    jobid=$("${SBATCH[@]}" --parsable --array=1-$SHARDS --export=ALL deploy/slurm/sweep.sbatch) \
+        || loud "sbatch of the job array failed"
+    mergeid=$("${SBATCH[@]}" --parsable --dependency=afterok:$jobid --export=ALL,MERGE=1 deploy/slurm/sweep.sbatch) \
+        || loud "sbatch of the merge job failed"
+    echo "slurm.sh: submitted array $jobid (shards 1-$SHARDS) and merge job $mergeid of $(basename "$SWEEP")"
+}
 # Ours are queued or running while squeue lists their (array) job ids; a squeue
 # that fails or times out counts as "still there".
 ours_queued() {
@@ -149,28 +156,37 @@ ours_queued() {
     q=$(timeout 10 squeue -h -o %F 2>/dev/null) || return 0
     grep -qxE "($jobid|$mergeid)" <<<"$q"
 }
-while ours_queued; do
-    if [ $SECONDS -ge $deadline ]; then
-        squeue -j "$jobid,$mergeid" >&2 || true
-        scancel "$jobid" "$mergeid" 2>/dev/null || true
-        loud "the jobs did not finish within $TIMEOUT s"
-    fi
-    sleep 1
-done
 show_logs() {
     for f in "$WORK"/jobs/*.out; do
         [ -f "$f" ] && { echo "== $f" >&2; cat "$f" >&2; }
     done
 }
-for k in $(seq $SHARDS); do
-    [ -f "$OUT/shard-$k/sweep.csv" ] || { show_logs; loud "shard $k wrote no sweep.csv"; }
-done
-[ -f "$OUT/merged/sweep.csv" ] || { show_logs; loud "the merge job wrote no merged/sweep.csv"; }
-echo "slurm.sh: the merge job's log: $(cat "$WORK"/jobs/*-"$mergeid"_*.out 2>/dev/null | tail -1)"
+# Waits (up to $TIMEOUT s) for the array and the merge job, and checks that they wrote their tables.
+finish() {
+    local deadline=$((SECONDS + TIMEOUT)) k
+    while ours_queued; do
+        if [ $SECONDS -ge $deadline ]; then
+            squeue -j "$jobid,$mergeid" >&2 || true
+            scancel "$jobid" "$mergeid" 2>/dev/null || true
+            show_logs
+            loud "the jobs did not finish within $TIMEOUT s"
+        fi
+        sleep 1
+    done
+    for k in $(seq $SHARDS); do
+        [ -f "$OUT/shard-$k/sweep.csv" ] || { show_logs; loud "shard $k wrote no sweep.csv"; }
+    done
+    [ -f "$OUT/merged/sweep.csv" ] || { show_logs; loud "the merge job wrote no merged/sweep.csv"; }
+    echo "slurm.sh: the merge job's log: $(cat "$WORK"/jobs/*-"$mergeid"_*.out 2>/dev/null | tail -1)"
+}
+export SWEEP="$REPO/$SWEEP_FILE" OUT="$WORK/sweep"
+submit
+finish
 
-# 5. The merged table against an unsharded sweep of the same file.
-"$BIN" sweep "$SWEEP" --out "$WORK/unsharded" --backend ideal --quiet
-python3 - "$OUT/merged/sweep.csv" "$WORK/unsharded/sweep.csv" <<'PY' || loud "the merged sweep.csv differs from the unsharded one"
+# 5. The merged table against an unsharded sweep of the same file (into $1).
+same_as_unsharded() {
+"$BIN" sweep "$SWEEP" --out "$1" --backend ideal --quiet
+python3 - "$OUT/merged/sweep.csv" "$1/sweep.csv" <<'PY' || loud "the merged sweep.csv of $(basename "$SWEEP") differs from the unsharded one"
 import csv, sys
 def table(path):
     with open(path, newline="") as f:
@@ -188,4 +204,41 @@ if merged != whole:
     sys.exit(1)
 print(f"slurm.sh: merged sweep.csv ({n} runs, {len(merged[0]) + 1} columns) equals the unsharded one but for wall_seconds")
 PY
+}
+same_as_unsharded "$WORK/unsharded"
+
+# 6. Preemption. Six runs of about two seconds each (1,024 robots, 120 s at dt
+# 0.01), two per shard; shard 2 holds runs 1 and 4. Once its run 1 is under way,
+# its batch shell gets SIGTERM, as from Slurm ahead of a time limit or preemption.
+export SWEEP="$WORK/slow.toml" OUT="$WORK/preempt"
+printf '%s\n' "base = \"$REPO/scenarios/bench_b_long_1k.toml\"" "seeds = [1, 2, 3, 4, 5, 6]" \
+    "[grid]" "initial_jitter = [0.5]" "duration = [120.0]" >"$SWEEP"
+submit
+deadline=$((SECONDS + TIMEOUT))
+until [ -f "$OUT/shard-2/runs/1/run.json" ]; do
+    [ $SECONDS -lt $deadline ] || { show_logs; loud "shard 2 did not start its run 1 within $TIMEOUT s"; }
+    sleep 0.1
+done
+sleep 0.5
+scancel --batch --signal=TERM "${jobid}_2" || loud "scancel --batch --signal=TERM ${jobid}_2 failed"
+echo "slurm.sh: sent SIGTERM to shard 2 (${jobid}_2) while its run 1 was under way"
+signalled=$SECONDS
+# Slurm holds a requeued job until 120 s after its requeue (its BeginTime); so
+# as not to wait for that here, the requeued task is made eligible at once.
+until timeout 10 scontrol show job "${jobid}_2" 2>/dev/null | grep -q "Restarts=[1-9]"; do
+    [ $SECONDS -lt $deadline ] || { show_logs; loud "shard 2 was not requeued within $TIMEOUT s"; }
+    sleep 0.2
+done
+if timeout 10 scontrol show job "${jobid}_2" | grep -q "JobState=PENDING"; then
+    scontrol update JobId="${jobid}_2" StartTime=now || loud "cannot make the requeued shard 2 eligible now"
+fi
+finish
+log=$(cat "$WORK"/jobs/*-"${jobid}"_2.out 2>/dev/null || true)
+grep -q "requeueing" <<<"$log" || { show_logs; loud "shard 2 was not interrupted and requeued"; }
+grep -q "attempt 2" <<<"$log" || { show_logs; loud "shard 2 did not run a second attempt"; }
+resumed=$(grep -o "(resumed [0-9]*)" <<<"$log" | tail -1 | tr -dc 0-9)
+[ "${resumed:-0}" -ge 1 ] || { show_logs; loud "shard 2's second attempt resumed no run from a checkpoint"; }
+echo "slurm.sh: shard 2 was interrupted, requeued, and resumed $resumed run(s) from their checkpoints;" \
+    "the jobs were done $((SECONDS - signalled)) s after the signal"
+same_as_unsharded "$WORK/preempt-unsharded"
 echo "slurm.sh: ok"
