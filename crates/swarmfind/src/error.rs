@@ -229,6 +229,17 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// A scenario record (what `scenario.json` holds) stands for no scenario
+    /// this process can run: a registered controller or force term (whose
+    /// parameters only their entry reads), an unregistered membership rule or
+    /// output sink, an obstacle that is not a shape (exit code 2).
+    #[error("scenario record \"{name}\": {message}")]
+    ScenarioRecord {
+        /// The scenario's name.
+        name: String,
+        /// What is wrong.
+        message: String,
+    },
     /// A backend is not available or cannot run this scenario (exit code 2).
     #[error("backend `{backend}`: {message}")]
     Backend {

@@ -9,6 +9,7 @@
 //! - target.rs: one table per kind of trajectory;
 //! - params.rs: Table I; controller.rs: `[controller]` and `[params.olfati_saber]`;
 //! - imperfect_robots.rs: `[actuation]`, `[sensing]` and `[[events]]`;
+//! - record.rs: `Scenario::from_record`, a scenario from its `scenario.json`;
 //! - apart.rs: the grid of robots kept apart that both overlap checks use.
 
 mod apart;
@@ -19,6 +20,7 @@ mod imperfect_robots;
 mod obstacles;
 mod params;
 mod raw;
+mod record;
 mod robots;
 mod target;
 
