@@ -142,3 +142,112 @@ fn a_checkpoint_survives_its_bytes_and_refuses_damage() {
     assert!(e.to_string().contains("saved from a run on ideal"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `steps` steps of a simulation stepped by hand, as the Python bindings step
+/// theirs: advance, then observe.
+fn step_bare(sim: &mut swarmfind::sim::Simulation, metrics: &mut swarmfind::record::Metrics, steps: u64) {
+    for _ in 0..steps {
+        sim.advance().unwrap();
+        sim.observe();
+        let s = sim.scenario();
+        let b = sim.backend();
+        metrics.observe(
+            sim.time(),
+            b.positions(),
+            sim.sensing(),
+            sim.members(),
+            sim.target().position,
+            &s.obstacles,
+            false,
+        );
+    }
+}
+
+both_backends!(a_bare_simulation_restores_from_its_bytes_and_steps_on, |kind| {
+    use swarmfind::record::Metrics;
+    use swarmfind::sim::Simulation;
+    let s = short("collide", 8.0);
+    let r0 = s.controller().desired_distance();
+    let mut a = Simulation::new(&s, swarmfind::backend::create(kind, &s).unwrap());
+    a.observe();
+    let mut ma = Metrics::new(s.total_robots(), r0);
+    step_bare(&mut a, &mut ma, 420);
+    let bytes = Checkpoint::of_simulation(&a, &ma, false).unwrap().to_bytes().unwrap();
+    let c = Checkpoint::from_bytes(&bytes, Path::new("sim.ckpt")).unwrap();
+    assert!(c.is_simulation());
+    assert_eq!(
+        c.controller().map(|(n, r)| (n.to_string(), r)),
+        Some(("dang_horn".to_string(), s.sensing_ranges()))
+    );
+    assert_eq!((c.info.step, c.info.backend.as_str()), (420, kind.name()));
+    // The scenario it carries: the same record, so no file is needed.
+    let carried = c
+        .scenario()
+        .unwrap()
+        .expect("a simulation's checkpoint carries its scenario");
+    assert_eq!(carried.record(), s.record());
+    assert_eq!(c.to_bytes().unwrap(), bytes, "read and written back, the same bytes");
+    let mut b = Simulation::new(&carried, swarmfind::backend::create(kind, &carried).unwrap());
+    let mut mb = c.restore_simulation(&mut b).unwrap();
+    assert_eq!(b.steps_done(), 420);
+    assert_eq!(b.members(), a.members());
+    assert_eq!(b.sensing().neighbours.indices, a.sensing().neighbours.indices);
+    step_bare(&mut a, &mut ma, 300);
+    step_bare(&mut b, &mut mb, 300);
+    assert_eq!(a.backend().positions(), b.backend().positions());
+    assert_eq!(a.backend().velocities(), b.backend().velocities());
+    assert_eq!(a.backend().contacts(), b.backend().contacts());
+    assert!(
+        !a.backend().contacts().is_empty(),
+        "collide.toml collides across the save"
+    );
+    assert_eq!(ma.min_robot_distance.to_bits(), mb.min_robot_distance.to_bits());
+    assert_eq!(ma.first_member_time, mb.first_member_time);
+});
+
+#[test]
+fn a_bare_simulation_refuses_what_is_not_its_own() {
+    use swarmfind::record::Metrics;
+    use swarmfind::sim::Simulation;
+    let s = short("paper_fig8_9", 3.0);
+    let dir = temp_dir("lib-ckpt-bare");
+    stop_after(&s, BackendKind::Ideal, &dir, 120);
+    let run = Checkpoint::read(&dir.join("checkpoint")).unwrap();
+    assert!(!run.is_simulation() && run.controller().is_none());
+    assert!(
+        run.scenario().unwrap().is_none(),
+        "a run's checkpoint carries no scenario"
+    );
+    let mut sim = Simulation::new(&s, swarmfind::backend::create(BackendKind::Ideal, &s).unwrap());
+    let e = run.restore_simulation(&mut sim).unwrap_err();
+    assert!(e.to_string().contains("a run's checkpoint"), "{e}");
+    assert_eq!(e.exit_code(), 2);
+    // Another backend, another scenario, a simulation already stepped.
+    let mut a = Simulation::new(&s, swarmfind::backend::create(BackendKind::Ideal, &s).unwrap());
+    a.observe();
+    let m = Metrics::new(s.total_robots(), s.controller().desired_distance());
+    let bytes = Checkpoint::of_simulation(&a, &m, false).unwrap().to_bytes().unwrap();
+    let read = || Checkpoint::from_bytes(&bytes, Path::new("sim.ckpt")).unwrap();
+    let mut rapier = Simulation::new(&s, swarmfind::backend::create(BackendKind::Rapier, &s).unwrap());
+    let e = read().restore_simulation(&mut rapier).unwrap_err();
+    assert!(e.to_string().contains("on ideal, and this one is on rapier"), "{e}");
+    let other = scenario("paper_fig6_7");
+    let mut o = Simulation::new(&other, swarmfind::backend::create(BackendKind::Ideal, &other).unwrap());
+    let e = read().restore_simulation(&mut o).unwrap_err();
+    assert!(e.to_string().contains("another scenario"), "{e}");
+    let mut stepped = Simulation::new(&s, swarmfind::backend::create(BackendKind::Ideal, &s).unwrap());
+    stepped.observe();
+    stepped.advance().unwrap();
+    let e = read().restore_simulation(&mut stepped).unwrap_err();
+    assert!(e.to_string().contains("already stepped"), "{e}");
+    // A run does not resume from a bare simulation's checkpoint.
+    let e = Run::builder(&s)
+        .backend_kind(BackendKind::Ideal)
+        .out_dir(&dir)
+        .resume_from(read())
+        .start()
+        .err()
+        .expect("refused");
+    assert!(matches!(e, Error::Checkpoint { .. }), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
