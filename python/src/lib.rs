@@ -6,16 +6,16 @@
 //! `swarmfind::sim::Run`, a step-wise simulation a `swarmfind::sim::Simulation`,
 //! so the numbers are the CLI's.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 use nalgebra::Vector2;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::create_exception;
-use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyOSError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyBytes, PyDict};
 
 use swarmfind::Error;
 use swarmfind::backend::Contact;
@@ -28,7 +28,7 @@ use swarmfind::record::Metrics;
 use swarmfind::record::{End, Observer, View};
 use swarmfind::scenario::RecordFormat;
 use swarmfind::scenario::Scenario;
-use swarmfind::sim::Run;
+use swarmfind::sim::{Checkpoint, Run};
 
 mod learn;
 
@@ -46,12 +46,15 @@ create_exception!(
 );
 
 /// The library's error as a Python exception: bad input is a `ScenarioError`, a
-/// failed simulation a `SimulationError`, an output that cannot be written an `OSError`.
+/// failed simulation a `SimulationError`, an output that cannot be written an
+/// `OSError`, a checkpoint refused (truncated, corrupted, foreign, of another
+/// scenario) a `ValueError` naming it.
 fn to_py(e: Error) -> PyErr {
     match &e {
         Error::Input(_) | Error::Read { .. } => ScenarioError::new_err(e.to_string()),
         Error::Simulation { .. } => SimulationError::new_err(e.to_string()),
         Error::Write { .. } | Error::Csv { .. } => PyOSError::new_err(e.to_string()),
+        Error::Checkpoint { .. } | Error::ScenarioRecord { .. } => PyValueError::new_err(e.to_string()),
         _ => PyValueError::new_err(e.to_string()),
     }
 }
@@ -1049,6 +1052,7 @@ struct PySimulation {
     error: Shared<PyErr>,
     require_no_contact: bool,
     failed: Option<String>,
+    threads: usize,
 }
 
 impl PySimulation {
@@ -1076,21 +1080,126 @@ impl PySimulation {
         self.sim.advance()?;
         self.take_in()
     }
+
+    /// The library's checkpoint of the simulation now, between two steps.
+    fn checkpoint(&self) -> PyResult<Checkpoint> {
+        if let Some(f) = &self.failed {
+            return Err(SimulationError::new_err(format!(
+                "the simulation failed earlier, and there is no state to save: {f}"
+            )));
+        }
+        Checkpoint::of_simulation(&self.sim, &self.metrics, self.require_no_contact).map_err(to_py)
+    }
+
+    /// The simulation saved in `bytes` (a checkpoint of `Simulation.to_bytes`,
+    /// named `name` in errors), set up again: on its scenario (or `scenario`,
+    /// which must be the same one, its duration aside), backend, controller
+    /// and ranges, its state and metrics put back.
+    fn restore(
+        py: Python<'_>,
+        bytes: &[u8],
+        name: &str,
+        scenario: Option<&PyScenario>,
+        controller: Option<&Bound<'_, PyAny>>,
+        threads: usize,
+    ) -> PyResult<Self> {
+        let c = Checkpoint::from_bytes(bytes, Path::new(name)).map_err(to_py)?;
+        let Some((saved_under, ranges)) = c.controller().map(|(n, r)| (n.to_string(), r)) else {
+            return Err(PyValueError::new_err(format!(
+                "{name}: checkpoint: a run's checkpoint (swarmfind run --checkpoint-every), not a Simulation's: \
+                 resume it with `swarmfind resume`"
+            )));
+        };
+        let s = match scenario {
+            Some(s) => s.inner.clone(),
+            None => match c.scenario().map_err(to_py)? {
+                Some(s) => Arc::new(s),
+                None => {
+                    return Err(PyValueError::new_err(format!(
+                        "{name}: checkpoint: it carries no scenario"
+                    )));
+                }
+            },
+        };
+        // The controller as it was: a Python one is code, which the checkpoint
+        // cannot hold, so the caller gives it again (pickling takes it along).
+        let none = pyo3::types::PyString::new(py, "none").into_any();
+        let controller = match (saved_under.as_str(), controller) {
+            ("python", Some(f)) => Some(f.clone()),
+            ("python", None) => {
+                return Err(PyTypeError::new_err(format!(
+                    "{name}: saved under a Python controller, which a checkpoint cannot hold: \
+                     give it again (Simulation.load(path, controller=f)), or pickle the Simulation, which takes it along"
+                )));
+            }
+            (other, Some(_)) => {
+                return Err(PyTypeError::new_err(format!(
+                    "{name}: saved under the controller `{other}`, not a Python one: load it without `controller`"
+                )));
+            }
+            ("none", None) => Some(none),
+            (_, None) => None,
+        };
+        let kind = backend_kind(&c.info.backend)?;
+        let require_no_contact = c.info.require_no_contact;
+        let built = build_simulation(
+            &s,
+            kind,
+            controller.as_ref(),
+            Some((ranges.robots, ranges.obstacles)),
+            threads,
+        )?;
+        let mut sim = built.sim;
+        let metrics = c.restore_simulation(&mut sim).map_err(to_py)?;
+        Ok(PySimulation {
+            sim,
+            metrics,
+            scenario: s,
+            python: built.python,
+            extra: built.extra,
+            error: built.error,
+            require_no_contact,
+            failed: None,
+            threads,
+        })
+    }
 }
 
 #[pymethods]
 impl PySimulation {
+    /// `Simulation(scenario, backend, controller, require_no_contact,
+    /// sensing_ranges, threads)`; with `checkpoint` (the bytes of `to_bytes`,
+    /// named `checkpoint_name` in errors), the saved simulation set up again
+    /// (`scenario` may then be None: the one it carries), on its backend,
+    /// controller and ranges; `backend`, `require_no_contact` and
+    /// `sensing_ranges` must then be left out.
     #[new]
-    #[pyo3(signature = (scenario, backend = "rapier", controller = None, require_no_contact = false, sensing_ranges = None, threads = 1))]
+    #[pyo3(signature = (scenario = None, backend = None, controller = None, require_no_contact = false, sensing_ranges = None, threads = 1, checkpoint = None, checkpoint_name = None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
-        scenario: &PyScenario,
-        backend: &str,
+        py: Python<'_>,
+        scenario: Option<&PyScenario>,
+        backend: Option<&str>,
         controller: Option<&Bound<'_, PyAny>>,
         require_no_contact: bool,
         sensing_ranges: Option<(f64, f64)>,
         threads: usize,
+        checkpoint: Option<&[u8]>,
+        checkpoint_name: Option<&str>,
     ) -> PyResult<Self> {
-        let kind = backend_kind(backend)?;
+        if let Some(bytes) = checkpoint {
+            if backend.is_some() || require_no_contact || sensing_ranges.is_some() {
+                return Err(PyValueError::new_err(
+                    "a Simulation from a checkpoint runs on the backend, require_no_contact and sensing_ranges it was saved with",
+                ));
+            }
+            let name = checkpoint_name.unwrap_or("(checkpoint)");
+            return Self::restore(py, bytes, name, scenario, controller, threads);
+        }
+        let Some(scenario) = scenario else {
+            return Err(PyTypeError::new_err("Simulation: a scenario is needed"));
+        };
+        let kind = backend_kind(backend.unwrap_or("rapier"))?;
         let s = &scenario.inner;
         // Threads inside each step, as `swarmfind run --threads`: the same results.
         let built = build_simulation(s, kind, controller, sensing_ranges, threads)?;
@@ -1103,9 +1212,35 @@ impl PySimulation {
             error: built.error,
             require_no_contact: require_no_contact || s.require_no_contact,
             failed: None,
+            threads,
         };
         me.take_in().map_err(to_py)?;
         Ok(me)
+    }
+
+    /// The simulation's whole state now, as the bytes of a checkpoint
+    /// (docs/CHECKPOINTS.md: its header, format version, length and CRC-32,
+    /// the swarmfind version and the scenario's hash), with its scenario's
+    /// record, controller and ranges, and its metrics; `Simulation.from_bytes`
+    /// sets it up again. Under a Python controller the bytes name it only
+    /// ("python"): it is given again on loading. `SimulationError` for a
+    /// simulation that failed (there is no state to go on from).
+    fn to_bytes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+        let bytes = self.checkpoint()?.to_bytes().map_err(to_py)?;
+        Ok(PyBytes::new(py, &bytes))
+    }
+
+    /// Writes `to_bytes` to the file `path`, atomically (a hidden temporary
+    /// file beside it, synced, then renamed): a crash leaves the previous file
+    /// or the new one whole. `Simulation.load(path)` reads it.
+    fn save(&self, path: PathBuf) -> PyResult<()> {
+        self.checkpoint()?.write(&path).map_err(to_py)
+    }
+
+    /// Threads each step runs on.
+    #[getter]
+    fn threads(&self) -> usize {
+        self.threads
     }
 
     /// Advances `n` steps (the GIL is released unless a Python controller must be

@@ -20,6 +20,7 @@ controller on rapier2d physics or the idealised integrator, with numpy arrays.
 
 from __future__ import annotations
 
+import copy
 import json
 import os
 import warnings as _warnings
@@ -353,6 +354,15 @@ class Simulation(_swarmfind.Simulation):
     ``threads`` > 1 runs each step on that many threads, as ``swarmfind run
     --threads`` (the same numbers; not with a Python controller).
     ``observations(k)`` and ``rewards(r0, ...)`` are the learning envs' (``swarmfind.env``).
+
+    Saving (docs/CHECKPOINTS.md): ``save(path)`` / ``Simulation.load(path)``,
+    ``to_bytes()`` / ``Simulation.from_bytes(data)``, ``pickle`` and
+    ``copy.deepcopy``: the simulation set up again goes on bit for bit as the
+    original would. The bytes are a checkpoint (header, CRC-32, swarmfind
+    version, scenario hash) that carries the scenario's record, so no scenario
+    file is needed to load it; a damaged or foreign one raises ``ValueError``.
+    A Python controller is not in the bytes: ``load``/``from_bytes`` take it
+    again as ``controller=``, and pickling takes it along (it must pickle).
     """
 
     def __new__(
@@ -364,7 +374,7 @@ class Simulation(_swarmfind.Simulation):
         sensing_ranges: Optional[tuple] = None,
         threads: int = 1,
     ):
-        return super().__new__(
+        obj = super().__new__(
             cls,
             _scenario(scenario_or_path),
             backend,
@@ -373,12 +383,102 @@ class Simulation(_swarmfind.Simulation):
             sensing_ranges,
             threads,
         )
+        obj._controller = controller
+        return obj
 
     def __init__(self, *args, **kwargs):  # everything happens in __new__
         pass
 
+    @classmethod
+    def from_bytes(
+        cls,
+        data: bytes,
+        scenario: Union[None, PathLike, Scenario] = None,
+        *,
+        controller: Any = None,
+        threads: int = 1,
+        name: str = "(bytes)",
+    ) -> "Simulation":
+        """The simulation saved by :meth:`to_bytes`, set up again on its
+        backend, controller, sensing ranges and ``require_no_contact``, at the
+        step it was saved, with its metrics.
+
+        ``scenario`` is by default the one the bytes carry (its record, as in
+        scenario.json: no file is read); one given must be the same scenario
+        (its duration may differ), else ``ValueError``. ``controller`` is the
+        Python controller it ran under, if it did (required then, refused
+        otherwise: ``TypeError``); ``threads`` may differ from the saved
+        simulation's (the same numbers). Bytes that are truncated, corrupted,
+        not a checkpoint, of another swarmfind version or a run's checkpoint
+        raise ``ValueError`` naming ``name``; nothing is half loaded.
+        """
+        obj = super().__new__(
+            cls,
+            None if scenario is None else _scenario(scenario),
+            None,
+            _wrap_controller(controller),
+            False,
+            None,
+            int(threads),
+            bytes(data),
+            name,
+        )
+        obj._controller = controller
+        return obj
+
+    @classmethod
+    def load(
+        cls,
+        path: PathLike,
+        scenario: Union[None, PathLike, Scenario] = None,
+        *,
+        controller: Any = None,
+        threads: int = 1,
+    ) -> "Simulation":
+        """The simulation saved by :meth:`save` to ``path``; as :meth:`from_bytes`."""
+        p = os.fspath(path)
+        with open(p, "rb") as f:
+            data = f.read()
+        return cls.from_bytes(data, scenario, controller=controller, threads=threads, name=p)
+
+    def __reduce__(self):
+        # The state as a checkpoint's bytes, and beside it the Python controller
+        # (None for a built-in one), pickled as Python pickles it.
+        controller = getattr(self, "_controller", None)
+        if callable(controller):
+            import pickle
+
+            try:
+                pickle.dumps(controller)
+            except Exception as e:
+                raise TypeError(
+                    f"cannot pickle this Simulation: its Python controller {controller!r} does not pickle ({e}); "
+                    "give a module-level function or a picklable object, or save() it and "
+                    "load(path, controller=...) with the controller given again"
+                ) from e
+        else:
+            controller = None
+        return (_restore_simulation, (type(self), self.to_bytes(), controller, self.threads))
+
+    def __deepcopy__(self, memo):
+        controller = getattr(self, "_controller", None)
+        controller = copy.deepcopy(controller, memo) if callable(controller) else None
+        return type(self).from_bytes(self.to_bytes(), controller=controller, threads=self.threads)
+
+    def __copy__(self):
+        # A simulation shares nothing with its copy (its state is Rust's): the
+        # same as deepcopy, but for the Python controller, which it shares.
+        controller = getattr(self, "_controller", None)
+        controller = controller if callable(controller) else None
+        return type(self).from_bytes(self.to_bytes(), controller=controller, threads=self.threads)
+
     def __repr__(self) -> str:
         return f"Simulation({self.scenario.name!r} on {self.backend}, t = {self.time} s, controller {self.controller})"
+
+
+def _restore_simulation(cls, data: bytes, controller: Any, threads: int) -> Simulation:
+    """Unpickles a :class:`Simulation` (its ``__reduce__``)."""
+    return cls.from_bytes(data, controller=controller, threads=threads, name="(pickle)")
 
 
 class DangHorn:
