@@ -17,8 +17,9 @@ use rayon::prelude::*;
 
 use swarmfind::backend::{BackendKind, Body};
 use swarmfind::control::Sensing;
+use swarmfind::record::Metrics;
 use swarmfind::scenario::Scenario;
-use swarmfind::sim::Simulation;
+use swarmfind::sim::{Checkpoint, Simulation};
 
 use crate::{PyScenario, Shared, SimulationError, backend_kind, build_simulation, sense_and_check, to_py};
 
@@ -368,6 +369,76 @@ impl EnvBatch {
             .enumerate()
             .filter_map(|(i, f)| f.map(|m| (i, m)))
             .collect())
+    }
+
+    /// Environment `i`'s state now, as the bytes of a checkpoint (as
+    /// `Simulation.to_bytes`, with fresh metrics: the batch keeps none), and
+    /// how many of its contacts its rewards have counted. `SimulationError` for
+    /// an environment whose episode failed.
+    fn save_env<'py>(&self, py: Python<'py>, i: usize) -> PyResult<(Bound<'py, pyo3::types::PyBytes>, usize)> {
+        let env = self.env(i)?;
+        if env.failed {
+            return Err(SimulationError::new_err(format!(
+                "environment {i} failed, and there is no state to save"
+            )));
+        }
+        let sim = &env.sim;
+        let metrics = Metrics::new(sim.scenario().total_robots(), sim.controller().desired_distance());
+        let c = Checkpoint::of_simulation(sim, &metrics, env.require_no_contact).map_err(to_py)?;
+        let bytes = c.to_bytes().map_err(to_py)?;
+        Ok((pyo3::types::PyBytes::new(py, &bytes), env.contacts_seen))
+    }
+
+    /// Puts environment `i` in the state saved in `bytes` (of `save_env`, or
+    /// `Simulation.to_bytes` of a simulation of this batch's kind: backend and
+    /// action mode), its rewards having counted `contacts_seen` contacts, and
+    /// writes its observations into `obs[i]`.
+    fn restore_env(
+        &mut self,
+        py: Python<'_>,
+        i: usize,
+        bytes: &[u8],
+        contacts_seen: usize,
+        obs: &Bound<'_, PyArray3<f32>>,
+    ) -> PyResult<()> {
+        self.index(i)?;
+        let c = Checkpoint::from_bytes(bytes, std::path::Path::new("(state)")).map_err(to_py)?;
+        let scenario = match c.scenario().map_err(to_py)? {
+            Some(s) => Arc::new(s),
+            None => {
+                return Err(PyValueError::new_err(
+                    "(state): checkpoint: a run's checkpoint, not an environment's",
+                ));
+            }
+        };
+        if scenario.robots.len() != self.agents {
+            return Err(PyValueError::new_err(format!(
+                "(state): the saved scenario has {} robots, the batch {}",
+                scenario.robots.len(),
+                self.agents
+            )));
+        }
+        let require_no_contact = c.info.require_no_contact;
+        let controller = self.force_mode.then(|| PyString::new(py, "none").into_any());
+        let built = build_simulation(&scenario, self.kind, controller.as_ref(), None, 1)?;
+        let mut sim = built.sim;
+        c.restore_simulation(&mut sim).map_err(to_py)?;
+        let env = Env {
+            sim,
+            extra: built.extra,
+            require_no_contact,
+            contacts_seen,
+            failed: false,
+            scenario,
+        };
+        let mut o = self.writable(obs, "obs")?;
+        let all = o
+            .as_slice_mut()
+            .map_err(|_| PyValueError::new_err("obs must be C-contiguous"))?;
+        let width = self.agents * observation_width(self.k);
+        observe(&env.sim, self.k, &mut all[i * width..(i + 1) * width], &mut Vec::new());
+        self.envs[i] = Some(env);
+        Ok(())
     }
 
     /// Environment `i`'s robot centres, (N, 2), m.

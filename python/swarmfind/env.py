@@ -54,14 +54,30 @@ with PettingZoo's order-enforcing wrapper), as PettingZoo's own envs do.
 The other options: ``backend`` ("rapier"), ``require_no_contact`` (False),
 ``threads`` (1: each simulation step on that many threads, the same numbers).
 
+Saving: ``save_state()`` is the env's state now (a dict of plain values:
+the simulation's checkpoint bytes, the env step count, the episode's generator
+and sensing seed, the contacts counted), ``save(path)`` pickles it to a file;
+``reset(options={"state": state_or_path})`` puts the env back in it: the
+observations are those at the save, and the same actions give the same
+observations and rewards as the env saved would have. The state carries its
+scenario (the episode's, jittered and seeded), so it loads in another process
+without the scenario file; it must be of an env of the same ``backend``,
+``action_mode`` and number of robots (``ValueError`` otherwise). With a
+``seed`` too, the seed seeds the action spaces only: the generator and the
+sensing streams are the state's. ``swarmfind.VecEnv.reset_at(i, state=...)``
+takes the same states. A file of ``save`` is a pickle: load only your own.
+
 Observations and rewards are computed in Rust (``Simulation.observations`` and
 ``Simulation.rewards``), by the code that ``swarmfind.VecEnv`` runs too.
 """
 
 from __future__ import annotations
 
+import copy
 import functools
-from typing import Any, Dict, Optional
+import os
+import pickle
+from typing import Any, Dict, Optional, Union
 
 import numpy as np
 
@@ -125,6 +141,9 @@ class SwarmEnv(ParallelEnv):
             for k, a in enumerate(self.possible_agents):
                 self._act_spaces[a].seed(seed + 1 + k)
             self._sensing_base, self._episode = int(seed), 0
+        state = (options or {}).get("state")
+        if state is not None:
+            return self._reset_to(state)
         scenario = episode_scenario(self.scenario, self.np_random, self.reset_jitter, self._sensing_base, self._episode)
         self._episode += 1
         controller = "none" if self.action_mode == "force" else None
@@ -160,6 +179,30 @@ class SwarmEnv(ParallelEnv):
             self.agents = []
         return obs, rewards, terminations, truncations, infos
 
+    def save_state(self) -> Dict[str, Any]:
+        """The env's state now, for ``reset(options={"state": ...})`` (see the
+        module's documentation); ``SimulationError`` if its simulation failed."""
+        if self.sim is None:
+            raise RuntimeError("save_state() before reset()")
+        return {
+            "simulation": self.sim.to_bytes(),
+            "cycles": self._cycles,
+            "contacts_seen": self._contacts_seen,
+            "agents": list(self.agents),
+            "np_random": copy.deepcopy(self.np_random),
+            "sensing_base": self._sensing_base,
+            "episode": self._episode,
+        }
+
+    def save(self, path) -> None:
+        """Pickles :meth:`save_state` to ``path`` (atomically: a temporary file
+        beside it, then renamed)."""
+        p = os.fspath(path)
+        tmp = os.path.join(os.path.dirname(os.path.abspath(p)), f".{os.path.basename(p)}.tmp")
+        with open(tmp, "wb") as f:
+            pickle.dump(self.save_state(), f, protocol=pickle.HIGHEST_PROTOCOL)
+        os.replace(tmp, p)
+
     def render(self):
         """With ``render_mode="rgb_array"``, the current state as an (H, W, 3)
         uint8 frame (``Simulation.render``); otherwise None."""
@@ -180,6 +223,25 @@ class SwarmEnv(ParallelEnv):
         return np.concatenate([self.sim.positions, self.sim.velocities], axis=1).ravel()
 
     # ------------------------------------------------------------------ parts
+
+    def _reset_to(self, state: Union[Dict[str, Any], str, "os.PathLike[str]"]):
+        """reset() to a state of :meth:`save_state` (or the file of :meth:`save`)."""
+        name = "(state)"
+        if isinstance(state, (str, os.PathLike)):
+            name = os.fspath(state)
+            with open(name, "rb") as f:
+                state = pickle.load(f)
+        state = _checked_state(state, name)
+        sim = Simulation.from_bytes(state["simulation"], threads=self.threads, name=name)
+        check_state_fits(sim, self.backend, self.action_mode, self.scenario.n_robots, name)
+        self.sim = sim
+        self.agents = [a for a in state["agents"] if a in self._index]
+        self._cycles = int(state["cycles"])
+        self._contacts_seen = int(state["contacts_seen"])
+        self.np_random = copy.deepcopy(state["np_random"])
+        self._sensing_base = state["sensing_base"]
+        self._episode = int(state["episode"])
+        return self._observations(), {a: {} for a in self.agents}
 
     def _forces(self, actions: Dict[str, Any]) -> np.ndarray:
         """The (N, 2) extra forces of an env step: each agent's action, clipped
@@ -215,6 +277,29 @@ class SwarmEnv(ParallelEnv):
         if len(self.agents) == len(r):
             return dict(zip(self.agents, r.tolist()))
         return {a: float(r[self._index[a]]) for a in self.agents}
+
+
+_STATE_KEYS = ("simulation", "cycles", "contacts_seen", "agents", "np_random", "sensing_base", "episode")
+
+
+def _checked_state(state: Any, name: str) -> Dict[str, Any]:
+    """A state of ``save_state``, or ValueError naming what it lacks."""
+    if not isinstance(state, dict) or any(k not in state for k in _STATE_KEYS):
+        missing = [k for k in _STATE_KEYS if not isinstance(state, dict) or k not in state]
+        raise ValueError(f"{name}: not an env state of save_state(): it lacks {missing}")
+    return state
+
+
+def check_state_fits(sim, backend: str, action_mode: str, n_robots: int, name: str) -> None:
+    """ValueError unless ``sim`` (of a saved state) is of an env of this kind."""
+    if sim.backend != backend:
+        raise ValueError(f"{name}: saved from an env on {sim.backend}, and this one is on {backend}")
+    force = sim.controller == "none"
+    if force != (action_mode == "force"):
+        saved = "force" if force else "extra"
+        raise ValueError(f"{name}: saved from an env of action_mode={saved!r}, and this one is {action_mode!r}")
+    if sim.scenario.n_robots != n_robots:
+        raise ValueError(f"{name}: saved from an env of {sim.scenario.n_robots} robots, and this one has {n_robots}")
 
 
 def parallel_env(scenario_or_path, **options) -> SwarmEnv:

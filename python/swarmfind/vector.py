@@ -33,6 +33,13 @@ with ``s``. An env never seeded draws its own streams at random (E unseeded
 parallel_envs would all replay the scenario's seed instead).
 ``reset_at(i, seed=None)`` resets one env.
 
+Saving: ``save_state(i)`` is env i's state now, as ``parallel_env``'s
+``save_state()`` (the same dict, interchangeable with it), and
+``reset_at(i, state=...)`` puts env i back in such a state (or the file of
+``parallel_env(...).save(path)``): the same observations then, and the same
+ones and rewards after the same actions. The batch keeps no metrics: a
+``Simulation`` loaded from its states' bytes starts its metrics afresh.
+
 Episodes end as in ``parallel_env``: terminated when the simulation fails,
 truncated after ``max_cycles`` steps. With ``autoreset=True`` an env that ended
 is reset within the same ``step``: the returned ``obs`` is the new episode's
@@ -51,6 +58,7 @@ thread that made it.
 
 from __future__ import annotations
 
+import copy
 import os
 from typing import Any, Dict, List, Optional, Sequence, Union
 
@@ -170,13 +178,35 @@ class VecEnv:
             self._reset_one(i, s)
         return self._out(self._obs), {}
 
-    def reset_at(self, i: int, seed: Optional[int] = None):
-        """Resets env ``i`` alone (seeded with ``seed`` if given); returns its
-        observations, (N, W)."""
+    def reset_at(self, i: int, seed: Optional[int] = None, state: Any = None):
+        """Resets env ``i`` alone (seeded with ``seed`` if given), or to ``state``
+        (of :meth:`save_state` or ``parallel_env``'s, or the file of its ``save``);
+        returns its observations, (N, W)."""
         if not 0 <= i < self.num_envs:
             raise IndexError(f"env {i} of {self.num_envs}")
-        self._reset_one(i, seed)
+        if state is not None:
+            self._restore_one(i, state)
+        else:
+            self._reset_one(i, seed)
         return self._obs[i].copy() if self.copy else self._obs[i]
+
+    def save_state(self, i: int) -> Dict[str, Any]:
+        """Env ``i``'s state now, for ``reset_at(i, state=...)``; RuntimeError
+        for an env that has ended."""
+        if not 0 <= i < self.num_envs:
+            raise IndexError(f"env {i} of {self.num_envs}")
+        if self._ended[i]:
+            raise RuntimeError(f"env {i} has ended (or was never reset): there is no state to save")
+        data, contacts_seen = self._batch.save_env(i)
+        return {
+            "simulation": data,
+            "cycles": int(self._cycles[i]),
+            "contacts_seen": int(contacts_seen),
+            "agents": [f"robot_{j}" for j in range(self.n_agents)],
+            "np_random": copy.deepcopy(self._rngs[i]),
+            "sensing_base": self._sensing_base[i],
+            "episode": self._episode[i],
+        }
 
     def step(self, actions):
         """One step of every env; see the module's documentation."""
@@ -252,6 +282,27 @@ class VecEnv:
         self._ended[i] = True
         self._batch.reset_env(i, scenario, self._obs)
         self._cycles[i] = 0
+        self._ended[i] = False
+
+    def _restore_one(self, i: int, state: Any) -> None:
+        import pickle
+
+        name = "(state)"
+        if isinstance(state, (str, os.PathLike)):
+            name = os.fspath(state)
+            with open(name, "rb") as f:
+                state = pickle.load(f)
+        from .env import _checked_state
+
+        state = _checked_state(state, name)
+        if len(state["agents"]) != self.n_agents:
+            raise ValueError(f"{name}: an env state with agents gone (its episode ended): the batch steps whole envs only")
+        # A refused state leaves env i as it was: restore_env changes nothing before it succeeds.
+        self._batch.restore_env(i, bytes(state["simulation"]), int(state["contacts_seen"]), self._obs)
+        self._cycles[i] = int(state["cycles"])
+        self._rngs[i] = copy.deepcopy(state["np_random"])
+        self._sensing_base[i] = state["sensing_base"]
+        self._episode[i] = int(state["episode"])
         self._ended[i] = False
 
     def _out(self, a: np.ndarray) -> np.ndarray:

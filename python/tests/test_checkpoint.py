@@ -2,7 +2,8 @@
 pickle and deepcopy set up a simulation that goes on bit for bit as the
 original (positions, velocities, members, sensed state, contacts, metrics), on
 both backends, under [sensing] noise, delay and loss, with [[events]] and with
-unicycles; damaged, foreign and other-scenario checkpoints are refused."""
+unicycles; damaged, foreign and other-scenario checkpoints are refused; the
+PettingZoo env and the VecEnv reset to a saved state."""
 
 import copy
 import os
@@ -319,3 +320,99 @@ def test_a_checkpoint_shorter_than_its_step_is_refused():
     sim.step(200)
     with pytest.raises(ValueError, match="beyond the run's duration"):
         swarmfind.Simulation.from_bytes(sim.to_bytes(), s.with_duration(1.0))
+
+
+# ---------------------------------------------------------------- envs
+
+pettingzoo = pytest.importorskip("pettingzoo")
+
+
+def episode(env, actions):
+    return [env.step(a)[:2] for a in actions]
+
+
+def test_the_env_resets_to_a_saved_state_and_steps_on_the_same(tmp_path):
+    from swarmfind.env import parallel_env
+
+    options = dict(backend="rapier", reset_jitter=0.5, max_cycles=30, steps_per_action=5)
+    env = parallel_env(NOISY, **options)
+    env.reset(seed=7)
+    rng = np.random.default_rng(0)
+    actions = [{a: rng.uniform(-2, 2, 2).astype(np.float32) for a in env.possible_agents} for _ in range(15)]
+    episode(env, actions[:5])
+    state = env.save_state()
+    env.save(tmp_path / "env.state")
+    now = env._observations()
+    later = episode(env, actions[5:])
+    # The next episode's jittered start comes from the generator saved too.
+    next_start = env.reset()[0]
+    assert len(later) == 10 and any(r != 0.0 for r in later[-1][1].values())
+
+    for given in (pickle.loads(pickle.dumps(state)), tmp_path / "env.state", str(tmp_path / "env.state")):
+        fresh = parallel_env(NOISY, **options)
+        obs, infos = fresh.reset(seed=123, options={"state": given})
+        assert list(obs) == fresh.agents == env.possible_agents
+        assert all(np.array_equal(obs[a], now[a]) for a in obs)
+        again = episode(fresh, actions[5:])
+        for (o1, r1), (o2, r2) in zip(later, again):
+            assert all(np.array_equal(o1[a], o2[a]) for a in o1)
+            assert r1 == r2
+        assert all(np.array_equal(next_start[a], o) for a, o in fresh.reset()[0].items())
+
+
+def test_the_env_refuses_a_state_of_another_kind():
+    from swarmfind.env import parallel_env
+
+    env = parallel_env(SWARM10, backend="ideal")
+    env.reset(seed=0)
+    state = env.save_state()
+    with pytest.raises(ValueError, match="on ideal, and this one is on rapier"):
+        parallel_env(SWARM10, backend="rapier").reset(options={"state": state})
+    with pytest.raises(ValueError, match="action_mode"):
+        parallel_env(SWARM10, backend="ideal", action_mode="force").reset(options={"state": state})
+    with pytest.raises(ValueError, match="not an env state"):
+        parallel_env(SWARM10, backend="ideal").reset(options={"state": {"simulation": b""}})
+
+
+def test_one_env_of_a_vecenv_resets_to_a_saved_state():
+    from swarmfind.env import parallel_env
+
+    options = dict(backend="ideal", reset_jitter=0.5, max_cycles=30)
+    env = parallel_env(NOISY, **options)
+    env.reset(seed=3)
+    rng = np.random.default_rng(1)
+    agents = env.possible_agents
+    actions = rng.uniform(-2, 2, (12, len(agents), 2))
+    as_dict = [dict(zip(agents, a)) for a in actions]
+    episode(env, as_dict[:4])
+    state = env.save_state()
+    now = np.stack([env._observations()[a] for a in agents])
+    later = episode(env, as_dict[4:])
+
+    vec = swarmfind.VecEnv(NOISY, 2, threads=1, **options)
+    vec.reset(seed=0)
+    untouched = vec._batch.positions(0)
+    first = vec.reset_at(1, state=state)
+    assert np.array_equal(first, now)
+    assert np.array_equal(vec._batch.positions(0), untouched)
+    for t, (o, r) in enumerate(later):
+        obs, rewards, *_ = vec.step(np.stack([actions[4 + t], actions[4 + t]]))
+        assert np.array_equal(obs[1], np.stack([o[a] for a in agents])), t
+        assert np.array_equal(rewards[1], [r[a] for a in agents]), t
+    # Its own states go back into it, and into the PettingZoo env.
+    saved = vec.save_state(1)
+    at_save = vec._obs[1].copy()
+    step = np.stack([actions[0], actions[0]])
+    after = vec.step(step)[0][1]
+    assert np.array_equal(vec.reset_at(1, state=saved), at_save)
+    assert np.array_equal(vec.step(step)[0][1], after)
+    back = parallel_env(NOISY, **options)
+    obs, _ = back.reset(options={"state": saved})
+    assert np.array_equal(np.stack([obs[a] for a in agents]), at_save)
+    # A state of another backend: refused, and env 1 is as it was.
+    other = parallel_env(NOISY, **dict(options, backend="rapier"))
+    other.reset(seed=0)
+    before = vec._batch.positions(1)
+    with pytest.raises(ValueError, match="rapier"):
+        vec.reset_at(1, state=other.save_state())
+    assert np.array_equal(vec._batch.positions(1), before)
