@@ -226,6 +226,12 @@ impl<'a> RunBuilder<'a> {
         };
         let resume = self.resume;
         if let Some(c) = &resume {
+            if c.is_simulation() {
+                return Err(c.error(
+                    "saved from a bare simulation (Checkpoint::of_simulation, Python's Simulation.save), \
+                     not a run: load it with swarmfind.Simulation.load",
+                ));
+            }
             c.check_scenario(scenario)?;
             if let BackendChoice::Kind(kind) = &self.backend
                 && kind.name() != c.info.backend
