@@ -44,25 +44,11 @@ impl AtomicFile {
 
     /// Starts writing `target` with the first `len` bytes of `source` (the
     /// temporary file of an earlier process, or `target` itself as committed),
-    /// for a run resumed from a checkpoint. The temporary file gets a name of
-    /// its own (`.NAME.tmp.PID.rK`), so that it cannot be `source` itself.
+    /// for a run resumed from a checkpoint ([`AtomicFile::create_resumed`]).
     pub fn resume(target: &Path, source: &Path, len: u64) -> Result<Self> {
         use std::io::Read;
-        static RESUMED: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-        let k = RESUMED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let name = target
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let tmp = target.with_file_name(format!(".{name}.tmp.{}.r{k}", std::process::id()));
         let mut from = File::open(source).map_err(|e| Error::read(source, e))?;
-        let file = File::create(&tmp).map_err(write_err(target))?;
-        let mut me = AtomicFile {
-            target: target.to_path_buf(),
-            tmp,
-            writer: Some(BufWriter::with_capacity(1 << 16, file)),
-            marked: false,
-        };
+        let mut me = AtomicFile::create_resumed(target)?;
         let copied = std::io::copy(&mut (&mut from).take(len), me.writer()).map_err(|e| Error::read(source, e))?;
         if copied != len {
             return Err(Error::bad_output(
@@ -71,6 +57,26 @@ impl AtomicFile {
             ));
         }
         Ok(me)
+    }
+
+    /// Starts writing `target`, empty, for a run resumed from a checkpoint: the
+    /// temporary file gets a name of its own (`.NAME.tmp.PID.rK`), so that it
+    /// cannot be the earlier process's that the resumed run reads from.
+    pub fn create_resumed(target: &Path) -> Result<Self> {
+        static RESUMED: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        let k = RESUMED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let name = target
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let tmp = target.with_file_name(format!(".{name}.tmp.{}.r{k}", std::process::id()));
+        let file = File::create(&tmp).map_err(write_err(target))?;
+        Ok(AtomicFile {
+            target: target.to_path_buf(),
+            tmp,
+            writer: Some(BufWriter::with_capacity(1 << 16, file)),
+            marked: false,
+        })
     }
 
     /// Flushes and syncs what was written so far, for a checkpoint: the name of
