@@ -2,8 +2,8 @@
 //! `swarmfind resume` writes every output file byte for byte as the run that was
 //! never stopped (`wall_seconds` aside), on both backends, under `[sensing]`
 //! noise, delay and loss, with events, with unicycles, on 2 threads, and after a
-//! SIGKILL; a truncated, corrupted, other-format or other-scenario checkpoint
-//! is refused with exit code 2, naming the file.
+//! SIGKILL, and recorded as Parquet; a truncated, corrupted, other-format or
+//! other-scenario checkpoint is refused with exit code 2, naming the file.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -50,14 +50,15 @@ pub(crate) fn assert_same_outputs(a: &Path, b: &Path) {
         a.display(),
         b.display()
     );
+    let tables = table_extension(a);
     for want in [
-        "trajectory.csv",
-        "metrics.csv",
-        "summary.json",
-        "contacts.csv",
-        "scenario.json",
+        format!("trajectory.{tables}"),
+        format!("metrics.{tables}"),
+        "summary.json".into(),
+        "contacts.csv".into(),
+        "scenario.json".into(),
     ] {
-        assert!(names.iter().any(|n| n == want), "{want} in {names:?}");
+        assert!(names.contains(&want), "{want} in {names:?}");
     }
     for name in &names {
         let (x, y) = (
@@ -89,6 +90,15 @@ pub(crate) fn assert_same_outputs(a: &Path, b: &Path) {
                 y.len()
             );
         }
+    }
+}
+
+/// `parquet` if the run in `dir` was recorded as Parquet, else `csv`.
+pub(crate) fn table_extension(dir: &Path) -> &'static str {
+    if dir.join("trajectory.parquet").is_file() {
+        "parquet"
+    } else {
+        "csv"
     }
 }
 
@@ -125,9 +135,10 @@ fn stop_and_resume(
     run(&part, stop, &["--checkpoint-every", every]);
     assert!(part.join("checkpoint").is_file(), "{name}: a checkpoint written");
     // The stopped run is not the whole run: its files end where it stopped.
+    let trajectory = format!("trajectory.{}", table_extension(&full));
     let (f, p) = (
-        std::fs::read(full.join("trajectory.csv")).unwrap(),
-        std::fs::read(part.join("trajectory.csv")).unwrap(),
+        std::fs::read(full.join(&trajectory)).unwrap(),
+        std::fs::read(part.join(&trajectory)).unwrap(),
     );
     assert!(p.len() < f.len(), "{name}: the stopped run has fewer rows");
     let mut args = vec!["resume", s(&part), "--duration", duration];
@@ -493,8 +504,72 @@ fn a_checkpoint_of_another_scenario_is_refused_with_exit_code_2() {
 }
 
 #[test]
-fn checkpoints_of_parquet_runs_are_refused_with_exit_code_2() {
-    let dir = temp_dir("ckpt-parquet");
+fn parquet_runs_resume_byte_identical() {
+    // trajectory.parquet and metrics.parquet, stopped inside their first row
+    // group (the row groups written before a checkpoint are tested in
+    // record/parquet.rs: 2^20 rows take minutes in a debug build).
+    for backend in ["ideal", "rapier"] {
+        stop_and_resume(
+            "parquet",
+            &shipped("paper_fig8_9"),
+            backend,
+            ["60", "25.37", "5"],
+            &["--record-format", "parquet"],
+            &[],
+        );
+    }
+    // With events, and the record format given by the scenario file.
+    let path = temp_dir("ckpt-scenario-events-parquet").join("events.toml");
+    std::fs::write(&path, format!("record_format = \"parquet\"\n{EVENTS}")).unwrap();
+    stop_and_resume("events-parquet", &path, "rapier", ["30", "7.5", "1.5"], &[], &[]);
+}
+
+#[test]
+fn a_parquet_table_that_is_not_the_checkpointed_one_is_refused_with_exit_code_2() {
+    let out = temp_dir("ckpt-bad-parquet").join("run");
+    let scenario = shipped("paper_fig8_9");
+    let run = [
+        "run",
+        s(&scenario),
+        "--backend",
+        "ideal",
+        "--duration",
+        "5",
+        "--checkpoint-every",
+        "2",
+        "--record-format",
+        "parquet",
+        "--out",
+        s(&out),
+    ];
+    ok(&run, &[]);
+    let path = out.join("trajectory.parquet");
+    let good = std::fs::read(&path).unwrap();
+    let refused = |phrase: &str| {
+        let o = bin().arg("resume").arg(&out).arg("--quiet").output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains(phrase), "`{phrase}` in\n{stderr}");
+        assert!(stderr.contains(s(&path)), "the table named in\n{stderr}");
+    };
+    // Truncated: shorter than the checkpoint's bytes of it (its magic, before
+    // the first row group is written).
+    std::fs::write(&path, &good[..2]).unwrap();
+    refused("does not hold the 4 bytes that the checkpoint recorded");
+    // As long, but other bytes there.
+    let mut other = good.clone();
+    other[1] ^= 1;
+    std::fs::write(&path, &other).unwrap();
+    refused("does not hold the 4 bytes");
+    // The run's own file resumes.
+    std::fs::write(&path, &good).unwrap();
+    ok(&["resume", s(&out), "--duration", "6"], &[]);
+    std::fs::remove_dir_all(out.parent().unwrap()).unwrap();
+}
+
+#[test]
+fn checkpoints_of_mcap_runs_are_refused_with_exit_code_2() {
+    let dir = temp_dir("ckpt-mcap");
     let out = bin()
         .args([
             "run",
@@ -505,14 +580,14 @@ fn checkpoints_of_parquet_runs_are_refused_with_exit_code_2() {
             "--duration",
             "3",
         ])
-        .args(["--record-format", "parquet", "--checkpoint-every", "1", "--out"])
+        .args(["--record-format", "mcap", "--checkpoint-every", "1", "--out"])
         .arg(dir.join("run"))
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(
-        stderr.contains("record_format = \"parquet\": checkpoints are not supported"),
+        stderr.contains("record_format = \"mcap\": checkpoints are not supported"),
         "{stderr}"
     );
     assert!(!dir.join("run").exists(), "nothing written");

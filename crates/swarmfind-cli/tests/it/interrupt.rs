@@ -1,7 +1,7 @@
 //! Signals (docs/CHECKPOINTS.md, "Signals"): a run or a sweep sent SIGTERM or
 //! SIGINT finishes its step, writes its checkpoint and its outputs so far, and
 //! exits with code 75; resumed, its every output is the uninterrupted run's.
-//! A run that cannot be checkpointed exits with 128 + the signal. A sweep
+//! A run that cannot be checkpointed (recorded as MCAP) exits with 128 + the signal. A sweep
 //! killed outright resumes its runs in flight from their periodic checkpoints.
 
 use std::path::{Path, PathBuf};
@@ -74,10 +74,11 @@ fn stop_reason(dir: &Path) -> String {
     v["stop_reason"].as_str().unwrap().to_string()
 }
 
-/// A run on `backend` sent `sig` part-way, resumed by `swarmfind resume DIR`
-/// without `--duration`: exit code 75, then the uninterrupted run's files.
-fn interrupted_run_resumes(sig: &str, scenario: &Path, backend: &str, duration: &str) {
-    let dir = temp_dir(&format!("interrupt-{sig}-{backend}"));
+/// A run on `backend` recorded as `format` sent `sig` part-way, resumed by
+/// `swarmfind resume DIR` without `--duration`: exit code 75, then the
+/// uninterrupted run's files.
+fn interrupted_run_resumes(sig: &str, scenario: &Path, backend: &str, duration: &str, format: &str) {
+    let dir = temp_dir(&format!("interrupt-{sig}-{backend}-{format}"));
     let (full, part) = (dir.join("full"), dir.join("part"));
     let args = |out: &Path| -> Vec<String> {
         [
@@ -87,6 +88,8 @@ fn interrupted_run_resumes(sig: &str, scenario: &Path, backend: &str, duration: 
             backend,
             "--duration",
             duration,
+            "--record-format",
+            format,
             "--out",
             s(out),
         ]
@@ -98,7 +101,7 @@ fn interrupted_run_resumes(sig: &str, scenario: &Path, backend: &str, duration: 
     let mut child = spawn(bin().args(args(&part)).arg("--quiet"));
     // No --checkpoint-every: the streamed trajectory is the sign the run is under way.
     wait_until(&mut child, "the run started", || {
-        has_file(&part, ".trajectory.csv.tmp.")
+        has_file(&part, &format!(".trajectory.{format}.tmp."))
     });
     let out = signal(child, sig);
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -107,14 +110,22 @@ fn interrupted_run_resumes(sig: &str, scenario: &Path, backend: &str, duration: 
     assert!(part.join("checkpoint").is_file(), "SIG{sig}: a checkpoint written");
     assert_eq!(stop_reason(&part), "interrupted");
     // The outputs so far are finished: the uninterrupted run's first rows.
-    let (f, p) = (
-        std::fs::read(full.join("trajectory.csv")).unwrap(),
-        std::fs::read(part.join("trajectory.csv")).unwrap(),
-    );
-    assert!(
-        p.len() < f.len() && f.starts_with(&p),
-        "SIG{sig}: a prefix of the whole trajectory"
-    );
+    if format == "parquet" {
+        let (f, p) = (parquet_rows(&full), parquet_rows(&part));
+        assert!(
+            0 < p && p < f,
+            "SIG{sig}: {p} of the whole trajectory's {f} rows, readable"
+        );
+    } else {
+        let (f, p) = (
+            std::fs::read(full.join("trajectory.csv")).unwrap(),
+            std::fs::read(part.join("trajectory.csv")).unwrap(),
+        );
+        assert!(
+            p.len() < f.len() && f.starts_with(&p),
+            "SIG{sig}: a prefix of the whole trajectory"
+        );
+    }
     // Without --duration, to the interrupted run's own duration.
     ok(&["resume", s(&part)]);
     assert_same_outputs(&full, &part);
@@ -123,19 +134,25 @@ fn interrupted_run_resumes(sig: &str, scenario: &Path, backend: &str, duration: 
 
 #[test]
 fn sigterm_stops_a_rapier_run_with_a_checkpoint_and_exit_code_75() {
-    interrupted_run_resumes("TERM", &shipped("bench_b_long_1k"), "rapier", "60");
+    interrupted_run_resumes("TERM", &shipped("bench_b_long_1k"), "rapier", "60", "csv");
+}
+
+#[test]
+fn sigterm_stops_a_parquet_run_with_a_checkpoint_and_exit_code_75() {
+    // Long enough (some 3 s) that the signal lands mid-run on a fast machine.
+    interrupted_run_resumes("TERM", &shipped("bench_b_long_10k"), "ideal", "30", "parquet");
 }
 
 #[test]
 fn sigint_stops_an_ideal_run_with_a_checkpoint_and_exit_code_75() {
-    interrupted_run_resumes("INT", &shipped("bench_b_long_10k"), "ideal", "30");
+    interrupted_run_resumes("INT", &shipped("bench_b_long_10k"), "ideal", "30", "csv");
 }
 
 #[test]
 fn an_interrupted_run_that_cannot_be_resumed_exits_with_128_plus_the_signal() {
-    // Parquet tables cannot be taken up again: no checkpoint, the outputs so
-    // far finished (the Parquet file with its footer), exit code 128 + 15.
-    let dir = temp_dir("interrupt-parquet").join("run");
+    // run.mcap cannot be taken up again: no checkpoint, the outputs so far
+    // finished (run.mcap with its summary section), exit code 128 + 15.
+    let dir = temp_dir("interrupt-mcap").join("run");
     let sc = shipped("bench_b_long_1k");
     let mut child = spawn(
         bin()
@@ -145,7 +162,7 @@ fn an_interrupted_run_that_cannot_be_resumed_exits_with_128_plus_the_signal() {
                 "--backend",
                 "rapier",
                 "--record-format",
-                "parquet",
+                "mcap",
                 "--quiet",
             ])
             .arg("--out")
@@ -158,13 +175,22 @@ fn an_interrupted_run_that_cannot_be_resumed_exits_with_128_plus_the_signal() {
     assert!(stderr.contains("cannot be resumed"), "{stderr}");
     assert!(!dir.join("checkpoint").exists());
     assert_eq!(stop_reason(&dir), "interrupted");
+    let mcap = std::fs::read(dir.join("run.mcap")).unwrap();
+    let magic = b"\x89MCAP0\r\n";
+    assert!(
+        mcap.len() > 2 * magic.len() && mcap.starts_with(magic) && mcap.ends_with(magic),
+        "a finished run.mcap"
+    );
+    std::fs::remove_dir_all(dir.parent().unwrap()).unwrap();
+}
+
+/// The number of rows of `dir/trajectory.parquet` (which must read).
+fn parquet_rows(dir: &Path) -> i64 {
     let file = std::fs::File::open(dir.join("trajectory.parquet")).unwrap();
     let reader = parquet::file::reader::SerializedFileReader::new(file).unwrap();
-    let rows = parquet::file::reader::FileReader::metadata(&reader)
+    parquet::file::reader::FileReader::metadata(&reader)
         .file_metadata()
-        .num_rows();
-    assert!(rows > 0, "the rows so far, readable");
-    std::fs::remove_dir_all(dir.parent().unwrap()).unwrap();
+        .num_rows()
 }
 
 /// A sweep of 4 runs of about a second each (1,024 robots, 60 s at dt 0.01).

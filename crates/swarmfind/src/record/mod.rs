@@ -9,6 +9,7 @@ pub mod columns;
 pub mod contacts;
 pub mod events;
 pub mod json;
+pub mod mark;
 #[cfg(feature = "mcap")]
 pub mod mcap;
 mod metric_observer;

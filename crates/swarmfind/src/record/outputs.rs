@@ -41,17 +41,16 @@ impl OutputFiles {
         &self.dir
     }
 
-    /// Whether a run recorded as `format` can be checkpointed: CSV only, so far
-    /// (a Parquet file is complete only with its footer, `run.mcap` with its
-    /// summary section, and a registered sink's state is its own, so none of
-    /// them can be taken up again half-written).
+    /// Whether a run recorded as `format` can be checkpointed: CSV and Parquet
+    /// (`run.mcap` is complete only with its summary section, and a registered
+    /// sink's state is its own, so neither can be taken up again half-written).
     pub fn check_resumable(dir: &Path, format: &RecordFormat) -> Result<()> {
         match format {
-            RecordFormat::Csv => Ok(()),
+            RecordFormat::Csv | RecordFormat::Parquet => Ok(()),
             other => Err(Error::checkpoint(
                 dir.join("checkpoint"),
                 format!(
-                    "record_format = \"{}\": checkpoints are not supported for this format yet; record the run as CSV",
+                    "record_format = \"{}\": checkpoints are not supported for this format yet; record the run as CSV or Parquet",
                     other.name()
                 ),
             )),

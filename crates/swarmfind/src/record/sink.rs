@@ -12,8 +12,8 @@
 use std::path::{Path, PathBuf};
 use std::sync::{LazyLock, OnceLock};
 
+use super::mark::TableMark;
 use super::observer::{End, Observer, View};
-use super::table::TableMark;
 use super::trajectory::{MetricsWriter, TrajectoryWriter};
 use crate::error::{Error, Result};
 use crate::scenario::{RecordFormat, Scenario};

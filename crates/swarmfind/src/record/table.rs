@@ -10,8 +10,9 @@
 //! | `Bool` | `0` / `1` | `Boolean`, not null | `bool` |
 //!
 //! Parquet files are written in row groups of `record::parquet::ROW_GROUP_ROWS`
-//! rows (the sink holds at most one row group, encoded, plus
-//! `record::parquet::BATCH_ROWS` rows not yet encoded), compressed with Snappy (the state columns byte-stream-split:
+//! rows (the sink holds the rows of the row group in progress, for a
+//! checkpoint, and the row group encoded, handed to the encoder
+//! `record::parquet::BATCH_ROWS` rows at a time), compressed with Snappy (the state columns byte-stream-split:
 //! `record::parquet::writer_properties`), and, like the CSV files, into a hidden
 //! temporary file that is renamed into place only when the table is complete
 //! ([`super::atomic`]): an error or a crash leaves no torn file.
@@ -21,6 +22,7 @@ use std::path::Path;
 
 use super::atomic::AtomicFile;
 use super::columns::{Cell, Column};
+use super::mark::{TableMark, read_tail};
 #[cfg(feature = "parquet")]
 use super::parquet::ParquetSink;
 use crate::error::{Error, Result};
@@ -82,20 +84,24 @@ impl TableWriter {
 
     /// Where the table stands, for a checkpoint: what was written so far is
     /// flushed and synced, and its length noted, so that a resumed run can take
-    /// it back ([`TableWriter::resume`]). CSV only: a Parquet file is not
-    /// complete before its footer, so it cannot be taken up again half-written.
+    /// it back ([`TableWriter::resume`]). A Parquet table's mark also holds
+    /// what is not yet in its file: the footer of the row groups written and
+    /// the rows of the row group in progress, which a mark does not write out
+    /// (the file stays that of a run never stopped).
     pub fn mark(&mut self) -> Result<TableMark> {
         match self {
             TableWriter::Csv(s) => {
                 let (tmp, len) = s.file.mark()?;
                 let tail = read_tail(s.file.tmp_path(), len)?;
-                Ok(TableMark { tmp, len, tail })
+                Ok(TableMark {
+                    tmp,
+                    len,
+                    tail,
+                    parquet: None,
+                })
             }
             #[cfg(feature = "parquet")]
-            TableWriter::Parquet(s) => Err(Error::checkpoint(
-                s.path(),
-                "a Parquet table cannot be checkpointed yet: record the run as CSV (record_format = \"csv\")",
-            )),
+            TableWriter::Parquet(s) => s.mark(),
         }
     }
 
@@ -103,13 +109,20 @@ impl TableWriter {
     /// checkpoint: its first `mark.len` bytes, from the temporary file of the
     /// checkpointed run if it is still there (a killed run leaves it) and
     /// otherwise from `path` as committed, go into a new temporary file, and the
-    /// rows that follow are appended. Refused if neither file holds those bytes
-    /// ending with `mark.tail`. CSV only, as [`TableWriter::mark`].
+    /// rows that follow are appended (for Parquet, after the rows of the row
+    /// group in progress that the mark holds). Refused if neither file holds
+    /// those bytes ending with `mark.tail`.
     pub fn resume(path: &Path, format: &RecordFormat, columns: &'static [Column], mark: &TableMark) -> Result<Self> {
-        if *format != RecordFormat::Csv {
+        if !matches!(format, RecordFormat::Csv | RecordFormat::Parquet) {
             return Err(Error::checkpoint(
                 path,
-                format!("a {} table cannot be resumed yet", format.name()),
+                format!("a {} table cannot be resumed", format.name()),
+            ));
+        }
+        if mark.parquet.is_some() != (*format == RecordFormat::Parquet) {
+            return Err(Error::checkpoint(
+                path,
+                format!("the checkpoint's table is not of the run's record_format ({format})"),
             ));
         }
         let tmp = path.with_file_name(&mark.tmp);
@@ -132,8 +145,25 @@ impl TableWriter {
                 ),
             ));
         };
-        let file = AtomicFile::resume(path, &source, mark.len)?;
-        Ok(TableWriter::Csv(CsvSink { file, columns }))
+        match format {
+            #[cfg(feature = "parquet")]
+            RecordFormat::Parquet => Ok(TableWriter::Parquet(Box::new(ParquetSink::resume(
+                path,
+                &source,
+                columns,
+                mark,
+                super::parquet::writer_properties(),
+            )?))),
+            #[cfg(not(feature = "parquet"))]
+            RecordFormat::Parquet => Err(Error::MissingFeature {
+                feature: "parquet",
+                what: format!("{}: record_format = \"parquet\"", path.display()),
+            }),
+            _ => {
+                let file = AtomicFile::resume(path, &source, mark.len)?;
+                Ok(TableWriter::Csv(CsvSink { file, columns }))
+            }
+        }
     }
 
     /// Appends one row: one cell per column, in order, each of its column's kind.
@@ -154,32 +184,6 @@ impl TableWriter {
             TableWriter::Parquet(s) => s.finish(),
         }
     }
-}
-
-/// Where a table stood at a checkpoint ([`TableWriter::mark`]).
-#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub struct TableMark {
-    /// The name of the temporary file being written then, in the table's directory.
-    pub tmp: String,
-    /// Its length then, in bytes (the header included).
-    pub len: u64,
-    /// Its last bytes before `len` (up to [`TAIL_BYTES`]): a resumed run checks
-    /// that the file it takes up ends so there.
-    pub tail: Vec<u8>,
-}
-
-/// How many bytes before a [`TableMark`]'s length it keeps.
-pub const TAIL_BYTES: u64 = 64;
-
-/// The bytes of `path` just before `len`, up to [`TAIL_BYTES`].
-fn read_tail(path: &Path, len: u64) -> Result<Vec<u8>> {
-    use std::io::{Read, Seek, SeekFrom};
-    let start = len.saturating_sub(TAIL_BYTES);
-    let mut f = std::fs::File::open(path).map_err(|e| Error::read(path, e))?;
-    f.seek(SeekFrom::Start(start)).map_err(|e| Error::read(path, e))?;
-    let mut tail = vec![0; (len - start) as usize];
-    f.read_exact(&mut tail).map_err(|e| Error::read(path, e))?;
-    Ok(tail)
 }
 
 /// A CSV table: the header line, then one line per row.

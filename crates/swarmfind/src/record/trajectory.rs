@@ -9,8 +9,9 @@ use std::path::Path;
 use nalgebra::Vector2;
 
 use super::columns::{Cell, Column, Kind};
+use super::mark::TableMark;
 use super::step_metrics::Instant;
-use super::table::{TableMark, TableWriter};
+use super::table::TableWriter;
 use crate::error::Result;
 use crate::scenario::RecordFormat;
 

@@ -36,7 +36,7 @@ pub const MAGIC: &[u8; 8] = b"SWARMCKP";
 
 /// The version of the checkpoint format this build writes and reads; a file of
 /// another is refused.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 /// The header's length in bytes: the magic, the format version, the body's
 /// length and its checksum.

@@ -2,7 +2,8 @@
 //! saved with `Run::save` and dropped, resumes through `RunBuilder::resume_from`
 //! into files equal byte for byte to the uninterrupted run's; a checkpoint
 //! survives its bytes round trip; a bad one is `Error::Checkpoint`, exit code 2.
-//! A run whose interrupt flag is raised saves itself and resumes the same.
+//! A run whose interrupt flag is raised saves itself and resumes the same, and
+//! so do runs recorded as Parquet.
 
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -121,8 +122,8 @@ fn a_checkpoint_survives_its_bytes_and_refuses_damage() {
         refused(&bad, "corrupted");
     }
     let mut other = bytes.clone();
-    other[8] = 2;
-    refused(&other, "format version 2");
+    other[8] = 99;
+    refused(&other, "format version 99");
     // Another scenario, and one too short to reach the checkpoint.
     let other = scenario("paper_fig6_7");
     let e = c.check_scenario(&other).unwrap_err();
@@ -196,12 +197,78 @@ both_backends!(an_interrupted_run_saves_itself_and_resumes_byte_identical, |kind
 });
 
 #[cfg(feature = "parquet")]
+both_backends!(a_dropped_parquet_run_resumes_byte_identical, |kind| {
+    // Dropped unfinished: the tables are taken up from the hidden temporary
+    // files, row groups and all, with the rows of the row group in progress
+    // from the checkpoint.
+    let s = short("collide", 20.0).with_record_format(swarmfind::scenario::RecordFormat::Parquet);
+    let dir = temp_dir("lib-ckpt-parquet");
+    let (full, part) = (dir.join("full"), dir.join("part"));
+    run_into(&s, kind, &full);
+    stop_after(&s, kind, &part, 900);
+    assert!(
+        !part.join("trajectory.parquet").exists(),
+        "a dropped run commits no table"
+    );
+    let c = Checkpoint::read(&part.join("checkpoint")).unwrap();
+    let outcome = Run::builder(&s)
+        .backend_kind(kind)
+        .out_dir(&part)
+        .resume_from(c)
+        .start()
+        .unwrap()
+        .run_to_end()
+        .unwrap();
+    assert_eq!(outcome.stop, StopReason::Completed);
+    assert_eq!(files(&full), files(&part));
+    std::fs::remove_dir_all(&dir).unwrap();
+});
+
+#[cfg(feature = "parquet")]
+#[test]
+fn an_interrupted_parquet_run_saves_itself_and_resumes_byte_identical() {
+    // Its tables finished with their footers when it stops; the resumed run
+    // writes them anew from the checkpoint and the first bytes of those files.
+    let s = short("paper_fig8_9", 30.0).with_record_format(swarmfind::scenario::RecordFormat::Parquet);
+    let dir = temp_dir("lib-ckpt-interrupt-parquet");
+    let (full, part) = (dir.join("full"), dir.join("part"));
+    run_into(&s, BackendKind::Ideal, &full);
+    let flag = AtomicBool::new(false);
+    let outcome = Run::builder(&s)
+        .backend_kind(BackendKind::Ideal)
+        .out_dir(&part)
+        .interrupt(&flag)
+        .progress(|p| {
+            if p.step >= 1234 {
+                flag.store(true, Ordering::Relaxed);
+            }
+        })
+        .run()
+        .unwrap();
+    assert_eq!(outcome.stop, StopReason::Interrupted);
+    assert_eq!(outcome.checkpoint.as_deref(), Some(part.join("checkpoint").as_path()));
+    assert!(part.join("trajectory.parquet").is_file() && part.join("metrics.parquet").is_file());
+    let c = Checkpoint::read(&part.join("checkpoint")).unwrap();
+    let outcome = Run::builder(&s)
+        .backend_kind(BackendKind::Ideal)
+        .out_dir(&part)
+        .resume_from(c)
+        .start()
+        .unwrap()
+        .run_to_end()
+        .unwrap();
+    assert_eq!(outcome.stop, StopReason::Completed);
+    assert_eq!(files(&full), files(&part));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[cfg(feature = "mcap")]
 #[test]
 fn an_interrupted_run_that_cannot_be_resumed_stops_without_a_checkpoint() {
-    // Parquet tables cannot be taken up again: the run stops all the same, with
+    // run.mcap cannot be taken up again: the run stops all the same, with
     // its outputs so far, and says it left no checkpoint.
-    let s = short("paper_fig8_9", 3.0).with_record_format(swarmfind::scenario::RecordFormat::Parquet);
-    let dir = temp_dir("lib-ckpt-interrupt-parquet");
+    let s = short("paper_fig8_9", 3.0).with_record_format(swarmfind::scenario::RecordFormat::Mcap);
+    let dir = temp_dir("lib-ckpt-interrupt-mcap");
     let flag = AtomicBool::new(true);
     let outcome = Run::builder(&s)
         .backend_kind(BackendKind::Ideal)
@@ -212,7 +279,7 @@ fn an_interrupted_run_that_cannot_be_resumed_stops_without_a_checkpoint() {
     assert_eq!((outcome.stop, outcome.summary.steps), (StopReason::Interrupted, 1));
     assert_eq!(outcome.checkpoint, None);
     assert!(!dir.join("checkpoint").exists());
-    assert!(dir.join("trajectory.parquet").is_file() && dir.join("summary.json").is_file());
+    assert!(dir.join("run.mcap").is_file() && dir.join("summary.json").is_file());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
