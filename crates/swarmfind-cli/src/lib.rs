@@ -75,7 +75,7 @@ enum Command {
         #[arg(long)]
         replay: bool,
         /// Write OUT/checkpoint (atomically) every S simulated seconds, from which
-        /// `swarmfind resume OUT` continues the run (CSV records only). A run
+        /// `swarmfind resume OUT` continues the run (CSV and Parquet records). A run
         /// stopped by SIGTERM or SIGINT writes one anyway, and exits with code 75.
         #[arg(long, value_name = "S")]
         checkpoint_every: Option<f64>,
