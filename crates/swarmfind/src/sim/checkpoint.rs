@@ -71,6 +71,26 @@ pub struct CheckpointInfo {
     pub checkpoint_every: Option<f64>,
 }
 
+impl CheckpointInfo {
+    /// The info of `sim`'s state now, written by this version of swarmfind.
+    pub(crate) fn of(sim: &Simulation, require_no_contact: bool, checkpoint_every: Option<f64>) -> Self {
+        let s = sim.scenario();
+        CheckpointInfo {
+            swarmfind_version: env!("CARGO_PKG_VERSION").to_string(),
+            scenario_hash: scenario_hash(s),
+            scenario_name: s.name.clone(),
+            scenario_file: s.source.clone(),
+            record_format: s.record_format.clone(),
+            backend: sim.backend().name().to_string(),
+            step: sim.steps_done(),
+            t: sim.time(),
+            duration: s.duration,
+            require_no_contact,
+            checkpoint_every,
+        }
+    }
+}
+
 /// What a checkpoint holds of a run besides its info.
 #[derive(serde::Serialize, serde::Deserialize)]
 pub(crate) struct RunState {
@@ -182,19 +202,7 @@ impl Checkpoint {
         let record =
             serde_json::to_string(&record).map_err(|e| Error::checkpoint(here, format!("cannot encode: {e}")))?;
         let ranges = sim.controller().ranges();
-        let info = CheckpointInfo {
-            swarmfind_version: env!("CARGO_PKG_VERSION").to_string(),
-            scenario_hash: scenario_hash(s),
-            scenario_name: s.name.clone(),
-            scenario_file: s.source.clone(),
-            record_format: s.record_format.clone(),
-            backend: sim.backend().name().to_string(),
-            step: sim.steps_done(),
-            t: sim.time(),
-            duration: s.duration,
-            require_no_contact,
-            checkpoint_every: None,
-        };
+        let info = CheckpointInfo::of(sim, require_no_contact, None);
         let state = RunState {
             sim: sim.save()?,
             metrics: metrics.clone(),

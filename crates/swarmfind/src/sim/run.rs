@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use super::checkpoint::{Checkpoint, CheckpointInfo, RunState, scenario_hash};
+use super::checkpoint::{Checkpoint, CheckpointInfo, RunState};
 use super::simulation::Simulation;
 use super::stability_monitor::{Departure, StabilityMonitor};
 use crate::backend::{self, Backend, BackendKind};
@@ -555,20 +555,11 @@ impl<'a> Run<'a> {
             Some(f) => Some(f.mark()?),
             None => None,
         };
-        let s = self.scenario;
-        let info = CheckpointInfo {
-            swarmfind_version: env!("CARGO_PKG_VERSION").to_string(),
-            scenario_hash: scenario_hash(s),
-            scenario_name: s.name.clone(),
-            scenario_file: s.source.clone(),
-            record_format: s.record_format.clone(),
-            backend: self.sim.backend().name().to_string(),
-            step: self.sim.steps_done(),
-            t: self.sim.time(),
-            duration: s.duration,
-            require_no_contact: self.require_no_contact,
-            checkpoint_every: self.checkpoint.as_ref().map(|p| p.seconds),
-        };
+        let info = CheckpointInfo::of(
+            &self.sim,
+            self.require_no_contact,
+            self.checkpoint.as_ref().map(|p| p.seconds),
+        );
         let state = RunState {
             sim: self.sim.save()?,
             metrics: self.metrics.clone(),

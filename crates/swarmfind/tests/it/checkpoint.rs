@@ -49,6 +49,18 @@ fn short(stem: &str, seconds: f64) -> Scenario {
 
 /// Ticks `k` steps into `dir` with a checkpoint every 0.5 s, saves at step `k`,
 /// and drops the run without finishing it.
+/// The run of `s` in `dir` resumed from `c` and run to its end.
+fn resume_to_end(s: &Scenario, kind: BackendKind, dir: &Path, c: Checkpoint) -> swarmfind::sim::Outcome {
+    Run::builder(s)
+        .backend_kind(kind)
+        .out_dir(dir)
+        .resume_from(c)
+        .start()
+        .unwrap()
+        .run_to_end()
+        .unwrap()
+}
+
 fn stop_after(s: &Scenario, kind: BackendKind, dir: &Path, k: u64) {
     let mut run = Run::builder(s)
         .backend_kind(kind)
@@ -183,14 +195,7 @@ both_backends!(an_interrupted_run_saves_itself_and_resumes_byte_identical, |kind
         std::fs::read(part.join("trajectory.csv")).unwrap(),
     );
     assert!(p.len() < f.len() && f.starts_with(&p));
-    let outcome = Run::builder(&s)
-        .backend_kind(kind)
-        .out_dir(&part)
-        .resume_from(c)
-        .start()
-        .unwrap()
-        .run_to_end()
-        .unwrap();
+    let outcome = resume_to_end(&s, kind, &part, c);
     assert_eq!((outcome.stop, outcome.checkpoint), (StopReason::Completed, None));
     assert_eq!(files(&full), files(&part));
     std::fs::remove_dir_all(&dir).unwrap();
@@ -211,14 +216,7 @@ both_backends!(a_dropped_parquet_run_resumes_byte_identical, |kind| {
         "a dropped run commits no table"
     );
     let c = Checkpoint::read(&part.join("checkpoint")).unwrap();
-    let outcome = Run::builder(&s)
-        .backend_kind(kind)
-        .out_dir(&part)
-        .resume_from(c)
-        .start()
-        .unwrap()
-        .run_to_end()
-        .unwrap();
+    let outcome = resume_to_end(&s, kind, &part, c);
     assert_eq!(outcome.stop, StopReason::Completed);
     assert_eq!(files(&full), files(&part));
     std::fs::remove_dir_all(&dir).unwrap();
@@ -249,14 +247,7 @@ fn an_interrupted_parquet_run_saves_itself_and_resumes_byte_identical() {
     assert_eq!(outcome.checkpoint.as_deref(), Some(part.join("checkpoint").as_path()));
     assert!(part.join("trajectory.parquet").is_file() && part.join("metrics.parquet").is_file());
     let c = Checkpoint::read(&part.join("checkpoint")).unwrap();
-    let outcome = Run::builder(&s)
-        .backend_kind(BackendKind::Ideal)
-        .out_dir(&part)
-        .resume_from(c)
-        .start()
-        .unwrap()
-        .run_to_end()
-        .unwrap();
+    let outcome = resume_to_end(&s, BackendKind::Ideal, &part, c);
     assert_eq!(outcome.stop, StopReason::Completed);
     assert_eq!(files(&full), files(&part));
     std::fs::remove_dir_all(&dir).unwrap();
