@@ -120,9 +120,10 @@ fn parse_params<P: ParamTable>() -> Box<crate::scenario::ParseParams> {
 
 impl Registry {
     /// The built-in controllers (`dang_horn`, `olfati_saber`), membership rule
-    /// (`paper`), output sinks (`csv`, `parquet`, `mcap`) and metrics of the
-    /// states (`all_members_time`, `min_robot_distance`, `min_obstacle_distance`,
-    /// `spacing_error`, `tracking_error`).
+    /// (`paper`), output sinks (`csv`, `parquet`, `mcap`) and metrics (the
+    /// columns of `sweep.csv`: `all_members_time`, `min_robot_distance`,
+    /// `min_obstacle_distance`, `contacts`, `spacing_error`, `tracking_error`,
+    /// `unstable_since`, `wall_seconds`).
     pub fn new() -> Self {
         Registry {
             catalogue: crate::scenario::builtin_catalogue(),
@@ -396,14 +397,17 @@ mod tests {
                 "all_members_time",
                 "min_robot_distance",
                 "min_obstacle_distance",
+                "contacts",
                 "spacing_error",
                 "tracking_error",
+                "unstable_since",
+                "wall_seconds",
                 "score"
             ]
         );
         assert!(message(r.metric("score", |_| Box::new(Zero))).contains("metric name `score` is taken"));
         // A metric cannot hide a field of summary.json.
-        assert!(message(Registry::new().metric("contacts", |_| Box::new(Zero))).contains("summary.json"));
+        assert!(message(Registry::new().metric("robots", |_| Box::new(Zero))).contains("summary.json"));
         let sink = |_: &Path, _: &Scenario| Ok(Box::new(NoFiles) as Box<dyn Observer + Send>);
         let r = Registry::new().sink("xyz", &["run.xyz"], sink).unwrap();
         assert_eq!(r.sinks(), ["csv", "parquet", "mcap", "xyz"]);

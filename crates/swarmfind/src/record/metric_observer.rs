@@ -1,34 +1,56 @@
 //! Metrics as observers: each gives one number at the end of a run, under its
 //! name, in `summary.json` and, in a sweep, in `sweep.csv` and `aggregate.csv`.
 //!
-//! The built-in metrics of the states (`all_members_time`,
-//! `min_robot_distance`, `min_obstacle_distance`, `spacing_error`,
-//! `tracking_error`) are entries of the same list as a metric registered by
-//! name (`swarmfind::registry::Registry::metric`), and every run makes one
-//! instance of each. They read the run's one-pass accumulator
-//! ([`View::metrics`]), which the step fills from what it
-//! sensed anyway. A registered metric's value is a field of `summary.json`
-//! under its name and a column of `sweep.csv` (after the built-in metrics, in
-//! registration order) and four columns of `aggregate.csv`. The other three
-//! columns, `contacts`, `unstable_since` and `wall_seconds`, are counts the run
-//! keeps itself (the backend's contacts, the stability monitor, the clock),
-//! not measures of its states.
+//! Every built-in metric of `sweep.csv` is an entry of the same list as a
+//! metric registered by name (`swarmfind::registry::Registry::metric`), and
+//! every run makes one instance of each. Those of the states
+//! (`all_members_time`, `min_robot_distance`, `min_obstacle_distance`,
+//! `spacing_error`, `tracking_error`) read the run's one-pass accumulator
+//! ([`View::metrics`]), which the step fills from what it sensed anyway. The
+//! other three (`contacts`, `unstable_since`, `wall_seconds`) read what the
+//! run keeps itself, its [`Totals`] (the backend's contacts, the stability
+//! monitor, the clock): a run that fails its no-contact check stops before its
+//! observers see the failing state, and the totals still count it. A
+//! registered metric's value is a field of `summary.json` under its name and a
+//! column of `sweep.csv` (after the built-in metrics, in registration order)
+//! and four columns of `aggregate.csv`.
 
 use std::sync::{LazyLock, OnceLock};
 
 use super::observer::{Observer, View};
 use super::step_metrics::Metrics;
 use super::summary_metric::Metric;
+use crate::backend::Contact;
 use crate::scenario::Scenario;
 
 /// A metric: an [`Observer`] of the run that gives one value.
 ///
-/// [`MetricObserver::value`] is read once, after the last step and before the
-/// observers' [`Observer::finish`]; `None` (or a non-finite value) is "not
-/// defined", `null` in `summary.json` and an empty cell in `sweep.csv`.
+/// Once the run is over, [`MetricObserver::totals`] sees what the run kept
+/// itself, then [`MetricObserver::value`] is read, both before the observers'
+/// [`Observer::finish`]; `None` (or a non-finite value) is "not defined",
+/// `null` in `summary.json` and an empty cell in `sweep.csv`.
 pub trait MetricObserver: Observer + Send {
     /// The metric's value for the run so far.
     fn value(&self) -> Option<f64>;
+
+    /// Sees the run's [`Totals`] once it is over, just before [`MetricObserver::value`]
+    /// is read. By default nothing: a metric of the states needs only [`Observer::step`].
+    fn totals(&mut self, _totals: &Totals) {}
+}
+
+/// What a run keeps itself rather than observes: the counts it has once it is
+/// over, whether it completed or failed.
+#[derive(Debug, Clone, Copy)]
+#[non_exhaustive]
+pub struct Totals<'a> {
+    /// Every contact of the run (the backend's list), the failing one included
+    /// when the no-contact check stopped the run.
+    pub contacts: &'a [Contact],
+    /// The first time the run left the stability bound, s (`None` if it never
+    /// did, or without a stability monitor).
+    pub unstable_since: Option<f64>,
+    /// Wall-clock time of the simulation loop, s.
+    pub wall_seconds: f64,
 }
 
 /// Makes a run's instance of a metric.
@@ -65,21 +87,55 @@ impl MetricObserver for Latest {
     }
 }
 
-/// The built-in metrics of the states, registered as a user's are.
+/// A built-in metric of the run's own counts: `of` its [`Totals`].
+struct Total {
+    of: fn(&Totals) -> Option<f64>,
+    value: Option<f64>,
+}
+
+impl Observer for Total {}
+
+impl MetricObserver for Total {
+    fn value(&self) -> Option<f64> {
+        self.value
+    }
+
+    fn totals(&mut self, totals: &Totals) {
+        self.value = (self.of)(totals);
+    }
+}
+
+/// The built-in metrics, registered as a user's are, in the order of
+/// [`Metric::ALL`] (the columns of `sweep.csv`).
 pub(crate) fn builtin() -> Vec<MetricEntry> {
-    let entry = |metric: Metric, of: fn(&Metrics) -> Option<f64>| MetricEntry {
+    let entry = |metric: Metric, make: Box<MakeMetric>| MetricEntry {
         name: metric.name().to_string(),
-        make: Box::new(move |_: &Scenario| Box::new(Latest { of, value: None }) as Box<dyn MetricObserver>),
+        make,
         builtin: true,
+    };
+    let state = |metric: Metric, of: fn(&Metrics) -> Option<f64>| {
+        entry(
+            metric,
+            Box::new(move |_: &Scenario| Box::new(Latest { of, value: None }) as Box<dyn MetricObserver>),
+        )
+    };
+    let total = |metric: Metric, of: fn(&Totals) -> Option<f64>| {
+        entry(
+            metric,
+            Box::new(move |_: &Scenario| Box::new(Total { of, value: None }) as Box<dyn MetricObserver>),
+        )
     };
     // The accumulator holds the run's extremes and first times at every state,
     // and the errors of the latest recorded instant (the last is the final state).
     vec![
-        entry(Metric::AllMembersTime, |m| m.all_members_time),
-        entry(Metric::MinRobotDistance, |m| finite(m.min_robot_distance)),
-        entry(Metric::MinObstacleDistance, |m| finite(m.min_obstacle_distance)),
-        entry(Metric::SpacingError, |m| m.last.and_then(|l| l.spacing_error)),
-        entry(Metric::TrackingError, |m| m.last.map(|l| l.tracking_error)),
+        state(Metric::AllMembersTime, |m| m.all_members_time),
+        state(Metric::MinRobotDistance, |m| finite(m.min_robot_distance)),
+        state(Metric::MinObstacleDistance, |m| finite(m.min_obstacle_distance)),
+        total(Metric::Contacts, |t| Some(t.contacts.len() as f64)),
+        state(Metric::SpacingError, |m| m.last.and_then(|l| l.spacing_error)),
+        state(Metric::TrackingError, |m| m.last.map(|l| l.tracking_error)),
+        total(Metric::UnstableSince, |t| t.unstable_since),
+        total(Metric::WallSeconds, |t| Some(t.wall_seconds)),
     ]
 }
 
@@ -146,13 +202,8 @@ mod tests {
         let names: Vec<&str> = entries.iter().map(|e| e.name.as_str()).collect();
         assert_eq!(
             names,
-            [
-                "all_members_time",
-                "min_robot_distance",
-                "min_obstacle_distance",
-                "spacing_error",
-                "tracking_error"
-            ]
+            Metric::ALL.map(Metric::name),
+            "every column of sweep.csv, in its order"
         );
         assert!(entries.iter().all(|e| e.builtin));
         // No registry installed in this test binary: the built-ins alone, and
@@ -162,7 +213,7 @@ mod tests {
         let scenario = Scenario::from_toml(text, "paper_fig10.toml")
             .unwrap()
             .with_duration(200.0);
-        assert_eq!(instances(&scenario).len(), 5);
+        assert_eq!(instances(&scenario).len(), Metric::COUNT);
         let mut keep = Keep::default();
         crate::sim::Run::builder(&scenario)
             .backend_kind(crate::backend::BackendKind::Ideal)
@@ -180,10 +231,48 @@ mod tests {
         assert_eq!(summary.min_obstacle_distance, Some(metrics.min_obstacle_distance));
         assert_eq!(summary.spacing_error, last.spacing_error);
         assert_eq!(summary.tracking_error, Some(last.tracking_error));
+        assert_eq!(summary.contacts, 0, "the ideal backend has no contacts");
+        assert_eq!(summary.unstable_since, None);
+        assert!(summary.wall_seconds > 0.0, "{}", summary.wall_seconds);
         assert!(
             summary.metrics.is_empty(),
             "no registered metric: {:?}",
             summary.metrics
         );
+    }
+
+    #[test]
+    fn the_run_counts_are_metrics_of_the_totals() {
+        let entries = builtin();
+        let scenario = Scenario::from_toml(
+            include_str!("../../../../scenarios/paper_fig10.toml"),
+            "paper_fig10.toml",
+        )
+        .unwrap();
+        let contact = |b: u32| Contact {
+            a: crate::backend::Body::Robot(0),
+            b: crate::backend::Body::Robot(b),
+            t_start: 1.5,
+            t_end: None,
+            max_depth: 0.01,
+        };
+        let contacts = [contact(1), contact(2), contact(3)];
+        let totals = Totals {
+            contacts: &contacts,
+            unstable_since: Some(12.5),
+            wall_seconds: 0.25,
+        };
+        let value = |metric: Metric| {
+            let entry = entries.iter().find(|e| e.name == metric.name()).unwrap();
+            let mut m = (entry.make)(&scenario);
+            assert_eq!(m.value(), None, "{metric}: nothing before the totals");
+            m.totals(&totals);
+            m.value()
+        };
+        assert_eq!(value(Metric::Contacts), Some(3.0));
+        assert_eq!(value(Metric::UnstableSince), Some(12.5));
+        assert_eq!(value(Metric::WallSeconds), Some(0.25));
+        // A metric of the states ignores the totals.
+        assert_eq!(value(Metric::TrackingError), None);
     }
 }

@@ -28,7 +28,7 @@ pub mod trajectory;
 pub(crate) use metric_observer::{
     MetricEntry, builtin as builtin_metrics, install as install_metrics, instances as metric_instances,
 };
-pub use metric_observer::{MetricObserver, registered_metrics};
+pub use metric_observer::{MetricObserver, Totals, registered_metrics};
 pub use observer::{End, Observer, View};
 pub use outputs::{OutputFiles, scenario_json};
 pub use read::{COMPARE_RUNS, RunOutput, Trajectory, is_compare_dir};

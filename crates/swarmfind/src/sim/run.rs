@@ -13,7 +13,7 @@ use crate::control::Controller;
 use crate::control::membership::MembershipRule;
 use crate::error::{Error, Result, StopReason};
 use crate::record::events::EventsFile;
-use crate::record::{End, Metric, MetricObserver, Observer, View};
+use crate::record::{End, Metric, MetricObserver, Observer, Totals, View};
 use crate::record::{Metrics, OutputFiles, Summary};
 use crate::scenario::Scenario;
 
@@ -646,13 +646,25 @@ impl<'a> Run<'a> {
     pub fn finish(mut self) -> Result<Outcome> {
         let (scenario, sim, metrics) = (self.scenario, &self.sim, &self.metrics);
         let stop = self.stop.unwrap_or(StopReason::Completed);
+        let totals = Totals {
+            contacts: sim.backend().contacts(),
+            unstable_since: self.monitor.as_ref().and_then(|m| m.departure()).map(|d| d.t),
+            wall_seconds: self.wall.as_secs_f64(),
+        };
         let mut values: BTreeMap<String, Option<f64>> = self
             .metric_observers
-            .iter()
-            .map(|(name, m)| (name.to_string(), m.value().filter(|x| x.is_finite())))
+            .iter_mut()
+            .map(|(name, m)| {
+                m.totals(&totals);
+                (name.to_string(), m.value().filter(|x| x.is_finite()))
+            })
             .collect();
         // The built-in metrics are fields of their own; the rest are `metrics`.
+        // (Every run has every built-in one: a registry starts with them.)
         let mut value = |m: Metric| values.remove(m.name()).flatten();
+        let wall_seconds = value(Metric::WallSeconds).unwrap_or_default();
+        // A count of contacts, exact as an f64 below 2^53.
+        let contacts = value(Metric::Contacts).map_or(0, |c| c as usize);
         let summary = Summary {
             scenario: scenario.name.clone(),
             scenario_file: scenario.source.as_ref().map(|p| p.display().to_string()),
@@ -664,15 +676,15 @@ impl<'a> Run<'a> {
             obstacles: scenario.obstacles.len(),
             seed: scenario.seed,
             simulated_seconds: sim.time(),
-            wall_seconds: self.wall.as_secs_f64(),
+            wall_seconds,
             first_member_time: metrics.first_member_time.clone(),
             all_members_time: value(Metric::AllMembersTime),
             min_robot_distance: value(Metric::MinRobotDistance),
             min_obstacle_distance: value(Metric::MinObstacleDistance),
             spacing_error: value(Metric::SpacingError),
             tracking_error: value(Metric::TrackingError),
-            contacts: sim.backend().contacts().len(),
-            unstable_since: self.monitor.as_ref().and_then(|m| m.departure()).map(|d| d.t),
+            contacts,
+            unstable_since: value(Metric::UnstableSince),
             status: match (&self.failure, stop) {
                 (Some(e), _) => e.to_string(),
                 (None, StopReason::Interrupted) => "interrupted".to_string(),
