@@ -333,11 +333,29 @@ pub fn main_with(registry: Registry) -> ExitCode {
     match dispatch(cli.command) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", causes(&e));
             let code = e.downcast_ref::<Error>().map(Error::exit_code).unwrap_or(2);
             ExitCode::from(code as u8)
         }
     }
+}
+
+/// The error and its causes, as `{:#}` gives them, but each once: the
+/// library's errors name their cause in their own message (`x.toml: cannot
+/// read: <why>`) and hold it as their source too.
+fn causes(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let cause = cause.to_string();
+        if text.contains(&cause) {
+            continue;
+        }
+        if !text.is_empty() {
+            text.push_str(": ");
+        }
+        text.push_str(&cause);
+    }
+    text
 }
 
 fn dispatch(command: Command) -> anyhow::Result<ExitCode> {
@@ -1096,5 +1114,21 @@ fn compare(s: &Scenario, out: &Path, sim: &SimArgs) -> anyhow::Result<ExitCode> 
             Ok(ExitCode::from(e.exit_code() as u8))
         }
         None => Ok(ExitCode::SUCCESS),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_cause_is_told_once() {
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "gone");
+        let e = anyhow::Error::from(Error::read("a.toml", io)).context("sweep s.toml");
+        assert_eq!(format!("{e:#}"), "sweep s.toml: a.toml: cannot read: gone: gone");
+        assert_eq!(causes(&e), "sweep s.toml: a.toml: cannot read: gone");
+        // A cause that the message above it does not hold is told.
+        let e = anyhow::anyhow!("inner").context("outer");
+        assert_eq!(causes(&e), "outer: inner");
     }
 }

@@ -286,6 +286,10 @@ fn missing_or_unreadable_file() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("no/such/scenario.toml: cannot read"), "{stderr}");
+    // The cause is told once (the error holds it as its source too).
+    let line = stderr.lines().find(|l| l.starts_with("error: ")).unwrap();
+    let cause = line.rsplit(": ").next().unwrap();
+    assert_eq!(line.matches(cause).count(), 1, "{stderr}");
 }
 
 #[test]
