@@ -10,6 +10,7 @@
 //! indexes of the row groups written, which Parquet keeps to itself until the
 //! footer.
 
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -29,6 +30,8 @@ use ::parquet::file::statistics::Statistics;
 use ::parquet::file::writer::SerializedFileWriter;
 use ::parquet::schema::types::{ColumnPath, SchemaDescriptor};
 use arrow_array::builder::{BooleanBuilder, Float64Builder, Int64Builder};
+use arrow_array::cast::AsArray;
+use arrow_array::types::{Float64Type, Int64Type};
 use arrow_array::{ArrayRef, RecordBatch};
 use arrow_schema::{DataType, Field, Schema, SchemaRef};
 
@@ -52,7 +55,8 @@ fn pq(path: &Path) -> impl Fn(::parquet::errors::ParquetError) -> Error + '_ {
     }
 }
 
-/// One column's cells of the row group in progress.
+/// One column's cells: those not yet handed to the encoder, or those of a
+/// mark (the row group in progress).
 enum Values {
     Float(Vec<f64>),
     /// Undefined and non-finite cells are `None` already.
@@ -80,41 +84,73 @@ impl Values {
         }
     }
 
-    /// The Arrow array of rows `from..`, built as the encoder has always been
+    /// The Arrow array of rows `rows`, built as the encoder has always been
     /// handed them (through Arrow's builders).
-    fn array(&self, from: usize) -> ArrayRef {
+    fn array(&self, rows: Range<usize>) -> ArrayRef {
         match self {
             Values::Float(v) => {
-                let mut b = Float64Builder::with_capacity(v.len() - from);
-                b.append_slice(&v[from..]);
+                let mut b = Float64Builder::with_capacity(rows.len());
+                b.append_slice(&v[rows]);
                 Arc::new(b.finish())
             }
             Values::OptFloat(v) => {
-                let mut b = Float64Builder::with_capacity(v.len() - from);
-                for x in &v[from..] {
+                let mut b = Float64Builder::with_capacity(rows.len());
+                for x in &v[rows] {
                     b.append_option(*x);
                 }
                 Arc::new(b.finish())
             }
             Values::Int(v) => {
-                let mut b = Int64Builder::with_capacity(v.len() - from);
-                b.append_slice(&v[from..]);
+                let mut b = Int64Builder::with_capacity(rows.len());
+                b.append_slice(&v[rows]);
                 Arc::new(b.finish())
             }
             Values::Bool(v) => {
-                let mut b = BooleanBuilder::with_capacity(v.len() - from);
-                b.append_slice(&v[from..]);
+                let mut b = BooleanBuilder::with_capacity(rows.len());
+                b.append_slice(&v[rows]);
                 Arc::new(b.finish())
             }
         }
     }
 
-    fn drain_front(&mut self, n: usize) {
+    /// Forgets the cells, keeping the memory.
+    fn clear(&mut self) {
         match self {
-            Values::Float(v) => drop(v.drain(..n)),
-            Values::OptFloat(v) => drop(v.drain(..n)),
-            Values::Int(v) => drop(v.drain(..n)),
-            Values::Bool(v) => drop(v.drain(..n)),
+            Values::Float(v) => v.clear(),
+            Values::OptFloat(v) => v.clear(),
+            Values::Int(v) => v.clear(),
+            Values::Bool(v) => v.clear(),
+        }
+    }
+
+    /// Appends the cells of `array`, an array of [`Values::array`] (or a slice of one).
+    fn extend_from(&mut self, array: &ArrayRef) {
+        match self {
+            Values::Float(v) => v.extend_from_slice(array.as_primitive::<Float64Type>().values()),
+            Values::OptFloat(v) => v.extend(array.as_primitive::<Float64Type>().iter()),
+            Values::Int(v) => v.extend_from_slice(array.as_primitive::<Int64Type>().values()),
+            Values::Bool(v) => v.extend(array.as_boolean().values().iter()),
+        }
+    }
+
+    /// Appends the cells of `other`, of the same kind.
+    fn extend_with(&mut self, other: &Values) {
+        match (self, other) {
+            (Values::Float(v), Values::Float(o)) => v.extend_from_slice(o),
+            (Values::OptFloat(v), Values::OptFloat(o)) => v.extend_from_slice(o),
+            (Values::Int(v), Values::Int(o)) => v.extend_from_slice(o),
+            (Values::Bool(v), Values::Bool(o)) => v.extend_from_slice(o),
+            _ => unreachable!("one column's cells are of one kind"),
+        }
+    }
+
+    /// The cells from row `at` on, taken out.
+    fn split_off(&mut self, at: usize) -> Values {
+        match self {
+            Values::Float(v) => Values::Float(v.split_off(at)),
+            Values::OptFloat(v) => Values::OptFloat(v.split_off(at)),
+            Values::Int(v) => Values::Int(v.split_off(at)),
+            Values::Bool(v) => Values::Bool(v.split_off(at)),
         }
     }
 
@@ -178,10 +214,12 @@ pub struct ParquetSink {
     path: PathBuf,
     columns: &'static [Column],
     schema: SchemaRef,
-    /// Every row of the row group in progress, those the encoder has too.
-    rows: Vec<Values>,
-    /// How many rows of `rows` the encoder has, in the writes it had them in.
-    written: Vec<usize>,
+    /// The rows not yet handed to the encoder, column by column.
+    pending: Vec<Values>,
+    /// The rows of the row group in progress that the encoder has, in the
+    /// writes it had them in: kept (the arrays it was handed, not a copy)
+    /// for a checkpoint, whose mark holds them.
+    handed: Vec<RecordBatch>,
     /// The row group's size (`None`: one row group).
     max_rows: Option<usize>,
     file: SerializedFileWriter<AtomicFile>,
@@ -267,8 +305,8 @@ impl ParquetSink {
             path: path.to_path_buf(),
             columns,
             schema,
-            rows: columns.iter().map(|c| Values::new(c.kind)).collect(),
-            written: Vec::new(),
+            pending: columns.iter().map(|c| Values::new(c.kind)).collect(),
+            handed: Vec::new(),
             max_rows,
             file,
             factory,
@@ -277,12 +315,17 @@ impl ParquetSink {
         })
     }
 
+    /// Rows of the row group in progress, handed to the encoder or not.
     fn len(&self) -> usize {
-        self.rows.first().map_or(0, Values::len)
+        self.encoded() + self.pending_len()
+    }
+
+    fn pending_len(&self) -> usize {
+        self.pending.first().map_or(0, Values::len)
     }
 
     fn encoded(&self) -> usize {
-        self.written.iter().sum()
+        self.handed.iter().map(RecordBatch::num_rows).sum()
     }
 
     pub(super) fn row(&mut self, cells: &[Cell]) -> Result<()> {
@@ -304,7 +347,7 @@ impl ParquetSink {
         }) {
             return Err(mismatch(&self.path, col, cell));
         }
-        for (values, cell) in self.rows.iter_mut().zip(cells) {
+        for (values, cell) in self.pending.iter_mut().zip(cells) {
             match (values, *cell) {
                 (Values::Float(v), Cell::Float(x)) => v.push(x),
                 (Values::OptFloat(v), Cell::OptFloat(x)) => v.push(x.filter(|v| v.is_finite())),
@@ -313,7 +356,7 @@ impl ParquetSink {
                 _ => unreachable!("the kinds were checked above"),
             }
         }
-        if self.len() - self.encoded() >= BATCH_ROWS {
+        if self.pending_len() >= BATCH_ROWS {
             self.flush()?;
         }
         Ok(())
@@ -323,11 +366,14 @@ impl ParquetSink {
     /// row group ends (as Parquet's `ArrowWriter::write` cuts it), and writes
     /// out every row group that it fills.
     fn flush(&mut self) -> Result<()> {
-        let from = self.encoded();
-        if self.len() == from {
+        let n = self.pending_len();
+        if n == 0 {
             return Ok(());
         }
-        let arrays: Vec<ArrayRef> = self.rows.iter().map(|v| v.array(from)).collect();
+        let arrays: Vec<ArrayRef> = self.pending.iter().map(|v| v.array(0..n)).collect();
+        for v in &mut self.pending {
+            v.clear();
+        }
         let mut batch = RecordBatch::try_new(self.schema.clone(), arrays).map_err(|e| Error::Write {
             path: self.path.clone(),
             source: std::io::Error::other(e),
@@ -338,7 +384,7 @@ impl ParquetSink {
                 Some(max) if buffered + batch.num_rows() > max => max - buffered,
                 _ => batch.num_rows(),
             };
-            self.encode(&batch.slice(0, take))?;
+            self.encode(batch.slice(0, take))?;
             if self.max_rows.is_some_and(|max| self.encoded() >= max) {
                 self.close_row_group()?;
             }
@@ -350,7 +396,7 @@ impl ParquetSink {
     }
 
     /// One write of rows to the encoders of the row group in progress.
-    fn encode(&mut self, batch: &RecordBatch) -> Result<()> {
+    fn encode(&mut self, batch: RecordBatch) -> Result<()> {
         let path = &self.path;
         let encoders = match &mut self.encoders {
             Some(e) => e,
@@ -372,7 +418,7 @@ impl ParquetSink {
                 encoder.write(&leaf).map_err(pq(path))?;
             }
         }
-        self.written.push(batch.num_rows());
+        self.handed.push(batch);
         Ok(())
     }
 
@@ -402,11 +448,7 @@ impl ParquetSink {
             }
         }
         self.indexes.push(indexes);
-        let done = self.encoded();
-        for v in &mut self.rows {
-            v.drain_front(done);
-        }
-        self.written.clear();
+        self.handed.clear();
         Ok(())
     }
 
@@ -432,10 +474,23 @@ impl ParquetSink {
             parquet: Some(ParquetMark {
                 footer: self.footer()?,
                 rows: self.len() as u64,
-                cells: self.rows.iter().map(Values::to_bytes).collect(),
-                written: self.written.iter().map(|&n| n as u64).collect(),
+                cells: self.cells().iter().map(Values::to_bytes).collect(),
+                written: self.handed.iter().map(|b| b.num_rows() as u64).collect(),
             }),
         })
+    }
+
+    /// Every row of the row group in progress, column by column: those handed
+    /// to the encoder, then the rest.
+    fn cells(&self) -> Vec<Values> {
+        let mut cells: Vec<Values> = self.columns.iter().map(|c| Values::new(c.kind)).collect();
+        for (k, column) in cells.iter_mut().enumerate() {
+            for batch in &self.handed {
+                column.extend_from(batch.column(k));
+            }
+            column.extend_with(&self.pending[k]);
+        }
+        cells
     }
 
     /// The footer of the row groups written so far, page indexes first, as a
@@ -507,9 +562,12 @@ impl ParquetSink {
         if part.cells.len() != columns.len() {
             return Err(bad(format!("{} columns saved for {}", part.cells.len(), columns.len())));
         }
-        for (k, (col, bytes)) in columns.iter().zip(&part.cells).enumerate() {
-            sink.rows[k] = Values::from_bytes(col.kind, bytes, rows)
-                .ok_or_else(|| bad(format!("the saved cells of column `{}` are not {rows} rows", col.name)))?;
+        let mut saved = Vec::with_capacity(columns.len());
+        for (col, bytes) in columns.iter().zip(&part.cells) {
+            saved.push(
+                Values::from_bytes(col.kind, bytes, rows)
+                    .ok_or_else(|| bad(format!("the saved cells of column `{}` are not {rows} rows", col.name)))?,
+            );
         }
         let mut at: usize = 0;
         for &n in &part.written {
@@ -518,12 +576,13 @@ impl ParquetSink {
             at.checked_add(n)
                 .filter(|&end| end <= rows && sink.max_rows.is_none_or(|max| end < max))
                 .ok_or_else(|| bad("its rows handed to the encoder are not among its rows".into()))?;
-            let arrays: Vec<ArrayRef> = sink.rows.iter().map(|v| v.array(at)).collect();
+            let arrays: Vec<ArrayRef> = saved.iter().map(|v| v.array(at..at + n)).collect();
             let batch = RecordBatch::try_new(sink.schema.clone(), arrays)
                 .map_err(|e| Error::write(path, std::io::Error::other(e)))?;
-            sink.encode(&batch.slice(0, n))?;
+            sink.encode(batch)?;
             at += n;
         }
+        sink.pending = saved.iter_mut().map(|v| v.split_off(at)).collect();
         Ok(sink)
     }
 
@@ -716,7 +775,7 @@ mod tests {
                         }
                     }
                 }
-                let arrays = values.iter().map(|v| v.array(0)).collect();
+                let arrays = values.iter().map(|v| v.array(0..v.len())).collect();
                 w.write(&RecordBatch::try_new(schema.clone(), arrays).unwrap()).unwrap();
             }
             w.close().unwrap();
