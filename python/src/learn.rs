@@ -293,14 +293,7 @@ impl EnvBatch {
             scenario: scenario.inner.clone(),
         };
         sense_and_check(&mut env.sim, env.require_no_contact).map_err(to_py)?;
-        let mut o = self.writable(obs, "obs")?;
-        let all = o
-            .as_slice_mut()
-            .map_err(|_| PyValueError::new_err("obs must be C-contiguous"))?;
-        let width = self.agents * observation_width(self.k);
-        observe(&env.sim, self.k, &mut all[i * width..(i + 1) * width], &mut Vec::new());
-        self.envs[i] = Some(env);
-        Ok(())
+        self.place(i, env, obs)
     }
 
     /// Steps every environment `steps_per_action` steps under `actions`
@@ -431,14 +424,7 @@ impl EnvBatch {
             failed: false,
             scenario,
         };
-        let mut o = self.writable(obs, "obs")?;
-        let all = o
-            .as_slice_mut()
-            .map_err(|_| PyValueError::new_err("obs must be C-contiguous"))?;
-        let width = self.agents * observation_width(self.k);
-        observe(&env.sim, self.k, &mut all[i * width..(i + 1) * width], &mut Vec::new());
-        self.envs[i] = Some(env);
-        Ok(())
+        self.place(i, env, obs)
     }
 
     /// Environment `i`'s robot centres, (N, 2), m.
@@ -477,6 +463,18 @@ impl EnvBatch {
 }
 
 impl EnvBatch {
+    /// Puts `env` in slot `i` and writes its observations into `obs[i]`.
+    fn place(&mut self, i: usize, env: Env, obs: &Bound<'_, PyArray3<f32>>) -> PyResult<()> {
+        let mut o = self.writable(obs, "obs")?;
+        let all = o
+            .as_slice_mut()
+            .map_err(|_| PyValueError::new_err("obs must be C-contiguous"))?;
+        let width = self.agents * observation_width(self.k);
+        observe(&env.sim, self.k, &mut all[i * width..(i + 1) * width], &mut Vec::new());
+        self.envs[i] = Some(env);
+        Ok(())
+    }
+
     /// `obs` for writing: of shape (E, N, W), not borrowed elsewhere, writeable.
     fn writable<'py>(
         &self,

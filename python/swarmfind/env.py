@@ -226,12 +226,7 @@ class SwarmEnv(ParallelEnv):
 
     def _reset_to(self, state: Union[Dict[str, Any], str, "os.PathLike[str]"]):
         """reset() to a state of :meth:`save_state` (or the file of :meth:`save`)."""
-        name = "(state)"
-        if isinstance(state, (str, os.PathLike)):
-            name = os.fspath(state)
-            with open(name, "rb") as f:
-                state = pickle.load(f)
-        state = _checked_state(state, name)
+        state, name = _read_state(state)
         sim = Simulation.from_bytes(state["simulation"], threads=self.threads, name=name)
         check_state_fits(sim, self.backend, self.action_mode, self.scenario.n_robots, name)
         self.sim = sim
@@ -280,6 +275,17 @@ class SwarmEnv(ParallelEnv):
 
 
 _STATE_KEYS = ("simulation", "cycles", "contacts_seen", "agents", "np_random", "sensing_base", "episode")
+
+
+def _read_state(state: Any) -> "tuple[Dict[str, Any], str]":
+    """A state of ``save_state``, or the file of ``save`` read, with the name
+    its errors give it; ValueError naming what it lacks."""
+    name = "(state)"
+    if isinstance(state, (str, os.PathLike)):
+        name = os.fspath(state)
+        with open(name, "rb") as f:
+            state = pickle.load(f)
+    return _checked_state(state, name), name
 
 
 def _checked_state(state: Any, name: str) -> Dict[str, Any]:

@@ -285,16 +285,9 @@ class VecEnv:
         self._ended[i] = False
 
     def _restore_one(self, i: int, state: Any) -> None:
-        import pickle
+        from .env import _read_state
 
-        name = "(state)"
-        if isinstance(state, (str, os.PathLike)):
-            name = os.fspath(state)
-            with open(name, "rb") as f:
-                state = pickle.load(f)
-        from .env import _checked_state
-
-        state = _checked_state(state, name)
+        state, name = _read_state(state)
         if len(state["agents"]) != self.n_agents:
             raise ValueError(f"{name}: an env state with agents gone (its episode ended): the batch steps whole envs only")
         # A refused state leaves env i as it was: restore_env changes nothing before it succeeds.
