@@ -518,8 +518,9 @@ impl PyDangHorn {
     }
 }
 
-/// Olfati-Saber's (2006) flocking Algorithm 3 with a scenario's `[params.olfati_saber]`
-/// and obstacle shapes (whatever the scenario's own `[controller]`).
+/// Olfati-Saber's (2006) flocking Algorithm 3 with a scenario's obstacle shapes
+/// and, when it runs `olfati_saber`, its `[params.olfati_saber]` (the defaults
+/// when it runs another controller, which leaves that table unread).
 #[pyclass(name = "OlfatiSaber", module = "swarmfind._swarmfind", frozen)]
 struct PyOlfatiSaber {
     inner: OlfatiSaber,
@@ -530,7 +531,9 @@ impl PyOlfatiSaber {
     #[new]
     fn new(scenario: &PyScenario) -> Self {
         PyOlfatiSaber {
-            inner: scenario.inner.olfati_saber_with(scenario.inner.olfati_saber),
+            inner: scenario
+                .inner
+                .olfati_saber_with(scenario.inner.olfati_saber_params().copied().unwrap_or_default()),
         }
     }
 

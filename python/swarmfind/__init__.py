@@ -507,8 +507,9 @@ class DangHorn:
 
 
 class OlfatiSaber:
-    """Olfati-Saber's (2006) flocking Algorithm 3 with a scenario's
-    ``[params.olfati_saber]`` and obstacle shapes (whatever its ``[controller]``):
+    """Olfati-Saber's (2006) flocking Algorithm 3 with a scenario's obstacle
+    shapes and, when it runs ``olfati_saber``, its ``[params.olfati_saber]`` (the
+    defaults when it runs another controller, which leaves that table unread):
     ``OlfatiSaber(scenario_or_path).forces(state)`` -> (N, 2) float64 forces, the
     built-in ``olfati_saber`` controller's to the bit. Give it the state of a
     simulation that senses with its ranges (a scenario with ``[controller] kind =

@@ -50,16 +50,14 @@
 //! # }
 //! ```
 
-use std::path::Path;
-use std::sync::Arc;
-
 use serde::de::DeserializeOwned;
+use std::path::Path;
 
 use crate::control::membership::MembershipRule;
 use crate::control::{Controller, ForceTerm};
 use crate::error::{Error, Result};
 use crate::record::{MetricEntry, MetricObserver, Observer, Recording, SUMMARY_FIELDS, SinkEntry};
-use crate::scenario::{Catalogue, ControllerEntry, FormatEntry, Parsed, RuleEntry, Scenario, TermEntry};
+use crate::scenario::{Catalogue, ControllerEntry, FormatEntry, RuleEntry, Scenario, TermEntry};
 
 /// The parameter table of a registered controller, `[params.<name>]`, read
 /// with serde: a missing table reads as an empty one (give defaults with
@@ -69,6 +67,14 @@ pub trait ParamTable: DeserializeOwned + Send + Sync + 'static {
     /// what is wrong, reported located as the built-in tables' errors are. The
     /// default allows everything serde reads.
     fn check(&self) -> Vec<(String, String)> {
+        Vec::new()
+    }
+
+    /// The values that are allowed but probably not meant (a gain of zero,
+    /// ...): each key and what follows it in the warning, which the command
+    /// line prints as `params.<name>.<key> <what>` (`check` and `run`). The
+    /// default has none.
+    fn warnings(&self) -> Vec<(String, String)> {
         Vec::new()
     }
 }
@@ -111,11 +117,7 @@ fn check_name(what: &str, name: &str) -> Result<()> {
 
 /// The reader of a `[params.<name>]` table into `P`.
 fn parse_params<P: ParamTable>() -> Box<crate::scenario::ParseParams> {
-    Box::new(|value| {
-        let p = P::deserialize(toml::de::ValueDeserializer::from(value))?;
-        let bad = p.check();
-        Ok((Arc::new(p) as Parsed, bad))
-    })
+    crate::scenario::params_reader::<P>(P::check, P::warnings)
 }
 
 impl Registry {
@@ -142,21 +144,8 @@ impl Registry {
         build: impl Fn(&P, &Scenario) -> Box<dyn Controller> + Send + Sync + 'static,
     ) -> Result<Self> {
         self.check_params_name("controller", name)?;
-        let owner = name.to_string();
-        self.catalogue.controllers.push(ControllerEntry {
-            name: name.to_string(),
-            params: Some(parse_params::<P>()),
-            build: Box::new(
-                move |s: &Scenario| match s.controller_params.as_ref().and_then(|p| p.get::<P>()) {
-                    Some(p) => build(p, s),
-                    None => panic!(
-                        "scenario `{}` names controller `{owner}` but holds no parameters of its type \
-                         (a scenario read from a file always does)",
-                        s.name
-                    ),
-                },
-            ),
-        });
+        let entry = ControllerEntry::with_params(name, P::check, P::warnings, build);
+        self.catalogue.controllers.push(entry);
         Ok(self)
     }
 

@@ -8,7 +8,7 @@ use crate::common::{scenario, temp_dir};
 use swarmfind::backend::BackendKind;
 use swarmfind::control::ControllerKind;
 use swarmfind::model::OlfatiSaberParams;
-use swarmfind::scenario::Scenario;
+use swarmfind::scenario::{RegisteredParams, Scenario};
 use swarmfind::sim::Run;
 
 /// Runs `s` on both backends side by side and checks that they agree to
@@ -41,7 +41,7 @@ fn parity(s: &Scenario, name: &str) {
 fn under_olfati_saber(stem: &str, p: OlfatiSaberParams) -> Scenario {
     let mut s = scenario(stem);
     s.controller = ControllerKind::OlfatiSaber;
-    s.olfati_saber = p;
+    s.controller_params = Some(RegisteredParams::of(p));
     s
 }
 
@@ -245,8 +245,9 @@ fn a_sweep_reaches_the_olfati_saber_parameters_by_dotted_key() {
     assert_eq!(sweep.len(), 2);
     for (id, d) in [(0, 6.0), (1, 7.5)] {
         let s = sweep.scenario(&sweep.point(id)).unwrap();
-        assert_eq!((s.olfati_saber.d, s.olfati_saber.c1_gamma), (d, 1.5));
-        assert_eq!(s.olfati_saber.r, OlfatiSaberParams::default().r);
+        let p = s.olfati_saber_params().unwrap();
+        assert_eq!((p.d, p.c1_gamma), (d, 1.5));
+        assert_eq!(p.r, OlfatiSaberParams::default().r);
         assert_eq!(s.controller, ControllerKind::OlfatiSaber);
     }
     // a value the scenario rejects is that run's located error

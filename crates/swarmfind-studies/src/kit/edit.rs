@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use swarmfind::control::{Controller, ControllerKind};
 use swarmfind::model::OlfatiSaberParams;
-use swarmfind::scenario::Scenario;
+use swarmfind::scenario::{RegisteredParams, Scenario};
 use swarmfind::{Error, Result};
 
 /// A scenario before it is parsed: the name a report gives it, its TOML text,
@@ -279,6 +279,7 @@ pub fn dang_horn() -> Edit {
     Edit::new("dang_horn", "dang_horn").change(|s| {
         counting_contacts(s);
         s.controller = ControllerKind::DangHorn;
+        s.controller_params = None;
     })
 }
 
@@ -289,7 +290,7 @@ pub fn olfati_saber() -> Edit {
     Edit::new("olfati_saber", format!("olfati_saber, d = {d} m")).change(|s| {
         counting_contacts(s);
         s.controller = ControllerKind::OlfatiSaber;
-        s.olfati_saber = OlfatiSaberParams::default();
+        s.controller_params = Some(RegisteredParams::of(OlfatiSaberParams::default()));
     })
 }
 
@@ -301,7 +302,7 @@ pub fn olfati_saber_at(d: f64) -> Edit {
         counting_contacts(s);
         let defaults = OlfatiSaberParams::default();
         s.controller = ControllerKind::OlfatiSaber;
-        s.olfati_saber = defaults.scaled(d / defaults.d);
+        s.controller_params = Some(RegisteredParams::of(defaults.scaled(d / defaults.d)));
     })
 }
 
@@ -325,16 +326,17 @@ mod tests {
         assert_eq!(a.controller, ControllerKind::OlfatiSaber);
         assert!(!a.require_no_contact);
         // 7 * 20/7 = 20, 8.4 * 20/7 = 24, 4.2 * 20/7 = 12, 5.04 * 20/7 = 14.4
-        let p = a.olfati_saber;
+        let p = a.olfati_saber_params().unwrap();
         assert!((p.d - 20.0).abs() < 1e-12 && (p.r - 24.0).abs() < 1e-12);
         assert!((p.d_obstacle - 12.0).abs() < 1e-12 && (p.r_obstacle - 14.4).abs() < 1e-12);
         assert_eq!(
-            olfati_saber().scenario(&source).unwrap().olfati_saber,
-            OlfatiSaberParams::default()
+            olfati_saber().scenario(&source).unwrap().olfati_saber_params(),
+            Some(&OlfatiSaberParams::default())
         );
         let mut back = a.clone();
         dang_horn().apply(&mut back);
         assert_eq!(back.controller, ControllerKind::DangHorn);
+        assert!(back.controller_params.is_none());
         let labels: Vec<String> = [dang_horn(), olfati_saber(), olfati_saber_at(20.0)]
             .into_iter()
             .map(|e| e.label)

@@ -74,6 +74,116 @@ impl OlfatiSaberParams {
             ..self
         }
     }
+
+    /// The values that are not allowed, each with its key in
+    /// `[params.olfati_saber]` and what is wrong: the distances and ε must be
+    /// positive, the bumps' `h` in (0, 1), the gains zero or positive, and
+    /// `a <= b`, `d < r`, `d_obstacle < r_obstacle`.
+    pub fn errors(&self) -> Vec<(String, String)> {
+        let mut bad = Vec::new();
+        let mut err = |key: &str, message: String| bad.push((key.to_string(), message));
+        let finite = |x: f64| {
+            x.is_finite()
+                .then_some(())
+                .ok_or(format!("must be a finite number, got {x}"))
+        };
+        let mut distances_ok = true;
+        for (key, x) in [
+            ("epsilon", self.epsilon),
+            ("a", self.a),
+            ("b", self.b),
+            ("d", self.d),
+            ("r", self.r),
+            ("d_obstacle", self.d_obstacle),
+            ("r_obstacle", self.r_obstacle),
+        ] {
+            let why = finite(x).and_then(|()| {
+                (x > 0.0)
+                    .then_some(())
+                    .ok_or(format!("must be positive (> 0), got {x}"))
+            });
+            if let Err(why) = why {
+                err(key, why);
+                distances_ok = false;
+            }
+        }
+        for (key, h) in [("h_alpha", self.h_alpha), ("h_beta", self.h_beta)] {
+            let why = finite(h).and_then(|()| {
+                (h > 0.0 && h < 1.0)
+                    .then_some(())
+                    .ok_or(format!("must be between 0 and 1 (both excluded), got {h}"))
+            });
+            if let Err(why) = why {
+                err(key, why);
+            }
+        }
+        for (key, x) in self.gains() {
+            let why = finite(x).and_then(|()| {
+                (x >= 0.0)
+                    .then_some(())
+                    .ok_or(format!("must be zero or positive, got {x}"))
+            });
+            if let Err(why) = why {
+                err(key, why);
+            }
+        }
+        // The relations, once every one of their values is valid.
+        if !distances_ok {
+            return bad;
+        }
+        const AT: &str = "params.olfati_saber";
+        if self.a > self.b {
+            err(
+                "a",
+                format!(
+                    "a = {} must not exceed b = {} (the action function φ rises from -b to a; Olfati-Saber takes 0 < a <= b)",
+                    self.a, self.b
+                ),
+            );
+        }
+        if self.d >= self.r {
+            err(
+                "d",
+                format!(
+                    "d = {} must be smaller than the interaction range r = {AT}.r = {}",
+                    self.d, self.r
+                ),
+            );
+        }
+        if self.d_obstacle >= self.r_obstacle {
+            err(
+                "d_obstacle",
+                format!(
+                    "d_obstacle = {} must be smaller than the obstacle range r_obstacle = {AT}.r_obstacle = {}",
+                    self.d_obstacle, self.r_obstacle
+                ),
+            );
+        }
+        bad
+    }
+
+    /// The values that are allowed but probably not meant: a gain of zero,
+    /// which switches its force term off (each key, and what follows it in
+    /// the warning).
+    pub fn warnings(&self) -> Vec<(String, String)> {
+        self.gains()
+            .into_iter()
+            .filter(|&(_, x)| x == 0.0)
+            .map(|(key, _)| (key.to_string(), "= 0 switches that force term off".to_string()))
+            .collect()
+    }
+
+    /// The six gains, by key.
+    fn gains(&self) -> [(&'static str, f64); 6] {
+        [
+            ("c1_alpha", self.c1_alpha),
+            ("c2_alpha", self.c2_alpha),
+            ("c1_beta", self.c1_beta),
+            ("c2_beta", self.c2_beta),
+            ("c1_gamma", self.c1_gamma),
+            ("c2_gamma", self.c2_gamma),
+        ]
+    }
 }
 
 #[cfg(test)]

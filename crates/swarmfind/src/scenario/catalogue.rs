@@ -9,6 +9,7 @@
 use std::any::Any;
 use std::sync::{Arc, OnceLock};
 
+use serde::de::DeserializeOwned;
 use toml::Spanned;
 use toml::de::DeValue;
 
@@ -16,16 +17,45 @@ use super::{RecordFormat, RegisteredParams, Scenario};
 use crate::control::dang_horn::DangHorn;
 use crate::control::membership::{MembershipRule, PaperRule};
 use crate::control::{Controller, ForceTerm, WithTerms};
+use crate::model::OlfatiSaberParams;
 
 /// Parameters as a controller's or a force term's entry parsed them, shared by
 /// the clones of a scenario.
 pub(crate) type Parsed = Arc<dyn Any + Send + Sync>;
 
-/// Reads a controller's or a force term's `[params.<name>]` table: the parsed parameters and,
-/// for each value that is read but not allowed, its key (relative to the table)
-/// and what is wrong.
-pub(crate) type ParseParams =
-    dyn for<'a> Fn(Spanned<DeValue<'a>>) -> Result<(Parsed, Vec<(String, String)>), toml::de::Error> + Send + Sync;
+/// A `[params.<name>]` table as its entry read it.
+pub(crate) struct ReadTable {
+    /// The parameters.
+    pub parsed: Parsed,
+    /// Each value that is read but not allowed: its key (relative to the
+    /// table) and what is wrong.
+    pub errors: Vec<(String, String)>,
+    /// Each value that is allowed but probably not meant: its key and what
+    /// follows it in the warning.
+    pub warnings: Vec<(String, String)>,
+}
+
+/// Reads a controller's or a force term's `[params.<name>]` table.
+pub(crate) type ParseParams = dyn for<'a> Fn(Spanned<DeValue<'a>>) -> Result<ReadTable, toml::de::Error> + Send + Sync;
+
+/// What a parameter table reports of its values: each key (in the table) and a message.
+pub(crate) type Report<P> = fn(&P) -> Vec<(String, String)>;
+
+/// The reader of a `[params.<name>]` table into `P`, with `errors` and
+/// `warnings` to judge what serde read.
+pub(crate) fn params_reader<P: DeserializeOwned + Send + Sync + 'static>(
+    errors: Report<P>,
+    warnings: Report<P>,
+) -> Box<ParseParams> {
+    Box::new(move |value| {
+        let p = P::deserialize(toml::de::ValueDeserializer::from(value))?;
+        Ok(ReadTable {
+            errors: errors(&p),
+            warnings: warnings(&p),
+            parsed: Arc::new(p) as Parsed,
+        })
+    })
+}
 
 /// Builds a scenario's controller (its parameters are the scenario's).
 pub(crate) type Build = dyn Fn(&Scenario) -> Box<dyn Controller> + Send + Sync;
@@ -40,11 +70,44 @@ pub(crate) type BuildTerm = dyn Fn(&Scenario, &RegisteredParams) -> Box<dyn Forc
 pub(crate) struct ControllerEntry {
     /// `[controller] kind`.
     pub name: String,
-    /// Reads `[params.<name>]`; `None` for the built-ins, whose parameters are
-    /// tables of the scenario's own (`[params.link]`, `[params.olfati_saber]`, ...).
+    /// Reads `[params.<name>]`; `None` for `dang_horn`, whose parameters are
+    /// Table I's, the scenario's own (`[params.vap]`, `[params.link]`, ...).
     pub params: Option<Box<ParseParams>>,
     /// Builds it.
     pub build: Box<Build>,
+}
+
+impl ControllerEntry {
+    /// A controller whose `[params.<name>]` is read into `P` and judged by
+    /// `errors` and `warnings`, built by `build` from the parameters and the
+    /// scenario (the built-in `olfati_saber` and every registered controller).
+    /// A scenario set up in code without parameters gets those of an empty
+    /// table, as a file without the table does.
+    pub(crate) fn with_params<P: DeserializeOwned + Send + Sync + 'static>(
+        name: &str,
+        errors: Report<P>,
+        warnings: Report<P>,
+        build: impl Fn(&P, &Scenario) -> Box<dyn Controller> + Send + Sync + 'static,
+    ) -> Self {
+        let owner = name.to_string();
+        ControllerEntry {
+            name: name.to_string(),
+            params: Some(params_reader(errors, warnings)),
+            build: Box::new(move |s: &Scenario| {
+                if let Some(p) = s.controller_params.as_ref().and_then(|p| p.get::<P>()) {
+                    return build(p, s);
+                }
+                match toml::Value::Table(toml::Table::new()).try_into::<P>() {
+                    Ok(p) if s.controller_params.is_none() => build(&p, s),
+                    _ => panic!(
+                        "scenario `{}` names controller `{owner}` but holds no parameters of its type, \
+                         and it has no defaults (a scenario read from a file always holds them)",
+                        s.name
+                    ),
+                }
+            }),
+        }
+    }
 }
 
 /// One membership rule a scenario may name.
@@ -122,11 +185,12 @@ fn builtin_controllers() -> Vec<ControllerEntry> {
             params: None,
             build: Box::new(|s: &Scenario| Box::new(DangHorn::new(s.params.clone())) as Box<dyn Controller>),
         },
-        ControllerEntry {
-            name: "olfati_saber".into(),
-            params: None,
-            build: Box::new(|s: &Scenario| Box::new(s.olfati_saber_with(s.olfati_saber)) as Box<dyn Controller>),
-        },
+        ControllerEntry::with_params(
+            "olfati_saber",
+            OlfatiSaberParams::errors,
+            OlfatiSaberParams::warnings,
+            |p: &OlfatiSaberParams, s| Box::new(s.olfati_saber_with(*p)),
+        ),
     ]
 }
 
@@ -144,6 +208,11 @@ fn catalogue() -> &'static Catalogue {
 /// The controller named `name`, if any.
 pub(crate) fn find(name: &str) -> Option<&'static ControllerEntry> {
     catalogue().controllers.iter().find(|e| e.name == name)
+}
+
+/// The controllers that read a `[params.<name>]` table of their own.
+pub(crate) fn with_tables() -> impl Iterator<Item = &'static ControllerEntry> {
+    catalogue().controllers.iter().filter(|e| e.params.is_some())
 }
 
 /// The registered controllers' names, in registration order (built-ins first), for messages.

@@ -11,8 +11,8 @@ pub mod stability_bound;
 mod target;
 
 pub(crate) use catalogue::{
-    Catalogue, ControllerEntry, FormatEntry, ParseParams, Parsed, RuleEntry, TermEntry, builtin as builtin_catalogue,
-    install as install_catalogue,
+    Catalogue, ControllerEntry, FormatEntry, ParseParams, RuleEntry, TermEntry, builtin as builtin_catalogue,
+    install as install_catalogue, params_reader,
 };
 pub use load::MAX_ROBOTS;
 pub(crate) use obstacle::signed_area;

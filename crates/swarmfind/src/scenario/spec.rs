@@ -63,14 +63,13 @@ pub struct Scenario {
     pub membership: MembershipKind,
     /// The controller the scenario runs (`[controller] kind`).
     pub controller: ControllerKind,
-    /// The parameters of a registered controller of the user's (`[params.<name>]`),
-    /// read by its entry; `None` for the built-ins.
+    /// The controller's parameters (`[params.<name>]`), read by its entry:
+    /// `olfati_saber`'s ([`OlfatiSaberParams`]) and a registered controller's;
+    /// `None` for `dang_horn`, whose parameters are `params`.
     pub controller_params: Option<RegisteredParams>,
     /// Registered force terms added to the controller's forces, in order
     /// (`[controller] terms`), each with its `[params.<name>]`.
     pub terms: Vec<(String, RegisteredParams)>,
-    /// The parameters of the `olfati_saber` controller (`[params.olfati_saber]`).
-    pub olfati_saber: OlfatiSaberParams,
     /// Imperfect robots: actuation limits, sensing errors, fault events (docs/MODEL.md, "Imperfect robots").
     pub imperfect: Imperfections,
     /// For each of `imperfect.events`, where its `position` field is in the file
@@ -114,15 +113,20 @@ impl Scenario {
         OlfatiSaber::new(params, shapes)
     }
 
+    /// The parameters of its `olfati_saber` controller (`None` when it runs another).
+    pub fn olfati_saber_params(&self) -> Option<&OlfatiSaberParams> {
+        let runs = self.controller == ControllerKind::OlfatiSaber;
+        self.controller_params
+            .as_ref()
+            .filter(|_| runs)
+            .and_then(|p| p.get::<OlfatiSaberParams>())
+    }
+
     /// The sensing ranges of the scenario's own controller.
     pub fn sensing_ranges(&self) -> SensingRanges {
         match self.controller {
             ControllerKind::DangHorn => crate::control::dang_horn::ranges(&self.params),
-            ControllerKind::OlfatiSaber => SensingRanges {
-                robots: self.olfati_saber.r,
-                obstacles: self.olfati_saber.r_obstacle,
-            },
-            ControllerKind::Custom(_) => self.controller().ranges(),
+            ControllerKind::OlfatiSaber | ControllerKind::Custom(_) => self.controller().ranges(),
         }
     }
 
@@ -292,6 +296,14 @@ pub struct RegisteredParams {
 }
 
 impl RegisteredParams {
+    /// Parameters given in code rather than read from a file (to set a
+    /// scenario's controller in code): the table recorded is their JSON.
+    pub fn of<P: Serialize + Send + Sync + 'static>(params: P) -> Self {
+        // Only a map with keys that are not strings fails to serialize.
+        let table = serde_json::to_value(&params).unwrap_or(serde_json::Value::Null);
+        RegisteredParams::new(std::sync::Arc::new(params), table)
+    }
+
     pub(crate) fn new(parsed: std::sync::Arc<dyn std::any::Any + Send + Sync>, table: serde_json::Value) -> Self {
         RegisteredParams { parsed, table }
     }
@@ -344,8 +356,8 @@ pub struct ScenarioRecord {
     /// The controller, left out for the default `dang_horn`.
     #[serde(default, skip_serializing_if = "ControllerKind::is_default")]
     pub controller: ControllerKind,
-    /// `[params.olfati_saber]`, written when the controller is `olfati_saber`
-    /// or the parameters are not the defaults.
+    /// `[params.olfati_saber]` with every default filled in, written when the
+    /// controller is `olfati_saber`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub olfati_saber: Option<OlfatiSaberParams>,
     /// A registered controller's `[params.<name>]` (left out for the built-ins).
@@ -428,10 +440,14 @@ impl Scenario {
             params: self.params.clone(),
             membership: self.membership.clone(),
             controller: self.controller.clone(),
-            olfati_saber: (self.controller == ControllerKind::OlfatiSaber
-                || self.olfati_saber != OlfatiSaberParams::default())
-            .then_some(self.olfati_saber),
-            controller_params: self.controller_params.as_ref().map(|p| p.table().clone()),
+            // The built-in's parameters are recorded whole, under their own key,
+            // so that a replay, a plot and a resumed checkpoint need no entry
+            // to read them; a registered controller's as its file gave them.
+            olfati_saber: self.olfati_saber_params().copied(),
+            controller_params: custom
+                .as_ref()
+                .and(self.controller_params.as_ref())
+                .map(|p| p.table().clone()),
             controller_ranges: custom.as_ref().map(|c| c.ranges()),
             controller_desired_distance: custom.as_ref().and_then(|c| c.desired_distance()),
             controller_terms: self

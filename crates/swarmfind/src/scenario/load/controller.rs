@@ -1,5 +1,6 @@
-//! `[controller]`, `[params.olfati_saber]`, a registered controller's
-//! `[params.<name>]`, `[membership] rule`, and the `record_format`'s sink.
+//! `[controller]`, the `[params.<name>]` of the controllers that read one
+//! (`olfati_saber` and those of a binary of the user's) and of the force
+//! terms, `[membership] rule`, and the `record_format`'s sink.
 
 use toml::Spanned;
 use toml::de::{DeTable, DeValue, ValueDeserializer};
@@ -9,18 +10,19 @@ use serde::Deserialize;
 use super::check::Check;
 use crate::control::ControllerKind;
 use crate::control::membership::MembershipKind;
-use crate::model::OlfatiSaberParams;
 use crate::scenario::catalogue::{self, ParseParams};
 use crate::scenario::source::SourceMap;
 use crate::scenario::{RecordFormat, RegisteredParams};
 
 /// The `[params.<name>]` tables that registered entries read, not `[params]`'s
-/// own reader: that of a `[controller] kind` which is not a built-in, and
+/// own reader: those of the controllers that read one, that of a `[controller]
+/// kind` which no controller is registered as (its error is the kind's), and
 /// those of the `[controller] terms`.
 pub(super) fn registered_tables(src: &SourceMap) -> Vec<String> {
-    let mut names = Vec::new();
+    let mut names: Vec<String> = catalogue::with_tables().map(|e| e.name.clone()).collect();
     if let Some(DeValue::String(name)) = src.spanned_at("controller.kind").map(|v| v.get_ref())
         && let ControllerKind::Custom(name) = ControllerKind::from(name.to_string())
+        && !names.contains(&name)
     {
         names.push(name);
     }
@@ -64,7 +66,14 @@ pub(super) fn record_format(format: &RecordFormat, c: &mut Check) {
 
 /// Reads `[params.<name>]` with a registered entry's reader; a missing table
 /// reads as an empty one, and the errors of a missing key then stand at `named_at`.
-fn read_params(name: &str, parse: &ParseParams, named_at: &str, c: &mut Check) -> Option<RegisteredParams> {
+/// Its warnings go to `warnings`, as `params.<name>.<key> <what>`.
+fn read_params(
+    name: &str,
+    parse: &ParseParams,
+    named_at: &str,
+    c: &mut Check,
+    warnings: &mut Vec<String>,
+) -> Option<RegisteredParams> {
     let at = format!("params.{name}");
     let given = c.src.spanned_at(&at).cloned();
     let value = given
@@ -78,12 +87,17 @@ fn read_params(name: &str, parse: &ParseParams, named_at: &str, c: &mut Check) -
         }
     };
     match parse(value) {
-        Ok((parsed, bad)) => {
-            let ok = bad.is_empty();
-            for (key, message) in bad {
+        Ok(read) => {
+            let ok = read.errors.is_empty();
+            for (key, message) in read.errors {
                 c.err(&format!("{at}.{key}"), message);
             }
-            ok.then(|| RegisteredParams::new(parsed, table))
+            warnings.extend(
+                read.warnings
+                    .into_iter()
+                    .map(|(key, what)| format!("{at}.{key} {what}")),
+            );
+            ok.then(|| RegisteredParams::new(read.parsed, table))
         }
         Err(e) => {
             let mut error = c.src.serde_error(&e);
@@ -98,13 +112,12 @@ fn read_params(name: &str, parse: &ParseParams, named_at: &str, c: &mut Check) -
     }
 }
 
-/// Checks that the controller is registered, and reads a registered
-/// controller's `[params.<name>]` with its entry (`None` for the built-ins, and
-/// after an error).
-pub(super) fn registered(kind: &ControllerKind, c: &mut Check) -> Option<RegisteredParams> {
-    let ControllerKind::Custom(name) = kind else {
-        return None;
-    };
+/// Checks that the controller is registered, and reads its `[params.<name>]`
+/// with its entry (`None` for `dang_horn`, which reads none, and after an
+/// error). The tables of the other controllers that read one are checked too
+/// (a scenario holds no invalid value), and a warning says they are not read.
+pub(super) fn registered(kind: &ControllerKind, c: &mut Check, warnings: &mut Vec<String>) -> Option<RegisteredParams> {
+    let name = kind.name();
     let Some(entry) = catalogue::find(name) else {
         c.err(
             "controller.kind",
@@ -115,12 +128,23 @@ pub(super) fn registered(kind: &ControllerKind, c: &mut Check) -> Option<Registe
         );
         return None;
     };
-    read_params(name, entry.params.as_ref()?, "controller.kind", c)
+    for other in catalogue::with_tables().filter(|e| e.name != name) {
+        let at = format!("params.{}", other.name);
+        if c.src.spanned_at(&at).is_some()
+            && let Some(parse) = &other.params
+        {
+            read_params(&other.name, parse, &at, c, &mut Vec::new());
+            warnings.push(format!(
+                "[{at}] is not read: the scenario runs `{name}` ([controller] kind)"
+            ));
+        }
+    }
+    read_params(name, entry.params.as_ref()?, "controller.kind", c, warnings)
 }
 
 /// Reads the `[controller] terms`: each a registered force term, listed once,
 /// with its `[params.<name>]`.
-pub(super) fn terms(names: &[String], c: &mut Check) -> Vec<(String, RegisteredParams)> {
+pub(super) fn terms(names: &[String], c: &mut Check, warnings: &mut Vec<String>) -> Vec<(String, RegisteredParams)> {
     let mut out = Vec::new();
     for (k, name) in names.iter().enumerate() {
         let at = format!("controller.terms[{k}]");
@@ -139,78 +163,11 @@ pub(super) fn terms(names: &[String], c: &mut Check) -> Vec<(String, RegisteredP
             );
             continue;
         };
-        if let Some(p) = read_params(name, &entry.params, &at, c) {
+        if let Some(p) = read_params(name, &entry.params, &at, c, warnings) {
             out.push((name.clone(), p));
         }
     }
     out
-}
-
-/// Checks Olfati-Saber's parameters (whichever controller runs: a scenario
-/// holds no invalid value); warns of zero gains when `olfati_saber` runs.
-pub(super) fn olfati_saber(p: &OlfatiSaberParams, kind: &ControllerKind, c: &mut Check, warnings: &mut Vec<String>) {
-    const AT: &str = "params.olfati_saber";
-    let path = |key: &str| format!("{AT}.{key}");
-    let mut ok = true;
-    for (key, x) in [
-        ("epsilon", p.epsilon),
-        ("a", p.a),
-        ("b", p.b),
-        ("d", p.d),
-        ("r", p.r),
-        ("d_obstacle", p.d_obstacle),
-        ("r_obstacle", p.r_obstacle),
-    ] {
-        ok &= c.positive(&path(key), x);
-    }
-    for (key, h) in [("h_alpha", p.h_alpha), ("h_beta", p.h_beta)] {
-        if c.finite(&path(key), h) && !(h > 0.0 && h < 1.0) {
-            c.err(&path(key), format!("must be between 0 and 1 (both excluded), got {h}"));
-        }
-    }
-    for (key, x) in [
-        ("c1_alpha", p.c1_alpha),
-        ("c2_alpha", p.c2_alpha),
-        ("c1_beta", p.c1_beta),
-        ("c2_beta", p.c2_beta),
-        ("c1_gamma", p.c1_gamma),
-        ("c2_gamma", p.c2_gamma),
-    ] {
-        if c.non_negative(&path(key), x) && x == 0.0 && *kind == ControllerKind::OlfatiSaber {
-            warnings.push(format!("{} = 0 switches that force term off", path(key)));
-        }
-    }
-    // The relations, once every one of their values is valid.
-    if !ok {
-        return;
-    }
-    if p.a > p.b {
-        c.err(
-            &path("a"),
-            format!(
-                "a = {} must not exceed b = {} (the action function φ rises from -b to a; Olfati-Saber takes 0 < a <= b)",
-                p.a, p.b
-            ),
-        );
-    }
-    if p.d >= p.r {
-        c.err(
-            &path("d"),
-            format!(
-                "d = {} must be smaller than the interaction range r = {AT}.r = {}",
-                p.d, p.r
-            ),
-        );
-    }
-    if p.d_obstacle >= p.r_obstacle {
-        c.err(
-            &path("d_obstacle"),
-            format!(
-                "d_obstacle = {} must be smaller than the obstacle range r_obstacle = {AT}.r_obstacle = {}",
-                p.d_obstacle, p.r_obstacle
-            ),
-        );
-    }
 }
 
 #[cfg(test)]
@@ -253,12 +210,12 @@ mod tests {
         assert_eq!((c.ranges().robots, c.ranges().obstacles), (24.0, 5.04));
         assert_eq!(s.sensing_ranges(), c.ranges());
         assert_eq!(
-            s.olfati_saber,
-            OlfatiSaberParams {
+            s.olfati_saber_params(),
+            Some(&OlfatiSaberParams {
                 d: 20.0,
                 r: 24.0,
                 ..Default::default()
-            }
+            })
         );
     }
 
@@ -326,7 +283,11 @@ mod tests {
     #[test]
     fn zero_gains_warn_only_when_the_controller_runs() {
         let text = format!("{BASE}[params.olfati_saber]\nc1_beta = 0.0\n");
-        assert!(Scenario::from_toml(&text, "s.toml").unwrap().warnings.is_empty());
+        let w = Scenario::from_toml(&text, "s.toml").unwrap().warnings;
+        assert_eq!(
+            w,
+            ["[params.olfati_saber] is not read: the scenario runs `dang_horn` ([controller] kind)"]
+        );
         let text = format!("{text}[controller]\nkind = \"olfati_saber\"\n");
         let w = Scenario::from_toml(&text, "s.toml").unwrap().warnings;
         assert_eq!(w, ["params.olfati_saber.c1_beta = 0 switches that force term off"]);

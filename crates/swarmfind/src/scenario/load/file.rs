@@ -122,15 +122,14 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
     c.non_negative("initial_jitter", raw.initial_jitter);
 
     // Parameters.
-    let (params, olfati_saber) = raw.params.clone().split();
+    let params = raw.params.clone();
     let kind = raw.controller.kind.clone();
     params::table_i(&params, c, &mut warnings);
     if c.errors.is_empty() {
         params::strongest_fields(&params, c);
     }
-    controller::olfati_saber(&olfati_saber, &kind, c, &mut warnings);
-    let controller_params = controller::registered(&kind, c);
-    let terms = controller::terms(&raw.controller.terms, c);
+    let controller_params = controller::registered(&kind, c, &mut warnings);
+    let terms = controller::terms(&raw.controller.terms, c, &mut warnings);
     controller::rule(&raw.membership.rule, c);
     controller::record_format(&raw.record_format, c);
 
@@ -218,7 +217,6 @@ fn build(raw: RawScenario, c: &mut Check) -> Option<Scenario> {
         controller: kind.clone(),
         controller_params,
         terms,
-        olfati_saber,
         imperfect,
         event_sites,
         record_format: raw.record_format.clone(),

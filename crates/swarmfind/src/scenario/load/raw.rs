@@ -8,8 +8,7 @@ use serde::de::IgnoredAny;
 
 use crate::control::ControllerKind;
 use crate::control::membership::MembershipKind;
-use crate::model::OlfatiSaberParams;
-use crate::model::{LinkParams, ObstacleParams, Params, TargetParams, VapParams};
+use crate::model::Params;
 
 pub(super) type P2 = [f64; 2];
 
@@ -48,7 +47,7 @@ pub(super) struct RawScenario {
     #[serde(rename = "target")]
     _target: IgnoredAny,
     #[serde(default)]
-    pub params: RawParams,
+    pub params: Params,
     #[serde(default)]
     pub membership: RawMembership,
     #[serde(default)]
@@ -114,39 +113,6 @@ pub(super) struct RawRobot {
     pub heading: Option<f64>,
     pub inertia: Option<f64>,
     pub handle: Option<f64>,
-}
-
-/// `[params]`: Table I's four tables for the paper's controller, and Olfati-Saber's.
-#[derive(Clone, Deserialize, Default)]
-#[serde(rename = "Params", deny_unknown_fields, default)]
-pub(super) struct RawParams {
-    pub vap: VapParams,
-    pub link: LinkParams,
-    pub obstacle: ObstacleParams,
-    pub target: TargetParams,
-    pub olfati_saber: OlfatiSaberParams,
-}
-
-impl RawParams {
-    /// The paper's controller's parameters, and Olfati-Saber's.
-    pub fn split(self) -> (Params, OlfatiSaberParams) {
-        let RawParams {
-            vap,
-            link,
-            obstacle,
-            target,
-            olfati_saber,
-        } = self;
-        (
-            Params {
-                vap,
-                link,
-                obstacle,
-                target,
-            },
-            olfati_saber,
-        )
-    }
 }
 
 #[derive(Deserialize, Default)]

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use crate::control::ControllerKind;
 use crate::error::{Error, Result};
 use crate::scenario::catalogue;
-use crate::scenario::{Obstacle, Scenario, ScenarioRecord};
+use crate::scenario::{Obstacle, RegisteredParams, Scenario, ScenarioRecord};
 
 impl Scenario {
     /// The scenario that `record` ([`Scenario::record`], what `scenario.json`
@@ -74,9 +74,9 @@ impl Scenario {
             params: record.params.clone(),
             membership: record.membership.clone(),
             controller: record.controller.clone(),
-            controller_params: None,
+            controller_params: (record.controller == ControllerKind::OlfatiSaber)
+                .then(|| RegisteredParams::of(record.olfati_saber.unwrap_or_default())),
             terms: Vec::new(),
-            olfati_saber: record.olfati_saber.unwrap_or_default(),
             imperfect: record.imperfect.clone(),
             event_sites: Vec::new(),
             record_format: record.record_format.clone(),
