@@ -99,6 +99,13 @@ impl ParamTable for SpringFlock {
         }
         bad
     }
+
+    fn warnings(&self) -> Vec<(String, String)> {
+        match self.target_gain == 0.0 {
+            true => vec![("target_gain".into(), "= 0: the flock does not follow the target".into())],
+            false => Vec::new(),
+        }
+    }
 }
 
 impl Controller for SpringFlock {

@@ -175,6 +175,34 @@ fn bad_parameters_are_located_errors_with_exit_code_2() {
         err.contains("field `params.spring_flock.sprung`: unknown field `sprung`"),
         "{err}"
     );
+    // Under another controller the table is still checked, and warns that it is not read.
+    let other = |t: &str| t.replace("kind = \"spring_flock\"", "kind = \"dang_horn\"");
+    std::fs::write(&path, other(&text)).unwrap();
+    let out = bin().arg("check").arg(&path).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("field `params.spring_flock.spring`: must be zero or positive"),
+        "{err}"
+    );
+    let good = std::fs::read_to_string(scenario("flock.toml")).unwrap();
+    std::fs::write(&path, other(&good)).unwrap();
+    let out = bin().arg("check").arg(&path).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains("[params.spring_flock] is not read: the scenario runs `dang_horn` ([controller] kind)"),
+        "{err}"
+    );
+    // ParamTable::warnings: allowed, said, exit code 0.
+    std::fs::write(&path, good.replace("spring = 0.2", "spring = 0.2\ntarget_gain = 0.0")).unwrap();
+    let out = bin().arg("check").arg(&path).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains("params.spring_flock.target_gain = 0: the flock does not follow the target"),
+        "{err}"
+    );
 }
 
 #[test]
