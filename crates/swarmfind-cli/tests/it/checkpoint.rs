@@ -419,24 +419,23 @@ fn a_run_killed_part_way_resumes_byte_identical() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// A stopped run's directory, with its checkpoint at 4 s.
-fn stopped_run(name: &str, scenario: &Path) -> PathBuf {
+/// A stopped run's directory, with its checkpoint at 4 s (`extra`: more arguments of `run`).
+fn stopped_run(name: &str, scenario: &Path, extra: &[&str]) -> PathBuf {
     let out = temp_dir(&format!("ckpt-bad-{name}")).join("run");
-    ok(
-        &[
-            "run",
-            s(scenario),
-            "--backend",
-            "ideal",
-            "--duration",
-            "5",
-            "--checkpoint-every",
-            "2",
-            "--out",
-            s(&out),
-        ],
-        &[],
-    );
+    let mut args = vec![
+        "run",
+        s(scenario),
+        "--backend",
+        "ideal",
+        "--duration",
+        "5",
+        "--checkpoint-every",
+        "2",
+        "--out",
+        s(&out),
+    ];
+    args.extend_from_slice(extra);
+    ok(&args, &[]);
     out
 }
 
@@ -454,7 +453,7 @@ fn refuses(dir: &Path, args: &[&str], phrase: &str) {
 
 #[test]
 fn a_bad_checkpoint_is_refused_with_exit_code_2() {
-    let dir = stopped_run("file", &shipped("paper_fig8_9"));
+    let dir = stopped_run("file", &shipped("paper_fig8_9"), &[]);
     let path = dir.join("checkpoint");
     let good = std::fs::read(&path).unwrap();
     let before = std::fs::read(dir.join("trajectory.csv")).unwrap();
@@ -487,9 +486,9 @@ fn a_bad_checkpoint_is_refused_with_exit_code_2() {
 
 #[test]
 fn a_checkpoint_of_another_scenario_is_refused_with_exit_code_2() {
-    let a = stopped_run("scenario-a", &shipped("paper_fig8_9"));
+    let a = stopped_run("scenario-a", &shipped("paper_fig8_9"), &[]);
     let other = fig8_9_with("seeded", "[sensing]\nposition_noise = 0.01\n");
-    let b = stopped_run("scenario-b", &other);
+    let b = stopped_run("scenario-b", &other, &[]);
     // Resumed with another scenario file.
     refuses(&a, &["--scenario", s(&other)], "another scenario");
     // Copied into the directory of another scenario's run.
@@ -526,23 +525,7 @@ fn parquet_runs_resume_byte_identical() {
 
 #[test]
 fn a_parquet_table_that_is_not_the_checkpointed_one_is_refused_with_exit_code_2() {
-    let out = temp_dir("ckpt-bad-parquet").join("run");
-    let scenario = shipped("paper_fig8_9");
-    let run = [
-        "run",
-        s(&scenario),
-        "--backend",
-        "ideal",
-        "--duration",
-        "5",
-        "--checkpoint-every",
-        "2",
-        "--record-format",
-        "parquet",
-        "--out",
-        s(&out),
-    ];
-    ok(&run, &[]);
+    let out = stopped_run("parquet", &shipped("paper_fig8_9"), &["--record-format", "parquet"]);
     let path = out.join("trajectory.parquet");
     let good = std::fs::read(&path).unwrap();
     let refused = |phrase: &str| {
