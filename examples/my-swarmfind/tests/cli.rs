@@ -134,74 +134,63 @@ fn compare_runs_its_controller_on_both_backends_in_lockstep() {
     }
 }
 
+/// Writes `text` to `path` and runs `check` on it: it exits with `code` and
+/// its stderr holds each of `phrases`.
+fn checks(path: &Path, text: &str, code: i32, phrases: &[&str]) {
+    std::fs::write(path, text).unwrap();
+    let out = bin().arg("check").arg(path).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(code), "{err}");
+    for phrase in phrases {
+        assert!(err.contains(phrase), "`{phrase}` in\n{err}");
+    }
+}
+
 #[test]
 fn bad_parameters_are_located_errors_with_exit_code_2() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bad.toml");
-    let text = std::fs::read_to_string(scenario("flock.toml")).unwrap();
-    let (head, params) = text.split_at(text.find("[params.spring_flock]").unwrap());
+    let good = std::fs::read_to_string(scenario("flock.toml")).unwrap();
+    let (head, params) = good.split_at(good.find("[params.spring_flock]").unwrap());
     let text = format!(
         "{head}{}",
         params
             .replace("spring = 0.2", "spring = -1.0")
             .replace("spacing = 15.0", "spacing = 30.0")
     );
-    std::fs::write(&path, &text).unwrap();
-    let out = bin().arg("check").arg(&path).output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
     let lines: Vec<&str> = text.lines().collect();
     let line_of = |needle: &str| 1 + lines.iter().rposition(|l| l.starts_with(needle)).unwrap();
-    assert!(
-        err.contains(&format!(
-            ":{}:10: field `params.spring_flock.spring`: must be zero or positive, got -1",
-            line_of("spring =")
-        )),
-        "{err}"
+    let spring = format!(
+        ":{}:10: field `params.spring_flock.spring`: must be zero or positive, got -1",
+        line_of("spring =")
     );
-    assert!(
-        err.contains(&format!(
-            ":{}:11: field `params.spring_flock.spacing`: spacing 30 must be below the range 25",
-            line_of("spacing =")
-        )),
-        "{err}"
+    let spacing = format!(
+        ":{}:11: field `params.spring_flock.spacing`: spacing 30 must be below the range 25",
+        line_of("spacing =")
     );
+    checks(&path, &text, 2, &[&spring, &spacing]);
     // A key the table does not have: serde's error, at the key.
-    std::fs::write(&path, text.replace("spring = -1.0", "sprung = 1.0")).unwrap();
-    let out = bin().arg("check").arg(&path).output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("field `params.spring_flock.sprung`: unknown field `sprung`"),
-        "{err}"
+    checks(
+        &path,
+        &text.replace("spring = -1.0", "sprung = 1.0"),
+        2,
+        &["field `params.spring_flock.sprung`: unknown field `sprung`"],
     );
     // Under another controller the table is still checked, and warns that it is not read.
     let other = |t: &str| t.replace("kind = \"spring_flock\"", "kind = \"dang_horn\"");
-    std::fs::write(&path, other(&text)).unwrap();
-    let out = bin().arg("check").arg(&path).output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("field `params.spring_flock.spring`: must be zero or positive"),
-        "{err}"
-    );
-    let good = std::fs::read_to_string(scenario("flock.toml")).unwrap();
-    std::fs::write(&path, other(&good)).unwrap();
-    let out = bin().arg("check").arg(&path).output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(0), "{err}");
-    assert!(
-        err.contains("[params.spring_flock] is not read: the scenario runs `dang_horn` ([controller] kind)"),
-        "{err}"
+    checks(&path, &other(&text), 2, &[&spring]);
+    checks(
+        &path,
+        &other(&good),
+        0,
+        &["[params.spring_flock] is not read: the scenario runs `dang_horn` ([controller] kind)"],
     );
     // ParamTable::warnings: allowed, said, exit code 0.
-    std::fs::write(&path, good.replace("spring = 0.2", "spring = 0.2\ntarget_gain = 0.0")).unwrap();
-    let out = bin().arg("check").arg(&path).output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(0), "{err}");
-    assert!(
-        err.contains("params.spring_flock.target_gain = 0: the flock does not follow the target"),
-        "{err}"
+    checks(
+        &path,
+        &good.replace("spring = 0.2", "spring = 0.2\ntarget_gain = 0.0"),
+        0,
+        &["params.spring_flock.target_gain = 0: the flock does not follow the target"],
     );
 }
 
