@@ -50,8 +50,9 @@
 //! # }
 //! ```
 
-use serde::de::DeserializeOwned;
 use std::path::Path;
+
+use serde::de::DeserializeOwned;
 
 use crate::control::membership::MembershipRule;
 use crate::control::{Controller, ForceTerm};

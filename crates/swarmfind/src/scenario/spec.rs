@@ -443,7 +443,8 @@ impl Scenario {
             // The built-in's parameters are recorded whole, under their own key,
             // so that a replay, a plot and a resumed checkpoint need no entry
             // to read them; a registered controller's as its file gave them.
-            olfati_saber: self.olfati_saber_params().copied(),
+            olfati_saber: (self.controller == ControllerKind::OlfatiSaber)
+                .then(|| self.olfati_saber_params().copied().unwrap_or_default()),
             controller_params: custom
                 .as_ref()
                 .and(self.controller_params.as_ref())
@@ -488,6 +489,25 @@ mod tests {
         // Read back from JSON, the record still knows its controller.
         let back: ScenarioRecord = serde_json::from_str(&serde_json::to_string(&record).unwrap()).unwrap();
         assert_eq!(back.sensing_ranges(), record.sensing_ranges());
+    }
+
+    #[test]
+    fn olfati_saber_set_in_code_runs_with_the_parameters_given_or_its_defaults() {
+        let mut s = Scenario::from_toml(PAPER, "paper_fig8_9.toml").unwrap();
+        assert_eq!(s.record().olfati_saber, None);
+        // Without parameters: those of an empty [params.olfati_saber].
+        s.controller = ControllerKind::OlfatiSaber;
+        assert_eq!(s.controller().desired_distance(), Some(7.0));
+        assert_eq!(s.record().olfati_saber, Some(OlfatiSaberParams::default()));
+        // With them: d = 20 m, r = 24 m.
+        let p = OlfatiSaberParams::default().scaled(20.0 / 7.0);
+        s.controller_params = Some(RegisteredParams::of(p));
+        assert_eq!(s.olfati_saber_params(), Some(&p));
+        assert!((s.sensing_ranges().robots - 24.0).abs() < 1e-12);
+        assert_eq!(s.record().olfati_saber, Some(p));
+        // Parameters that another controller left are not olfati_saber's.
+        s.controller = ControllerKind::DangHorn;
+        assert_eq!((s.olfati_saber_params(), s.record().olfati_saber), (None, None));
     }
 
     #[test]
