@@ -26,9 +26,13 @@ def test_the_table_is_the_command_lines(cli, tmp_path):
     want = cli_table(cli, tmp_path)
     assert list(df.columns) == list(want.columns)
     pd.testing.assert_frame_equal(df.drop(columns="wall_seconds"), want.drop(columns="wall_seconds"))
-    # On two threads: the same table.
-    two = swarmfind.sweep(SWEEP, backend="ideal", jobs=2)
-    pd.testing.assert_frame_equal(two.drop(columns="wall_seconds"), want.drop(columns="wall_seconds"))
+    # On two jobs, with a Python metric: the same table, and the metric's column after it.
+    two = swarmfind.sweep(SWEEP, backend="ideal", jobs=2, metrics={"spread": final_spread})
+    assert list(two.columns) == list(want.columns) + ["spread"]
+    assert np.isfinite(two["spread"]).all()
+    pd.testing.assert_frame_equal(
+        two.drop(columns=["wall_seconds", "spread"]), want.drop(columns="wall_seconds")
+    )
 
 
 def final_spread(result):
