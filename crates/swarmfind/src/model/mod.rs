@@ -9,6 +9,7 @@ mod imperfections;
 mod olfati_saber_params;
 mod params;
 pub mod unicycle;
+pub(crate) mod value;
 
 pub use events::{AddedRobot, Event, EventKind};
 pub use imperfections::{Imperfections, SensingErrors};

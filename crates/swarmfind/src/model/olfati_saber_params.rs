@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::value;
+
 /// The parameters of [`OlfatiSaber`](crate::control::olfati_saber::OlfatiSaber); `Default` gives
 /// the values of docs/MODEL.md, "Olfati-Saber" (Olfati-Saber 2006, section VIII, with gains
 /// that keep his ordering `c1_alpha < c1_gamma < c1_beta` and `c2 = 2 sqrt(c1)`).
@@ -82,11 +84,6 @@ impl OlfatiSaberParams {
     pub fn errors(&self) -> Vec<(String, String)> {
         let mut bad = Vec::new();
         let mut err = |key: &str, message: String| bad.push((key.to_string(), message));
-        let finite = |x: f64| {
-            x.is_finite()
-                .then_some(())
-                .ok_or(format!("must be a finite number, got {x}"))
-        };
         let mut distances_ok = true;
         for (key, x) in [
             ("epsilon", self.epsilon),
@@ -97,33 +94,22 @@ impl OlfatiSaberParams {
             ("d_obstacle", self.d_obstacle),
             ("r_obstacle", self.r_obstacle),
         ] {
-            let why = finite(x).and_then(|()| {
-                (x > 0.0)
-                    .then_some(())
-                    .ok_or(format!("must be positive (> 0), got {x}"))
-            });
-            if let Err(why) = why {
+            if let Err(why) = value::positive(x) {
                 err(key, why);
                 distances_ok = false;
             }
         }
         for (key, h) in [("h_alpha", self.h_alpha), ("h_beta", self.h_beta)] {
-            let why = finite(h).and_then(|()| {
-                (h > 0.0 && h < 1.0)
-                    .then_some(())
-                    .ok_or(format!("must be between 0 and 1 (both excluded), got {h}"))
+            let why = value::finite(h).and_then(|()| match h > 0.0 && h < 1.0 {
+                true => Ok(()),
+                false => Err(format!("must be between 0 and 1 (both excluded), got {h}")),
             });
             if let Err(why) = why {
                 err(key, why);
             }
         }
         for (key, x) in self.gains() {
-            let why = finite(x).and_then(|()| {
-                (x >= 0.0)
-                    .then_some(())
-                    .ok_or(format!("must be zero or positive, got {x}"))
-            });
-            if let Err(why) = why {
+            if let Err(why) = value::non_negative(x) {
                 err(key, why);
             }
         }

@@ -6,6 +6,7 @@ use toml::de::{DeValue, ValueDeserializer};
 
 use super::raw::P2;
 use crate::error::InputError;
+use crate::model::value;
 use crate::scenario::source::SourceMap;
 
 /// Collects located errors while validating.
@@ -33,37 +34,27 @@ impl<'s, 'a> Check<'s, 'a> {
         self.errors.push(e);
     }
 
-    pub fn finite(&mut self, path: &str, x: f64) -> bool {
-        if x.is_finite() {
-            true
-        } else {
-            self.err(path, format!("must be a finite number, got {x}"));
-            false
+    /// Whether `rule` holds; if not, its message is an error at `path`.
+    fn holds(&mut self, path: &str, rule: Result<(), String>) -> bool {
+        match rule {
+            Ok(()) => true,
+            Err(message) => {
+                self.err(path, message);
+                false
+            }
         }
+    }
+
+    pub fn finite(&mut self, path: &str, x: f64) -> bool {
+        self.holds(path, value::finite(x))
     }
 
     pub fn positive(&mut self, path: &str, x: f64) -> bool {
-        if !self.finite(path, x) {
-            return false;
-        }
-        if x > 0.0 {
-            true
-        } else {
-            self.err(path, format!("must be positive (> 0), got {x}"));
-            false
-        }
+        self.holds(path, value::positive(x))
     }
 
     pub fn non_negative(&mut self, path: &str, x: f64) -> bool {
-        if !self.finite(path, x) {
-            return false;
-        }
-        if x >= 0.0 {
-            true
-        } else {
-            self.err(path, format!("must be zero or positive, got {x}"));
-            false
-        }
+        self.holds(path, value::non_negative(x))
     }
 
     pub fn point(&mut self, path: &str, p: P2) -> bool {
