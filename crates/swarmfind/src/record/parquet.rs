@@ -432,7 +432,8 @@ impl ParquetSink {
         let mut indexes = Vec::with_capacity(encoders.len());
         for encoder in encoders {
             let chunk = encoder.close().map_err(pq(path))?;
-            indexes.push((chunk.close().column_index.clone(), chunk.close().offset_index.clone()));
+            let closed = chunk.close();
+            indexes.push((closed.column_index.clone(), closed.offset_index.clone()));
             chunk.append_to_row_group(&mut group).map_err(pq(path))?;
         }
         let written = group.close().map_err(pq(path))?;
